@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because CMake's FindHDF5 needs it.
+project(amrcast VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(AMRCAST_WERROR "Treat compiler warnings as errors" OFF)
+option(AMRCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(AMRCAST_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# Warnings and sanitizers are interface targets that every amrcast target links.
+add_library(amrcast_warnings INTERFACE)
+target_compile_options(amrcast_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+  $<$<BOOL:${AMRCAST_WERROR}>:-Werror>)
+add_library(amrcast::warnings ALIAS amrcast_warnings)
+
+add_library(amrcast_sanitizers INTERFACE)
+if(AMRCAST_SANITIZE)
+  target_compile_options(amrcast_sanitizers INTERFACE -fsanitize=address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(amrcast_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
+add_library(amrcast::sanitizers ALIAS amrcast_sanitizers)
+
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(convert)
+add_subdirectory(cli)
+add_subdirectory(examples)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(AMRCAST_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

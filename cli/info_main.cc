@@ -1,0 +1,225 @@
+// amrcast-info: what a FLASH file holds, and whether it is a valid AMR hierarchy.
+#include <CLI/CLI.hpp>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_util.h"
+#include "common/error.h"
+#include "convert/flash_file.h"
+
+namespace {
+
+using amrcast::Hierarchy;
+using nlohmann::json;
+
+struct Options {
+  std::string input;
+  bool json = false;
+  bool check = false;
+  bool allowUnbalanced = false;
+  std::vector<std::string> vars;
+};
+
+struct Stats {
+  std::string name;
+  double min = std::numeric_limits<double>::quiet_NaN(), max = min;
+};
+
+std::string bytes(double b) {
+  const char* unit[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
+  int u = 0;
+  while (b >= 1024 && u < 5) {
+    b /= 1024;
+    ++u;
+  }
+  char s[64];
+  std::snprintf(s, sizeof s, u ? "%.1f %s" : "%.0f %s", b, unit[u]);
+  return s;
+}
+
+int run(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "Describes a FLASH/PARAMESH HDF5 file: blocks, leaves, levels, block size, domain, time,\n"
+      "variables with their ranges over leaf blocks, and the size of a uniform mesh at the\n"
+      "finest level. Blocks are numbered from 1 and levels are PARAMESH refine levels (1 =\n"
+      "root), as in the file. --check validates every rule of the AMR hierarchy (geometry,\n"
+      "gid links, tiling, 2:1 balance, finite values) and exits 1 listing each violation.",
+      "amrcast-info"};
+  app.add_option("input", o.input, "FLASH HDF5 file (plot or checkpoint, format 7-9)")->required();
+  app.add_flag("--json", o.json, "print one JSON object instead of text");
+  app.add_flag("--check", o.check, "validate; exit 1 and list the violations if any");
+  app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
+  app.add_option("--vars", o.vars, "variables to compute ranges for (default: all)")->delimiter(',');
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  struct stat st {};
+  if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    throw amrcast::UsageError(o.input + ": is a directory, not a FLASH file");
+  }
+
+  amrcast::convert::ReadOptions ro;
+  ro.variables = o.vars;
+  ro.validate.allowUnbalanced = o.allowUnbalanced;
+  amrcast::convert::FlashData d = amrcast::convert::readFlash(o.input, ro);
+  const amrcast::convert::FlashInfo& info = d.info;
+  const Hierarchy& h = d.hierarchy;
+
+  std::vector<Stats> stats;
+  for (const amrcast::Variable& v : h.variables) {
+    Stats s;
+    s.name = v.name;
+    const std::int64_t cells = h.cellsPerBlock();
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+      if (!h.blocks[b].leaf) continue;
+      for (std::int64_t c = 0; c < cells; ++c) {
+        const double x = v.data[b * cells + c];
+        if (std::isfinite(x)) {
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
+        }
+      }
+    }
+    if (lo <= hi) {
+      s.min = lo;
+      s.max = hi;
+    }
+    stats.push_back(s);
+  }
+
+  const int nLevels = d.usable ? h.levelCount() : 0;
+  amrcast::Index3 uniform{0, 0, 0};
+  if (d.usable) {
+    uniform = h.levelBlocks(nLevels - 1);
+    for (int a = 0; a < 3; ++a) uniform[a] *= h.blockCells[a];
+  }
+  const double uniformCells = static_cast<double>(uniform.i) * uniform.j * uniform.k;
+  const double uniformVertices = static_cast<double>(uniform.i + 1) * (h.dims >= 2 ? uniform.j + 1 : 1) *
+                                 (h.dims >= 3 ? uniform.k + 1 : 1);
+  const bool valid = d.violations.empty();
+
+  if (o.json) {
+    json j;
+    j["path"] = o.input;
+    j["kind"] = "flash";
+    j["file_type"] = info.fileType();
+    j["format_version"] = info.formatVersion;
+    j["flash_version"] = info.flashVersion;
+    j["setup_call"] = info.setupCall;
+    j["dimensionality"] = info.dims;
+    j["precision"] = amrcast::convert::toString(info.precision);
+    j["geometry_precision"] = amrcast::convert::toString(info.geometryPrecision);
+    j["blocks"] = info.blockCount;
+    j["leaves"] = d.usable ? h.leafCount() : 0;
+    j["levels"] = nLevels;
+    j["level_min"] = nLevels ? 1 : 0;
+    j["level_max"] = nLevels;
+    j["block_size"] = {info.blockCells.i, info.blockCells.j, info.blockCells.k};
+    j["time"] = info.time;
+    j["dt"] = info.dt;
+    j["nstep"] = info.nstep;
+    if (d.usable) {
+      json levels = json::array();
+      for (int l = 0; l < nLevels; ++l) {
+        std::int64_t nb = 0, nl = 0;
+        for (const amrcast::Block& b : h.blocks) {
+          if (b.level == l) {
+            ++nb;
+            nl += b.leaf ? 1 : 0;
+          }
+        }
+        const amrcast::Vec3 dx = h.cellSize(l);
+        levels.push_back({{"level", l + 1}, {"blocks", nb}, {"leaves", nl}, {"cell_size", {dx.x, dx.y, dx.z}}});
+      }
+      j["per_level"] = levels;
+      j["root_blocks"] = {h.rootBlocks.i, h.rootBlocks.j, h.rootBlocks.k};
+      j["domain"] = {{"lo", {h.domain.lo.x, h.domain.lo.y, h.domain.lo.z}},
+                     {"hi", {h.domain.hi.x, h.domain.hi.y, h.domain.hi.z}}};
+      j["uniform"] = {{"cells", {uniform.i, uniform.j, uniform.k}},
+                      {"cell_count", uniformCells},
+                      {"vertex_count", uniformVertices},
+                      {"bytes_float32", uniformCells * 4},
+                      {"bytes_uint8", uniformCells}};
+    }
+    j["variables"] = info.variables;
+    j["variable_count"] = info.variables.size();
+    json ranges = json::array();
+    for (const Stats& s : stats) {
+      ranges.push_back({{"name", s.name},
+                        {"min", std::isnan(s.min) ? json(nullptr) : json(s.min)},
+                        {"max", std::isnan(s.max) ? json(nullptr) : json(s.max)}});
+    }
+    j["ranges"] = ranges;
+    j["valid"] = valid;
+    json v = json::array();
+    for (const amrcast::Violation& x : d.violations) {
+      v.push_back({{"block", x.block >= 0 ? json(x.block + 1) : json(nullptr)}, {"rule", x.rule}, {"message", x.toString()}});
+    }
+    j["violations"] = v;
+    j["volume_tools"] = info.dims == 3 ? "ok" : "needs a 3D dataset";
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("file:          %s\n", o.input.c_str());
+    std::printf("format:        FLASH %s file, format version %d%s%s, %s\n", info.fileType().c_str(),
+                info.formatVersion, info.flashVersion.empty() ? "" : ", written by ",
+                info.flashVersion.c_str(), amrcast::convert::toString(info.precision));
+    std::printf("dimensions:    %dD%s\n", info.dims,
+                info.dims == 3 ? "" : " (conversion and rendering need a 3D dataset)");
+    std::printf("block size:    %lld x %lld x %lld cells\n", static_cast<long long>(info.blockCells.i),
+                static_cast<long long>(info.blockCells.j), static_cast<long long>(info.blockCells.k));
+    if (d.usable) {
+      std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", h.domain.lo.x, h.domain.hi.x,
+                  h.domain.lo.y, h.domain.hi.y, h.domain.lo.z, h.domain.hi.z);
+      std::printf("root blocks:   %lld x %lld x %lld\n", static_cast<long long>(h.rootBlocks.i),
+                  static_cast<long long>(h.rootBlocks.j), static_cast<long long>(h.rootBlocks.k));
+      std::printf("blocks:        %zu (%lld leaves) in %d levels\n", h.blocks.size(),
+                  static_cast<long long>(h.leafCount()), nLevels);
+      std::printf("  %-6s %8s %8s  %s\n", "level", "blocks", "leaves", "cell size");
+      for (int l = 0; l < nLevels; ++l) {
+        std::int64_t nb = 0, nl = 0;
+        for (const amrcast::Block& b : h.blocks) {
+          if (b.level == l) {
+            ++nb;
+            nl += b.leaf ? 1 : 0;
+          }
+        }
+        std::printf("  %-6d %8lld %8lld  %g\n", l + 1, static_cast<long long>(nb), static_cast<long long>(nl),
+                    h.cellSize(l).x);
+      }
+    } else {
+      std::printf("blocks:        %lld (geometry unusable, see below)\n", static_cast<long long>(info.blockCount));
+    }
+    std::printf("time:          %g (step %lld)\n", info.time, static_cast<long long>(info.nstep));
+    std::printf("variables:     %zu\n", info.variables.size());
+    for (const Stats& s : stats) std::printf("  %-6s min %-14.7g max %.7g\n", s.name.c_str(), s.min, s.max);
+    if (d.usable) {
+      std::printf("uniform mesh:  %lld x %lld x %lld cells at the finest level: %s as float32, %s as uint8\n",
+                  static_cast<long long>(uniform.i), static_cast<long long>(uniform.j),
+                  static_cast<long long>(uniform.k), bytes(uniformCells * 4).c_str(), bytes(uniformCells).c_str());
+    }
+    if (valid) {
+      std::printf("valid:         yes\n");
+    } else {
+      std::printf("valid:         no, %zu violation(s)%s\n", d.violations.size(), o.check ? "" : " (run with --check to list them)");
+    }
+  }
+  if (o.check && !valid) {
+    for (const amrcast::Violation& x : d.violations) {
+      std::fprintf(stderr, "amrcast-info: %s: %s\n", o.input.c_str(), x.toString().c_str());
+    }
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-info", run, argc, argv); }

@@ -1,0 +1,288 @@
+// Geometry → integer lattice placement and gid cross-checks; see block_table.h.
+#include "common/block_table.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace amrcast {
+namespace {
+
+const char* kAxis[3] = {"x", "y", "z"};
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+Violation fileViolation(std::string rule, std::string message) {
+  Violation v;
+  v.rule = std::move(rule);
+  v.message = std::move(message);
+  return v;
+}
+
+Violation blockViolation(int b, int level, Index3 c, std::string rule, std::string message) {
+  Violation v;
+  v.block = b;
+  v.level = level;
+  v.coord = c;
+  v.rule = std::move(rule);
+  v.message = std::move(message);
+  return v;
+}
+
+}  // namespace
+
+BuildResult buildHierarchy(const BlockTable& t) {
+  BuildResult r;
+  Hierarchy& h = r.hierarchy;
+  h.dims = t.dims;
+  h.blockCells = t.blockCells;
+  const int nb = static_cast<int>(t.refineLevel.size());
+  if (nb == 0) {
+    r.violations.push_back(fileViolation("no-blocks", "the file holds no blocks"));
+    return r;
+  }
+  for (int a = 0; a < t.dims; ++a) {
+    if (t.blockCells[a] < 2 || t.blockCells[a] % 2 != 0) {
+      r.violations.push_back(fileViolation(
+          "block-cells", std::string("block size along ") + kAxis[a] + " is " +
+                             std::to_string(t.blockCells[a]) +
+                             " cells; PARAMESH blocks need an even count of at least 2"));
+      return r;
+    }
+  }
+  bool fatal = false;
+  for (int b = 0; b < nb; ++b) {
+    const int l = t.refineLevel[b];
+    if (l < 1 || l > kMaxLevel + 1) {
+      r.violations.push_back(blockViolation(
+          b, 0, {}, "level-range",
+          "refine level " + std::to_string(l) + " is outside 1.." + std::to_string(kMaxLevel + 1)));
+      fatal = true;
+    }
+    const Box3& box = t.bbox[b];
+    for (int a = 0; a < t.dims; ++a) {
+      if (!std::isfinite(box.lo[a]) || !std::isfinite(box.hi[a]) || !(box.hi[a] > box.lo[a])) {
+        r.violations.push_back(blockViolation(
+            b, l - 1, {}, "bbox-invalid",
+            std::string("bounding box along ") + kAxis[a] + " is [" + num(box.lo[a]) + ", " +
+                num(box.hi[a]) + "], not a finite interval of positive length"));
+        fatal = true;
+        break;
+      }
+    }
+  }
+  if (fatal) return r;
+
+  // Domain: the union of the level-1 (root) blocks.
+  int firstRoot = -1;
+  for (int b = 0; b < nb; ++b) {
+    if (t.refineLevel[b] == 1) {
+      if (firstRoot < 0) {
+        firstRoot = b;
+        h.domain = t.bbox[b];
+      } else {
+        h.domain.extend(t.bbox[b]);
+      }
+    }
+  }
+  if (firstRoot < 0) {
+    r.violations.push_back(fileViolation(
+        "levels-contiguous", "no block has refine level 1: levels must start at 1"));
+    return r;
+  }
+  Vec3 tol;
+  for (int a = 0; a < 3; ++a) {
+    const double mag = std::max({std::fabs(h.domain.lo[a]), std::fabs(h.domain.hi[a]),
+                                 h.domain.hi[a] - h.domain.lo[a]});
+    tol[a] = 8.0 * t.geometryEpsilon * mag;
+  }
+  const Vec3 rootExtent = t.bbox[firstRoot].extent();
+  for (int a = 0; a < 3; ++a) {
+    if (a >= t.dims) {
+      h.rootBlocks[a] = 1;
+      continue;
+    }
+    const double n = (h.domain.hi[a] - h.domain.lo[a]) / rootExtent[a];
+    h.rootBlocks[a] = std::max<std::int64_t>(1, std::llround(n));
+  }
+  for (int a = t.dims; a < 3; ++a) {
+    // Unrefined axes: FLASH writes the full (often unit) extent for every block.
+    h.domain.lo[a] = t.bbox[firstRoot].lo[a];
+    h.domain.hi[a] = t.bbox[firstRoot].hi[a];
+  }
+
+  h.blocks.resize(nb);
+  std::vector<bool> placed(nb, false);
+  std::vector<int> deep;  // blocks whose level the stored geometry cannot resolve
+  for (int b = 0; b < nb; ++b) {
+    Block& blk = h.blocks[b];
+    blk.level = t.refineLevel[b] - 1;
+    blk.leaf = t.nodeType.empty() ? true : t.nodeType[b] == 1;
+    if (!t.nodeType.empty() && (t.nodeType[b] < 1 || t.nodeType[b] > 3)) {
+      r.violations.push_back(blockViolation(
+          b, blk.level, {}, "node-type",
+          "node type " + std::to_string(t.nodeType[b]) + " is not 1 (leaf), 2 or 3 (parent)"));
+    }
+    const Vec3 ext = h.blockExtent(blk.level);
+    const Box3& box = t.bbox[b];
+    bool ok = true, unresolvable = false;
+    for (int a = 0; a < t.dims && ok; ++a) {
+      if (ext[a] <= 64.0 * tol[a]) {
+        unresolvable = true;
+        continue;
+      }
+      const double got = box.hi[a] - box.lo[a];
+      if (std::fabs(got - ext[a]) > 2.0 * tol[a] + 1e-6 * ext[a]) {
+        r.violations.push_back(blockViolation(
+            b, blk.level, {}, "bbox-level",
+            std::string("bounding box extent ") + num(got) + " along " + kAxis[a] +
+                " does not match refine level " + std::to_string(blk.level + 1) + " (expected " +
+                num(ext[a]) + ")"));
+        ok = false;
+        break;
+      }
+      const double u = (box.lo[a] - h.domain.lo[a]) / ext[a];
+      const std::int64_t c = std::llround(u);
+      if (std::fabs(box.lo[a] - (h.domain.lo[a] + static_cast<double>(c) * ext[a])) >
+          tol[a] + 1e-6 * ext[a]) {
+        r.violations.push_back(blockViolation(
+            b, blk.level, {}, "bbox-lattice",
+            std::string("lower corner ") + num(box.lo[a]) + " along " + kAxis[a] +
+                " is not on the refine level " + std::to_string(blk.level + 1) +
+                " block lattice"));
+        ok = false;
+        break;
+      }
+      blk.coord[a] = c;
+    }
+    if (!ok) {
+      fatal = true;
+      continue;
+    }
+    if (unresolvable) {
+      deep.push_back(b);
+    } else {
+      placed[b] = true;
+    }
+  }
+  if (fatal) return r;
+
+  // Deep blocks: the stored precision cannot tell their place, so follow the gid tree from
+  // their parent (levels ascending, so each parent is placed before its children).
+  std::sort(deep.begin(), deep.end(),
+            [&](int x, int y) { return h.blocks[x].level < h.blocks[y].level; });
+  const int dims = t.dims, nc = 1 << dims;
+  for (int b : deep) {
+    Block& blk = h.blocks[b];
+    const int p = t.gid.empty() ? -1 : t.gid[b * t.gidWidth + 2 * dims] - 1;
+    int slot = -1;
+    if (p >= 0 && p < nb && placed[p] && h.blocks[p].level == blk.level - 1) {
+      for (int c = 0; c < nc; ++c) {
+        if (t.gid[p * t.gidWidth + 2 * dims + 1 + c] == b + 1) slot = c;
+      }
+    }
+    if (slot < 0) {
+      r.violations.push_back(blockViolation(
+          b, blk.level, {}, "geometry-precision",
+          "the stored bounding box precision cannot place a block of refine level " +
+              std::to_string(blk.level + 1) + ", and gid gives no parent to place it from"));
+      return r;
+    }
+    const Index3 off = childOffset(slot);
+    for (int a = 0; a < dims; ++a) blk.coord[a] = 2 * h.blocks[p].coord[a] + off[a];
+    placed[b] = true;
+  }
+
+  for (Violation& v : h.link()) r.violations.push_back(std::move(v));
+  for (int b = 0; b < nb; ++b) {
+    for (Violation& v : r.violations) {
+      if (v.block == b) v.coord = h.blocks[b].coord;
+    }
+  }
+
+  // "block size" and "coordinates" must agree with the bounding box.
+  for (int b = 0; b < nb; ++b) {
+    const Block& blk = h.blocks[b];
+    const Box3& box = t.bbox[b];
+    for (int a = 0; a < dims; ++a) {
+      const double slack = 2.0 * tol[a] + 1e-6 * (box.hi[a] - box.lo[a]);
+      if (!t.size.empty() && !(std::fabs(t.size[b][a] - (box.hi[a] - box.lo[a])) <= slack)) {
+        r.violations.push_back(blockViolation(
+            b, blk.level, blk.coord, "block-size",
+            std::string("\"block size\" ") + num(t.size[b][a]) + " along " + kAxis[a] +
+                " disagrees with its bounding box extent " + num(box.hi[a] - box.lo[a])));
+        break;
+      }
+      if (!t.center.empty() &&
+          !(std::fabs(t.center[b][a] - 0.5 * (box.lo[a] + box.hi[a])) <= slack)) {
+        r.violations.push_back(blockViolation(
+            b, blk.level, blk.coord, "coordinates",
+            std::string("\"coordinates\" ") + num(t.center[b][a]) + " along " + kAxis[a] +
+                " is not the centre of its bounding box"));
+        break;
+      }
+    }
+  }
+
+  // gid must agree with the links derived from the geometry.
+  if (!t.gid.empty()) {
+    for (int b = 0; b < nb; ++b) {
+      const Block& blk = h.blocks[b];
+      if (h.find(blk.level, blk.coord) != b) continue;
+      const int* g = &t.gid[static_cast<std::size_t>(b) * t.gidWidth];
+      auto report = [&](const std::string& what, int got, int want) {
+        r.violations.push_back(blockViolation(
+            b, blk.level, blk.coord, "gid",
+            "gid names " + (got > 0 ? "block " + std::to_string(got) : std::string("no block")) +
+                " as its " + what + ", but the geometry says " +
+                (want > 0 ? "block " + std::to_string(want) : std::string("none"))));
+      };
+      const int wantParent = blk.parent >= 0 ? blk.parent + 1 : -1;
+      if ((g[2 * dims] > 0 || wantParent > 0) && g[2 * dims] != wantParent) {
+        report("parent", g[2 * dims], wantParent);
+        continue;
+      }
+      bool bad = false;
+      for (int c = 0; c < nc && !bad; ++c) {
+        const int got = g[2 * dims + 1 + c];
+        const int want = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
+        if ((got > 0 || want > 0) && got != want) {
+          report("child " + std::to_string(c + 1), got, want);
+          bad = true;
+        }
+      }
+      const Index3 n = h.levelBlocks(blk.level);
+      for (int f = 0; f < 2 * dims && !bad; ++f) {
+        const int got = g[f];
+        const int want = blk.neighbors[f] >= 0 ? blk.neighbors[f] + 1 : -1;
+        if (want > 0) {
+          if (got != want) {
+            report(std::string(f % 2 ? "+" : "-") + kAxis[f / 2] + " neighbour", got, want);
+            bad = true;
+          }
+          continue;
+        }
+        if (got <= 0) continue;  // none, or a boundary code
+        // A positive link where the geometry has no same-level neighbour: only a periodic
+        // boundary may name the block across the domain (possibly the block itself).
+        Index3 across = blk.coord;
+        const int a = f / 2;
+        const bool atBoundary = (f % 2) ? blk.coord[a] == n[a] - 1 : blk.coord[a] == 0;
+        across[a] = (f % 2) ? 0 : n[a] - 1;
+        const int wrap = atBoundary ? h.find(blk.level, across) : -1;
+        if (wrap < 0 || got != wrap + 1) {
+          report(std::string(f % 2 ? "+" : "-") + kAxis[f / 2] + " neighbour", got, -1);
+          bad = true;
+        }
+      }
+    }
+  }
+  r.usable = true;
+  return r;
+}
+
+}  // namespace amrcast

@@ -1,0 +1,40 @@
+// What a file says about its blocks, before any of it is trusted, and the step that turns it
+// into a linked Hierarchy while checking geometry and the file's own links (gid) against it.
+#pragma once
+
+#include <vector>
+
+#include "common/hierarchy.h"
+
+namespace amrcast {
+
+struct BlockTable {
+  int dims = 3;
+  Index3 blockCells{8, 8, 8};
+  std::vector<int> refineLevel;  // 1-based, as PARAMESH writes it
+  std::vector<int> nodeType;     // 1 leaf, 2 parent of a leaf, 3 other ancestor
+  std::vector<Box3> bbox;
+  std::vector<Vec3> center;  // "coordinates"; empty when the file has none
+  std::vector<Vec3> size;    // "block size"; empty when the file has none
+  std::vector<int> gid;      // blocks × gidWidth, 1-based links; empty when the file has none
+  int gidWidth = 0;
+  // Relative precision of the stored geometry: 2^-24 for float32 plot files, 2^-53 for float64.
+  double geometryEpsilon = 0x1p-53;
+};
+
+struct BuildResult {
+  Hierarchy hierarchy;
+  std::vector<Violation> violations;
+  bool usable = false;  // false when the geometry is too broken to place the blocks at all
+};
+
+// Places every block on its level's lattice from the bounding boxes (to the precision the file
+// stores), derives the domain and root-block grid, links the tree and cross-checks the gid
+// table, "block size" and "coordinates" against that geometry. Structure rules (tiling,
+// balance) are left to validateStructure().
+BuildResult buildHierarchy(const BlockTable& table);
+
+// Number of gid columns PARAMESH writes for a dimensionality: faces, parent, children.
+inline int gidWidthFor(int dims) { return 2 * dims + 1 + (1 << dims); }
+
+}  // namespace amrcast

@@ -1,0 +1,91 @@
+// FLASH/PARAMESH HDF5 files (DESIGN §3): reading the metadata and block table, reading chosen
+// variables for chosen blocks by hyperslab, and writing the same layout.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/block_table.h"
+#include "common/hierarchy.h"
+
+namespace amrcast::convert {
+
+enum class Precision { kFloat32, kFloat64 };
+const char* toString(Precision p);
+
+struct FlashInfo {
+  std::string path;
+  int formatVersion = 0;  // 7: FLASH 2; 8, 9: FLASH 3/4 and Flash-X
+  std::string flashVersion, setupCall, creationTime;
+  int dims = 3;
+  Index3 blockCells{8, 8, 8};
+  std::int64_t blockCount = 0;
+  std::int64_t nstep = 0;
+  double time = 0, dt = 0;
+  Precision precision = Precision::kFloat32;          // of the variables
+  Precision geometryPrecision = Precision::kFloat32;  // of the bounding boxes
+  bool hasRuntimeParameters = false;
+  std::vector<std::string> variables;  // trimmed names, in file order
+  std::map<std::string, std::int64_t> integers;  // integer scalars and runtime parameters
+  std::map<std::string, double> reals;           // real scalars and runtime parameters
+  std::map<std::string, std::string> strings;    // string scalars and runtime parameters
+  // "checkpoint" (float64 variables) or "plot" (float32), as FLASH writes them.
+  std::string fileType() const { return precision == Precision::kFloat64 ? "checkpoint" : "plot"; }
+};
+
+// An open FLASH file. Construction reads and checks every dataset's presence, shape and dtype
+// and the block table; variables are read on demand. Throws FormatError.
+class FlashFile {
+ public:
+  explicit FlashFile(const std::string& path);
+  ~FlashFile();
+  FlashFile(const FlashFile&) = delete;
+  FlashFile& operator=(const FlashFile&) = delete;
+
+  const FlashInfo& info() const { return info_; }
+  const BlockTable& blockTable() const { return table_; }
+  bool hasVariable(const std::string& name) const;
+
+  // Values of one variable for the given blocks (0-based, any order; empty: every block),
+  // converted to float, `blocks.size() × cells` long, x fastest inside each block.
+  std::vector<float> readVariable(const std::string& name,
+                                  const std::vector<int>& blocks = {}) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  FlashInfo info_;
+  BlockTable table_;
+};
+
+// A whole file read into a linked hierarchy, with everything found wrong with it.
+struct FlashData {
+  FlashInfo info;
+  Hierarchy hierarchy;
+  std::vector<Violation> violations;  // geometry, gid, structure and non-finite values
+  bool usable = false;
+};
+
+struct ReadOptions {
+  std::vector<std::string> variables;  // empty: all
+  bool loadFields = true;
+  ValidateOptions validate;
+};
+FlashData readFlash(const std::string& path, const ReadOptions& options = {});
+
+struct WriteOptions {
+  Precision precision = Precision::kFloat32;  // of variables and geometry: float32 = plot file
+  int formatVersion = 9;                      // 9 (FLASH 4), 8, or 7 (FLASH 2 layout)
+  double time = 0, dt = 0;
+  std::int64_t nstep = 0;
+  std::string setupCall = "amrcast-synth";
+  bool overwrite = false;  // replace an existing file
+};
+// Writes the FLASH layout of DESIGN §3 atomically (temporary name, then rename).
+// Node types: 1 leaf, 2 parent of a leaf, 3 other ancestor. Requires a linked hierarchy.
+void writeFlash(const std::string& path, const Hierarchy& h, const WriteOptions& options = {});
+
+}  // namespace amrcast::convert

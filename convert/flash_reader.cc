@@ -1,0 +1,405 @@
+// Reading FLASH/PARAMESH HDF5 files: metadata, scalar tables, the block table, and variables by
+// hyperslab. Every dataset's presence, shape and dtype is checked before it is read.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "common/error.h"
+#include "convert/flash_file.h"
+#include "convert/h5.h"
+
+namespace amrcast::convert {
+namespace {
+
+std::string trim(const char* s, std::size_t n) {
+  std::size_t len = strnlen(s, n);
+  std::string out(s, len);
+  while (!out.empty() && (out.back() == ' ' || out.back() == '\0')) out.pop_back();
+  std::size_t start = out.find_first_not_of(' ');
+  return start == std::string::npos ? std::string() : out.substr(start);
+}
+
+}  // namespace
+
+const char* toString(Precision p) { return p == Precision::kFloat64 ? "float64" : "float32"; }
+
+struct FlashFile::Impl {
+  std::string path;
+  h5::Id file;
+  std::map<std::string, std::string> datasetName;  // trimmed variable name → dataset name
+
+  [[noreturn]] void fail(const std::string& what) const { throw FormatError(path + ": " + what); }
+
+  h5::Id open(const std::string& name) const {
+    if (!h5::exists(file.get(), name)) fail("missing dataset '" + name + "'");
+    h5::Id ds = h5::dataset(H5Dopen2(file.get(), name.c_str(), H5P_DEFAULT));
+    if (!ds) fail("cannot open dataset '" + name + "'");
+    return ds;
+  }
+
+  void expectShape(hid_t ds, const std::string& name, const std::vector<hsize_t>& want) const {
+    const std::vector<hsize_t> got = h5::shape(ds);
+    if (got != want) {
+      fail("dataset '" + name + "' has shape " + h5::shapeString(got) + ", expected " +
+           h5::shapeString(want));
+    }
+  }
+
+  void expectClass(hid_t ds, const std::string& name, H5T_class_t want) const {
+    const H5T_class_t got = h5::typeClass(ds);
+    if (got != want) {
+      const char* wantName = want == H5T_INTEGER ? "an integer" : want == H5T_FLOAT ? "a float"
+                             : want == H5T_STRING ? "a string" : "a compound";
+      fail("dataset '" + name + "' has the wrong dtype: expected " + wantName + " type");
+    }
+  }
+
+  std::vector<int> readInts(const std::string& name, const std::vector<hsize_t>& shape) const {
+    h5::Id ds = open(name);
+    expectClass(ds.get(), name, H5T_INTEGER);
+    expectShape(ds.get(), name, shape);
+    std::size_t n = 1;
+    for (hsize_t s : shape) n *= s;
+    std::vector<int> v(n);
+    if (n && H5Dread(ds.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+      fail("cannot read dataset '" + name + "' (truncated or damaged file?)");
+    }
+    return v;
+  }
+
+  std::vector<double> readDoubles(const std::string& name, const std::vector<hsize_t>& shape,
+                                  std::size_t* elementSize = nullptr) const {
+    h5::Id ds = open(name);
+    expectClass(ds.get(), name, H5T_FLOAT);
+    expectShape(ds.get(), name, shape);
+    if (elementSize) *elementSize = h5::typeSize(ds.get());
+    std::size_t n = 1;
+    for (hsize_t s : shape) n *= s;
+    std::vector<double> v(n);
+    if (n && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+      fail("cannot read dataset '" + name + "' (truncated or damaged file?)");
+    }
+    return v;
+  }
+
+  // A FLASH {name S80, value} table; kind is H5T_INTEGER, H5T_FLOAT or H5T_STRING.
+  template <typename Fn>
+  void readTable(const std::string& name, H5T_class_t kind, Fn&& fn) const {
+    if (!h5::exists(file.get(), name)) return;
+    h5::Id ds = open(name);
+    expectClass(ds.get(), name, H5T_COMPOUND);
+    std::vector<hsize_t> s = h5::shape(ds.get());
+    if (s.size() != 1) fail("dataset '" + name + "' has shape " + h5::shapeString(s) + ", expected (n)");
+    h5::Id ftype = h5::type(H5Dget_type(ds.get()));
+    if (H5Tget_member_index(ftype.get(), "name") < 0 || H5Tget_member_index(ftype.get(), "value") < 0) {
+      fail("dataset '" + name + "' lacks the 'name' and 'value' fields of a FLASH table");
+    }
+    constexpr std::size_t kName = 81;
+    struct Row {
+      char name[kName];
+      char text[kName];
+      double real;
+      long long integer;
+    };
+    h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Row)));
+    h5::Id str = h5::stringType(kName);
+    H5Tinsert(mtype.get(), "name", offsetof(Row, name), str.get());
+    if (kind == H5T_INTEGER) H5Tinsert(mtype.get(), "value", offsetof(Row, integer), H5T_NATIVE_LLONG);
+    if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), "value", offsetof(Row, real), H5T_NATIVE_DOUBLE);
+    if (kind == H5T_STRING) H5Tinsert(mtype.get(), "value", offsetof(Row, text), str.get());
+    std::vector<Row> rows(s[0]);
+    if (!rows.empty() &&
+        H5Dread(ds.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()) < 0) {
+      fail("cannot read table '" + name + "' (wrong value type, or a damaged file)");
+    }
+    for (Row& r : rows) {
+      r.name[kName - 1] = r.text[kName - 1] = '\0';
+      fn(trim(r.name, kName), r);
+    }
+  }
+
+  // One field of a one-row compound dataset ("sim info", "simulation parameters").
+  bool readField(const std::string& dsName, const char* field, H5T_class_t kind, double* real,
+                 long long* integer, std::string* text) const {
+    if (!h5::exists(file.get(), dsName)) return false;
+    h5::Id ds = open(dsName);
+    h5::Id ftype = h5::type(H5Dget_type(ds.get()));
+    if (H5Tget_class(ftype.get()) != H5T_COMPOUND || H5Tget_member_index(ftype.get(), field) < 0) {
+      return false;
+    }
+    std::vector<hsize_t> s = h5::shape(ds.get());
+    hsize_t n = 1;
+    for (hsize_t d : s) n *= d;
+    if (n < 1) return false;
+    constexpr std::size_t kText = 401;
+    struct Cell {
+      char text[kText];
+      double real;
+      long long integer;
+    };
+    std::vector<Cell> cells(n);
+    h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Cell)));
+    h5::Id str = h5::stringType(kText);
+    if (kind == H5T_INTEGER) H5Tinsert(mtype.get(), field, offsetof(Cell, integer), H5T_NATIVE_LLONG);
+    if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), field, offsetof(Cell, real), H5T_NATIVE_DOUBLE);
+    if (kind == H5T_STRING) H5Tinsert(mtype.get(), field, offsetof(Cell, text), str.get());
+    if (H5Dread(ds.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, cells.data()) < 0) {
+      return false;
+    }
+    cells[0].text[kText - 1] = '\0';
+    if (real) *real = cells[0].real;
+    if (integer) *integer = cells[0].integer;
+    if (text) *text = trim(cells[0].text, kText);
+    return true;
+  }
+};
+
+FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  h5::silenceErrors();
+  Impl& m = *impl_;
+  m.path = path;
+  info_.path = path;
+  if (access(path.c_str(), F_OK) != 0) m.fail("no such file");
+  if (access(path.c_str(), R_OK) != 0) m.fail("permission denied");
+  const htri_t isH5 = H5Fis_hdf5(path.c_str());
+  if (isH5 <= 0) m.fail("not an HDF5 file (and so not a FLASH file)");
+  m.file = h5::file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!m.file) m.fail("cannot open the HDF5 file (truncated or damaged?)");
+
+  // File format version: FLASH 2 keeps it in its own dataset, FLASH 3+ in "sim info".
+  long long version = 0;
+  if (h5::exists(m.file.get(), "file format version")) {
+    std::vector<int> v = m.readInts("file format version", h5::shape(m.open("file format version").get()));
+    if (v.empty()) m.fail("dataset 'file format version' is empty");
+    version = v[0];
+  } else if (!m.readField("sim info", "file format version", H5T_INTEGER, nullptr, &version, nullptr)) {
+    if (h5::exists(m.file.get(), "simulation parameters")) {
+      version = 7;
+    } else {
+      m.fail("missing dataset 'sim info' (no file format version: not a FLASH file?)");
+    }
+  }
+  info_.formatVersion = static_cast<int>(version);
+  if (version < 7 || version > 9) {
+    m.fail("unsupported FLASH file format version " + std::to_string(version) + " (7, 8, 9 are read)");
+  }
+  m.readField("sim info", "flash version", H5T_STRING, nullptr, nullptr, &info_.flashVersion);
+  m.readField("sim info", "setup call", H5T_STRING, nullptr, nullptr, &info_.setupCall);
+  m.readField("sim info", "file creation time", H5T_STRING, nullptr, nullptr, &info_.creationTime);
+
+  for (const char* t : {"integer scalars", "integer runtime parameters", "logical scalars",
+                        "logical runtime parameters"}) {
+    m.readTable(t, H5T_INTEGER, [&](const std::string& k, const auto& r) { info_.integers[k] = r.integer; });
+  }
+  for (const char* t : {"real scalars", "real runtime parameters"}) {
+    m.readTable(t, H5T_FLOAT, [&](const std::string& k, const auto& r) { info_.reals[k] = r.real; });
+  }
+  for (const char* t : {"string scalars", "string runtime parameters"}) {
+    m.readTable(t, H5T_STRING, [&](const std::string& k, const auto& r) {
+      info_.strings[k] = trim(r.text, sizeof(r.text));
+    });
+  }
+  info_.hasRuntimeParameters = h5::exists(m.file.get(), "integer runtime parameters") ||
+                               h5::exists(m.file.get(), "real runtime parameters");
+
+  // Block count from "refine level", the one dataset every version has.
+  h5::Id rl = m.open("refine level");
+  std::vector<hsize_t> rlShape = h5::shape(rl.get());
+  if (rlShape.size() != 1) {
+    m.fail("dataset 'refine level' has shape " + h5::shapeString(rlShape) + ", expected (blocks)");
+  }
+  rl.reset();
+  const hsize_t nb = rlShape[0];
+  info_.blockCount = static_cast<std::int64_t>(nb);
+
+  // Block size and dimensionality.
+  auto integer = [&](const char* k, long long fallback) {
+    auto it = info_.integers.find(k);
+    return it == info_.integers.end() ? fallback : static_cast<long long>(it->second);
+  };
+  long long nxb = integer("nxb", 0), nyb = integer("nyb", 0), nzb = integer("nzb", 0);
+  long long dims = integer("dimensionality", 0);
+  if (version == 7) {
+    long long v = 0;
+    double d = 0;
+    if (m.readField("simulation parameters", "nxb", H5T_INTEGER, nullptr, &v, nullptr)) nxb = v;
+    if (m.readField("simulation parameters", "nyb", H5T_INTEGER, nullptr, &v, nullptr)) nyb = v;
+    if (m.readField("simulation parameters", "nzb", H5T_INTEGER, nullptr, &v, nullptr)) nzb = v;
+    if (m.readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v, nullptr)) {
+      info_.integers["nstep"] = v;
+    }
+    if (m.readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr)) info_.reals["time"] = d;
+    if (m.readField("simulation parameters", "timestep", H5T_FLOAT, &d, nullptr, nullptr)) info_.reals["dt"] = d;
+    if (m.readField("simulation parameters", "total blocks", H5T_INTEGER, nullptr, &v, nullptr)) {
+      info_.integers["globalnumblocks"] = v;
+    }
+    if (dims == 0) {
+      h5::Id bb = m.open("bounding box");
+      std::vector<hsize_t> s = h5::shape(bb.get());
+      if (s.size() == 3) dims = static_cast<long long>(s[1]);
+    }
+  }
+  if (nxb <= 0 || nyb <= 0 || nzb <= 0) {
+    m.fail("the block size (integer scalars nxb, nyb, nzb) is missing or not positive");
+  }
+  if (dims == 0) dims = nzb > 1 ? 3 : (nyb > 1 ? 2 : 1);
+  if (dims < 1 || dims > 3) m.fail("dimensionality " + std::to_string(dims) + " is not 1, 2 or 3");
+  if ((dims < 3 && nzb != 1) || (dims < 2 && nyb != 1)) {
+    m.fail("block size " + std::to_string(nxb) + "x" + std::to_string(nyb) + "x" +
+           std::to_string(nzb) + " does not fit dimensionality " + std::to_string(dims));
+  }
+  info_.dims = static_cast<int>(dims);
+  info_.blockCells = {nxb, nyb, nzb};
+  info_.nstep = integer("nstep", 0);
+  info_.time = info_.reals.count("time") ? info_.reals["time"] : 0.0;
+  info_.dt = info_.reals.count("dt") ? info_.reals["dt"] : 0.0;
+  const long long gnb = integer("globalnumblocks", static_cast<long long>(nb));
+  if (gnb != static_cast<long long>(nb)) {
+    m.fail("integer scalar globalnumblocks is " + std::to_string(gnb) + " but the datasets hold " +
+           std::to_string(nb) + " blocks");
+  }
+
+  // Block table.
+  table_.dims = info_.dims;
+  table_.blockCells = info_.blockCells;
+  table_.refineLevel = m.readInts("refine level", {nb});
+  table_.nodeType = m.readInts("node type", {nb});
+  // Geometry arrays: 3 columns in FLASH 3+, the run's dimensionality in FLASH 2.
+  hsize_t geomCols = 3;
+  if (version == 7) {
+    std::vector<hsize_t> s = h5::shape(m.open("bounding box").get());
+    if (s.size() == 3 && (s[1] == static_cast<hsize_t>(dims) || s[1] == 3)) geomCols = s[1];
+  }
+  std::size_t geomSize = 0;
+  std::vector<double> bb = m.readDoubles("bounding box", {nb, geomCols, 2}, &geomSize);
+  info_.geometryPrecision = geomSize == 4 ? Precision::kFloat32 : Precision::kFloat64;
+  table_.geometryEpsilon = geomSize == 4 ? 0x1p-24 : 0x1p-53;
+  table_.bbox.resize(nb);
+  for (hsize_t b = 0; b < nb; ++b) {
+    for (hsize_t a = 0; a < 3; ++a) {
+      if (a < geomCols) {
+        table_.bbox[b].lo[a] = bb[(b * geomCols + a) * 2];
+        table_.bbox[b].hi[a] = bb[(b * geomCols + a) * 2 + 1];
+      } else {
+        table_.bbox[b].lo[a] = 0;
+        table_.bbox[b].hi[a] = 1;
+      }
+    }
+  }
+  auto vecs = [&](const char* name, std::vector<Vec3>& out) {
+    if (!h5::exists(m.file.get(), name)) return;
+    std::vector<double> v = m.readDoubles(name, {nb, geomCols});
+    out.resize(nb);
+    for (hsize_t b = 0; b < nb; ++b)
+      for (hsize_t a = 0; a < geomCols; ++a) out[b][a] = v[b * geomCols + a];
+  };
+  vecs("coordinates", table_.center);
+  vecs("block size", table_.size);
+  if (h5::exists(m.file.get(), "gid")) {
+    table_.gidWidth = gidWidthFor(info_.dims);
+    table_.gid = m.readInts("gid", {nb, static_cast<hsize_t>(table_.gidWidth)});
+  }
+
+  // Variable names, space-padded to 4 characters; the datasets carry the padded name.
+  h5::Id un = m.open("unknown names");
+  m.expectClass(un.get(), "unknown names", H5T_STRING);
+  std::vector<hsize_t> us = h5::shape(un.get());
+  if (!(us.size() == 2 && us[1] == 1) && us.size() != 1) {
+    m.fail("dataset 'unknown names' has shape " + h5::shapeString(us) + ", expected (variables, 1)");
+  }
+  const std::size_t width = h5::typeSize(un.get());
+  h5::Id h5t = h5::type(H5Dget_type(un.get()));
+  if (H5Tis_variable_str(h5t.get()) > 0) m.fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
+  std::vector<char> names(us[0] * (width + 1), '\0');
+  h5::Id mt = h5::stringType(width + 1);
+  if (us[0] && H5Dread(un.get(), mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, names.data()) < 0) {
+    m.fail("cannot read dataset 'unknown names'");
+  }
+  bool firstVar = true;
+  for (hsize_t v = 0; v < us[0]; ++v) {
+    const char* raw = names.data() + v * (width + 1);
+    std::string padded(raw, strnlen(raw, width));
+    std::string name = trim(raw, width);
+    if (name.empty()) m.fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
+    std::string ds = h5::exists(m.file.get(), padded) ? padded : name;
+    h5::Id vd = m.open(ds);
+    m.expectClass(vd.get(), ds, H5T_FLOAT);
+    m.expectShape(vd.get(), ds, {nb, static_cast<hsize_t>(nzb), static_cast<hsize_t>(nyb), static_cast<hsize_t>(nxb)});
+    const std::size_t sz = h5::typeSize(vd.get());
+    if (firstVar) info_.precision = sz == 8 ? Precision::kFloat64 : Precision::kFloat32;
+    firstVar = false;
+    m.datasetName[name] = ds;
+    info_.variables.push_back(name);
+  }
+}
+
+FlashFile::~FlashFile() = default;
+
+bool FlashFile::hasVariable(const std::string& name) const {
+  return impl_->datasetName.count(name) > 0;
+}
+
+std::vector<float> FlashFile::readVariable(const std::string& name,
+                                           const std::vector<int>& blocks) const {
+  const Impl& m = *impl_;
+  auto it = m.datasetName.find(name);
+  if (it == m.datasetName.end()) {
+    std::string known;
+    for (const std::string& v : info_.variables) known += (known.empty() ? "" : ", ") + v;
+    m.fail("no variable '" + name + "' (the file has: " + known + ")");
+  }
+  h5::Id ds = m.open(it->second);
+  const hsize_t nb = static_cast<hsize_t>(info_.blockCount);
+  const hsize_t cells = static_cast<hsize_t>(info_.blockCells.i * info_.blockCells.j * info_.blockCells.k);
+  if (blocks.empty()) {
+    std::vector<float> out(nb * cells);
+    if (!out.empty() && H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
+      m.fail("cannot read variable '" + name + "' (truncated or damaged file?)");
+    }
+    return out;
+  }
+  std::vector<float> out(blocks.size() * cells);
+  h5::Id fspace = h5::space(H5Dget_space(ds.get()));
+  // Runs of consecutive block indices are read with one hyperslab each.
+  std::size_t i = 0;
+  while (i < blocks.size()) {
+    std::size_t j = i + 1;
+    while (j < blocks.size() && blocks[j] == blocks[j - 1] + 1) ++j;
+    if (blocks[i] < 0 || static_cast<hsize_t>(blocks[j - 1]) >= nb) {
+      m.fail("block index " + std::to_string(blocks[i] + 1) + " is out of range");
+    }
+    hsize_t start[4] = {static_cast<hsize_t>(blocks[i]), 0, 0, 0};
+    hsize_t count[4] = {static_cast<hsize_t>(j - i), static_cast<hsize_t>(info_.blockCells.k),
+                        static_cast<hsize_t>(info_.blockCells.j), static_cast<hsize_t>(info_.blockCells.i)};
+    H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hsize_t memCount = count[0] * cells;
+    h5::Id mspace = h5::space(H5Screate_simple(1, &memCount, nullptr));
+    if (H5Dread(ds.get(), H5T_NATIVE_FLOAT, mspace.get(), fspace.get(), H5P_DEFAULT,
+                out.data() + i * cells) < 0) {
+      m.fail("cannot read variable '" + name + "' (truncated or damaged file?)");
+    }
+    i = j;
+  }
+  return out;
+}
+
+FlashData readFlash(const std::string& path, const ReadOptions& options) {
+  FlashFile file(path);
+  FlashData d;
+  d.info = file.info();
+  BuildResult built = buildHierarchy(file.blockTable());
+  d.hierarchy = std::move(built.hierarchy);
+  d.violations = std::move(built.violations);
+  d.usable = built.usable;
+  if (!d.usable) return d;
+  for (Violation& v : validateStructure(d.hierarchy, options.validate)) d.violations.push_back(std::move(v));
+  if (options.loadFields) {
+    std::vector<std::string> vars = options.variables.empty() ? d.info.variables : options.variables;
+    for (const std::string& v : vars) d.hierarchy.variables.push_back({v, file.readVariable(v)});
+    for (Violation& v : findNonFinite(d.hierarchy)) d.violations.push_back(std::move(v));
+  }
+  return d;
+}
+
+}  // namespace amrcast::convert

@@ -1,0 +1,54 @@
+// HDF5 helpers; see h5.h.
+#include "convert/h5.h"
+
+#include <mutex>
+#include <sstream>
+
+namespace amrcast::convert::h5 {
+
+void silenceErrors() {
+  static std::once_flag once;
+  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+}
+
+bool exists(hid_t loc, const std::string& name) {
+  return H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0 &&
+         H5Oexists_by_name(loc, name.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::vector<hsize_t> shape(hid_t ds) {
+  Id sp = space(H5Dget_space(ds));
+  if (!sp) return {};
+  const int n = H5Sget_simple_extent_ndims(sp.get());
+  if (n < 0) return {};
+  std::vector<hsize_t> dims(static_cast<std::size_t>(n));
+  if (n > 0) H5Sget_simple_extent_dims(sp.get(), dims.data(), nullptr);
+  return dims;
+}
+
+std::string shapeString(const std::vector<hsize_t>& s) {
+  std::ostringstream o;
+  o << "(";
+  for (std::size_t i = 0; i < s.size(); ++i) o << (i ? ", " : "") << s[i];
+  o << ")";
+  return o.str();
+}
+
+H5T_class_t typeClass(hid_t ds) {
+  Id t = type(H5Dget_type(ds));
+  return t ? H5Tget_class(t.get()) : H5T_NO_CLASS;
+}
+
+std::size_t typeSize(hid_t ds) {
+  Id t = type(H5Dget_type(ds));
+  return t ? H5Tget_size(t.get()) : 0;
+}
+
+Id stringType(std::size_t size) {
+  Id t = type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), size);
+  H5Tset_strpad(t.get(), H5T_STR_NULLTERM);
+  return t;
+}
+
+}  // namespace amrcast::convert::h5

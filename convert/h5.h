@@ -1,0 +1,64 @@
+// Small RAII and checking layer over the HDF5 C API, private to convert/.
+// Every failure becomes an amrcast::FormatError naming the file and the dataset.
+#pragma once
+
+#include <hdf5.h>
+
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+
+namespace amrcast::convert::h5 {
+
+// Owns one HDF5 identifier and closes it with the matching H5?close.
+class Id {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Id() = default;
+  Id(hid_t id, Closer close) : id_(id), close_(close) {}
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id(Id&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+  Id& operator=(Id&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      close_ = o.close_;
+      o.id_ = -1;
+    }
+    return *this;
+  }
+  ~Id() { reset(); }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = -1;
+  }
+  hid_t get() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+
+ private:
+  hid_t id_ = -1;
+  Closer close_ = nullptr;
+};
+
+inline Id file(hid_t id) { return Id(id, H5Fclose); }
+inline Id dataset(hid_t id) { return Id(id, H5Dclose); }
+inline Id space(hid_t id) { return Id(id, H5Sclose); }
+inline Id type(hid_t id) { return Id(id, H5Tclose); }
+inline Id plist(hid_t id) { return Id(id, H5Pclose); }
+inline Id attr(hid_t id) { return Id(id, H5Aclose); }
+
+// Turns off HDF5's own error-stack printing once per process: amrcast reports errors itself.
+void silenceErrors();
+
+bool exists(hid_t loc, const std::string& name);
+std::vector<hsize_t> shape(hid_t ds);
+std::string shapeString(const std::vector<hsize_t>& s);
+H5T_class_t typeClass(hid_t ds);
+std::size_t typeSize(hid_t ds);
+
+// Fixed-length string type of `size` bytes, null-terminated (FLASH's S4, S80, S400).
+Id stringType(std::size_t size);
+
+}  // namespace amrcast::convert::h5
