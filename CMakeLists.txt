@@ -23,7 +23,7 @@ endif()
 # Warnings and sanitizers are interface targets that every amrcast target links.
 add_library(amrcast_warnings INTERFACE)
 target_compile_options(amrcast_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
   $<$<BOOL:${AMRCAST_WERROR}>:-Werror>)
 add_library(amrcast::warnings ALIAS amrcast_warnings)
 

@@ -65,7 +65,10 @@ BuildResult buildHierarchy(const BlockTable& t) {
     }
     const Box3& box = t.bbox[b];
     for (int a = 0; a < t.dims; ++a) {
-      if (!std::isfinite(box.lo[a]) || !std::isfinite(box.hi[a]) || !(box.hi[a] > box.lo[a])) {
+      // Deep blocks may have lo == hi in float32 files; the placement step judges those.
+      // (rounding may even invert them), so only root boxes must have positive length here.
+      const bool empty = l == 1 && !(box.hi[a] > box.lo[a]);
+      if (!std::isfinite(box.lo[a]) || !std::isfinite(box.hi[a]) || empty) {
         r.violations.push_back(blockViolation(
             b, l - 1, {}, "bbox-invalid",
             std::string("bounding box along ") + kAxis[a] + " is [" + num(box.lo[a]) + ", " +

@@ -27,7 +27,9 @@ class Writer {
     h5::Id sp = h5::space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
     h5::Id ds = h5::dataset(
         H5Dcreate2(file_, name.c_str(), fileType, sp.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    if (!ds || H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+    hsize_t count = 1;
+    for (hsize_t d : dims) count *= d;
+    if (!ds || (count > 0 && H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
       throw Error(path_ + ": cannot write dataset '" + name + "' (disk full?)");
     }
     last_ = std::move(ds);
@@ -86,6 +88,11 @@ class Writer {
     long long i = 0;
     double d = 0;
     std::string s;
+    static Field integer(std::string n, long long v) { return {std::move(n), kInt, 0, v, 0.0, {}}; }
+    static Field real(std::string n, double v) { return {std::move(n), kDouble, 0, 0, v, {}}; }
+    static Field text(std::string n, std::size_t size, std::string v) {
+      return {std::move(n), kString, size, 0, 0.0, std::move(v)};
+    }
   };
   void record(const std::string& name, const std::vector<Field>& fields) {
     std::size_t total = 0;
@@ -234,23 +241,23 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
     int version = 7;
     w.write("file format version", H5T_STD_I32LE, H5T_NATIVE_INT, {1}, &version);
     w.record("simulation parameters",
-             {F{"total blocks", F::kInt, 0, static_cast<long long>(nb)}, F{"time", F::kDouble, 0, 0, o.time},
-              F{"timestep", F::kDouble, 0, 0, o.dt}, F{"redshift", F::kDouble, 0, 0, 0.0},
-              F{"number of steps", F::kInt, 0, o.nstep}, F{"nxb", F::kInt, 0, h.blockCells.i},
-              F{"nyb", F::kInt, 0, h.blockCells.j}, F{"nzb", F::kInt, 0, h.blockCells.k}});
+             {F::integer("total blocks", static_cast<long long>(nb)), F::real("time", o.time),
+              F::real("timestep", o.dt), F::real("redshift", 0.0),
+              F::integer("number of steps", o.nstep), F::integer("nxb", h.blockCells.i),
+              F::integer("nyb", h.blockCells.j), F::integer("nzb", h.blockCells.k)});
     return;
   }
-  w.record("sim info", {F{"file format version", F::kInt, 0, o.formatVersion},
-                        F{"setup call", F::kString, 400, 0, 0, o.setupCall},
-                        F{"file creation time", F::kString, 80, 0, 0, stamp},
-                        F{"flash version", F::kString, 80, 0, 0, "amrcast-synth (FLASH layout)"},
-                        F{"build date", F::kString, 80, 0, 0, stamp},
-                        F{"build dir", F::kString, 80, 0, 0, "amrcast"},
-                        F{"build machine", F::kString, 80, 0, 0, "amrcast"},
-                        F{"cflags", F::kString, 400, 0, 0, ""},
-                        F{"fflags", F::kString, 400, 0, 0, ""},
-                        F{"setup time stamp", F::kString, 80, 0, 0, stamp},
-                        F{"build time stamp", F::kString, 80, 0, 0, stamp}});
+  w.record("sim info", {F::integer("file format version", o.formatVersion),
+                        F::text("setup call", 400, o.setupCall),
+                        F::text("file creation time", 80, stamp),
+                        F::text("flash version", 80, "amrcast-synth (FLASH layout)"),
+                        F::text("build date", 80, stamp),
+                        F::text("build dir", 80, "amrcast"),
+                        F::text("build machine", 80, "amrcast"),
+                        F::text("cflags", 400, ""),
+                        F::text("fflags", 400, ""),
+                        F::text("setup time stamp", 80, stamp),
+                        F::text("build time stamp", 80, stamp)});
   const int lmax = h.levelCount();
   w.table<int>("integer scalars",
                {{"nxb", static_cast<int>(h.blockCells.i)}, {"nyb", static_cast<int>(h.blockCells.j)},

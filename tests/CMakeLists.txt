@@ -1,1 +1,27 @@
+include(GoogleTest)
 
+add_library(amrcast_test_util STATIC test_util.cc)
+target_link_libraries(amrcast_test_util PUBLIC amrcast::common GTest::gtest ${HDF5_C_LIBRARIES}
+  PRIVATE amrcast::warnings)
+target_include_directories(amrcast_test_util PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(amrcast_test_util PUBLIC
+  AMRCAST_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+  AMRCAST_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# One test program per library folder; each file inside mirrors a source file.
+function(amrcast_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE amrcast_test_util amrcast::convert amrcast::synth
+    GTest::gtest_main nlohmann_json::nlohmann_json amrcast::warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+amrcast_test(common_tests
+  common/hierarchy_test.cc)
+amrcast_test(convert_tests
+  convert/flash_roundtrip_test.cc
+  convert/flash_layout_test.cc)
+amrcast_test(cli_tests
+  cli/info_test.cc
+  cli/bad_input_test.cc)
+add_dependencies(cli_tests amrcast-info amrcast-synth)

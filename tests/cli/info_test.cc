@@ -1,0 +1,114 @@
+// amrcast-info and amrcast-synth as a user runs them: the real FLASH files, the default bow
+// shock, --help, and refusing to overwrite.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/test_util.h"
+
+namespace amrcast {
+namespace {
+
+using nlohmann::json;
+
+json infoJson(const std::string& path) {
+  test::CommandResult r = test::run(test::tool("amrcast-info") + " --json '" + path + "'");
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  return json::parse(r.out);
+}
+
+TEST(InfoCli, Flash44SedovPlotFile) {
+  json j = infoJson(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005"));
+  EXPECT_EQ(j["blocks"], 517);
+  EXPECT_EQ(j["leaves"], 388);
+  EXPECT_EQ(j["levels"], 6);
+  EXPECT_EQ(j["level_min"], 1);
+  EXPECT_EQ(j["level_max"], 6);
+  EXPECT_EQ(j["block_size"], json({8, 8, 1}));
+  EXPECT_EQ(j["dimensionality"], 2);
+  EXPECT_EQ(j["variables"], json({"dens", "pres", "temp"}));
+  EXPECT_EQ(j["precision"], "float32");
+  EXPECT_EQ(j["file_type"], "plot");
+  EXPECT_EQ(j["format_version"], 9);
+  EXPECT_EQ(j["flash_version"], "FLASH 4.4");
+  EXPECT_EQ(j["valid"], true);
+  EXPECT_EQ(j["volume_tools"], "needs a 3D dataset");
+}
+
+TEST(InfoCli, Flash31NeiTestCheckpoint) {
+  json j = infoJson(test::dataFile("neitest1d_flash31_hdf5_chk_0014"));
+  EXPECT_EQ(j["blocks"], 27);
+  EXPECT_EQ(j["leaves"], 16);
+  EXPECT_EQ(j["levels"], 6);
+  EXPECT_EQ(j["block_size"], json({8, 1, 1}));
+  EXPECT_EQ(j["dimensionality"], 1);
+  EXPECT_EQ(j["variable_count"], 192);
+  EXPECT_EQ(j["variables"][0], "dens");
+  EXPECT_EQ(j["variables"][1], "eint");
+  EXPECT_EQ(j["precision"], "float64");
+  EXPECT_EQ(j["file_type"], "checkpoint");
+  EXPECT_EQ(j["valid"], true);
+  // The densities are tiny (2e-16 .. 1.4e-14): ranges must survive.
+  const double lo = j["ranges"][0]["min"], hi = j["ranges"][0]["max"];
+  EXPECT_GT(lo, 1e-16);
+  EXPECT_LT(hi, 2e-14);
+  EXPECT_GT(hi, lo);
+}
+
+TEST(InfoCli, DefaultBowShock) {
+  const std::string path = test::scratchDir("info") + "/bow";
+  test::CommandResult s = test::run(test::tool("amrcast-synth") + " bowshock -o " + path);
+  ASSERT_EQ(s.exitCode, 0) << s.err;
+  json j = infoJson(path);
+  EXPECT_EQ(j["blocks"], 361);
+  EXPECT_EQ(j["leaves"], 316);
+  EXPECT_EQ(j["levels"], 7);
+  EXPECT_EQ(j["block_size"], json({8, 8, 8}));
+  EXPECT_EQ(j["variable_count"], 8);
+  EXPECT_EQ(j["variables"], json({"dens", "pres", "velx", "vely", "velz", "magx", "magy", "magz"}));
+  EXPECT_EQ(j["uniform"]["cells"], json({512, 512, 512}));
+  EXPECT_EQ(j["dimensionality"], 3);
+  EXPECT_EQ(j["valid"], true);
+  test::CommandResult check = test::run(test::tool("amrcast-info") + " --check " + path);
+  EXPECT_EQ(check.exitCode, 0);
+  EXPECT_NE(check.out.find("valid:         yes"), std::string::npos);
+}
+
+TEST(InfoCli, HelpExplainsTheOptions) {
+  test::CommandResult r = test::run(test::tool("amrcast-info") + " --help");
+  EXPECT_EQ(r.exitCode, 0);
+  EXPECT_NE(r.out.find("--check"), std::string::npos);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+  test::CommandResult s = test::run(test::tool("amrcast-synth") + " --help");
+  EXPECT_EQ(s.exitCode, 0);
+  EXPECT_NE(s.out.find("bowshock"), std::string::npos);
+}
+
+TEST(SynthCli, RefusesToOverwriteWithoutForceAndRejectsImpossibleTrees) {
+  const std::string path = test::scratchDir("synth") + "/slab";
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " slab -q -o " + path).exitCode, 0);
+  test::CommandResult again = test::run(test::tool("amrcast-synth") + " slab -o " + path);
+  EXPECT_EQ(again.exitCode, 1);
+  EXPECT_NE(again.err.find("exists (use --force"), std::string::npos) << again.err;
+  EXPECT_EQ(test::run(test::tool("amrcast-synth") + " slab -q --force -o " + path).exitCode, 0);
+  test::CommandResult bad = test::run(test::tool("amrcast-synth") + " bowshock --blocks 9 -o " + path + "x");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find("cannot build a balanced bow shock of exactly 9 blocks"), std::string::npos) << bad.err;
+  test::CommandResult size = test::run(test::tool("amrcast-synth") + " random --block-size 7 -o " + path + "y");
+  EXPECT_EQ(size.exitCode, 1);
+  EXPECT_NE(size.err.find("--block-size"), std::string::npos);
+}
+
+TEST(SynthCli, WritesNonCubicBlocksAndSeveralRoots) {
+  const std::string path = test::scratchDir("synth") + "/r";
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --block-size 16x8x4 --roots 3x2x1 --levels 3 -o " + path)
+                .exitCode,
+            0);
+  json j = infoJson(path);
+  EXPECT_EQ(j["block_size"], json({16, 8, 4}));
+  EXPECT_EQ(j["root_blocks"], json({3, 2, 1}));
+  EXPECT_EQ(j["valid"], true);
+}
+
+}  // namespace
+}  // namespace amrcast

@@ -1,0 +1,163 @@
+// Test helpers; see test_util.h.
+#include "tests/test_util.h"
+
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace amrcast::test {
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+hid_t openRW(const std::string& file) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error("test: cannot open " + file);
+  return f;
+}
+
+}  // namespace
+
+std::string scratchDir(const std::string& name) {
+  static std::atomic<int> counter{0};
+  std::string dir = ::testing::TempDir() + "amrcast-" + name + "-" + std::to_string(getpid()) + "-" +
+                    std::to_string(counter++);
+  std::string cmd = "rm -rf '" + dir + "' && mkdir -p '" + dir + "'";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("test: cannot make " + dir);
+  return dir;
+}
+
+CommandResult run(const std::string& commandLine) {
+  static std::atomic<int> counter{0};
+  const std::string base = ::testing::TempDir() + "amrcast-run-" + std::to_string(getpid()) + "-" +
+                           std::to_string(counter++);
+  const std::string cmd = commandLine + " >'" + base + ".out' 2>'" + base + ".err' </dev/null";
+  const int status = std::system(cmd.c_str());
+  CommandResult r;
+  r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(base + ".out");
+  r.err = slurp(base + ".err");
+  std::remove((base + ".out").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
+
+std::string tool(const std::string& name) { return std::string(AMRCAST_BIN_DIR) + "/" + name; }
+std::string dataFile(const std::string& name) { return std::string(AMRCAST_TEST_DATA_DIR) + "/" + name; }
+
+void deleteDataset(const std::string& file, const std::string& dataset) {
+  hid_t f = openRW(file);
+  H5Ldelete(f, dataset.c_str(), H5P_DEFAULT);
+  H5Fclose(f);
+}
+
+namespace {
+void replace(const std::string& file, const std::string& dataset, const std::vector<unsigned long long>& shape,
+             hid_t fileType, hid_t memType, const void* data) {
+  hid_t f = openRW(file);
+  if (H5Lexists(f, dataset.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, dataset.c_str(), H5P_DEFAULT);
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  hid_t sp = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  hid_t ds = H5Dcreate2(f, dataset.c_str(), fileType, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(ds);
+  H5Sclose(sp);
+  H5Fclose(f);
+}
+}  // namespace
+
+void replaceInts(const std::string& file, const std::string& dataset,
+                 const std::vector<unsigned long long>& shape, const std::vector<int>& values) {
+  replace(file, dataset, shape, H5T_STD_I32LE, H5T_NATIVE_INT, values.data());
+}
+
+void replaceDoubles(const std::string& file, const std::string& dataset,
+                    const std::vector<unsigned long long>& shape, const std::vector<double>& values,
+                    bool float32) {
+  replace(file, dataset, shape, float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
+}
+
+std::vector<unsigned long long> shapeOf(const std::string& file, const std::string& dataset) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  std::vector<unsigned long long> out;
+  if (ds >= 0) {
+    hid_t sp = H5Dget_space(ds);
+    int n = H5Sget_simple_extent_ndims(sp);
+    std::vector<hsize_t> d(static_cast<std::size_t>(std::max(n, 0)));
+    if (n > 0) H5Sget_simple_extent_dims(sp, d.data(), nullptr);
+    out.assign(d.begin(), d.end());
+    H5Sclose(sp);
+    H5Dclose(ds);
+  }
+  H5Fclose(f);
+  return out;
+}
+
+std::vector<int> readInts(const std::string& file, const std::string& dataset) {
+  std::size_t n = 1;
+  for (auto s : shapeOf(file, dataset)) n *= s;
+  std::vector<int> v(n);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  H5Dread(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(ds);
+  H5Fclose(f);
+  return v;
+}
+
+std::vector<double> readDoubles(const std::string& file, const std::string& dataset) {
+  std::size_t n = 1;
+  for (auto s : shapeOf(file, dataset)) n *= s;
+  std::vector<double> v(n);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(ds);
+  H5Fclose(f);
+  return v;
+}
+
+std::string compareHierarchies(const Hierarchy& a, const Hierarchy& b) {
+  std::ostringstream s;
+  if (a.dims != b.dims) return "dims differ";
+  if (!(a.domain.lo == b.domain.lo) || !(a.domain.hi == b.domain.hi)) return "domain differs";
+  if (a.rootBlocks != b.rootBlocks) return "root blocks differ";
+  if (a.blockCells != b.blockCells) return "block cells differ";
+  if (a.blocks.size() != b.blocks.size()) return "block counts differ";
+  for (std::size_t i = 0; i < a.blocks.size(); ++i) {
+    const Block &x = a.blocks[i], &y = b.blocks[i];
+    if (x.level != y.level || x.coord != y.coord || x.leaf != y.leaf || x.parent != y.parent ||
+        x.children != y.children || x.neighbors != y.neighbors) {
+      s << "block " << i << " differs";
+      return s.str();
+    }
+  }
+  if (a.variables.size() != b.variables.size()) return "variable counts differ";
+  for (std::size_t v = 0; v < a.variables.size(); ++v) {
+    if (a.variables[v].name != b.variables[v].name) return "variable names differ";
+    const auto &p = a.variables[v].data, &q = b.variables[v].data;
+    if (p.size() != q.size()) return "variable sizes differ";
+    if (std::memcmp(p.data(), q.data(), p.size() * sizeof(float)) != 0) {
+      return "variable '" + a.variables[v].name + "' values differ";
+    }
+  }
+  return "";
+}
+
+}  // namespace amrcast::test
