@@ -179,13 +179,16 @@ BuildResult buildHierarchy(const BlockTable& t) {
   std::sort(deep.begin(), deep.end(),
             [&](int x, int y) { return h.blocks[x].level < h.blocks[y].level; });
   const int dims = t.dims, nc = 1 << dims;
+  // The gid layout: PARAMESH's for this dimensionality, or the 3D one (15 columns) that some
+  // writers use for every run.
+  const int gd = t.gidWidth == gidWidthFor(3) ? 3 : dims;
   for (int b : deep) {
     Block& blk = h.blocks[b];
-    const int p = t.gid.empty() ? -1 : t.gid[b * t.gidWidth + 2 * dims] - 1;
+    const int p = t.gid.empty() ? -1 : t.gid[b * t.gidWidth + 2 * gd] - 1;
     int slot = -1;
     if (p >= 0 && p < nb && placed[p] && h.blocks[p].level == blk.level - 1) {
       for (int c = 0; c < nc; ++c) {
-        if (t.gid[p * t.gidWidth + 2 * dims + 1 + c] == b + 1) slot = c;
+        if (t.gid[p * t.gidWidth + 2 * gd + 1 + c] == b + 1) slot = c;
       }
     }
     if (slot < 0) {
@@ -245,13 +248,13 @@ BuildResult buildHierarchy(const BlockTable& t) {
                 (want > 0 ? "block " + std::to_string(want) : std::string("none"))));
       };
       const int wantParent = blk.parent >= 0 ? blk.parent + 1 : -1;
-      if ((g[2 * dims] > 0 || wantParent > 0) && g[2 * dims] != wantParent) {
-        report("parent", g[2 * dims], wantParent);
+      if ((g[2 * gd] > 0 || wantParent > 0) && g[2 * gd] != wantParent) {
+        report("parent", g[2 * gd], wantParent);
         continue;
       }
       bool bad = false;
       for (int c = 0; c < nc && !bad; ++c) {
-        const int got = g[2 * dims + 1 + c];
+        const int got = g[2 * gd + 1 + c];
         const int want = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
         if ((got > 0 || want > 0) && got != want) {
           report("child " + std::to_string(c + 1), got, want);

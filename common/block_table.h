@@ -16,7 +16,9 @@ struct BlockTable {
   std::vector<Box3> bbox;
   std::vector<Vec3> center;  // "coordinates"; empty when the file has none
   std::vector<Vec3> size;    // "block size"; empty when the file has none
-  std::vector<int> gid;      // blocks × gidWidth, 1-based links; empty when the file has none
+  // blocks × gidWidth, 1-based links; empty when the file has none. gidWidth is
+  // gidWidthFor(dims), or gidWidthFor(3) for writers that use the 3D layout in every run.
+  std::vector<int> gid;
   int gidWidth = 0;
   // Relative precision of the stored geometry: 2^-24 for float32 plot files, 2^-53 for float64.
   double geometryEpsilon = 0x1p-53;

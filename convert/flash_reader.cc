@@ -297,7 +297,10 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   vecs("coordinates", table_.center);
   vecs("block size", table_.size);
   if (h5::exists(m.file.get(), "gid")) {
+    // PARAMESH's width for the run's dimensionality; the 3D width is accepted for any run.
+    std::vector<hsize_t> gs = h5::shape(m.open("gid").get());
     table_.gidWidth = gidWidthFor(info_.dims);
+    if (gs.size() == 2 && gs[1] == static_cast<hsize_t>(gidWidthFor(3))) table_.gidWidth = gidWidthFor(3);
     table_.gid = m.readInts("gid", {nb, static_cast<hsize_t>(table_.gidWidth)});
   }
 
