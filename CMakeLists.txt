@@ -38,6 +38,8 @@ add_library(amrcast::sanitizers ALIAS amrcast_sanitizers)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(convert)

@@ -20,7 +20,8 @@ amrcast_test(common_tests
   common/hierarchy_test.cc)
 amrcast_test(convert_tests
   convert/flash_roundtrip_test.cc
-  convert/flash_layout_test.cc)
+  convert/flash_layout_test.cc
+  convert/vertex_field_test.cc)
 amrcast_test(cli_tests
   cli/info_test.cc
   cli/bad_input_test.cc)

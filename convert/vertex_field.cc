@@ -1,0 +1,250 @@
+// Cell → vertex conversion; see vertex_field.h and docs/conversion.md.
+#include "convert/vertex_field.h"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "common/error.h"
+
+namespace amrcast::convert {
+namespace {
+
+struct Converter {
+  const Hierarchy& h;
+  const Variable& var;
+  VertexMode mode;
+  VertexField& out;
+  Index3 n;  // cells per block edge
+
+  // Number of level-ℓ cells along each axis of the whole domain.
+  Index3 levelCells(int level) const {
+    Index3 c = h.levelBlocks(level);
+    for (int a = 0; a < 3; ++a) c[a] *= n[a];
+    return c;
+  }
+
+  Vec3 cellCenter(int level, Index3 c) const {
+    const Vec3 dx = h.cellSize(level);
+    return {h.domain.lo.x + (c.i + 0.5) * dx.x, h.domain.lo.y + (c.j + 0.5) * dx.y,
+            h.domain.lo.z + (c.k + 0.5) * dx.z};
+  }
+
+  // The level-ℓ block holding level-ℓ cell c, or -1 (the mesh is coarser there).
+  int blockOfCell(int level, Index3 c, Index3* local) const {
+    Index3 b;
+    for (int a = 0; a < 3; ++a) {
+      b[a] = c[a] / n[a];
+      (*local)[a] = c[a] % n[a];
+    }
+    return h.find(level, b);
+  }
+
+  // The coarser leaf covering level-ℓ cell c, and the index of the coarse cell holding it.
+  int coarserCover(int level, Index3 c, Index3* coarseCell) const {
+    for (int l = level - 1; l >= 0; --l) {
+      Index3 cl;
+      for (int a = 0; a < 3; ++a) cl[a] = c[a] >> (level - l);
+      Index3 local;
+      const int f = blockOfCell(l, cl, &local);
+      if (f >= 0) {
+        *coarseCell = local;
+        return f;
+      }
+    }
+    return -1;
+  }
+
+  double cellData(int block, Index3 local) const {
+    return var.data[block * h.cellsPerBlock() + (local.k * n.j + local.j) * n.i + local.i];
+  }
+
+  // Value standing for level-ℓ cell c: its own, or where the mesh is coarser, the coarse cell's
+  // value (average mode, as DESIGN §4 states) or the coarse reconstruction at the cell centre
+  // (conforming mode, exact for linear fields).
+  double cellValue(int level, Index3 c) const {
+    Index3 local;
+    const int b = blockOfCell(level, c, &local);
+    if (b >= 0) return cellData(b, local);
+    Index3 coarse;
+    const int f = coarserCover(level, c, &coarse);
+    assert(f >= 0 && "a valid hierarchy covers every cell");
+    if (mode == VertexMode::kAverage) return cellData(f, coarse);
+    return interpolateBlock(h, out, f, cellCenter(level, c));
+  }
+
+  // Vertex at level-ℓ lattice index v from its incident cells. Interior axes weigh cells v−1 and
+  // v by ½; on the domain boundary, conforming mode extrapolates linearly from the two nearest
+  // cell layers (1.5, −0.5), average mode takes the one inside cell. The tensor product of
+  // linear-exact 1D stencils is exact for (multi)linear fields.
+  double vertexValue(int level, Index3 v, const Index3& cells) const {
+    std::int64_t idx[3][2];
+    double w[3][2];
+    int count[3];
+    bool interior[3];
+    for (int a = 0; a < 3; ++a) {
+      interior[a] = v[a] > 0 && v[a] < cells[a];
+      if (interior[a]) {
+        idx[a][0] = v[a] - 1, idx[a][1] = v[a];
+        w[a][0] = w[a][1] = 0.5;
+        count[a] = 2;
+      } else {
+        const bool low = v[a] == 0;
+        idx[a][0] = low ? 0 : cells[a] - 1;
+        idx[a][1] = low ? 1 : cells[a] - 2;
+        w[a][0] = 1.5, w[a][1] = -0.5;
+        count[a] = mode == VertexMode::kConforming ? 2 : 1;
+        if (count[a] == 1) w[a][0] = 1.0;
+      }
+    }
+    double sum = 0, mean = 0;
+    bool positive = true;
+    int terms = 0;
+    for (int k = 0; k < count[2]; ++k)
+      for (int j = 0; j < count[1]; ++j)
+        for (int i = 0; i < count[0]; ++i) {
+          const double c = cellValue(level, {idx[0][i], idx[1][j], idx[2][k]});
+          sum += w[0][i] * w[1][j] * w[2][k] * c;
+          positive = positive && c > 0;
+          // The plain mean of the cells touching the vertex (first layer on boundary axes).
+          if ((interior[0] || i == 0) && (interior[1] || j == 0) && (interior[2] || k == 0)) {
+            mean += c;
+            ++terms;
+          }
+        }
+    // Extrapolation must not invent a sign a positive quantity (density, pressure) never has.
+    if (positive && sum <= 0 && terms > 0) return mean / terms;
+    return sum;
+  }
+
+  void convertBlock(int b) {
+    const Block& blk = h.blocks[b];
+    const int level = blk.level;
+    const Index3 cells = levelCells(level);
+    const Vec3 dx = h.cellSize(level);
+    float* brick = out.data.data() + b * out.perBlock();
+    for (std::int64_t k = 0; k <= n.k; ++k)
+      for (std::int64_t j = 0; j <= n.j; ++j)
+        for (std::int64_t i = 0; i <= n.i; ++i) {
+          const Index3 v{blk.coord.i * n.i + i, blk.coord.j * n.j + j, blk.coord.k * n.k + k};
+          const bool boundary = i == 0 || j == 0 || k == 0 || i == n.i || j == n.j || k == n.k;
+          double value = std::numeric_limits<double>::quiet_NaN();
+          if (boundary && mode == VertexMode::kConforming && level > 0) {
+            // On a coarser leaf's surface: take that leaf's interpolant (crack-free).
+            for (int s = 0; s < 8 && std::isnan(value); ++s) {
+              Index3 c{v.i - ((s & 1) ? 0 : 1), v.j - ((s & 2) ? 0 : 1), v.k - ((s & 4) ? 0 : 1)};
+              bool inside = true;
+              for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
+              if (!inside) continue;
+              Index3 local;
+              if (blockOfCell(level, c, &local) >= 0) continue;
+              Index3 coarse;
+              const int f = coarserCover(level, c, &coarse);
+              if (f < 0) continue;
+              const Vec3 p{h.domain.lo.x + v.i * dx.x, h.domain.lo.y + v.j * dx.y, h.domain.lo.z + v.k * dx.z};
+              value = interpolateBlock(h, out, f, p);
+            }
+          }
+          if (std::isnan(value)) value = vertexValue(level, v, cells);
+          brick[(k * out.verts.j + j) * out.verts.i + i] = static_cast<float>(value);
+        }
+  }
+};
+
+}  // namespace
+
+VertexField computeVertexField(const Hierarchy& h, const Variable& v, const VertexOptions& options) {
+  if (h.dims != 3) throw UnsupportedError("cell-to-vertex conversion needs a 3D dataset");
+  if (v.data.size() != h.blocks.size() * static_cast<std::size_t>(h.cellsPerBlock())) {
+    throw Error("variable '" + v.name + "' is not loaded for every block");
+  }
+  VertexField out;
+  out.verts = {h.blockCells.i + 1, h.blockCells.j + 1, h.blockCells.k + 1};
+  out.data.assign(h.blocks.size() * out.perBlock(), 0.0f);
+  Converter conv{h, v, options.mode, out, h.blockCells};
+  std::unique_ptr<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(options.threads));
+  }
+  // Coarse to fine: level ℓ reads only level-ℓ cells and coarser vertex bricks.
+  const int nLevels = h.levelCount();
+  for (int l = 0; l < nLevels; ++l) {
+    std::vector<int> blocks;
+    for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
+      if (h.blocks[b].level == l) blocks.push_back(b);
+    }
+    tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t i) { conv.convertBlock(blocks[i]); });
+  }
+  out.min = std::numeric_limits<float>::infinity();
+  out.max = -out.min;
+  for (float x : out.data) {
+    out.min = std::min(out.min, x);
+    out.max = std::max(out.max, x);
+  }
+  if (out.data.empty()) out.min = out.max = 0;
+  return out;
+}
+
+int findBlock(const Hierarchy& h, Vec3 p, int maxLevel) {
+  Index3 root;
+  const Vec3 e = h.blockExtent(0);
+  for (int a = 0; a < 3; ++a) {
+    if (!(p[a] >= h.domain.lo[a] && p[a] <= h.domain.hi[a])) return -1;
+    const double u = (p[a] - h.domain.lo[a]) / e[a];
+    root[a] = std::min<std::int64_t>(static_cast<std::int64_t>(std::floor(u)), h.rootBlocks[a] - 1);
+  }
+  int b = h.find(0, root);
+  while (b >= 0 && !h.blocks[b].leaf && h.blocks[b].level < maxLevel) {
+    const Box3 box = h.blockBox(h.blocks[b]);
+    const Vec3 c = box.center();
+    int slot = 0;
+    for (int a = 0; a < h.dims; ++a) slot |= (p[a] >= c[a] ? 1 : 0) << a;
+    const int child = h.blocks[b].children[slot];
+    if (child < 0) break;
+    b = child;
+  }
+  return b;
+}
+
+int findLeaf(const Hierarchy& h, Vec3 p) { return findBlock(h, p, std::numeric_limits<int>::max()); }
+
+double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p) {
+  const Block& blk = h.blocks[block];
+  const Vec3 dx = h.cellSize(blk.level);
+  const Vec3 e = h.blockExtent(blk.level);
+  std::int64_t idx[3];
+  double t[3];
+  for (int a = 0; a < 3; ++a) {
+    const double lo = h.domain.lo[a] + static_cast<double>(blk.coord[a]) * e[a];
+    const std::int64_t cells = f.verts[a] - 1;
+    double u = (p[a] - lo) / dx[a];
+    u = std::min(std::max(u, 0.0), static_cast<double>(cells));
+    std::int64_t i = std::min<std::int64_t>(static_cast<std::int64_t>(u), cells - 1);
+    idx[a] = i;
+    t[a] = u - static_cast<double>(i);
+  }
+  const float* b = f.brick(block);
+  auto at = [&](int di, int dj, int dk) {
+    return static_cast<double>(b[((idx[2] + dk) * f.verts.j + idx[1] + dj) * f.verts.i + idx[0] + di]);
+  };
+  const double c00 = at(0, 0, 0) * (1 - t[0]) + at(1, 0, 0) * t[0];
+  const double c10 = at(0, 1, 0) * (1 - t[0]) + at(1, 1, 0) * t[0];
+  const double c01 = at(0, 0, 1) * (1 - t[0]) + at(1, 0, 1) * t[0];
+  const double c11 = at(0, 1, 1) * (1 - t[0]) + at(1, 1, 1) * t[0];
+  const double c0 = c00 * (1 - t[1]) + c10 * t[1];
+  const double c1 = c01 * (1 - t[1]) + c11 * t[1];
+  return c0 * (1 - t[2]) + c1 * t[2];
+}
+
+double sampleField(const Hierarchy& h, const VertexField& f, Vec3 p) {
+  const int b = findLeaf(h, p);
+  if (b < 0) return std::numeric_limits<double>::quiet_NaN();
+  return interpolateBlock(h, f, b, p);
+}
+
+}  // namespace amrcast::convert

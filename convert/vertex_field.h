@@ -1,0 +1,53 @@
+// Cell → vertex conversion per level (DESIGN §4, paper §4 Fig. 4), crack-free across level
+// jumps, and the reconstructed field it defines: trilinear inside the leaf containing a point.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "common/hierarchy.h"
+
+namespace amrcast::convert {
+
+enum class VertexMode {
+  kConforming,  // vertices on a coarser leaf's surface take its trilinear interpolant
+  kAverage,     // plain mean of the incident cells (the paper's cracks, kept to measure them)
+};
+
+// One variable's vertex values for every block, leaves and parents alike. A level-ℓ block at
+// block coordinate b owns the level-ℓ lattice vertices b·n … b·n+n on each axis (x fastest,
+// (nx+1)(ny+1)(nz+1) per block); same-level neighbours hold identical copies of shared vertices.
+struct VertexField {
+  Index3 verts{9, 9, 9};  // vertices per block edge: cells + 1
+  std::vector<float> data;
+  float min = 0, max = 0;  // over all stored vertices
+  std::int64_t perBlock() const { return verts.i * verts.j * verts.k; }
+  const float* brick(int block) const { return data.data() + block * perBlock(); }
+  float at(int block, std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return brick(block)[(k * verts.j + j) * verts.i + i];
+  }
+};
+
+struct VertexOptions {
+  VertexMode mode = VertexMode::kConforming;
+  int threads = 0;  // 0: all cores
+};
+
+// Requires a valid, linked 3D hierarchy whose parents already hold their children's average.
+// Conforming mode (the default) is exact for linear fields everywhere, domain boundary
+// included: see docs/conversion.md for the boundary rule and why it departs from a plain mean.
+VertexField computeVertexField(const Hierarchy& h, const Variable& v, const VertexOptions& options = {});
+
+// The leaf whose closed box contains p (ties go to the block of higher coordinate, so that every
+// point has one answer); -1 outside the domain.
+int findLeaf(const Hierarchy& h, Vec3 p);
+// The block at level ≤ maxLevel covering p: a leaf, or the parent standing in for it at the cap.
+int findBlock(const Hierarchy& h, Vec3 p, int maxLevel);
+
+// Trilinear interpolation of a block's vertex brick at p (clamped into the block).
+double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p);
+
+// The reconstructed field at p; NaN outside the domain.
+double sampleField(const Hierarchy& h, const VertexField& f, Vec3 p);
+
+}  // namespace amrcast::convert
