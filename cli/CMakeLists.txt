@@ -5,3 +5,14 @@ add_executable(amrcast-info info_main.cc)
 target_link_libraries(amrcast-info PRIVATE amrcast_cli_util amrcast::convert CLI11::CLI11
   nlohmann_json::nlohmann_json amrcast::warnings)
 set_target_properties(amrcast-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(amrcast-convert convert_main.cc)
+target_link_libraries(amrcast-convert PRIVATE amrcast_cli_util amrcast::convert CLI11::CLI11 amrcast::warnings)
+
+add_library(amrcast_report STATIC storage_report.cc)
+target_link_libraries(amrcast_report PUBLIC amrcast::common PRIVATE amrcast::warnings)
+
+add_executable(amrcast-report report_main.cc)
+target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast_report CLI11::CLI11 amrcast::warnings)
+
+set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

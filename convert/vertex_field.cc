@@ -77,48 +77,53 @@ struct Converter {
     return interpolateBlock(h, out, f, cellCenter(level, c));
   }
 
-  // Vertex at level-ℓ lattice index v from its incident cells. Interior axes weigh cells v−1 and
-  // v by ½; on the domain boundary, conforming mode extrapolates linearly from the two nearest
-  // cell layers (1.5, −0.5), average mode takes the one inside cell. The tensor product of
-  // linear-exact 1D stencils is exact for (multi)linear fields.
+  // Vertex at level-ℓ lattice index v from its incident cells, one axis at a time. An interior
+  // axis weighs cells v−1 and v by ½. On the domain boundary, average mode takes the inside
+  // cell (DESIGN §4's plain mean), conforming mode extrapolates from the inside cells:
+  // s0 + ½·minmod(s0 − s1, s1 − s2), exact for linear data (both slopes agree) and, at a jump
+  // next to the boundary, no steeper than the gentler slope, so that overshoots stay small.
+  // Applied axis by axis it is exact for (multi)linear fields at faces, edges and corners.
+  double axisStencil(int level, int axis, Index3 v, Index3 c, const Index3& cells) const {
+    if (axis < 0) return cellValue(level, c);
+    auto at = [&](std::int64_t i) {
+      c[axis] = i;
+      return axisStencil(level, axis - 1, v, c, cells);
+    };
+    const std::int64_t va = v[axis], na = cells[axis];
+    if (va > 0 && va < na) return 0.5 * (at(va - 1) + at(va));
+    const bool low = va == 0;
+    const std::int64_t step = low ? 1 : -1, first = low ? 0 : na - 1;
+    const double s0 = at(first);
+    if (mode == VertexMode::kAverage) return s0;
+    const double s1 = at(first + step);
+    const double d0 = s0 - s1;
+    if (na < 3) return s0 + 0.5 * d0;
+    const double d1 = s1 - at(first + 2 * step);
+    const double limited = (d0 > 0) != (d1 > 0) || d0 == 0 || d1 == 0
+                               ? 0.0
+                               : (std::fabs(d0) < std::fabs(d1) ? d0 : d1);
+    return s0 + 0.5 * limited;
+  }
+
   double vertexValue(int level, Index3 v, const Index3& cells) const {
-    std::int64_t idx[3][2];
-    double w[3][2];
-    int count[3];
-    bool interior[3];
-    for (int a = 0; a < 3; ++a) {
-      interior[a] = v[a] > 0 && v[a] < cells[a];
-      if (interior[a]) {
-        idx[a][0] = v[a] - 1, idx[a][1] = v[a];
-        w[a][0] = w[a][1] = 0.5;
-        count[a] = 2;
-      } else {
-        const bool low = v[a] == 0;
-        idx[a][0] = low ? 0 : cells[a] - 1;
-        idx[a][1] = low ? 1 : cells[a] - 2;
-        w[a][0] = 1.5, w[a][1] = -0.5;
-        count[a] = mode == VertexMode::kConforming ? 2 : 1;
-        if (count[a] == 1) w[a][0] = 1.0;
-      }
-    }
-    double sum = 0, mean = 0;
-    bool positive = true;
+    const double value = axisStencil(level, 2, v, v, cells);
+    if (mode == VertexMode::kAverage || value > 0) return value;
+    // Extrapolation must not invent a sign that a positive quantity (density, pressure) never
+    // has: fall back to the mean of the touching cells.
+    double mean = 0;
     int terms = 0;
-    for (int k = 0; k < count[2]; ++k)
-      for (int j = 0; j < count[1]; ++j)
-        for (int i = 0; i < count[0]; ++i) {
-          const double c = cellValue(level, {idx[0][i], idx[1][j], idx[2][k]});
-          sum += w[0][i] * w[1][j] * w[2][k] * c;
-          positive = positive && c > 0;
-          // The plain mean of the cells touching the vertex (first layer on boundary axes).
-          if ((interior[0] || i == 0) && (interior[1] || j == 0) && (interior[2] || k == 0)) {
-            mean += c;
-            ++terms;
-          }
-        }
-    // Extrapolation must not invent a sign a positive quantity (density, pressure) never has.
-    if (positive && sum <= 0 && terms > 0) return mean / terms;
-    return sum;
+    bool positive = true;
+    for (int s = 0; s < 8; ++s) {
+      Index3 c{v.i - ((s & 1) ? 0 : 1), v.j - ((s & 2) ? 0 : 1), v.k - ((s & 4) ? 0 : 1)};
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
+      if (!inside) continue;
+      const double x = cellValue(level, c);
+      positive = positive && x > 0;
+      mean += x;
+      ++terms;
+    }
+    return positive && terms > 0 ? mean / terms : value;
   }
 
   void convertBlock(int b) {

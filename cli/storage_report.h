@@ -1,0 +1,16 @@
+// The paper's storage comparison for one dataset, as Markdown and CSV (amrcast-report storage).
+#pragma once
+
+#include <string>
+
+#include "common/manifest.h"
+
+namespace amrcast::cli {
+
+struct StorageReport {
+  std::string markdown;
+  std::string csv;
+};
+StorageReport storageReport(const Manifest& m);
+
+}  // namespace amrcast::cli

@@ -1,0 +1,43 @@
+// amrcast-convert's work as a library call: FLASH file → dataset folder (DESIGN §1, §4):
+// manifest.json, levels.vdb, <var>.q8 and optionally uniform-<var>.{q8,vdb}, written into a
+// temporary folder and renamed into place when complete.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "convert/q8_cache.h"
+#include "convert/vertex_field.h"
+
+namespace amrcast::convert {
+
+struct ConvertOptions {
+  std::string input;
+  std::string output;
+  std::vector<std::string> variables;         // empty: all
+  bool uniform = false;                       // write uniform-<var>.q8
+  std::vector<std::string> uniformVariables;  // empty: all converted variables
+  bool uniformVdb = false;                    // and uniform-<var>.vdb
+  VertexMode vertexMode = VertexMode::kConforming;
+  Mapping quantize = Mapping::kLinear;
+  double logFloor = 0;         // log mapping: 0 = the smallest positive value
+  std::uint64_t maxMemory = 0;  // 0: half the machine's memory
+  int threads = 0;             // 0: all cores
+  bool force = false;
+  NonFinitePolicy nonFinite = NonFinitePolicy::kError;
+  bool allowUnbalanced = false;
+  bool progress = true;
+  std::string commandLine;
+};
+
+struct ConvertResult {
+  std::string manifestPath;
+  std::string manifestJson;
+};
+
+// Throws amrcast::Error subclasses naming the file, block or option; on any failure (or
+// SIGINT/SIGTERM once installInterruptHandlers() ran) the output is left as it was before.
+ConvertResult convertDataset(const ConvertOptions& options);
+
+}  // namespace amrcast::convert

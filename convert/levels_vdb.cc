@@ -1,0 +1,200 @@
+// OpenVDB output of the per-level vertex grids; see levels_vdb.h.
+#include "convert/levels_vdb.h"
+
+#include <openvdb/openvdb.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <map>
+#include <mutex>
+
+#include "common/error.h"
+
+namespace amrcast::convert {
+namespace {
+
+void initOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::math::Transform::Ptr transform(Vec3 voxel, Vec3 origin) {
+  openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  m.preScale(openvdb::math::Vec3d(voxel.x, voxel.y, voxel.z));
+  m.postTranslate(openvdb::math::Vec3d(origin.x, origin.y, origin.z));
+  return openvdb::math::Transform::createLinearTransform(m);
+}
+
+void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
+  const std::string tmp = path + ".tmp-" + std::to_string(getpid());
+  try {
+    openvdb::io::File file(tmp);
+    file.write(grids);
+    file.close();
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write OpenVDB file (" + e.what() + ")");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot rename the finished file into place");
+  }
+}
+
+}  // namespace
+
+void writeLevelsVdb(const std::string& path, const Hierarchy& h,
+                    const std::vector<std::pair<std::string, const VertexField*>>& fields) {
+  initOpenVdb();
+  openvdb::GridPtrVec grids;
+  const int nLevels = h.levelCount();
+  const Index3 n = h.blockCells;
+  for (int l = 0; l < nLevels; ++l) {
+    int leaves = 0, parents = 0;
+    for (const Block& b : h.blocks) {
+      if (b.level == l) (b.leaf ? leaves : parents)++;
+    }
+    for (const auto& [name, f] : fields) {
+      openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
+      g->setName(name + ".L" + std::to_string(l));
+      g->setTransform(transform(h.cellSize(l), h.domain.lo));
+      auto acc = g->getAccessor();
+      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+        const Block& blk = h.blocks[b];
+        if (blk.level != l) continue;
+        const float* brick = f->brick(static_cast<int>(b));
+        for (std::int64_t k = 0; k <= n.k; ++k)
+          for (std::int64_t j = 0; j <= n.j; ++j)
+            for (std::int64_t i = 0; i <= n.i; ++i) {
+              const float v = brick[(k * f->verts.j + j) * f->verts.i + i];
+              acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
+                                          static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
+                                          static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
+                           v);
+              lo = std::min(lo, v);
+              hi = std::max(hi, v);
+            }
+      }
+      g->insertMeta("level", openvdb::Int32Metadata(l));
+      g->insertMeta("variable", openvdb::StringMetadata(name));
+      g->insertMeta("block_size", openvdb::Vec3IMetadata(openvdb::Vec3i(
+                                      static_cast<int>(n.i), static_cast<int>(n.j), static_cast<int>(n.k))));
+      g->insertMeta("value_min", openvdb::FloatMetadata(lo));
+      g->insertMeta("value_max", openvdb::FloatMetadata(hi));
+      g->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
+      g->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
+      grids.push_back(g);
+    }
+    openvdb::Int32Grid::Ptr t = openvdb::Int32Grid::create(0);
+    t->setName("blocks.L" + std::to_string(l));
+    const Vec3 e = h.blockExtent(l);
+    t->setTransform(transform(e, h.domain.lo + e * 0.5));
+    auto acc = t->getAccessor();
+    for (const Block& b : h.blocks) {
+      if (b.level != l) continue;
+      acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i), static_cast<openvdb::Int32>(b.coord.j),
+                                  static_cast<openvdb::Int32>(b.coord.k)),
+                   b.leaf ? 1 : 2);
+    }
+    t->insertMeta("level", openvdb::Int32Metadata(l));
+    t->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
+    t->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
+    grids.push_back(t);
+  }
+  writeGrids(path, grids);
+}
+
+void writeDenseVdb(const std::string& path, const std::string& name, const float* values, Index3 verts,
+                   Vec3 voxel, Vec3 origin) {
+  initOpenVdb();
+  openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
+  g->setName(name);
+  g->setTransform(transform(voxel, origin));
+  g->setGridClass(openvdb::GRID_FOG_VOLUME);
+  auto acc = g->getAccessor();
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (std::int64_t k = 0; k < verts.k; ++k)
+    for (std::int64_t j = 0; j < verts.j; ++j)
+      for (std::int64_t i = 0; i < verts.i; ++i) {
+        const float v = values[(k * verts.j + j) * verts.i + i];
+        acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(i), static_cast<openvdb::Int32>(j),
+                                    static_cast<openvdb::Int32>(k)),
+                     v);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+  g->insertMeta("value_min", openvdb::FloatMetadata(lo));
+  g->insertMeta("value_max", openvdb::FloatMetadata(hi));
+  writeGrids(path, {g});
+}
+
+struct VdbFile::Impl {
+  std::map<std::string, openvdb::GridBase::Ptr> grids;
+  openvdb::GridBase::Ptr grid(const std::string& name) const {
+    auto it = grids.find(name);
+    if (it == grids.end()) throw Error("no grid '" + name + "'");
+    return it->second;
+  }
+};
+
+VdbFile::VdbFile(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  initOpenVdb();
+  try {
+    openvdb::io::File file(path);
+    file.open();
+    openvdb::GridPtrVecPtr all = file.getGrids();
+    for (auto& g : *all) impl_->grids[g->getName()] = g;
+    file.close();
+  } catch (const std::exception& e) {
+    throw FormatError(path + ": cannot read OpenVDB file (" + e.what() + ")");
+  }
+}
+
+VdbFile::~VdbFile() = default;
+
+std::vector<std::string> VdbFile::gridNames() const {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : impl_->grids) out.push_back(k);
+  return out;
+}
+
+float VdbFile::floatValue(const std::string& grid, Index3 c, bool* active) const {
+  auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(impl_->grid(grid));
+  if (!g) throw Error("grid '" + grid + "' is not a FloatGrid");
+  openvdb::Coord ijk(static_cast<int>(c.i), static_cast<int>(c.j), static_cast<int>(c.k));
+  auto acc = g->getConstAccessor();
+  if (active) *active = acc.isValueOn(ijk);
+  return acc.getValue(ijk);
+}
+
+int VdbFile::intValue(const std::string& grid, Index3 c, bool* active) const {
+  auto g = openvdb::gridPtrCast<openvdb::Int32Grid>(impl_->grid(grid));
+  if (!g) throw Error("grid '" + grid + "' is not an Int32Grid");
+  openvdb::Coord ijk(static_cast<int>(c.i), static_cast<int>(c.j), static_cast<int>(c.k));
+  auto acc = g->getConstAccessor();
+  if (active) *active = acc.isValueOn(ijk);
+  return acc.getValue(ijk);
+}
+
+std::int64_t VdbFile::activeVoxels(const std::string& grid) const {
+  return static_cast<std::int64_t>(impl_->grid(grid)->activeVoxelCount());
+}
+
+std::string VdbFile::metadata(const std::string& grid, const std::string& key) const {
+  openvdb::Metadata::ConstPtr m = (*impl_->grid(grid))[key];
+  return m ? m->str() : std::string();
+}
+
+Vec3 VdbFile::voxelSize(const std::string& grid) const {
+  const openvdb::Vec3d v = impl_->grid(grid)->voxelSize();
+  return {v.x(), v.y(), v.z()};
+}
+
+Vec3 VdbFile::indexToWorld(const std::string& grid, Index3 c) const {
+  const openvdb::Vec3d w = impl_->grid(grid)->indexToWorld(
+      openvdb::Vec3d(static_cast<double>(c.i), static_cast<double>(c.j), static_cast<double>(c.k)));
+  return {w.x(), w.y(), w.z()};
+}
+
+}  // namespace amrcast::convert

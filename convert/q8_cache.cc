@@ -1,0 +1,305 @@
+// The .q8 brick cache; layout in docs/formats.md.
+#include "convert/q8_cache.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+
+#include "common/error.h"
+
+namespace amrcast::convert {
+namespace {
+
+constexpr char kMagic[8] = {'A', 'M', 'R', 'C', 'A', 'S', 'T', 'Q'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::uint64_t kHeaderSize = 256;
+constexpr std::uint64_t kEntrySize = 40;
+constexpr std::uint64_t kTrailerSize = 8;
+constexpr std::uint64_t kAlign = 64;
+constexpr std::int64_t kMaxVerts = 1 << 20;
+
+std::uint64_t align(std::uint64_t x) { return (x + kAlign - 1) / kAlign * kAlign; }
+
+// Little-endian field access (amrcast targets little-endian machines; memcpy keeps it
+// alignment-safe).
+template <typename T>
+void put(std::vector<std::uint8_t>& b, std::uint64_t off, T v) {
+  std::memcpy(b.data() + off, &v, sizeof(T));
+}
+template <typename T>
+T get(const std::uint8_t* b, std::uint64_t off) {
+  T v;
+  std::memcpy(&v, b + off, sizeof(T));
+  return v;
+}
+
+std::uint32_t crc(const std::uint8_t* data, std::uint64_t n) {
+  uLong c = crc32(0L, Z_NULL, 0);
+  while (n > 0) {
+    const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(n, 1u << 30));
+    c = crc32(c, data, chunk);
+    data += chunk;
+    n -= chunk;
+  }
+  return static_cast<std::uint32_t>(c);
+}
+
+// Checked a*b and a+b for sizes taken from a file.
+bool mulOk(std::uint64_t a, std::uint64_t b, std::uint64_t* out) {
+  if (a != 0 && b > std::numeric_limits<std::uint64_t>::max() / a) return false;
+  *out = a * b;
+  return true;
+}
+
+}  // namespace
+
+const char* toString(Mapping m) { return m == Mapping::kLog ? "log" : "linear"; }
+const char* toString(NonFinitePolicy p) {
+  return p == NonFinitePolicy::kZero ? "zero" : p == NonFinitePolicy::kClamp ? "clamp" : "error";
+}
+
+Quantizer Quantizer::make(Mapping mapping, double lo, double hi, double floor) {
+  Quantizer q;
+  q.mapping = mapping;
+  q.min = lo;
+  q.max = hi;
+  if (mapping == Mapping::kLog) {
+    if (!(hi > 0)) throw UsageError("--quantize log needs positive values (the maximum is " + std::to_string(hi) + ")");
+    q.floor = floor > 0 ? floor : (lo > 0 ? lo : hi * 1e-30);
+  }
+  return q;
+}
+
+double Quantizer::map(double v) const {
+  return mapping == Mapping::kLog ? std::log10(std::max(v, floor)) : v;
+}
+double Quantizer::mappedLo() const { return map(min); }
+double Quantizer::mappedHi() const { return map(max); }
+
+std::uint8_t Quantizer::quantize(double v) const {
+  const double lo = mappedLo(), hi = mappedHi();
+  if (!(hi > lo)) return 0;
+  const double t = (map(v) - lo) / (hi - lo);
+  if (!(t > 0)) return 0;  // also NaN
+  if (t >= 1) return 255;
+  return static_cast<std::uint8_t>(std::lround(255.0 * t));
+}
+
+double Quantizer::dequantize(std::uint8_t q) const {
+  const double lo = mappedLo(), hi = mappedHi();
+  const double m = hi > lo ? lo + (hi - lo) * (q / 255.0) : lo;
+  return mapping == Mapping::kLog ? std::pow(10.0, m) : m;
+}
+
+double Quantizer::step() const { return (mappedHi() - mappedLo()) / 255.0; }
+
+void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> blocks,
+             const std::vector<const std::uint8_t*>& bricks) {
+  if (blocks.size() != bricks.size()) throw Error(path + ": block table and bricks disagree");
+  if (h.variable.size() >= 32) throw UsageError(path + ": variable name '" + h.variable + "' is too long");
+  const std::uint64_t n = blocks.size();
+  const std::uint64_t brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+  const std::uint64_t stride = align(brickBytes);
+  const std::uint64_t dataOffset = align(kHeaderSize + kEntrySize * n);
+  const std::uint64_t fileSize = dataOffset + stride * n + kTrailerSize;
+
+  std::vector<std::uint8_t> head(dataOffset, 0);
+  std::memcpy(head.data(), kMagic, 8);
+  put<std::uint32_t>(head, 8, kVersion);
+  put<std::uint32_t>(head, 12, static_cast<std::uint32_t>(kHeaderSize));
+  std::memcpy(head.data() + 16, h.variable.data(), h.variable.size());
+  for (int a = 0; a < 3; ++a) {
+    put<double>(head, 48 + 8 * a, h.domain.lo[a]);
+    put<double>(head, 72 + 8 * a, h.domain.hi[a]);
+    put<std::int32_t>(head, 96 + 4 * a, static_cast<std::int32_t>(h.blockCells[a]));
+    put<std::int64_t>(head, 112 + 8 * a, h.rootBlocks[a]);
+    put<std::int64_t>(head, 192 + 8 * a, h.brickVerts[a]);
+  }
+  put<std::uint32_t>(head, 108, h.levelCount);
+  put<std::uint64_t>(head, 136, n);
+  put<double>(head, 144, h.quantizer.min);
+  put<double>(head, 152, h.quantizer.max);
+  put<std::uint32_t>(head, 160, static_cast<std::uint32_t>(h.quantizer.mapping));
+  put<std::uint32_t>(head, 164, static_cast<std::uint32_t>(h.nonFinite));
+  put<double>(head, 168, h.quantizer.floor);
+  put<std::uint64_t>(head, 176, h.nonFiniteCount);
+  put<std::uint32_t>(head, 184, h.dense ? 1u : 0u);
+  put<std::uint64_t>(head, 216, kHeaderSize);
+  put<std::uint64_t>(head, 224, dataOffset);
+  put<std::uint64_t>(head, 232, stride);
+  put<std::uint64_t>(head, 240, fileSize);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    Q8Block& b = blocks[i];
+    const std::uint8_t* d = bricks[i];
+    b.qmin = 255;
+    b.qmax = 0;
+    for (std::uint64_t j = 0; j < brickBytes; ++j) {
+      b.qmin = std::min(b.qmin, d[j]);
+      b.qmax = std::max(b.qmax, d[j]);
+    }
+    const std::uint64_t e = kHeaderSize + kEntrySize * i;
+    put<std::int32_t>(head, e, b.level);
+    head[e + 4] = b.leaf ? 1 : 2;
+    head[e + 5] = b.qmin;
+    head[e + 6] = b.qmax;
+    for (int a = 0; a < 3; ++a) put<std::int64_t>(head, e + 8 + 8 * a, b.coord[a]);
+    put<std::uint64_t>(head, e + 32, dataOffset + stride * i);
+  }
+
+  const std::string tmp = path + ".tmp-" + std::to_string(getpid());
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error(path + ": cannot create (" + std::strerror(errno) + ")");
+  bool ok = std::fwrite(head.data(), 1, head.size(), f) == head.size();
+  uLong c = crc32(0L, Z_NULL, 0);
+  c = crc32(c, head.data(), static_cast<uInt>(head.size()));
+  const std::vector<std::uint8_t> pad(stride - brickBytes, 0);
+  for (std::uint64_t i = 0; i < n && ok; ++i) {
+    ok = std::fwrite(bricks[i], 1, brickBytes, f) == brickBytes;
+    ok = ok && (pad.empty() || std::fwrite(pad.data(), 1, pad.size(), f) == pad.size());
+    const std::uint8_t* d = bricks[i];
+    for (std::uint64_t left = brickBytes; left > 0;) {
+      const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(left, 1u << 30));
+      c = crc32(c, d, chunk);
+      d += chunk;
+      left -= chunk;
+    }
+    if (!pad.empty()) c = crc32(c, pad.data(), static_cast<uInt>(pad.size()));
+  }
+  std::uint8_t trailer[8] = {0};
+  const std::uint32_t c32 = static_cast<std::uint32_t>(c);
+  std::memcpy(trailer, &c32, 4);
+  ok = ok && std::fwrite(trailer, 1, 8, f) == 8;
+  ok = (std::fflush(f) == 0) && ok;
+  ok = (std::fclose(f) == 0) && ok;
+  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write (" + std::strerror(err) + ")");
+  }
+}
+
+Q8File::Q8File(const std::string& path) : path_(path) {
+  auto fail = [&](const std::string& what) -> void { throw FormatError(path + ": " + what); };
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) fail(std::string("cannot open (") + std::strerror(errno) + ")");
+  struct stat st {};
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    fail("not a regular file");
+  }
+  size_ = static_cast<std::uint64_t>(st.st_size);
+  if (size_ < kHeaderSize + kTrailerSize) {
+    ::close(fd);
+    fail("too small to be an amrcast .q8 cache (" + std::to_string(size_) + " bytes)");
+  }
+  void* m = mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (m == MAP_FAILED) fail(std::string("cannot map (") + std::strerror(errno) + ")");
+  base_ = static_cast<const std::uint8_t*>(m);
+  try {
+    const std::uint8_t* b = base_;
+    if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .q8 cache (bad magic)");
+    if (get<std::uint32_t>(b, 8) != kVersion) fail("unsupported .q8 version " + std::to_string(get<std::uint32_t>(b, 8)));
+    if (get<std::uint32_t>(b, 12) != kHeaderSize) fail("bad header size");
+    if (get<std::uint64_t>(b, 240) != size_) {
+      fail("file size " + std::to_string(size_) + " differs from the recorded " +
+           std::to_string(get<std::uint64_t>(b, 240)) + " (truncated or extended)");
+    }
+    std::uint32_t stored;
+    std::memcpy(&stored, b + size_ - kTrailerSize, 4);
+    if (get<std::uint32_t>(b, size_ - 4) != 0) fail("bad trailer");
+    if (crc(b, size_ - kTrailerSize) != stored) fail("checksum mismatch (the file is damaged)");
+
+    // Every field is checked even though the checksum matched: a file can be crafted.
+    Q8Header& h = header_;
+    if (b[16 + 31] != 0) fail("variable name is not terminated");
+    h.variable = std::string(reinterpret_cast<const char*>(b + 16));
+    for (int a = 0; a < 3; ++a) {
+      h.domain.lo[a] = get<double>(b, 48 + 8 * a);
+      h.domain.hi[a] = get<double>(b, 72 + 8 * a);
+      h.blockCells[a] = get<std::int32_t>(b, 96 + 4 * a);
+      h.rootBlocks[a] = get<std::int64_t>(b, 112 + 8 * a);
+      h.brickVerts[a] = get<std::int64_t>(b, 192 + 8 * a);
+      if (!std::isfinite(h.domain.lo[a]) || !std::isfinite(h.domain.hi[a]) || !(h.domain.hi[a] > h.domain.lo[a])) {
+        fail("bad domain");
+      }
+      if (h.blockCells[a] < 1 || h.blockCells[a] > kMaxVerts) fail("bad block size");
+      if (h.rootBlocks[a] < 1 || h.rootBlocks[a] > kMaxVerts) fail("bad root block count");
+      if (h.brickVerts[a] < 2 || h.brickVerts[a] > kMaxVerts) fail("bad brick size");
+    }
+    h.levelCount = get<std::uint32_t>(b, 108);
+    if (h.levelCount < 1 || h.levelCount > 40) fail("bad level count " + std::to_string(h.levelCount));
+    const std::uint64_t n = get<std::uint64_t>(b, 136);
+    const std::uint32_t mapping = get<std::uint32_t>(b, 160), policy = get<std::uint32_t>(b, 164);
+    if (mapping > 1) fail("bad quantization mapping");
+    if (policy > 2) fail("bad non-finite policy");
+    h.quantizer.mapping = static_cast<Mapping>(mapping);
+    h.nonFinite = static_cast<NonFinitePolicy>(policy);
+    h.quantizer.min = get<double>(b, 144);
+    h.quantizer.max = get<double>(b, 152);
+    h.quantizer.floor = get<double>(b, 168);
+    if (!std::isfinite(h.quantizer.min) || !std::isfinite(h.quantizer.max) || h.quantizer.min > h.quantizer.max) {
+      fail("bad value range");
+    }
+    if (h.quantizer.mapping == Mapping::kLog && !(h.quantizer.floor > 0 && std::isfinite(h.quantizer.floor))) {
+      fail("bad log floor");
+    }
+    h.nonFiniteCount = get<std::uint64_t>(b, 176);
+    const std::uint32_t flags = get<std::uint32_t>(b, 184);
+    if (flags > 1 || get<std::uint32_t>(b, 188) != 0 || get<std::uint64_t>(b, 248) != 0) fail("bad flags");
+    h.dense = flags == 1;
+    const std::uint64_t brickBytes = static_cast<std::uint64_t>(h.brickVerts.i) * h.brickVerts.j * h.brickVerts.k;
+    std::uint64_t table = 0, bricks = 0;
+    if (!mulOk(n, kEntrySize, &table) || !mulOk(n, align(brickBytes), &bricks)) fail("bad block count");
+    dataOffset_ = get<std::uint64_t>(b, 224);
+    stride_ = get<std::uint64_t>(b, 232);
+    if (get<std::uint64_t>(b, 216) != kHeaderSize) fail("bad block table offset");
+    if (table > size_ || dataOffset_ != align(kHeaderSize + table)) fail("bad data offset");
+    if (stride_ != align(brickBytes)) fail("bad brick stride");
+    if (bricks > size_ || dataOffset_ + bricks + kTrailerSize != size_) fail("sizes do not add up to the file size");
+    if (h.dense && n != 1) fail("a dense cache holds exactly one brick");
+    blocks_.resize(n);
+    for (std::uint64_t i = 0; i < n; ++i) {
+      const std::uint64_t e = kHeaderSize + kEntrySize * i;
+      Q8Block& blk = blocks_[i];
+      blk.level = get<std::int32_t>(b, e);
+      const std::string where = "block " + std::to_string(i + 1) + ": ";
+      if (blk.level < 0 || blk.level >= static_cast<int>(h.levelCount)) fail(where + "bad level");
+      if (b[e + 4] != 1 && b[e + 4] != 2) fail(where + "bad leaf/parent flag");
+      blk.leaf = b[e + 4] == 1;
+      blk.qmin = b[e + 5];
+      blk.qmax = b[e + 6];
+      if (b[e + 7] != 0) fail(where + "bad padding");
+      for (int a = 0; a < 3; ++a) {
+        blk.coord[a] = get<std::int64_t>(b, e + 8 + 8 * a);
+        const std::int64_t limit = h.rootBlocks[a] << std::min(blk.level, 40);
+        if (blk.coord[a] < 0 || blk.coord[a] >= limit) fail(where + "coordinates outside the domain");
+      }
+      if (get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i) fail(where + "bad brick offset");
+      std::uint8_t lo = 255, hi = 0;
+      const std::uint8_t* d = brick(i);
+      for (std::uint64_t j = 0; j < brickBytes; ++j) {
+        lo = std::min(lo, d[j]);
+        hi = std::max(hi, d[j]);
+      }
+      if (lo != blk.qmin || hi != blk.qmax) fail(where + "stored min/max disagree with the brick");
+    }
+  } catch (...) {
+    munmap(const_cast<std::uint8_t*>(base_), size_);
+    base_ = nullptr;
+    throw;
+  }
+}
+
+Q8File::~Q8File() {
+  if (base_) munmap(const_cast<std::uint8_t*>(base_), size_);
+}
+
+}  // namespace amrcast::convert

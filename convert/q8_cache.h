@@ -1,0 +1,85 @@
+// The 8-bit brick cache `<var>.q8` (DESIGN §4, paper §4): quantization, writing, and a
+// memory-mapped reader that checks every size, offset and the checksum before it trusts a
+// byte. The byte layout is written down in docs/formats.md.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+
+namespace amrcast::convert {
+
+enum class Mapping : std::uint32_t { kLinear = 0, kLog = 1 };
+enum class NonFinitePolicy : std::uint32_t { kError = 0, kZero = 1, kClamp = 2 };
+const char* toString(Mapping m);
+const char* toString(NonFinitePolicy p);
+
+// q = round(255 · (v − min)/(max − min)); log mapping does the same on log10(max(v, floor)).
+// min == max is legal: every value quantizes to 0.
+struct Quantizer {
+  Mapping mapping = Mapping::kLinear;
+  double min = 0, max = 0;  // data units
+  double floor = 0;         // log mapping: smallest value represented (> 0)
+
+  // Linear: over [lo, hi]. Log: floor = the given floor, or the smallest positive value seen.
+  static Quantizer make(Mapping mapping, double lo, double hi, double floor);
+  std::uint8_t quantize(double v) const;
+  double dequantize(std::uint8_t q) const;
+  // The width of one quantization step in the mapped domain (data units or decades).
+  double step() const;
+
+ private:
+  double mappedLo() const;
+  double mappedHi() const;
+  double map(double v) const;
+};
+
+struct Q8Header {
+  std::string variable;
+  Box3 domain;
+  Index3 blockCells{8, 8, 8};
+  Index3 rootBlocks{1, 1, 1};
+  std::uint32_t levelCount = 1;
+  Index3 brickVerts{9, 9, 9};  // vertices per brick edge ((n+1) per block; the lattice if dense)
+  Quantizer quantizer;
+  NonFinitePolicy nonFinite = NonFinitePolicy::kError;
+  std::uint64_t nonFiniteCount = 0;
+  bool dense = false;  // one brick holding a whole uniform lattice
+};
+
+struct Q8Block {
+  int level = 0;
+  bool leaf = true;
+  Index3 coord;
+  std::uint8_t qmin = 0, qmax = 0;  // for empty-space skipping
+};
+
+// Writes header, block table and bricks (each brickVerts-sized, x fastest) atomically.
+// qmin/qmax of each block are computed here from its brick.
+void writeQ8(const std::string& path, const Q8Header& header, std::vector<Q8Block> blocks,
+             const std::vector<const std::uint8_t*>& bricks);
+
+// A memory-mapped, fully validated .q8 file. Throws FormatError naming the file and the field.
+class Q8File {
+ public:
+  explicit Q8File(const std::string& path);
+  ~Q8File();
+  Q8File(const Q8File&) = delete;
+  Q8File& operator=(const Q8File&) = delete;
+
+  const Q8Header& header() const { return header_; }
+  const std::vector<Q8Block>& blocks() const { return blocks_; }
+  const std::uint8_t* brick(std::size_t i) const { return base_ + dataOffset_ + i * stride_; }
+  std::uint64_t fileSize() const { return size_; }
+
+ private:
+  std::string path_;
+  const std::uint8_t* base_ = nullptr;
+  std::uint64_t size_ = 0, dataOffset_ = 0, stride_ = 0;
+  Q8Header header_;
+  std::vector<Q8Block> blocks_;
+};
+
+}  // namespace amrcast::convert

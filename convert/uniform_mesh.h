@@ -1,0 +1,28 @@
+// The uniform mesh (DESIGN §4): the conforming field resampled on the finest level's vertex
+// lattice, (2^(L−1)·n·roots + 1) points per axis (513³ for the default bow shock).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "common/hierarchy.h"
+#include "convert/vertex_field.h"
+
+namespace amrcast::convert {
+
+// Vertices per axis of the finest level's lattice.
+Index3 uniformLattice(const Hierarchy& h);
+// Bytes that uniform resampling allocates: one byte per lattice point, plus four when float
+// values are kept too (for a VDB export).
+std::uint64_t uniformBytes(const Hierarchy& h, bool keepFloat);
+
+// Calls `store(index, value)` exactly once for every lattice point, index = (k·ny + j)·nx + i,
+// with value = sampleField(h, f, p) — the leaf findLeaf() picks for p interpolates it, so the
+// mesh is exactly the adaptive field's trilinear sampling. Runs in parallel over leaves;
+// `store` must accept concurrent calls for distinct indices. `progress(done, total)` may be
+// null.
+void resampleUniform(const Hierarchy& h, const VertexField& f,
+                     const std::function<void(std::uint64_t, float)>& store,
+                     const std::function<void(std::size_t, std::size_t)>& progress = nullptr);
+
+}  // namespace amrcast::convert
