@@ -9,7 +9,9 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
+#include "common/manifest.h"
 #include "convert/flash_file.h"
+#include "convert/q8_cache.h"
 
 namespace {
 
@@ -41,6 +43,49 @@ std::string bytes(double b) {
   return s;
 }
 
+// A dataset folder: its manifest, and with --check every .q8 file fully validated.
+int describeDataset(const Options& o) {
+  const amrcast::Manifest m = amrcast::readManifest(o.input);
+  std::vector<std::string> problems;
+  if (o.check) {
+    for (const amrcast::ManifestVariable& v : m.variables) {
+      for (const std::string& f : {v.q8File, v.uniformQ8File}) {
+        if (f.empty()) continue;
+        try {
+          amrcast::convert::Q8File q(o.input + "/" + f);
+          if (q.header().variable != v.name) problems.push_back(o.input + "/" + f + ": holds variable '" + q.header().variable + "'");
+        } catch (const amrcast::Error& e) {
+          problems.push_back(e.what());
+        }
+      }
+    }
+    struct stat vs {};
+    if (stat((o.input + "/levels.vdb").c_str(), &vs) != 0) problems.push_back(o.input + ": levels.vdb is missing");
+  }
+  if (o.json) {
+    std::printf("%s", m.text.c_str());
+  } else {
+    std::printf("dataset:       %s\n", o.input.c_str());
+    std::printf("converted from %s\n", m.inputPath.c_str());
+    std::printf("blocks:        %lld (%lld leaves) in %d levels of %lldx%lldx%lld cells, vertex mode %s\n",
+                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
+                static_cast<long long>(m.blockSize.i), static_cast<long long>(m.blockSize.j),
+                static_cast<long long>(m.blockSize.k), m.vertexMode.c_str());
+    std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", m.domain.lo.x, m.domain.hi.x, m.domain.lo.y,
+                m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
+    std::printf("variables:     %zu\n", m.variables.size());
+    for (const amrcast::ManifestVariable& v : m.variables) {
+      std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax, v.mapping.c_str(),
+                  v.q8File.c_str(), bytes(static_cast<double>(v.q8Bytes)).c_str(),
+                  v.uniformQ8File.empty() ? "" : ("  " + v.uniformQ8File).c_str());
+    }
+    std::printf("storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
+                100.0 / m.storage.at("ratio_uniform_u8_to_q8"));
+  }
+  for (const std::string& p : problems) std::fprintf(stderr, "amrcast-info: %s\n", p.c_str());
+  return problems.empty() ? 0 : 1;
+}
+
 int run(int argc, char** argv) {
   Options o;
   CLI::App app{
@@ -48,9 +93,11 @@ int run(int argc, char** argv) {
       "variables with their ranges over leaf blocks, and the size of a uniform mesh at the\n"
       "finest level. Blocks are numbered from 1 and levels are PARAMESH refine levels (1 =\n"
       "root), as in the file. --check validates every rule of the AMR hierarchy (geometry,\n"
-      "gid links, tiling, 2:1 balance, finite values) and exits 1 listing each violation.",
+      "gid links, tiling, 2:1 balance, finite values) and exits 1 listing each violation.\n"
+      "For a dataset folder written by amrcast-convert it prints the manifest (--json: as is);\n"
+      "--check then validates every .q8 file (sizes, offsets, checksum).",
       "amrcast-info"};
-  app.add_option("input", o.input, "FLASH HDF5 file (plot or checkpoint, format 7-9)")->required();
+  app.add_option("input", o.input, "FLASH HDF5 file (plot or checkpoint, format 7-9), or a dataset folder")->required();
   app.add_flag("--json", o.json, "print one JSON object instead of text");
   app.add_flag("--check", o.check, "validate; exit 1 and list the violations if any");
   app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
@@ -61,9 +108,7 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
   struct stat st {};
-  if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
-    throw amrcast::UsageError(o.input + ": is a directory, not a FLASH file");
-  }
+  if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return describeDataset(o);
 
   amrcast::convert::ReadOptions ro;
   ro.variables = o.vars;

@@ -21,7 +21,10 @@ amrcast_test(common_tests
 amrcast_test(convert_tests
   convert/flash_roundtrip_test.cc
   convert/flash_layout_test.cc
-  convert/vertex_field_test.cc)
+  convert/vertex_field_test.cc
+  convert/q8_cache_test.cc
+  convert/levels_vdb_test.cc
+  convert/uniform_mesh_test.cc)
 amrcast_test(cli_tests
   cli/info_test.cc
   cli/bad_input_test.cc)

@@ -1,0 +1,69 @@
+// levels.vdb: per-level vertex grids that read back exactly, with the transform and metadata of
+// DESIGN §4, and that OpenVDB's own vdb_print opens.
+#include "convert/levels_vdb.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <tuple>
+
+#include "examples/synth/datasets.h"
+#include "tests/test_util.h"
+
+namespace amrcast::convert {
+namespace {
+
+TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
+  synth::RandomOptions o;
+  o.seed = 9;
+  o.levels = 4;
+  o.rootBlocks = {2, 1, 1};
+  o.blockCells = {4, 4, 4};
+  Hierarchy h = synth::randomTree(o);
+  VertexField dens = computeVertexField(h, h.variables[0]);
+  VertexField pres = computeVertexField(h, h.variables[1]);
+  const std::string path = test::scratchDir("vdb") + "/levels.vdb";
+  writeLevelsVdb(path, h, {{"dens", &dens}, {"pres", &pres}});
+
+  VdbFile file(path);
+  const int L = h.levelCount();
+  EXPECT_EQ(file.gridNames().size(), static_cast<std::size_t>(3 * L));
+  std::vector<std::set<std::tuple<std::int64_t, std::int64_t, std::int64_t>>> unique(L);
+  for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
+    const Block& blk = h.blocks[b];
+    const std::string g = "dens.L" + std::to_string(blk.level);
+    for (std::int64_t k = 0; k <= 4; ++k)
+      for (std::int64_t j = 0; j <= 4; ++j)
+        for (std::int64_t i = 0; i <= 4; ++i) {
+          const Index3 v{blk.coord.i * 4 + i, blk.coord.j * 4 + j, blk.coord.k * 4 + k};
+          bool active = false;
+          ASSERT_EQ(file.floatValue(g, v, &active), dens.at(b, i, j, k));
+          ASSERT_TRUE(active);
+          ASSERT_EQ(file.floatValue("pres.L" + std::to_string(blk.level), v), pres.at(b, i, j, k));
+          unique[blk.level].insert({v.i, v.j, v.k});
+        }
+    bool active = false;
+    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level), blk.coord, &active), blk.leaf ? 1 : 2);
+    EXPECT_TRUE(active);
+  }
+  for (int l = 0; l < L; ++l) {
+    const std::string g = "dens.L" + std::to_string(l);
+    EXPECT_EQ(file.activeVoxels(g), static_cast<std::int64_t>(unique[l].size()));
+    EXPECT_EQ(file.metadata(g, "level"), std::to_string(l));
+    EXPECT_EQ(file.metadata(g, "variable"), "dens");
+    const Vec3 h0 = h.cellSize(l);
+    EXPECT_DOUBLE_EQ(file.voxelSize(g).x, h0.x);
+    const Vec3 w = file.indexToWorld(g, {3, 5, 7});
+    EXPECT_NEAR(w.x, h.domain.lo.x + 3 * h0.x, 1e-12);
+    EXPECT_NEAR(w.y, h.domain.lo.y + 5 * h0.y, 1e-12);
+    EXPECT_NEAR(w.z, h.domain.lo.z + 7 * h0.z, 1e-12);
+  }
+  // OpenVDB's own tool reads it.
+  test::CommandResult r = test::run("vdb_print -l '" + path + "'");
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find("dens.L0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("blocks.L" + std::to_string(L - 1)), std::string::npos);
+}
+
+}  // namespace
+}  // namespace amrcast::convert

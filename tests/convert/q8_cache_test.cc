@@ -1,0 +1,164 @@
+// The .q8 cache: round trips within half a quantization step (linear and log, constant
+// fields, 1e-30…1e30), and a clear FormatError — never a crash — for any corrupted byte.
+#include "convert/q8_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+
+#include "common/error.h"
+#include "convert/vertex_field.h"
+#include "examples/synth/datasets.h"
+#include "examples/synth/tree_builder.h"
+#include "tests/test_util.h"
+
+namespace amrcast::convert {
+namespace {
+
+// Quantizes a vertex field and writes it as the converter does.
+std::string writeField(const std::string& path, const Hierarchy& h, const VertexField& f, const Quantizer& q) {
+  std::vector<std::uint8_t> bytes(f.data.size());
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(f.data[i]);
+  Q8Header head;
+  head.variable = h.variables[0].name;
+  head.domain = h.domain;
+  head.blockCells = h.blockCells;
+  head.rootBlocks = h.rootBlocks;
+  head.levelCount = static_cast<std::uint32_t>(h.levelCount());
+  head.brickVerts = f.verts;
+  head.quantizer = q;
+  std::vector<Q8Block> table(h.blocks.size());
+  std::vector<const std::uint8_t*> bricks;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    table[b].level = h.blocks[b].level;
+    table[b].leaf = h.blocks[b].leaf;
+    table[b].coord = h.blocks[b].coord;
+    bricks.push_back(bytes.data() + b * f.perBlock());
+  }
+  writeQ8(path, head, table, bricks);
+  return path;
+}
+
+std::string readAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+void writeAll(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(Q8Cache, LinearRoundTripIsWithinHalfAStep) {
+  Hierarchy h = synth::bowShock({});
+  h.variables.resize(1);  // dens
+  VertexField f = computeVertexField(h, h.variables[0]);
+  const Quantizer q = Quantizer::make(Mapping::kLinear, f.min, f.max, 0);
+  const std::string path = writeField(test::scratchDir("q8") + "/dens.q8", h, f, q);
+  Q8File file(path);
+  ASSERT_EQ(file.blocks().size(), h.blocks.size());
+  EXPECT_EQ(file.header().variable, "dens");
+  EXPECT_EQ(file.header().levelCount, 7u);
+  double worst = 0;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    EXPECT_EQ(file.blocks()[b].coord, h.blocks[b].coord);
+    EXPECT_EQ(file.blocks()[b].leaf, h.blocks[b].leaf);
+    const std::uint8_t* brick = file.brick(b);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(brick) % 64, 0u) << "bricks are 64-byte aligned";
+    std::uint8_t lo = 255, hi = 0;
+    for (std::int64_t i = 0; i < f.perBlock(); ++i) {
+      const double got = file.header().quantizer.dequantize(brick[i]);
+      worst = std::max(worst, std::fabs(got - f.brick(static_cast<int>(b))[i]));
+      lo = std::min(lo, brick[i]);
+      hi = std::max(hi, brick[i]);
+    }
+    EXPECT_EQ(file.blocks()[b].qmin, lo);
+    EXPECT_EQ(file.blocks()[b].qmax, hi);
+  }
+  EXPECT_LE(worst, 0.5 * q.step() * (1 + 1e-9) + 1e-6);
+}
+
+TEST(Q8Cache, ConstantFieldIsLegal) {
+  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {4, 4, 4});
+  synth::refineBalanced(h, 0);
+  synth::addField(h, "c", [](Vec3) { return 7.5; });
+  VertexField f = computeVertexField(h, h.variables[0]);
+  const Quantizer q = Quantizer::make(Mapping::kLinear, f.min, f.max, 0);
+  Q8File file(writeField(test::scratchDir("q8") + "/c.q8", h, f, q));
+  for (std::size_t b = 0; b < file.blocks().size(); ++b) {
+    for (std::int64_t i = 0; i < f.perBlock(); ++i) {
+      ASSERT_EQ(file.brick(b)[i], 0);
+      ASSERT_EQ(file.header().quantizer.dequantize(file.brick(b)[i]), 7.5);
+    }
+  }
+}
+
+TEST(Q8Cache, LogModeSpansSixtyDecades) {
+  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8});
+  synth::refineBalanced(h, 0);
+  synth::refineBalanced(h, h.blocks[0].children[3]);
+  synth::addField(h, "wide", [](Vec3 p) { return std::pow(10.0, -30.0 + 60.0 * p.x); });
+  VertexField f = computeVertexField(h, h.variables[0]);
+  ASSERT_GT(f.min, 0.0f);
+  const Quantizer q = Quantizer::make(Mapping::kLog, f.min, f.max, f.min);
+  EXPECT_NEAR(q.step(), (std::log10(double(f.max)) - std::log10(double(f.min))) / 255, 1e-12);
+  Q8File file(writeField(test::scratchDir("q8") + "/wide.q8", h, f, q));
+  EXPECT_EQ(file.header().quantizer.mapping, Mapping::kLog);
+  double worst = 0;
+  for (std::size_t b = 0; b < file.blocks().size(); ++b) {
+    for (std::int64_t i = 0; i < f.perBlock(); ++i) {
+      const double got = file.header().quantizer.dequantize(file.brick(b)[i]);
+      ASSERT_TRUE(std::isfinite(got) && got > 0);
+      worst = std::max(worst, std::fabs(std::log10(got) - std::log10(f.brick(static_cast<int>(b))[i])));
+    }
+  }
+  EXPECT_LE(worst, 0.5 * q.step() + 1e-6) << "decades";
+}
+
+TEST(Q8Cache, EveryCorruptedByteIsRejected) {
+  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {2, 2, 2});
+  synth::addField(h, "d", [](Vec3 p) { return p.x + 2 * p.y; });
+  VertexField f = computeVertexField(h, h.variables[0]);
+  const std::string dir = test::scratchDir("q8corrupt");
+  const std::string good = readAll(writeField(dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0)));
+  ASSERT_GT(good.size(), 300u);
+  EXPECT_NO_THROW(Q8File(dir + "/d.q8"));
+  const std::string bad = dir + "/bad.q8";
+  for (std::size_t i = 0; i < good.size(); ++i) {
+    for (unsigned char flip : {0x01, 0x80, 0xFF}) {
+      std::string b = good;
+      b[i] = static_cast<char>(b[i] ^ flip);
+      writeAll(bad, b);
+      try {
+        Q8File file(bad);
+        ADD_FAILURE() << "byte " << i << " ^ " << int(flip) << " was accepted";
+      } catch (const FormatError& e) {
+        ASSERT_EQ(std::string(e.what()).rfind(bad + ": ", 0), 0u) << e.what();
+      }
+    }
+  }
+  for (std::size_t n : {std::size_t(0), std::size_t(7), std::size_t(100), good.size() - 1}) {
+    writeAll(bad, good.substr(0, n));
+    EXPECT_THROW(Q8File{bad}, FormatError) << "truncated to " << n;
+  }
+  writeAll(bad, good + "x");
+  EXPECT_THROW(Q8File{bad}, FormatError);
+  EXPECT_THROW(Q8File{dir + "/missing.q8"}, FormatError);
+}
+
+TEST(Q8Cache, QuantizerEdges) {
+  const Quantizer q = Quantizer::make(Mapping::kLinear, -1, 3, 0);
+  EXPECT_EQ(q.quantize(-1), 0);
+  EXPECT_EQ(q.quantize(3), 255);
+  EXPECT_EQ(q.quantize(-100), 0);
+  EXPECT_EQ(q.quantize(100), 255);
+  EXPECT_EQ(q.quantize(std::nan("")), 0);
+  EXPECT_DOUBLE_EQ(q.dequantize(255), 3);
+  EXPECT_THROW(Quantizer::make(Mapping::kLog, -2, -1, 0), UsageError);
+  const Quantizer lg = Quantizer::make(Mapping::kLog, 0, 1e10, 1e-10);
+  EXPECT_EQ(lg.quantize(0), 0);  // below the floor
+  EXPECT_EQ(lg.quantize(1e10), 255);
+}
+
+}  // namespace
+}  // namespace amrcast::convert
