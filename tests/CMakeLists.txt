@@ -27,5 +27,7 @@ amrcast_test(convert_tests
   convert/uniform_mesh_test.cc)
 amrcast_test(cli_tests
   cli/info_test.cc
-  cli/bad_input_test.cc)
+  cli/bad_input_test.cc
+  cli/convert_test.cc)
+add_dependencies(cli_tests amrcast-convert amrcast-report)
 add_dependencies(cli_tests amrcast-info amrcast-synth)

@@ -1,0 +1,167 @@
+// amrcast-convert and amrcast-report storage as a user runs them: the default bow shock, the
+// uniform mesh, refusing 2D data, memory limits, --force, invalid and non-finite input.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "common/manifest.h"
+#include "convert/flash_file.h"
+#include "convert/q8_cache.h"
+#include "examples/synth/datasets.h"
+#include "tests/test_util.h"
+
+namespace amrcast {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Every file below `dir`, with its bytes: to compare a folder before and after.
+std::map<std::string, std::string> snapshot(const std::string& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) out[e.path().string()] = slurp(e.path().string());
+  }
+  return out;
+}
+
+class ConvertCli : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = test::scratchDir("convert"); }
+  test::CommandResult convert(const std::string& args) {
+    return test::run(test::tool("amrcast-convert") + " -q " + args);
+  }
+  std::string dir_;
+};
+
+TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode, 0);
+  test::CommandResult r = test::run(test::tool("amrcast-convert") + " " + dir_ + "/bow -o " + dir_ + "/ds");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find("361 blocks (316 leaves) in 7 levels, 8 variable(s)"), std::string::npos) << r.out;
+  for (const char* v : {"dens", "pres", "velx", "vely", "velz", "magx", "magy", "magz"}) {
+    EXPECT_TRUE(fs::exists(dir_ + "/ds/" + v + std::string(".q8"))) << v;
+    EXPECT_NO_THROW(convert::Q8File(dir_ + "/ds/" + v + std::string(".q8")));
+  }
+  EXPECT_TRUE(fs::exists(dir_ + "/ds/levels.vdb"));
+  Manifest m = readManifest(dir_ + "/ds");
+  EXPECT_EQ(m.blocks, 361);
+  EXPECT_EQ(m.leaves, 316);
+  EXPECT_EQ(m.levels, 7);
+  EXPECT_EQ(m.uniformLattice, (Index3{513, 513, 513}));
+  const double ratio = m.storage.at("q8_bytes") / m.storage.at("uniform_u8_bytes");
+  EXPECT_LT(ratio, 0.01);
+  EXPECT_EQ(m.storage.at("uniform_u8_bytes"), 513.0 * 513 * 513);
+  EXPECT_EQ(m.storage.at("vertex_float_bytes"), 361.0 * 729 * 4);
+  EXPECT_EQ(static_cast<double>(m.variable("dens")->q8Bytes), m.storage.at("q8_bytes"));
+  EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.q8")), m.variable("dens")->q8Bytes);
+  json j = json::parse(m.text);
+  EXPECT_EQ(j["input"]["bytes"], fs::file_size(dir_ + "/bow"));
+  EXPECT_EQ(j["options"]["vertex_mode"], "conforming");
+
+  test::CommandResult rep = test::run(test::tool("amrcast-report") + " storage " + dir_ + "/ds --csv " + dir_ + "/s.csv");
+  ASSERT_EQ(rep.exitCode, 0) << rep.err;
+  EXPECT_NE(rep.out.find("| AMR blocks, uint8 vertices (.q8 cache) | 361 · 729 |"), std::string::npos) << rep.out;
+  EXPECT_NE(rep.out.find("513×513×513"), std::string::npos);
+  EXPECT_NE(slurp(dir_ + "/s.csv").find("uniform mesh, uint8 vertices"), std::string::npos);
+  test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("361 (316 leaves) in 7 levels"), std::string::npos) << info.out;
+}
+
+TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --levels 3 --block-size 4 -o " + dir_ + "/r").exitCode, 0);
+  test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds --uniform-vdb --vars dens");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  convert::Q8File u(dir_ + "/ds/uniform-dens.q8");
+  EXPECT_TRUE(u.header().dense);
+  EXPECT_EQ(u.header().brickVerts, (Index3{17, 17, 17}));
+  EXPECT_TRUE(fs::exists(dir_ + "/ds/uniform-dens.vdb"));
+  EXPECT_FALSE(fs::exists(dir_ + "/ds/pres.q8"));
+  test::CommandResult p = test::run("vdb_print '" + dir_ + "/ds/uniform-dens.vdb'");
+  EXPECT_EQ(p.exitCode, 0);
+  Manifest m = readManifest(dir_ + "/ds");
+  EXPECT_EQ(m.variable("dens")->uniformQ8File, "uniform-dens.q8");
+  EXPECT_GT(m.storage.at("uniform_q8_bytes"), 17.0 * 17 * 17);
+}
+
+TEST_F(ConvertCli, RefusesTwoDimensionalData) {
+  test::CommandResult r = convert(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005") + " -o " + dir_ + "/ds");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("needs a 3D dataset (this file is 2D)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/ds"));
+}
+
+TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode, 0);
+  test::CommandResult r = convert(dir_ + "/bow -o " + dir_ + "/ds --uniform --max-memory 64M");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("--max-memory: the uniform mesh of 513x513x513 vertices needs about"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/ds"));
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  }
+  test::CommandResult bad = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory lots");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find("--max-memory: 'lots' is not a size"), std::string::npos);
+}
+
+TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " slab -q --levels 2 -o " + dir_ + "/slab").exitCode, 0);
+  ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds").exitCode, 0);
+  const auto before = snapshot(dir_ + "/ds");
+  test::CommandResult again = convert(dir_ + "/slab -o " + dir_ + "/ds --vertex-mode average");
+  EXPECT_EQ(again.exitCode, 1);
+  EXPECT_NE(again.err.find("exists (use --force to replace it)"), std::string::npos);
+  EXPECT_EQ(snapshot(dir_ + "/ds"), before);
+  ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds --vertex-mode average --force").exitCode, 0);
+  EXPECT_EQ(json::parse(readManifest(dir_ + "/ds").text)["options"]["vertex_mode"], "average");
+  test::CommandResult self = convert(dir_ + "/slab -o " + dir_ + "/slab --force");
+  EXPECT_EQ(self.exitCode, 1);
+  EXPECT_NE(self.err.find("would overwrite the input"), std::string::npos) << self.err;
+}
+
+TEST_F(ConvertCli, InvalidAndNonFiniteInput) {
+  Hierarchy h = synth::slab({});
+  h.variables[0].data[5] = std::numeric_limits<float>::quiet_NaN();
+  h.variables[0].data[6] = std::numeric_limits<float>::infinity();
+  convert::writeFlash(dir_ + "/nan", h);
+  test::CommandResult r = convert(dir_ + "/nan -o " + dir_ + "/ds");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("block 1: variable 'dens' has 2 NaN/Inf value(s)"), std::string::npos) << r.err;
+  ASSERT_EQ(convert(dir_ + "/nan -o " + dir_ + "/ds --nonfinite zero").exitCode, 0);
+  json j = json::parse(readManifest(dir_ + "/ds").text);
+  EXPECT_EQ(j["variables"][0]["nonfinite_repaired"], 2);
+  EXPECT_EQ(j["variables"][0]["vertex_max"], 1.0);
+  ASSERT_EQ(convert(dir_ + "/nan -o " + dir_ + "/ds2 --nonfinite clamp").exitCode, 0);
+
+  test::CommandResult missing = convert(dir_ + "/nowhere.h5 -o " + dir_ + "/ds3");
+  EXPECT_EQ(missing.exitCode, 1);
+  EXPECT_NE(missing.err.find("nowhere.h5: no such file"), std::string::npos);
+  test::CommandResult var = convert(dir_ + "/nan -o " + dir_ + "/ds3 --vars temp");
+  EXPECT_EQ(var.exitCode, 1);
+  EXPECT_NE(var.err.find("--vars: no variable 'temp'"), std::string::npos) << var.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/ds3"));
+}
+
+TEST_F(ConvertCli, InvalidHierarchyNamesTheBlock) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --seed 4 -o " + dir_ + "/r").exitCode, 0);
+  std::vector<int> type = test::readInts(dir_ + "/r", "node type");
+  type[0] = 1;  // the root claims to be a leaf
+  test::replaceInts(dir_ + "/r", "node type", {type.size()}, type);
+  test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("block 1 (refine level 1, at 0,0,0): is marked as a leaf"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace amrcast
