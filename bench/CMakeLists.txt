@@ -6,3 +6,4 @@ function(amrcast_bench name)
 endfunction()
 
 amrcast_bench(bench_read read_bench.cc)
+amrcast_bench(bench_convert convert_bench.cc)

@@ -287,9 +287,10 @@ ConvertResult convertDataset(const ConvertOptions& o) {
       progress.begin("uniform " + name, 1);
       resampleUniform(
           one, vf,
-          [&](std::uint64_t idx, float v) {
-            dense[idx] = q.quantize(v);
-            if (o.uniformVdb) denseFloat[idx] = v;
+          [&](std::uint64_t first, const float* values, std::size_t count) {
+            std::uint8_t* d = dense.data() + first;
+            for (std::size_t i = 0; i < count; ++i) d[i] = q.quantize(values[i]);
+            if (o.uniformVdb) std::copy_n(values, count, denseFloat.data() + first);
           },
           nullptr);
       checkInterrupted();

@@ -16,13 +16,13 @@ Index3 uniformLattice(const Hierarchy& h);
 // values are kept too (for a VDB export).
 std::uint64_t uniformBytes(const Hierarchy& h, bool keepFloat);
 
-// Calls `store(index, value)` exactly once for every lattice point, index = (k·ny + j)·nx + i,
-// with value = sampleField(h, f, p) — the leaf findLeaf() picks for p interpolates it, so the
-// mesh is exactly the adaptive field's trilinear sampling. Runs in parallel over leaves;
-// `store` must accept concurrent calls for distinct indices. `progress(done, total)` may be
-// null.
-void resampleUniform(const Hierarchy& h, const VertexField& f,
-                     const std::function<void(std::uint64_t, float)>& store,
+// Calls `storeRow(first, values, count)` with runs of consecutive lattice points along x so that
+// every point, index = (k·ny + j)·nx + i, is stored exactly once, with value = sampleField(h, f, p)
+// — the leaf findLeaf() picks for p interpolates it, so the mesh is exactly the adaptive
+// field's trilinear sampling. Runs in parallel over leaves: `storeRow` must accept concurrent
+// calls (they never overlap). `progress(done, total)` may be null.
+using RowSink = std::function<void(std::uint64_t first, const float* values, std::size_t count)>;
+void resampleUniform(const Hierarchy& h, const VertexField& f, const RowSink& storeRow,
                      const std::function<void(std::size_t, std::size_t)>& progress = nullptr);
 
 }  // namespace amrcast::convert

@@ -34,12 +34,35 @@ struct Converter {
             h.domain.lo.z + (c.k + 0.5) * dx.z};
   }
 
+  // The same-level blocks around the block being converted (offsets −1..1 per axis), so that
+  // most cell lookups need no hash probe. One per thread.
+  struct Around {
+    int level = -1;
+    Index3 coord;
+    int block[27];
+  };
+  static thread_local Around around;
+
+  void setAround(int level, Index3 coord) const {
+    around.level = level;
+    around.coord = coord;
+    for (int d = 0; d < 27; ++d) {
+      around.block[d] = h.find(level, coord + Index3{d % 3 - 1, (d / 3) % 3 - 1, d / 9 - 1});
+    }
+  }
+
   // The level-ℓ block holding level-ℓ cell c, or -1 (the mesh is coarser there).
   int blockOfCell(int level, Index3 c, Index3* local) const {
     Index3 b;
     for (int a = 0; a < 3; ++a) {
       b[a] = c[a] / n[a];
       (*local)[a] = c[a] % n[a];
+    }
+    if (level == around.level) {
+      const std::int64_t di = b.i - around.coord.i, dj = b.j - around.coord.j, dk = b.k - around.coord.k;
+      if (di >= -1 && di <= 1 && dj >= -1 && dj <= 1 && dk >= -1 && dk <= 1) {
+        return around.block[(dk + 1) * 9 + (dj + 1) * 3 + di + 1];
+      }
     }
     return h.find(level, b);
   }
@@ -129,6 +152,7 @@ struct Converter {
   void convertBlock(int b) {
     const Block& blk = h.blocks[b];
     const int level = blk.level;
+    setAround(level, blk.coord);
     const Index3 cells = levelCells(level);
     const Vec3 dx = h.cellSize(level);
     float* brick = out.data.data() + b * out.perBlock();
@@ -154,11 +178,23 @@ struct Converter {
               value = interpolateBlock(h, out, f, p);
             }
           }
+          if (std::isnan(value) && !boundary) {
+            // All eight incident cells are this block's own.
+            const float* d = var.data.data() + b * h.cellsPerBlock();
+            double sum = 0;
+            for (int s = 0; s < 8; ++s) {
+              const std::int64_t ci = i - ((s & 1) ? 0 : 1), cj = j - ((s & 2) ? 0 : 1), ck = k - ((s & 4) ? 0 : 1);
+              sum += d[(ck * n.j + cj) * n.i + ci];
+            }
+            value = sum * 0.125;
+          }
           if (std::isnan(value)) value = vertexValue(level, v, cells);
           brick[(k * out.verts.j + j) * out.verts.i + i] = static_cast<float>(value);
         }
   }
 };
+
+thread_local Converter::Around Converter::around;
 
 }  // namespace
 
@@ -233,17 +269,7 @@ double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec
     idx[a] = i;
     t[a] = u - static_cast<double>(i);
   }
-  const float* b = f.brick(block);
-  auto at = [&](int di, int dj, int dk) {
-    return static_cast<double>(b[((idx[2] + dk) * f.verts.j + idx[1] + dj) * f.verts.i + idx[0] + di]);
-  };
-  const double c00 = at(0, 0, 0) * (1 - t[0]) + at(1, 0, 0) * t[0];
-  const double c10 = at(0, 1, 0) * (1 - t[0]) + at(1, 1, 0) * t[0];
-  const double c01 = at(0, 0, 1) * (1 - t[0]) + at(1, 0, 1) * t[0];
-  const double c11 = at(0, 1, 1) * (1 - t[0]) + at(1, 1, 1) * t[0];
-  const double c0 = c00 * (1 - t[1]) + c10 * t[1];
-  const double c1 = c01 * (1 - t[1]) + c11 * t[1];
-  return c0 * (1 - t[2]) + c1 * t[2];
+  return trilinear(f.brick(block), f.verts, idx, t);
 }
 
 double sampleField(const Hierarchy& h, const VertexField& f, Vec3 p) {

@@ -44,6 +44,20 @@ int findLeaf(const Hierarchy& h, Vec3 p);
 // The block at level ≤ maxLevel covering p: a leaf, or the parent standing in for it at the cap.
 int findBlock(const Hierarchy& h, Vec3 p, int maxLevel);
 
+// Trilinear interpolation inside one cell of a brick: cell idx (lower vertex), fractions t.
+inline double trilinear(const float* b, const Index3& verts, const std::int64_t idx[3], const double t[3]) {
+  auto at = [&](int di, int dj, int dk) {
+    return static_cast<double>(b[((idx[2] + dk) * verts.j + idx[1] + dj) * verts.i + idx[0] + di]);
+  };
+  const double c00 = at(0, 0, 0) * (1 - t[0]) + at(1, 0, 0) * t[0];
+  const double c10 = at(0, 1, 0) * (1 - t[0]) + at(1, 1, 0) * t[0];
+  const double c01 = at(0, 0, 1) * (1 - t[0]) + at(1, 0, 1) * t[0];
+  const double c11 = at(0, 1, 1) * (1 - t[0]) + at(1, 1, 1) * t[0];
+  const double c0 = c00 * (1 - t[1]) + c10 * t[1];
+  const double c1 = c01 * (1 - t[1]) + c11 * t[1];
+  return c0 * (1 - t[2]) + c1 * t[2];
+}
+
 // Trilinear interpolation of a block's vertex brick at p (clamped into the block).
 double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p);
 

@@ -24,9 +24,11 @@ TEST(UniformMesh, EqualsSamplingTheAdaptiveFieldAtEveryLatticePoint) {
   EXPECT_EQ(n.j, 4 * 8 + 1);
   std::vector<float> mesh(static_cast<std::size_t>(n.i * n.j * n.k), std::nanf(""));
   std::vector<int> writes(mesh.size(), 0);
-  resampleUniform(h, f, [&](std::uint64_t idx, float v) {
-    mesh[idx] = v;
-    writes[idx]++;  // leaves own disjoint points, so this is race-free
+  resampleUniform(h, f, [&](std::uint64_t first, const float* values, std::size_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      mesh[first + i] = values[i];
+      writes[first + i]++;  // leaves own disjoint points, so this is race-free
+    }
   });
   const Vec3 dx = h.cellSize(h.levelCount() - 1);
   for (std::int64_t k = 0; k < n.k; ++k)
