@@ -42,9 +42,12 @@ find_package(TBB CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_package(PNG REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(convert)
+add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(examples)
 

@@ -16,3 +16,7 @@ add_executable(amrcast-report report_main.cc)
 target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast_report CLI11::CLI11 amrcast::warnings)
 
 set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(amrcast-render render_main.cc)
+target_link_libraries(amrcast-render PRIVATE amrcast_cli_util amrcast::render CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
+set_target_properties(amrcast-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -4,6 +4,7 @@
 #include <openvdb/openvdb.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -18,7 +19,19 @@ void initOpenVdb() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
+// OpenVDB refuses nearly singular transforms (tiny voxels: deep levels, small domains). Such
+// grids are written in scaled length units, 2^k per world unit, recorded as "length_scale".
+double lengthScale(Vec3 voxel) {
+  double s = 1;
+  const double smallest = std::min({voxel.x, voxel.y, voxel.z});
+  while (smallest * s < 1e-5) s *= 1024;
+  return s;
+}
+
 openvdb::math::Transform::Ptr transform(Vec3 voxel, Vec3 origin) {
+  const double s = lengthScale(voxel);
+  voxel = voxel * s;
+  origin = origin * s;
   openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
   m.preScale(openvdb::math::Vec3d(voxel.x, voxel.y, voxel.z));
   m.postTranslate(openvdb::math::Vec3d(origin.x, origin.y, origin.z));
@@ -58,6 +71,7 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
       g->setName(name + ".L" + std::to_string(l));
       g->setTransform(transform(h.cellSize(l), h.domain.lo));
+      g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
       auto acc = g->getAccessor();
       float lo = std::numeric_limits<float>::infinity(), hi = -lo;
       for (std::size_t b = 0; b < h.blocks.size(); ++b) {
@@ -90,6 +104,7 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
     t->setName("blocks.L" + std::to_string(l));
     const Vec3 e = h.blockExtent(l);
     t->setTransform(transform(e, h.domain.lo + e * 0.5));
+    t->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(e)));
     auto acc = t->getAccessor();
     for (const Block& b : h.blocks) {
       if (b.level != l) continue;
@@ -111,6 +126,7 @@ void writeDenseVdb(const std::string& path, const std::string& name, const float
   openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
   g->setName(name);
   g->setTransform(transform(voxel, origin));
+  g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(voxel)));
   g->setGridClass(openvdb::GRID_FOG_VOLUME);
   auto acc = g->getAccessor();
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
@@ -138,13 +154,20 @@ struct VdbFile::Impl {
   }
 };
 
-VdbFile::VdbFile(const std::string& path) : impl_(std::make_unique<Impl>()) {
+VdbFile::VdbFile(const std::string& path, const std::vector<std::string>& grids) : impl_(std::make_unique<Impl>()) {
   initOpenVdb();
   try {
     openvdb::io::File file(path);
     file.open();
-    openvdb::GridPtrVecPtr all = file.getGrids();
-    for (auto& g : *all) impl_->grids[g->getName()] = g;
+    if (grids.empty()) {
+      openvdb::GridPtrVecPtr all = file.getGrids();
+      for (auto& g : *all) impl_->grids[g->getName()] = g;
+    } else {
+      for (const std::string& name : grids) {
+        if (!file.hasGrid(name)) throw Error("no grid '" + name + "'");
+        impl_->grids[name] = file.readGrid(name);
+      }
+    }
     file.close();
   } catch (const std::exception& e) {
     throw FormatError(path + ": cannot read OpenVDB file (" + e.what() + ")");
@@ -179,6 +202,18 @@ int VdbFile::intValue(const std::string& grid, Index3 c, bool* active) const {
 
 std::int64_t VdbFile::activeVoxels(const std::string& grid) const {
   return static_cast<std::int64_t>(impl_->grid(grid)->activeVoxelCount());
+}
+
+void VdbFile::floatBox(const std::string& grid, Index3 origin, Index3 size, float* out) const {
+  auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(impl_->grid(grid));
+  if (!g) throw Error("grid '" + grid + "' is not a FloatGrid");
+  auto acc = g->getConstAccessor();
+  for (std::int64_t k = 0; k < size.k; ++k)
+    for (std::int64_t j = 0; j < size.j; ++j)
+      for (std::int64_t i = 0; i < size.i; ++i) {
+        *out++ = acc.getValue(openvdb::Coord(static_cast<int>(origin.i + i), static_cast<int>(origin.j + j),
+                                             static_cast<int>(origin.k + k)));
+      }
 }
 
 std::string VdbFile::metadata(const std::string& grid, const std::string& key) const {

@@ -25,13 +25,16 @@ void writeDenseVdb(const std::string& path, const std::string& name, const float
 // Read access to a .vdb file written above, for tests and tools.
 class VdbFile {
  public:
-  explicit VdbFile(const std::string& path);
+  // Reads the named grids only (all when empty).
+  explicit VdbFile(const std::string& path, const std::vector<std::string>& grids = {});
   ~VdbFile();
   std::vector<std::string> gridNames() const;
   // Value and activity of a voxel; throws Error for an unknown grid.
   float floatValue(const std::string& grid, Index3 ijk, bool* active = nullptr) const;
   int intValue(const std::string& grid, Index3 ijk, bool* active = nullptr) const;
   std::int64_t activeVoxels(const std::string& grid) const;
+  // Copies the FloatGrid values of the box [origin, origin + size) into out (x fastest).
+  void floatBox(const std::string& grid, Index3 origin, Index3 size, float* out) const;
   std::string metadata(const std::string& grid, const std::string& key) const;  // as text
   Vec3 voxelSize(const std::string& grid) const;
   Vec3 indexToWorld(const std::string& grid, Index3 ijk) const;

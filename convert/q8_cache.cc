@@ -185,7 +185,7 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
   }
 }
 
-Q8File::Q8File(const std::string& path) : path_(path) {
+Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
   auto fail = [&](const std::string& what) -> void { throw FormatError(path + ": " + what); };
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) fail(std::string("cannot open (") + std::strerror(errno) + ")");
@@ -215,7 +215,9 @@ Q8File::Q8File(const std::string& path) : path_(path) {
     std::uint32_t stored;
     std::memcpy(&stored, b + size_ - kTrailerSize, 4);
     if (get<std::uint32_t>(b, size_ - 4) != 0) fail("bad trailer");
-    if (crc(b, size_ - kTrailerSize) != stored) fail("checksum mismatch (the file is damaged)");
+    if (verify == Verify::kFull && crc(b, size_ - kTrailerSize) != stored) {
+      fail("checksum mismatch (the file is damaged)");
+    }
 
     // Every field is checked even though the checksum matched: a file can be crafted.
     Q8Header& h = header_;
@@ -283,6 +285,7 @@ Q8File::Q8File(const std::string& path) : path_(path) {
         if (blk.coord[a] < 0 || blk.coord[a] >= limit) fail(where + "coordinates outside the domain");
       }
       if (get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i) fail(where + "bad brick offset");
+      if (verify != Verify::kFull) continue;
       std::uint8_t lo = 255, hi = 0;
       const std::uint8_t* d = brick(i);
       for (std::uint64_t j = 0; j < brickBytes; ++j) {

@@ -64,7 +64,11 @@ void writeQ8(const std::string& path, const Q8Header& header, std::vector<Q8Bloc
 // A memory-mapped, fully validated .q8 file. Throws FormatError naming the file and the field.
 class Q8File {
  public:
-  explicit Q8File(const std::string& path);
+  // kFull also checks the CRC-32 and every brick's stored min/max, reading the whole file;
+  // kStructure checks every header and table field and the layout, so that a renderer can map
+  // the file and touch only the bricks it needs.
+  enum class Verify { kFull, kStructure };
+  explicit Q8File(const std::string& path, Verify verify = Verify::kFull);
   ~Q8File();
   Q8File(const Q8File&) = delete;
   Q8File& operator=(const Q8File&) = delete;

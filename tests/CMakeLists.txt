@@ -31,3 +31,7 @@ amrcast_test(cli_tests
   cli/convert_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
+amrcast_test(render_tests
+  render/render_test_util.cc
+  render/raycaster_test.cc)
+target_link_libraries(render_tests PRIVATE amrcast::render)

@@ -1,0 +1,178 @@
+// EXR/PNG files and image metrics; see image.h.
+#include "common/image.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <png.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "common/error.h"
+
+namespace amrcast {
+namespace {
+
+void commit(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot rename the finished image into place");
+  }
+}
+
+}  // namespace
+
+void writeExr(const std::string& path, const Image& image, const std::map<std::string, std::string>& attributes) {
+  if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
+  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".exr";
+  try {
+    Imf::Header header(image.width, image.height);
+    for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
+    Imf::OutputFile file(tmp.c_str(), header);
+    Imf::FrameBuffer fb;
+    const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(image.width);
+    char* base = reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
+    const char* names[4] = {"R", "G", "B", "A"};
+    for (int c = 0; c < 4; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+    file.setFrameBuffer(fb);
+    file.writePixels(image.height);
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write EXR (" + e.what() + ")");
+  }
+  commit(tmp, path);
+}
+
+Image readExr(const std::string& path, std::map<std::string, std::string>* attributes) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    Image img(dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1);
+    Imf::FrameBuffer fb;
+    const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(img.width);
+    char* base = reinterpret_cast<char*>(img.rgba.data()) -
+                 (static_cast<std::ptrdiff_t>(dw.min.x) * static_cast<std::ptrdiff_t>(xs) +
+                  static_cast<std::ptrdiff_t>(dw.min.y) * static_cast<std::ptrdiff_t>(ys));
+    const char* names[4] = {"R", "G", "B", "A"};
+    for (int c = 0; c < 4; ++c) {
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    if (attributes) {
+      for (auto it = file.header().begin(); it != file.header().end(); ++it) {
+        if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) (*attributes)[it.name()] = s->value();
+      }
+    }
+    return img;
+  } catch (const std::exception& e) {
+    throw FormatError(path + ": cannot read EXR (" + e.what() + ")");
+  }
+}
+
+void writePng(const std::string& path, const Image& image, const float background[3]) {
+  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".png";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error(path + ": cannot create PNG");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::vector<unsigned char> row(static_cast<std::size_t>(image.width) * 3);
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(f);
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write PNG");
+  }
+  png_init_io(png, f);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
+               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const float* p = image.pixel(x, y);
+      for (int c = 0; c < 3; ++c) {
+        double v = p[c] + (1.0 - p[3]) * background[c];
+        v = std::min(1.0, std::max(0.0, v));
+        v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;  // sRGB
+        row[static_cast<std::size_t>(x) * 3 + c] = static_cast<unsigned char>(std::lround(v * 255));
+      }
+    }
+    png_write_row(png, row.data());
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  std::fclose(f);
+  commit(tmp, path);
+}
+
+ImageMetrics compareImages(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) {
+    throw UsageError("images differ in size: " + std::to_string(a.width) + "x" + std::to_string(a.height) + " and " +
+                     std::to_string(b.width) + "x" + std::to_string(b.height));
+  }
+  ImageMetrics m;
+  double se = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    const double d = static_cast<double>(a.rgba[i]) - b.rgba[i];
+    se += d * d;
+    m.maxError = std::max(m.maxError, std::fabs(d));
+  }
+  const double mse = a.rgba.empty() ? 0 : se / static_cast<double>(a.rgba.size());
+  m.rmse = std::sqrt(mse);
+  m.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : std::numeric_limits<double>::infinity();
+  // SSIM on luminance.
+  const int w = a.width, h = a.height;
+  auto lum = [](const Image& im, int x, int y) {
+    const float* p = im.pixel(x, y);
+    return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+  };
+  const int r = 5;
+  double g[11], gs = 0;
+  for (int i = -r; i <= r; ++i) gs += g[i + r] = std::exp(-(i * i) / (2 * 1.5 * 1.5));
+  for (double& x : g) x /= gs;
+  const double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
+  double sum = 0;
+  long count = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double mx = 0, my = 0, xx = 0, yy = 0, xy = 0, ws = 0;
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const int sx = x + dx, sy = y + dy;
+          if (sx < 0 || sy < 0 || sx >= w || sy >= h) continue;
+          const double wt = g[dx + r] * g[dy + r];
+          const double p = lum(a, sx, sy), q = lum(b, sx, sy);
+          mx += wt * p;
+          my += wt * q;
+          xx += wt * p * p;
+          yy += wt * q * q;
+          xy += wt * p * q;
+          ws += wt;
+        }
+      mx /= ws, my /= ws, xx /= ws, yy /= ws, xy /= ws;
+      const double vx = xx - mx * mx, vy = yy - my * my, cxy = xy - mx * my;
+      sum += ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+      ++count;
+    }
+  m.ssim = count ? sum / static_cast<double>(count) : 1.0;
+  return m;
+}
+
+Image differenceImage(const Image& a, const Image& b, float gain) {
+  if (a.width != b.width || a.height != b.height) throw UsageError("images differ in size");
+  Image d(a.width, a.height);
+  for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
+    for (int c = 0; c < 3; ++c) d.rgba[i + c] = std::min(1.0f, gain * std::fabs(a.rgba[i + c] - b.rgba[i + c]));
+    d.rgba[i + 3] = 1.0f;
+  }
+  return d;
+}
+
+}  // namespace amrcast

@@ -1,0 +1,36 @@
+// RGBA float images (premultiplied alpha), their EXR and PNG files, and comparison metrics.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace amrcast {
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // width × height × 4, row 0 at the top, premultiplied
+  Image() = default;
+  Image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * h * 4, 0.0f) {}
+  float* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
+  const float* pixel(int x, int y) const { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
+};
+
+// Writes float RGBA EXR atomically; `attributes` become string attributes of the header
+// (the command line and settings, so that every image says how it was made).
+void writeExr(const std::string& path, const Image& image, const std::map<std::string, std::string>& attributes = {});
+Image readExr(const std::string& path, std::map<std::string, std::string>* attributes = nullptr);
+
+// Writes an 8-bit sRGB PNG of the image composited over `background` (linear RGB).
+void writePng(const std::string& path, const Image& image, const float background[3]);
+
+struct ImageMetrics {
+  double rmse = 0, maxError = 0, psnr = 0, ssim = 0;
+};
+// Over all four channels (PSNR with peak 1, infinite for identical images); SSIM on the
+// luminance of the premultiplied colour, 11×11 Gaussian window (σ 1.5). Sizes must match.
+ImageMetrics compareImages(const Image& a, const Image& b);
+// |a − b| per channel, alpha 1, for looking at differences.
+Image differenceImage(const Image& a, const Image& b, float gain = 1.0f);
+
+}  // namespace amrcast

@@ -1,0 +1,165 @@
+// Cameras; see camera.h.
+#include "render/camera.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "common/error.h"
+
+namespace amrcast::render {
+namespace {
+
+Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3 normalize(Vec3 a) {
+  const double n = std::sqrt(dot(a, a));
+  return n > 0 ? a * (1.0 / n) : a;
+}
+constexpr double kPi = 3.14159265358979323846;
+
+}  // namespace
+
+Vec3 Camera::forward() const { return normalize(lookAt - eye); }
+
+void Camera::validate() const {
+  if (width < 1 || height < 1) throw UsageError("--size: the image needs at least 1x1 pixels");
+  if (static_cast<double>(width) * height > 1.0e9) throw UsageError("--size: more than 1e9 pixels");
+  const Vec3 f = lookAt - eye;
+  if (!(dot(f, f) > 0)) throw UsageError("camera: --eye and --look-at are the same point");
+  const Vec3 side = cross(f, up);
+  if (!(dot(side, side) > 1e-24 * dot(f, f) * dot(up, up))) throw UsageError("camera: --up is parallel to the view direction");
+  if (ortho && !(orthoWidth > 0 && std::isfinite(orthoWidth))) throw UsageError("--ortho: the width must be positive");
+  if (!ortho && !(fovDeg > 0 && fovDeg < 180)) throw UsageError("--fov: must lie between 0 and 180 degrees");
+  for (double v : {eye.x, eye.y, eye.z, lookAt.x, lookAt.y, lookAt.z, up.x, up.y, up.z}) {
+    if (!std::isfinite(v)) throw UsageError("camera: coordinates must be finite");
+  }
+}
+
+void Camera::ray(int x, int y, Vec3* o, Vec3* d, double sx, double sy) const {
+  const Vec3 f = forward();
+  const Vec3 r = normalize(cross(f, up));
+  const Vec3 u = cross(r, f);
+  const double nx = ((x + sx) / width) * 2 - 1;   // -1 … 1 left to right
+  const double ny = 1 - ((y + sy) / height) * 2;  // -1 … 1 bottom to top
+  const double aspect = static_cast<double>(width) / height;
+  if (ortho) {
+    const double hw = orthoWidth / 2, hh = hw / aspect;
+    *o = eye + r * (nx * hw) + u * (ny * hh);
+    *d = f;
+  } else {
+    const double th = std::tan(fovDeg * kPi / 360.0);
+    *o = eye;
+    *d = normalize(f + r * (nx * th * aspect) + u * (ny * th));
+  }
+}
+
+double Camera::pixelWidth(double t) const {
+  if (ortho) return orthoWidth / width;
+  return 2 * t * std::tan(fovDeg * kPi / 360.0) / height;
+}
+
+bool Camera::project(Vec3 p, double* px, double* py) const {
+  const Vec3 f = forward();
+  const Vec3 r = normalize(cross(f, up));
+  const Vec3 u = cross(r, f);
+  const Vec3 q = p - eye;
+  const double z = dot(q, f);
+  const double aspect = static_cast<double>(width) / height;
+  double nx, ny;
+  if (ortho) {
+    const double hw = orthoWidth / 2, hh = hw / aspect;
+    nx = dot(q, r) / hw;
+    ny = dot(q, u) / hh;
+  } else {
+    if (z <= 0) return false;
+    const double th = std::tan(fovDeg * kPi / 360.0);
+    nx = dot(q, r) / (z * th * aspect);
+    ny = dot(q, u) / (z * th);
+  }
+  *px = (nx + 1) / 2 * width;
+  *py = (1 - ny) / 2 * height;
+  return true;
+}
+
+Camera Camera::frame(const Box3& domain, int width, int height) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  const Vec3 e = domain.extent();
+  const double radius = 0.5 * std::sqrt(dot(e, e));
+  c.lookAt = domain.center();
+  const Vec3 dir = normalize(Vec3{0.55, 0.45, 0.70});
+  c.fovDeg = 30;
+  const double dist = radius / std::sin(c.fovDeg * kPi / 360.0) * 1.02;
+  c.eye = c.lookAt + dir * dist;
+  c.up = {0, 1, 0};
+  return c;
+}
+
+Camera Camera::parse(const std::string& text, const std::string& where, Camera c) {
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ls(line);
+    std::string key;
+    if (!(ls >> key)) continue;
+    auto bad = [&](const std::string& what) { return FormatError(where + ":" + std::to_string(n) + ": " + what); };
+    auto vec = [&]() {
+      Vec3 v;
+      if (!(ls >> v.x >> v.y >> v.z)) throw bad("'" + key + "' needs three numbers");
+      return v;
+    };
+    if (key == "eye") c.eye = vec();
+    else if (key == "look_at") c.lookAt = vec();
+    else if (key == "up") c.up = vec();
+    else if (key == "fov") {
+      if (!(ls >> c.fovDeg)) throw bad("'fov' needs a number");
+      c.ortho = false;
+    } else if (key == "ortho") {
+      if (!(ls >> c.orthoWidth)) throw bad("'ortho' needs a width");
+      c.ortho = true;
+    } else if (key == "size") {
+      std::string s;
+      char x = 0;
+      if (!(ls >> s)) throw bad("'size' needs WxH");
+      std::istringstream ss(s);
+      if (!(ss >> c.width >> x >> c.height) || x != 'x') throw bad("'size' needs WxH");
+    } else {
+      throw bad("unknown key '" + key + "' (eye, look_at, up, fov, ortho, size)");
+    }
+    std::string extra;
+    if (ls >> extra) throw bad("unexpected '" + extra + "'");
+  }
+  try {
+    c.validate();
+  } catch (const UsageError& e) {
+    throw FormatError(where + ": " + e.what());
+  }
+  return c;
+}
+
+Camera Camera::load(const std::string& path, Camera base) {
+  std::ifstream in(path);
+  if (!in) throw FormatError(path + ": cannot read the camera file");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parse(s.str(), path, base);
+}
+
+std::string Camera::describe() const {
+  std::ostringstream s;
+  s.precision(10);
+  s << "--eye " << eye.x << "," << eye.y << "," << eye.z << " --look-at " << lookAt.x << "," << lookAt.y << ","
+    << lookAt.z << " --up " << up.x << "," << up.y << "," << up.z;
+  if (ortho) s << " --ortho " << orthoWidth;
+  else s << " --fov " << fovDeg;
+  s << " --size " << width << "x" << height;
+  return s.str();
+}
+
+}  // namespace amrcast::render

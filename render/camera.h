@@ -1,0 +1,36 @@
+// Cameras (DESIGN §5): perspective or orthographic, rays set up in double.
+#pragma once
+
+#include <string>
+
+#include "common/geometry.h"
+
+namespace amrcast::render {
+
+struct Camera {
+  Vec3 eye{0, 0, 5}, lookAt{0, 0, 0}, up{0, 1, 0};
+  double fovDeg = 30;      // vertical field of view (perspective)
+  bool ortho = false;
+  double orthoWidth = 2;   // visible width in world units (orthographic)
+  int width = 512, height = 512;
+
+  // The ray through pixel (x, y) sample point (sx, sy) ∈ [0,1)², y down; d is unit length.
+  // Perspective rays start at the eye; orthographic ones on the plane through the eye.
+  void ray(int x, int y, Vec3* origin, Vec3* direction, double sx = 0.5, double sy = 0.5) const;
+  // World-space width of one pixel at distance t along a ray.
+  double pixelWidth(double t) const;
+  // Screen position (pixels) of a world point; false if it is behind the camera.
+  bool project(Vec3 p, double* px, double* py) const;
+  Vec3 forward() const;
+
+  // A default view that frames the whole domain: looking at its centre from a 3/4 view.
+  static Camera frame(const Box3& domain, int width, int height);
+  // "eye x y z", "look_at x y z", "up x y z", "fov DEG" or "ortho WIDTH", "size WxH"; '#' comments.
+  static Camera parse(const std::string& text, const std::string& where, Camera base);
+  static Camera load(const std::string& path, Camera base);
+  std::string describe() const;  // as command-line options
+  // Throws UsageError when the camera cannot form an image.
+  void validate() const;
+};
+
+}  // namespace amrcast::render

@@ -1,0 +1,310 @@
+// The ray caster; see raycaster.h.
+#include "render/raycaster.h"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "common/error.h"
+
+namespace amrcast::render {
+
+double correctOpacity(double a, double w, double ref) {
+  if (!(w > 0) || !(a > 0)) return 0;
+  if (a >= 1) return 1;
+  return -std::expm1(std::log1p(-a) * (w / ref));
+}
+
+namespace {
+
+struct Accum {
+  double r = 0, g = 0, b = 0, a = 0;
+  void over(double sr, double sg, double sb, double sa) {  // this in front, s behind
+    const double t = 1 - a;
+    r += t * sr, g += t * sg, b += t * sb, a += t * sa;
+  }
+};
+
+// Half-open intersection [t0, t1) of a ray with a box: a ray lying in a face plane belongs to the
+// block above it, except on the domain's upper faces, so neighbours never both claim it.
+bool intersect(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
+  double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0) {
+      if (o[a] < box.lo[a] || o[a] > box.hi[a] || (o[a] == box.hi[a] && !upperClosed[a])) return false;
+      continue;
+    }
+    double ta = (box.lo[a] - o[a]) / d[a], tb = (box.hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    lo = std::max(lo, ta);
+    hi = std::min(hi, tb);
+  }
+  *t0 = lo;
+  *t1 = hi;
+  return hi > lo;
+}
+
+class Tracer {
+ public:
+  Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o)
+      : v_(v), cam_(c), tf_(tf), o_(o), table_(tableFor(tf, v.quantizer)) {
+    ref_ = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
+    uniformStep_ = v.finestCell * o.stepFactor;
+  }
+
+  // The step a block is sampled with.
+  double stepFor(const VolumeBlock& b) const {
+    return o_.sampling == Sampling::kUniform ? uniformStep_ : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
+  }
+
+  void trace(int x, int y, float* out, std::uint64_t* samples, std::uint64_t* segments) {
+    Vec3 o, d;
+    cam_.ray(x, y, &o, &d);
+    o_ray_ = o;
+    d_ = d;
+    acc_ = Accum();
+    samples_ = samples;
+    segments_ = segments;
+    stop_ = false;
+    const bool closed[3] = {true, true, true};
+    if (!intersect(v_.domain, closed, o, d, &T0_, &T1_)) return;
+    T0_ = std::max(T0_, 0.0);
+    if (!(T1_ > T0_)) return;
+    // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
+    kFirst_ = std::ceil(T0_ / uniformStep_);
+    if (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
+    kLast_ = std::ceil(T1_ / uniformStep_) - 1;
+    if (!(kLast_ * uniformStep_ < T1_)) kLast_ -= 1;
+    while ((kLast_ + 1) * uniformStep_ < T1_) kLast_ += 1;
+    midpointOnly_ = o_.sampling == Sampling::kUniform && !(kFirst_ * uniformStep_ < T1_);
+    visit(v_.roots);
+    out[0] = static_cast<float>(acc_.r), out[1] = static_cast<float>(acc_.g);
+    out[2] = static_cast<float>(acc_.b), out[3] = static_cast<float>(acc_.a);
+  }
+
+ private:
+  template <typename Ids>
+  void visit(const Ids& ids) {
+    struct Hit {
+      int id;
+      double t0, t1;
+    };
+    Hit local[16];
+    std::vector<Hit> heap;
+    Hit* hits = local;
+    if (ids.size() > 16) {
+      heap.resize(ids.size());
+      hits = heap.data();
+    }
+    int n = 0;
+    for (int id : ids) {
+      if (id < 0) continue;
+      const VolumeBlock& b = v_.blocks[id];
+      double t0, t1;
+      if (!intersect(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) continue;
+      t0 = std::max(t0, T0_);
+      t1 = std::min(t1, T1_);
+      if (!(t1 > t0)) continue;
+      hits[n++] = {id, t0, t1};
+    }
+    std::sort(hits, hits + n, [](const Hit& a, const Hit& b) { return a.t0 < b.t0; });
+    for (int i = 0; i < n && !stop_; ++i) {
+      const VolumeBlock& b = v_.blocks[hits[i].id];
+      if (b.sampled) {
+        block(b, hits[i].t0, hits[i].t1);
+      } else {
+        visit(b.children);
+      }
+    }
+  }
+
+  void overlay(const VolumeBlock& b, double t) {
+    const Vec3 p = o_ray_ + d_ * t;
+    const double w = 0.75 * cam_.pixelWidth(t);
+    int near = 0;
+    for (int a = 0; a < 3; ++a) near += (std::fabs(p[a] - b.box.lo[a]) < w || std::fabs(p[a] - b.box.hi[a]) < w) ? 1 : 0;
+    if (near >= 2) {
+      acc_.over(0.85 * 0.8, 0.85 * 0.8, 0.85 * 0.8, 0.8);
+      ++*segments_;
+    }
+  }
+
+  // Value (data units, or fractional quantized value for q8) and optional gradient at p.
+  double sample(const VolumeBlock& b, Vec3 p, Vec3* grad) const {
+    std::int64_t idx[3];
+    double t[3];
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t cells = b.verts[a] - 1;
+      double u = (p[a] - b.box.lo[a]) / b.cell[a];
+      u = std::min(std::max(u, 0.0), static_cast<double>(cells));
+      const std::int64_t i = std::min<std::int64_t>(static_cast<std::int64_t>(u), cells - 1);
+      idx[a] = i;
+      t[a] = u - static_cast<double>(i);
+    }
+    double c[8];
+    const std::int64_t base = (idx[2] * b.verts.j + idx[1]) * b.verts.i + idx[0];
+    const std::int64_t sy = b.verts.i, sz = b.verts.i * b.verts.j;
+    const std::int64_t off[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
+    if (b.q8) {
+      for (int k = 0; k < 8; ++k) c[k] = b.q8[base + off[k]];
+    } else {
+      for (int k = 0; k < 8; ++k) c[k] = b.values[static_cast<std::size_t>(base + off[k])];
+    }
+    const double x0 = c[0] + (c[1] - c[0]) * t[0], x1 = c[2] + (c[3] - c[2]) * t[0];
+    const double x2 = c[4] + (c[5] - c[4]) * t[0], x3 = c[6] + (c[7] - c[6]) * t[0];
+    const double y0 = x0 + (x1 - x0) * t[1], y1 = x2 + (x3 - x2) * t[1];
+    if (grad) {
+      const double gx0 = (c[1] - c[0]) * (1 - t[1]) + (c[3] - c[2]) * t[1];
+      const double gx1 = (c[5] - c[4]) * (1 - t[1]) + (c[7] - c[6]) * t[1];
+      grad->x = (gx0 * (1 - t[2]) + gx1 * t[2]) / b.cell.x;
+      grad->y = ((x1 - x0) * (1 - t[2]) + (x3 - x2) * t[2]) / b.cell.y;
+      grad->z = (y1 - y0) / b.cell.z;
+    }
+    return y0 + (y1 - y0) * t[2];
+  }
+
+  Rgba classify(const VolumeBlock& b, double value) const {
+    if (!b.q8) return tf_.evaluate(value);
+    const double q = std::min(std::max(value, 0.0), 255.0);
+    const int i = std::min(static_cast<int>(q), 254);
+    const float f = static_cast<float>(q - i);
+    const Rgba &p = table_[i], &n = table_[i + 1];
+    return {p.r + f * (n.r - p.r), p.g + f * (n.g - p.g), p.b + f * (n.b - p.b), p.a + f * (n.a - p.a)};
+  }
+
+  void addSample(const VolumeBlock& b, double t, double w, Accum& seg) {
+    Vec3 grad;
+    const Vec3 p = o_ray_ + d_ * t;
+    const double value = sample(b, p, o_.shade ? &grad : nullptr);
+    const Rgba c = classify(b, value);
+    ++*samples_;
+    const double a = correctOpacity(c.a, w, ref_);
+    if (a <= 0) return;
+    double shade = 1;
+    if (o_.shade) {
+      const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
+      if (g > 0) shade = 0.25 + 0.75 * std::fabs((grad.x * d_.x + grad.y * d_.y + grad.z * d_.z) / g);
+    }
+    seg.over(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
+  }
+
+  void block(const VolumeBlock& b, double t0, double t1) {
+    if (o_.overlay && t0 > T0_) overlay(b, t0);
+    if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
+    Accum seg;
+    const double step = stepFor(b);
+    const double et = o_.earlyTermination;
+    auto done = [&]() { return et < 1 && acc_.a + (1 - acc_.a) * seg.a >= et; };
+    if (o_.sampling == Sampling::kUniform) {
+      if (midpointOnly_) {
+        const double tm = 0.5 * (T0_ + T1_);
+        if (tm >= t0 && tm < t1) addSample(b, tm, T1_ - T0_, seg);
+      } else {
+        // The first and last samples of the domain chord stand for its ends too, so that the
+        // samples' intervals tile [T0, T1) whatever its length.
+        for (double k = std::ceil(t0 / step);; k += 1) {
+          const double t = k * step;
+          if (t < t0) continue;
+          if (t >= t1) break;
+          const double lo = k == kFirst_ ? T0_ : t - 0.5 * step;
+          const double hi = k == kLast_ ? T1_ : t + 0.5 * step;
+          addSample(b, t, hi - lo, seg);
+          if (done()) break;
+        }
+      }
+    } else {
+      // The first t_k = k·Δ at or after t0, decided with the same products the loop uses.
+      double k = std::ceil(t0 / step);
+      while (k * step < t0) k += 1;
+      while (k > 0 && (k - 1) * step >= t0) k -= 1;
+      const double kFirst = k;
+      if (!(k * step < t1)) {
+        addSample(b, 0.5 * (t0 + t1), t1 - t0, seg);
+      } else {
+        for (;; k += 1) {
+          const double t = k * step;
+          const bool first = k == kFirst, last = !((k + 1) * step < t1);
+          const double lo = first ? t0 : t - 0.5 * step;
+          const double hi = last ? t1 : t + 0.5 * step;
+          addSample(b, t, hi - lo, seg);
+          if (last || done()) break;
+        }
+      }
+    }
+    if (seg.a > 0) {
+      acc_.over(seg.r, seg.g, seg.b, seg.a);
+      ++*segments_;
+    }
+    if (et < 1 && acc_.a >= et) stop_ = true;
+  }
+
+  const Volume& v_;
+  const Camera& cam_;
+  const TransferFunction& tf_;
+  const RenderOptions& o_;
+  std::array<Rgba, 256> table_;
+  double ref_ = 1, uniformStep_ = 1;
+  Vec3 o_ray_, d_;
+  double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
+  bool midpointOnly_ = false, stop_ = false;
+  Accum acc_;
+  std::uint64_t* samples_ = nullptr;
+  std::uint64_t* segments_ = nullptr;
+};
+
+}  // namespace
+
+Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   const RenderOptions& options, RenderStats* stats) {
+  camera.validate();
+  if (!(options.stepFactor > 0) || !std::isfinite(options.stepFactor)) {
+    throw UsageError("--step-factor must be a positive number");
+  }
+  // Refuse before working when the step would need too many samples.
+  const Vec3 e = volume.domain.extent();
+  const double diag = std::sqrt(e.x * e.x + e.y * e.y + e.z * e.z);
+  double coarsest = volume.finestCell;
+  if (options.sampling == Sampling::kAdaptive) {
+    for (const VolumeBlock& b : volume.blocks) {
+      if (b.loaded) coarsest = std::min(coarsest, std::min({b.cell.x, b.cell.y, b.cell.z}));
+    }
+  }
+  const double perRay = diag / (coarsest * options.stepFactor) + 2;
+  const double estimate = perRay * camera.width * static_cast<double>(camera.height);
+  if (estimate > options.maxSamples) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg,
+                  "--step-factor %g would need up to %.3g samples for this view, more than the limit %.3g "
+                  "(use a larger step or a smaller image)",
+                  options.stepFactor, estimate, options.maxSamples);
+    throw UsageError(msg);
+  }
+  std::unique_ptr<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(options.threads));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  Image img(camera.width, camera.height);
+  std::atomic<std::uint64_t> samples{0}, segments{0};
+  tbb::parallel_for(0, camera.height, [&](int y) {
+    Tracer tr(volume, camera, tf, options);
+    std::uint64_t s = 0, g = 0;
+    for (int x = 0; x < camera.width; ++x) tr.trace(x, y, img.pixel(x, y), &s, &g);
+    samples += s;
+    segments += g;
+  });
+  if (stats) {
+    stats->samples = samples.load();
+    stats->segments = segments.load();
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return img;
+}
+
+}  // namespace amrcast::render

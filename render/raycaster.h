@@ -1,0 +1,45 @@
+// Ray casting (DESIGN §5): rays traverse the block tree front to back; each sampled block is
+// marched on its own into a ray segment (premultiplied RGBA and its depth), and the segments of
+// a ray are composited front to back ("over", paper §3.1.2). Uniform sampling uses one step for
+// the whole image, adaptive sampling h_ℓ × factor in a level-ℓ block; samples sit at t_k = k·Δ
+// along the ray and are weighted by the length they stand for, so that a constant field
+// integrates exactly at any step and any block layout.
+#pragma once
+
+#include <cstdint>
+
+#include "common/image.h"
+#include "render/camera.h"
+#include "render/transfer_function.h"
+#include "render/volume.h"
+
+namespace amrcast::render {
+
+enum class Sampling { kAdaptive, kUniform };
+
+struct RenderOptions {
+  Sampling sampling = Sampling::kAdaptive;
+  double stepFactor = 1.0;        // Δ = cell size × factor
+  double earlyTermination = 1.0;  // stop a ray at this opacity; ≥ 1: never
+  double referenceLength = 0;     // opacity is per this length; 0: the finest cell size
+  bool shade = false;             // analytic trilinear gradient, headlight
+  bool overlay = false;           // block edges, depth-correct
+  double maxSamples = 2e11;       // refuse renders that would take more samples
+  int threads = 0;                // 0: all cores
+};
+
+struct RenderStats {
+  std::uint64_t samples = 0;
+  std::uint64_t segments = 0;
+  double seconds = 0;
+};
+
+// Throws UsageError (before any work) when the step would need more than maxSamples.
+Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   const RenderOptions& options, RenderStats* stats = nullptr);
+
+// Opacity of a segment of length w for opacity a per reference length: 1 − (1 − a)^(w/ref),
+// computed stably; 0 for w ≤ 0, 1 for a ≥ 1.
+double correctOpacity(double a, double w, double ref);
+
+}  // namespace amrcast::render

@@ -1,0 +1,175 @@
+// Loading what a scene requires; see volume.h.
+#include "render/volume.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "common/error.h"
+#include "common/hierarchy.h"
+#include "common/manifest.h"
+#include "convert/levels_vdb.h"
+
+namespace amrcast::render {
+namespace {
+
+// Conservative: false only when no ray of the image can meet the box.
+bool inView(const Camera& c, const Box3& b) {
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  int front = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 p{(k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y, (k & 4) ? b.hi.z : b.lo.z};
+    double px, py;
+    if (!c.project(p, &px, &py)) continue;
+    ++front;
+    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
+  }
+  if (front == 0) return false;
+  if (front < 8) return true;  // straddles the eye plane: keep
+  return !(x1 < -1 || y1 < -1 || x0 > c.width + 1 || y0 > c.height + 1);
+}
+
+}  // namespace
+
+std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quantizer& q) {
+  std::array<Rgba, 256> t;
+  for (int i = 0; i < 256; ++i) t[i] = tf.evaluate(q.dequantize(static_cast<std::uint8_t>(i)));
+  return t;
+}
+
+Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
+                  const TransferFunction& tf, const Camera& camera, LoadStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadStats st;
+  const Manifest m = readManifest(folder);
+  const ManifestVariable* mv = m.variable(variable);
+  if (!mv) {
+    std::string known;
+    for (const ManifestVariable& v : m.variables) known += (known.empty() ? "" : ", ") + v.name;
+    throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known + ")");
+  }
+  Volume vol;
+  vol.domain = m.domain;
+  vol.levels = m.levels;
+  vol.data = o.data;
+  vol.form = o.form;
+  Hierarchy h;
+  h.dims = 3;
+  h.domain = m.domain;
+  h.rootBlocks = m.rootBlocks;
+  h.blockCells = m.blockSize;
+  const Vec3 finest = h.cellSize(m.levels - 1);
+  vol.finestCell = std::min({finest.x, finest.y, finest.z});
+  const int cap = o.maxLevel < 0 ? m.levels - 1 : std::min(o.maxLevel, m.levels - 1);
+
+  if (o.form == Form::kUniform) {
+    if (mv->uniformQ8File.empty() || (o.data == DataKind::kFloat && mv->uniformVdbFile.empty())) {
+      throw UsageError(folder + ": no uniform mesh of '" + variable + "' (convert with --uniform" +
+                       std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
+    }
+    vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->uniformQ8File, convert::Q8File::Verify::kStructure);
+    vol.quantizer = vol.cache->header().quantizer;
+    VolumeBlock b;
+    b.box = m.domain;
+    b.cell = finest;
+    b.verts = vol.cache->header().brickVerts;
+    b.level = m.levels - 1;
+    b.sampled = b.loaded = true;
+    b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
+    b.qmin = vol.cache->blocks()[0].qmin;
+    b.qmax = vol.cache->blocks()[0].qmax;
+    const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
+    if (o.data == DataKind::kQ8) {
+      b.q8 = vol.cache->brick(0);
+      st.bytesRead = n;
+    } else {
+      convert::VdbFile vdb(folder + "/" + mv->uniformVdbFile, {variable});
+      b.values.resize(n);
+      vdb.floatBox(variable, {0, 0, 0}, b.verts, b.values.data());
+      st.bytesRead = n * 4;
+    }
+    vol.blocks.push_back(std::move(b));
+    vol.roots = {0};
+    st.blocks = st.candidates = st.loaded = 1;
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (stats) *stats = st;
+    return vol;
+  }
+
+  vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->q8File, convert::Q8File::Verify::kStructure);
+  const convert::Q8File& q8 = *vol.cache;
+  vol.quantizer = q8.header().quantizer;
+  for (const convert::Q8Block& e : q8.blocks()) {
+    Block b;
+    b.level = e.level;
+    b.coord = e.coord;
+    b.leaf = e.leaf;
+    h.blocks.push_back(b);
+  }
+  if (!h.link().empty()) throw FormatError(folder + "/" + mv->q8File + ": duplicate blocks in the table");
+  const std::array<Rgba, 256> table = tableFor(tf, vol.quantizer);
+  std::unique_ptr<convert::VdbFile> vdb;
+  if (o.data == DataKind::kFloat) {
+    std::vector<std::string> grids;
+    for (int l = 0; l <= cap; ++l) grids.push_back(variable + ".L" + std::to_string(l));
+    vdb = std::make_unique<convert::VdbFile>(folder + "/levels.vdb", grids);
+  }
+  st.blocks = static_cast<std::int64_t>(h.blocks.size());
+  vol.blocks.resize(h.blocks.size());
+  const Index3 verts = q8.header().brickVerts;
+  for (std::size_t i = 0; i < h.blocks.size(); ++i) {
+    const Block& hb = h.blocks[i];
+    VolumeBlock& b = vol.blocks[i];
+    b.box = h.blockBox(hb);
+    b.cell = h.cellSize(hb.level);
+    b.verts = verts;
+    b.level = hb.level;
+    for (int a = 0; a < 3; ++a) b.upperClosed[a] = hb.coord[a] + 1 == h.levelBlocks(hb.level)[a];
+    if (hb.level < cap) b.children = hb.children;
+    b.qmin = q8.blocks()[i].qmin;
+    b.qmax = q8.blocks()[i].qmax;
+    if (hb.level == 0) vol.roots.push_back(static_cast<int>(i));
+    if (hb.level > cap) {
+      ++st.belowCap;
+      continue;
+    }
+    b.sampled = hb.leaf || hb.level == cap;
+    if (!b.sampled) continue;
+    ++st.candidates;
+    if (o.cull) {
+      float visible = 0;
+      if (o.data == DataKind::kQ8) {
+        for (int q = b.qmin; q <= b.qmax; ++q) visible = std::max(visible, table[q].a);
+      } else {
+        // Float values lie within half a step of the quantized range.
+        const double lo = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
+        const double hi = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
+        visible = tf.maxOpacity(lo, hi);
+      }
+      if (!(visible > 0)) {
+        ++st.culledOpacity;
+        continue;
+      }
+      if (!inView(camera, b.box)) {
+        ++st.culledView;
+        continue;
+      }
+    }
+    b.loaded = true;
+    ++st.loaded;
+    const std::uint64_t n = static_cast<std::uint64_t>(verts.i) * verts.j * verts.k;
+    if (o.data == DataKind::kQ8) {
+      b.q8 = q8.brick(i);
+      st.bytesRead += n;
+    } else {
+      b.values.resize(n);
+      const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j, hb.coord.k * h.blockCells.k};
+      vdb->floatBox(variable + ".L" + std::to_string(hb.level), origin, verts, b.values.data());
+      st.bytesRead += n * 4;
+    }
+  }
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stats) *stats = st;
+  return vol;
+}
+
+}  // namespace amrcast::render

@@ -1,0 +1,74 @@
+// What a scene needs of a dataset folder (DESIGN §7): one variable, the blocks at or above the
+// level cap (parents stand in below it), only those inside the view whose value range the
+// transfer function makes visible — as 8-bit bricks mapped from the .q8 cache or float
+// bricks from levels.vdb; or the uniform mesh as one brick.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+#include "convert/q8_cache.h"
+#include "render/camera.h"
+#include "render/transfer_function.h"
+
+namespace amrcast::render {
+
+enum class Form { kAdaptive, kUniform };
+enum class DataKind { kQ8, kFloat };
+
+struct VolumeBlock {
+  Box3 box;
+  Vec3 cell;     // cell size
+  Index3 verts;  // brick vertices per axis
+  int level = 0;
+  bool sampled = false;  // a leaf, or a parent at the level cap: rays sample it
+  bool loaded = false;   // its brick is here; a sampled block that is not was culled (invisible)
+  bool upperClosed[3] = {false, false, false};  // the box's upper face is the domain's
+  std::array<int, 8> children{-1, -1, -1, -1, -1, -1, -1, -1};
+  std::uint8_t qmin = 0, qmax = 255;
+  const std::uint8_t* q8 = nullptr;  // into the mapped cache
+  std::vector<float> values;         // float data
+};
+
+struct Volume {
+  Box3 domain;
+  double finestCell = 1;  // smallest cell edge of the dataset (the default reference length)
+  int levels = 1;
+  DataKind data = DataKind::kQ8;
+  Form form = Form::kAdaptive;
+  convert::Quantizer quantizer;
+  std::vector<VolumeBlock> blocks;
+  std::vector<int> roots;
+  std::shared_ptr<convert::Q8File> cache;  // keeps the mapping alive
+};
+
+struct LoadOptions {
+  Form form = Form::kAdaptive;
+  DataKind data = DataKind::kQ8;
+  int maxLevel = -1;  // 0-based level cap; -1: none
+  bool cull = true;
+};
+
+struct LoadStats {
+  std::int64_t blocks = 0;         // in the dataset
+  std::int64_t candidates = 0;     // sampled at this level cap
+  std::int64_t loaded = 0;
+  std::int64_t culledOpacity = 0;  // value range invisible under the transfer function
+  std::int64_t culledView = 0;     // outside the view
+  std::int64_t belowCap = 0;       // finer than --max-level
+  std::uint64_t bytesRead = 0;     // brick bytes loaded
+  double seconds = 0;
+};
+
+// The transfer function as the renderer samples q8 data: 256 entries, entry q at
+// quantizer.dequantize(q).
+std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quantizer& q);
+
+Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& options,
+                  const TransferFunction& tf, const Camera& camera, LoadStats* stats);
+
+}  // namespace amrcast::render

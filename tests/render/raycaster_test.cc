@@ -1,0 +1,273 @@
+// Rendering with exact answers: the analytic slab at any step, no seams on deep trees, the
+// same samples giving the same image in both forms, exact culling, and the extremes.
+#include "render/raycaster.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/error.h"
+#include "examples/synth/datasets.h"
+#include "examples/synth/tree_builder.h"
+#include "tests/render/render_test_util.h"
+
+namespace amrcast::render {
+namespace {
+
+using test::Scene;
+
+TransferFunction constantOpacity(double a) {
+  return TransferFunction({{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
+}
+
+Camera orthoAlongZ(const Box3& d, int n) {
+  Camera c;
+  c.ortho = true;
+  c.orthoWidth = d.extent().x;
+  c.width = c.height = n;
+  c.lookAt = d.center();
+  c.eye = d.center() + Vec3{0, 0, 3 * d.extent().z};
+  c.up = {0, 1, 0};
+  return c;
+}
+
+// A slab of density 1 spanning the whole domain in z and [-0.5, 0.5] in x and y.
+Hierarchy zSlab(int levels) {
+  synth::SlabOptions o;
+  o.levels = levels;
+  o.slab = {{-0.5, -0.5, -1.5}, {0.5, 0.5, 1.5}};
+  return synth::slab(o);
+}
+
+TEST(Raycaster, AnalyticSlabAtEveryStepFactorBothSamplingsSingleBlockAndDeepTree) {
+  const std::string single = test::makeDataset(zSlab(1), "slab1");
+  const std::string deep = test::makeDataset(zSlab(4), "slab4");
+  const double aRef = 0.05, ref = 0.25, L = 2.0;
+  const double expected = 1 - std::exp(std::log(1 - aRef) / ref * L);  // 1 − exp(−σL)
+  TransferFunction tf({{0, {1, 1, 1, 0}}, {1, {1, 1, 1, static_cast<float>(aRef)}}});
+  const Camera cam = orthoAlongZ({{-1, -1, -1}, {1, 1, 1}}, 16);
+  for (const std::string& ds : {single, deep}) {
+    for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
+      for (double f : {0.001, 0.01, 0.1, 0.37, 1.0, 2.5, 10.0}) {
+        Scene sc;
+        sc.render.sampling = s;
+        sc.render.stepFactor = f;
+        sc.render.referenceLength = ref;
+        Image img = test::renderDataset(ds, "dens", cam, tf, sc);
+        // Pixels whose rays stay in the slab's constant interior (|x|, |y| < 0.25).
+        double worst = 0;
+        for (int y = 6; y < 10; ++y)
+          for (int x = 6; x < 10; ++x) worst = std::max(worst, std::fabs(img.pixel(x, y)[3] - expected));
+        EXPECT_LT(worst, 1e-4) << ds << " sampling " << int(s) << " factor " << f;
+        // Outside the slab the density is 0: transparent.
+        EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
+      }
+    }
+  }
+}
+
+Hierarchy constantTree(const Hierarchy& shape, double value) {
+  Hierarchy h = shape;
+  h.variables.clear();
+  synth::addField(h, "dens", [value](Vec3) { return value; });
+  return h;
+}
+
+TEST(Raycaster, NoSeamsOnADeepTreeAlongFacesEdgesCornersAndFromInside) {
+  synth::RandomOptions o;
+  o.seed = 17;
+  o.levels = 5;
+  o.maxBlocks = 800;
+  Hierarchy deepShape = synth::randomTree(o);
+  Hierarchy single = synth::makeRoots(3, deepShape.domain, {1, 1, 1}, {8, 8, 8});
+  const std::string a = test::makeDataset(constantTree(deepShape, 0.7), "seams-deep");
+  const std::string b = test::makeDataset(constantTree(single, 0.7), "seams-single");
+  const TransferFunction tf = constantOpacity(0.02);
+  std::vector<Camera> cams;
+  // Orthographic, pixel centres exactly on the block faces x, y = k/16 (rays along faces/edges).
+  Camera faces = orthoAlongZ(deepShape.domain, 16);
+  faces.eye.x += 0.5 / 16;
+  faces.eye.y -= 0.5 / 16;
+  faces.lookAt.x += 0.5 / 16;
+  faces.lookAt.y -= 0.5 / 16;
+  cams.push_back(faces);
+  // Perspective, the centre ray through the corner (0,0,0) where eight blocks meet.
+  Camera corner;
+  corner.eye = {0.6, 0.45, 1.3};
+  corner.lookAt = {0, 0, 0};
+  corner.width = corner.height = 17;
+  cams.push_back(corner);
+  // From inside a block.
+  Camera inside;
+  inside.eye = {0.11, 0.07, 0.03};
+  inside.lookAt = {-0.5, -0.4, -0.45};
+  inside.fovDeg = 80;
+  inside.width = inside.height = 24;
+  cams.push_back(inside);
+  for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
+    for (std::size_t i = 0; i < cams.size(); ++i) {
+      Scene sa, sb;
+      sa.render.sampling = sb.render.sampling = s;
+      sa.render.stepFactor = sb.render.stepFactor = 0.8;
+      sa.render.referenceLength = sb.render.referenceLength = 0.01;
+      Image ia = test::renderDataset(a, "dens", cams[i], tf, sa);
+      Image ib = test::renderDataset(b, "dens", cams[i], tf, sb);
+      ASSERT_TRUE(test::allFinite(ia));
+      EXPECT_LT(test::maxAbsDiff(ia, ib), 1e-5) << "camera " << i << " sampling " << int(s);
+      if (i == 1) {
+        EXPECT_GT(ia.pixel(8, 8)[3], 0.1f);
+      }
+    }
+  }
+}
+
+TEST(Raycaster, UniformSamplingGivesTheSameImageOnBothForms) {
+  synth::RandomOptions o;
+  o.seed = 5;
+  o.levels = 4;
+  o.blockCells = {4, 4, 4};
+  const std::string ds = test::makeDataset(synth::randomTree(o), "forms", true);
+  const TransferFunction tf({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}}, {2.0, {0.9f, 0.8f, 0.1f, 0.05f}}, {3.0, {1, 0.2f, 0.1f, 0.3f}}});
+  Camera cam = Camera::frame({{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}}, 48, 40);
+  Scene adaptive, uniform;
+  adaptive.load.data = uniform.load.data = DataKind::kFloat;
+  uniform.load.form = Form::kUniform;
+  adaptive.render.sampling = uniform.render.sampling = Sampling::kUniform;
+  adaptive.render.stepFactor = uniform.render.stepFactor = 0.5;
+  Image a = test::renderDataset(ds, "dens", cam, tf, adaptive);
+  Image u = test::renderDataset(ds, "dens", cam, tf, uniform);
+  EXPECT_LT(test::maxAbsDiff(a, u), 1e-4);
+  double sum = 0;
+  for (int i = 3; i < static_cast<int>(a.rgba.size()); i += 4) sum += a.rgba[i];
+  EXPECT_GT(sum, 10.0) << "the image is not empty";
+}
+
+TEST(Raycaster, CullingIsExactAndCountsDrop) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "cull");
+  const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 64, 64);
+  // Hides the low densities (the solar wind), shows the sheath.
+  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {2.0, {0, 0, 0, 0}}, {3.0, {0.2f, 0.8f, 0.4f, 0.01f}}, {4.5, {1, 0.3f, 0.1f, 0.05f}}});
+  for (DataKind d : {DataKind::kQ8, DataKind::kFloat}) {
+    Scene on, off;
+    on.load.data = off.load.data = d;
+    off.load.cull = false;
+    Image a = test::renderDataset(ds, "dens", cam, tf, on);
+    Image b = test::renderDataset(ds, "dens", cam, tf, off);
+    EXPECT_LE(test::maxAbsDiff(a, b), 1e-6);
+    EXPECT_GT(on.loadStats.culledOpacity, 20);
+    EXPECT_LT(on.loadStats.loaded, off.loadStats.loaded);
+    EXPECT_LT(on.loadStats.bytesRead, off.loadStats.bytesRead);
+    EXPECT_EQ(off.loadStats.loaded, 316);
+  }
+  // A view of one corner culls blocks by view, still exactly.
+  Camera close;
+  close.eye = {0.9, 0.9, 2.5};
+  close.lookAt = {0.7, 0.7, 0};
+  close.fovDeg = 10;
+  close.width = close.height = 32;
+  Scene on, off;
+  off.load.cull = false;
+  Image a = test::renderDataset(ds, "dens", close, constantOpacity(0.01), on);
+  Image b = test::renderDataset(ds, "dens", close, constantOpacity(0.01), off);
+  EXPECT_LE(test::maxAbsDiff(a, b), 1e-6);
+  EXPECT_GT(on.loadStats.culledView, 50);
+}
+
+TEST(Raycaster, LevelCapUsesParentsAndLoadsFewerBlocks) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "cap");
+  const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 32, 32);
+  Scene full, capped;
+  capped.load.maxLevel = 2;
+  Image a = test::renderDataset(ds, "dens", cam, constantOpacity(0.01), full);
+  Image b = test::renderDataset(ds, "dens", cam, constantOpacity(0.01), capped);
+  EXPECT_EQ(capped.loadStats.candidates, 64 + 0);  // every level-2 block (refine level 3) stands in
+  EXPECT_GT(capped.loadStats.belowCap, 0);
+  EXPECT_LT(capped.loadStats.bytesRead, full.loadStats.bytesRead);
+  EXPECT_TRUE(test::allFinite(b));
+  EXPECT_LT(test::maxAbsDiff(a, b), 0.05);  // a coarser look at the same thing
+}
+
+TEST(Raycaster, Extremes) {
+  const std::string ds = test::makeDataset(zSlab(2), "extremes");
+  const Camera cam = orthoAlongZ({{-1, -1, -1}, {1, 1, 1}}, 8);
+  TransferFunction tf({{0, {1, 1, 1, 0}}, {1, {1, 1, 1, 0.1f}}});
+  // Step factors 1e-6 (refused with a clear message at this size, fine for one pixel) and 1e3.
+  Scene tiny;
+  tiny.render.stepFactor = 1e-6;
+  tiny.render.maxSamples = 1e9;
+  try {
+    test::renderDataset(ds, "dens", cam, tf, tiny);
+    ADD_FAILURE() << "a 1e-6 step over 64 pixels should be refused";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("--step-factor 1e-06 would need"), std::string::npos) << e.what();
+  }
+  Camera one = cam;
+  one.width = one.height = 1;
+  one.orthoWidth = 0.1;
+  Image i1 = test::renderDataset(ds, "dens", one, tf, tiny);
+  Scene big;
+  big.render.stepFactor = 1e3;
+  Image i2 = test::renderDataset(ds, "dens", one, tf, big);
+  const double expected = 1 - std::pow(0.9, 2.0 / (2.0 / 16));
+  EXPECT_NEAR(i1.pixel(0, 0)[3], expected, 1e-4);
+  EXPECT_NEAR(i2.pixel(0, 0)[3], expected, 1e-4);
+  // Opacity 0 and 1 everywhere.
+  Scene s0, s1;
+  Image zero = test::renderDataset(ds, "dens", cam, constantOpacity(0), s0);
+  for (float v : zero.rgba) ASSERT_EQ(v, 0.0f);
+  EXPECT_EQ(s0.loadStats.loaded, 0) << "everything is invisible, nothing is loaded";
+  Image full = test::renderDataset(ds, "dens", cam, constantOpacity(1), s1);
+  for (int i = 3; i < static_cast<int>(full.rgba.size()); i += 4) ASSERT_EQ(full.rgba[i], 1.0f);
+  ASSERT_TRUE(test::allFinite(full));
+  // 4096 × 4096.
+  Camera huge = cam;
+  huge.width = huge.height = 4096;
+  Scene sh;
+  sh.render.stepFactor = 4;
+  Image ih = test::renderDataset(ds, "dens", huge, tf, sh);
+  EXPECT_TRUE(test::allFinite(ih));
+  EXPECT_NEAR(ih.pixel(2048, 2048)[3], expected, 1e-4);
+}
+
+// A constant field on blocks refined toward one corner down to `levels`, in a domain of size
+// `scale`: the orthographic opacity through it is 1 − (1 − a)^(L/ref).
+void expectConstantChain(int levels, double scale, const std::string& name) {
+  const Box3 d{{-scale, -scale, -scale}, {scale, scale, scale}};
+  Hierarchy h = synth::makeRoots(3, d, {1, 1, 1}, {4, 4, 4});
+  int b = 0;
+  for (int l = 0; l + 1 < levels; ++l) {
+    synth::refineBalanced(h, b);
+    b = h.blocks[b].children[7];
+  }
+  synth::addField(h, "dens", [](Vec3) { return 2.0; });
+  const std::string ds = test::makeDataset(h, name);
+  Camera cam = orthoAlongZ(d, 8);
+  // One ray through the finest corner region too.
+  Scene s;
+  s.render.referenceLength = scale / 4;
+  s.render.sampling = Sampling::kAdaptive;
+  const TransferFunction tf = constantOpacity(0.05);
+  Image img = test::renderDataset(ds, "dens", cam, tf, s);
+  ASSERT_TRUE(test::allFinite(img));
+  const double expected = 1 - std::pow(0.95, 2 * scale / (scale / 4));
+  for (int i = 3; i < static_cast<int>(img.rgba.size()); i += 4) ASSERT_NEAR(img.rgba[i], expected, 1e-4) << name;
+}
+
+TEST(Raycaster, LevelTwentyFiveBlocks) { expectConstantChain(26, 1.0, "level25"); }
+TEST(Raycaster, TinyAndHugeDomains) {
+  expectConstantChain(4, 1e-12, "tiny");
+  expectConstantChain(4, 1e12, "huge");
+}
+
+TEST(Raycaster, OpacityCorrectionIsStable) {
+  EXPECT_EQ(correctOpacity(0.5, 0, 1), 0);
+  EXPECT_EQ(correctOpacity(1.0, 1e-9, 1), 1);
+  EXPECT_EQ(correctOpacity(0.0, 5, 1), 0);
+  EXPECT_NEAR(correctOpacity(0.5, 2, 1), 0.75, 1e-15);
+  const double tiny = correctOpacity(1e-12, 1e-6, 1);
+  EXPECT_NEAR(tiny, 1e-18, 1e-27);
+  EXPECT_GT(tiny, 0);
+}
+
+}  // namespace
+}  // namespace amrcast::render

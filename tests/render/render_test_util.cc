@@ -1,0 +1,46 @@
+// Render test helpers; see render_test_util.h.
+#include "tests/render/render_test_util.h"
+
+#include <cmath>
+
+#include "convert/dataset.h"
+#include "convert/flash_file.h"
+#include "tests/test_util.h"
+
+namespace amrcast::test {
+
+std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform) {
+  const std::string dir = scratchDir("render-" + name);
+  convert::WriteOptions w;
+  w.precision = convert::Precision::kFloat64;
+  convert::writeFlash(dir + "/input", h, w);
+  convert::ConvertOptions o;
+  o.input = dir + "/input";
+  o.output = dir + "/ds";
+  o.progress = false;
+  o.uniform = uniform;
+  o.uniformVdb = uniform;
+  convert::convertDataset(o);
+  return dir + "/ds";
+}
+
+Image renderDataset(const std::string& folder, const std::string& var, const render::Camera& cam,
+                    const render::TransferFunction& tf, Scene& s) {
+  render::Volume v = render::loadVolume(folder, var, s.load, tf, cam, &s.loadStats);
+  return render::renderVolume(v, cam, tf, s.render, &s.renderStats);
+}
+
+double maxAbsDiff(const Image& a, const Image& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::fabs(double(a.rgba[i]) - b.rgba[i]));
+  return m;
+}
+
+bool allFinite(const Image& a) {
+  for (float x : a.rgba) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+}  // namespace amrcast::test

@@ -1,0 +1,28 @@
+// Building dataset folders from in-memory hierarchies and rendering them, for render tests.
+#pragma once
+
+#include <string>
+
+#include "common/hierarchy.h"
+#include "common/image.h"
+#include "render/raycaster.h"
+#include "render/volume.h"
+
+namespace amrcast::test {
+
+// Writes h as a FLASH file and converts it (optionally with the uniform mesh, float too).
+std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform = false);
+
+struct Scene {
+  render::LoadOptions load;
+  render::RenderOptions render;
+  render::LoadStats loadStats;
+  render::RenderStats renderStats;
+};
+Image renderDataset(const std::string& folder, const std::string& var, const render::Camera& cam,
+                    const render::TransferFunction& tf, Scene& scene);
+
+double maxAbsDiff(const Image& a, const Image& b);
+bool allFinite(const Image& a);
+
+}  // namespace amrcast::test
