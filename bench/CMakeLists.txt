@@ -7,3 +7,5 @@ endfunction()
 
 amrcast_bench(bench_read read_bench.cc)
 amrcast_bench(bench_convert convert_bench.cc)
+amrcast_bench(bench_render render_bench.cc)
+target_link_libraries(bench_render PRIVATE amrcast::render)

@@ -14,6 +14,7 @@ target_link_libraries(amrcast_report PUBLIC amrcast::common PRIVATE amrcast::war
 
 add_executable(amrcast-report report_main.cc)
 target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast_report CLI11::CLI11 amrcast::warnings)
+add_dependencies(amrcast-report amrcast-render)
 
 set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 

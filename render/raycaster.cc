@@ -2,6 +2,7 @@
 #include "render/raycaster.h"
 
 #include <tbb/global_control.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -193,6 +194,55 @@ class Tracer {
     seg.over(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
 
+  // Calls f(t, w) for every sample of the block's chord [t0, t1) with the length w it stands
+  // for; f returns true to stop (early termination).
+  template <typename F>
+  [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step, F&& f) {
+    if (o_.sampling == Sampling::kUniform) {
+      if (midpointOnly_) {
+        const double tm = 0.5 * (T0_ + T1_);
+        if (tm >= t0 && tm < t1) f(tm, T1_ - T0_);
+        return;
+      }
+      // The first and last samples of the domain chord stand for its ends too, so that the
+      // samples' intervals tile [T0, T1) whatever its length.
+      for (double k = std::ceil(t0 / step);; k += 1) {
+        const double t = k * step;
+        if (t < t0) continue;
+        if (t >= t1) break;
+        // Interior samples stand for exactly one step.
+        double w = step;
+        if (k == kFirst_ || k == kLast_) {
+          const double lo = k == kFirst_ ? T0_ : t - 0.5 * step;
+          const double hi = k == kLast_ ? T1_ : t + 0.5 * step;
+          w = hi - lo;
+        }
+        if (f(t, w)) break;
+      }
+      return;
+    }
+    // The first t_k = k·Δ at or after t0, decided with the same products the loop uses.
+    double k = std::ceil(t0 / step);
+    while (k * step < t0) k += 1;
+    while (k > 0 && (k - 1) * step >= t0) k -= 1;
+    const double kFirst = k;
+    if (!(k * step < t1)) {
+      f(0.5 * (t0 + t1), t1 - t0);
+      return;
+    }
+    for (;; k += 1) {
+      const double t = k * step;
+      const bool first = k == kFirst, last = !((k + 1) * step < t1);
+      double w = step;
+      if (first || last) {
+        const double lo = first ? t0 : t - 0.5 * step;
+        const double hi = last ? t1 : t + 0.5 * step;
+        w = hi - lo;
+      }
+      if (f(t, w) || last) break;
+    }
+  }
+
   void block(const VolumeBlock& b, double t0, double t1) {
     if (o_.overlay && t0 > T0_) overlay(b, t0);
     if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
@@ -200,41 +250,48 @@ class Tracer {
     const double step = stepFor(b);
     const double et = o_.earlyTermination;
     auto done = [&]() { return et < 1 && acc_.a + (1 - acc_.a) * seg.a >= et; };
-    if (o_.sampling == Sampling::kUniform) {
-      if (midpointOnly_) {
-        const double tm = 0.5 * (T0_ + T1_);
-        if (tm >= t0 && tm < t1) addSample(b, tm, T1_ - T0_, seg);
-      } else {
-        // The first and last samples of the domain chord stand for its ends too, so that the
-        // samples' intervals tile [T0, T1) whatever its length.
-        for (double k = std::ceil(t0 / step);; k += 1) {
-          const double t = k * step;
-          if (t < t0) continue;
-          if (t >= t1) break;
-          const double lo = k == kFirst_ ? T0_ : t - 0.5 * step;
-          const double hi = k == kLast_ ? T1_ : t + 0.5 * step;
-          addSample(b, t, hi - lo, seg);
-          if (done()) break;
-        }
-      }
+    const float* corr = b.q8 && !o_.shade ? correctedTable(step) : nullptr;
+    if (corr) {
+      // The inner loop for 8-bit bricks: block-local cell coordinates in float, the transfer
+      // function table, and opacities pre-corrected for the regular step.
+      const double ox = (o_ray_.x - b.box.lo.x) / b.cell.x, dx = d_.x / b.cell.x;
+      const double oy = (o_ray_.y - b.box.lo.y) / b.cell.y, dy = d_.y / b.cell.y;
+      const double oz = (o_ray_.z - b.box.lo.z) / b.cell.z, dz = d_.z / b.cell.z;
+      const int nx = static_cast<int>(b.verts.i), ny = static_cast<int>(b.verts.j);
+      const float mx = static_cast<float>(b.verts.i - 1), my = static_cast<float>(b.verts.j - 1),
+                  mz = static_cast<float>(b.verts.k - 1);
+      const std::int64_t sy = nx, sz = static_cast<std::int64_t>(nx) * ny;
+      const std::uint8_t* q8 = b.q8;
+      std::uint64_t count = 0;
+      forEachSample(t0, t1, step, [&](double t, double w) __attribute__((always_inline)) {
+        float u = std::min(std::max(static_cast<float>(ox + t * dx), 0.0f), mx);
+        float v = std::min(std::max(static_cast<float>(oy + t * dy), 0.0f), my);
+        float z = std::min(std::max(static_cast<float>(oz + t * dz), 0.0f), mz);
+        const int i = std::min(static_cast<int>(u), nx - 2), j = std::min(static_cast<int>(v), ny - 2),
+                  k = std::min(static_cast<int>(z), static_cast<int>(mz) - 1);
+        u -= static_cast<float>(i), v -= static_cast<float>(j), z -= static_cast<float>(k);
+        const std::uint8_t* c = q8 + (k * sz + j * sy + i);
+        const float x0 = c[0] + (c[1] - c[0]) * u, x1 = c[sy] + (c[sy + 1] - c[sy]) * u;
+        const float x2 = c[sz] + (c[sz + 1] - c[sz]) * u, x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * u;
+        const float y0 = x0 + (x1 - x0) * v, y1 = x2 + (x3 - x2) * v;
+        const float q = y0 + (y1 - y0) * z;
+        const int ti = std::min(static_cast<int>(q), 254);
+        const float f = q - static_cast<float>(ti);
+        ++count;
+        const Rgba& p0 = table_[ti];
+        const Rgba& p1 = table_[ti + 1];
+        const double a = w == step ? corr[ti] + f * (corr[ti + 1] - corr[ti])
+                                   : correctOpacity(p0.a + f * (p1.a - p0.a), w, ref_);
+        if (!(a > 0)) return done();
+        seg.over(a * (p0.r + f * (p1.r - p0.r)), a * (p0.g + f * (p1.g - p0.g)), a * (p0.b + f * (p1.b - p0.b)), a);
+        return done();
+      });
+      *samples_ += count;
     } else {
-      // The first t_k = k·Δ at or after t0, decided with the same products the loop uses.
-      double k = std::ceil(t0 / step);
-      while (k * step < t0) k += 1;
-      while (k > 0 && (k - 1) * step >= t0) k -= 1;
-      const double kFirst = k;
-      if (!(k * step < t1)) {
-        addSample(b, 0.5 * (t0 + t1), t1 - t0, seg);
-      } else {
-        for (;; k += 1) {
-          const double t = k * step;
-          const bool first = k == kFirst, last = !((k + 1) * step < t1);
-          const double lo = first ? t0 : t - 0.5 * step;
-          const double hi = last ? t1 : t + 0.5 * step;
-          addSample(b, t, hi - lo, seg);
-          if (last || done()) break;
-        }
-      }
+      forEachSample(t0, t1, step, [&](double t, double w) {
+        addSample(b, t, w, seg);
+        return done();
+      });
     }
     if (seg.a > 0) {
       acc_.over(seg.r, seg.g, seg.b, seg.a);
@@ -243,11 +300,23 @@ class Tracer {
     if (et < 1 && acc_.a >= et) stop_ = true;
   }
 
+  // Opacities of the table entries corrected for a sample standing for exactly `step`.
+  const float* correctedTable(double step) {
+    for (auto& [s, t] : corrected_) {
+      if (s == step) return t.data();
+    }
+    std::array<float, 256> t;
+    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(correctOpacity(table_[i].a, step, ref_));
+    corrected_.emplace_back(step, t);
+    return corrected_.back().second.data();
+  }
+
   const Volume& v_;
   const Camera& cam_;
   const TransferFunction& tf_;
   const RenderOptions& o_;
   std::array<Rgba, 256> table_;
+  std::vector<std::pair<double, std::array<float, 256>>> corrected_;
   double ref_ = 1, uniformStep_ = 1;
   Vec3 o_ray_, d_;
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
@@ -292,10 +361,12 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   std::atomic<std::uint64_t> samples{0}, segments{0};
-  tbb::parallel_for(0, camera.height, [&](int y) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
     Tracer tr(volume, camera, tf, options);
     std::uint64_t s = 0, g = 0;
-    for (int x = 0; x < camera.width; ++x) tr.trace(x, y, img.pixel(x, y), &s, &g);
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      for (int x = 0; x < camera.width; ++x) tr.trace(x, y, img.pixel(x, y), &s, &g);
+    }
     samples += s;
     segments += g;
   });

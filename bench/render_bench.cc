@@ -1,0 +1,146 @@
+// Rendering throughput: the inner loop (q8 brick, trilinear, transfer function, compositing)
+// in samples per second on one core, and 512×512 renders of the default bow shock in the
+// paper's three cases on one core, each with its PSNR against the reference renderer.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include "common/image.h"
+#include "convert/dataset.h"
+#include "convert/flash_file.h"
+#include "examples/synth/datasets.h"
+#include "render/raycaster.h"
+#include "render/volume.h"
+
+namespace {
+
+using namespace amrcast;
+
+void BM_InnerLoopQ8(benchmark::State& state) {
+  render::Volume v;
+  v.domain = {{0, 0, 0}, {1, 1, 1}};
+  v.finestCell = 1.0 / 8;
+  v.quantizer = convert::Quantizer::make(convert::Mapping::kLinear, 0, 1, 0);
+  render::VolumeBlock b;
+  b.box = v.domain;
+  b.cell = {1.0 / 8, 1.0 / 8, 1.0 / 8};
+  b.verts = {9, 9, 9};
+  b.sampled = b.loaded = true;
+  b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
+  std::vector<std::uint8_t> brick(729);
+  std::mt19937 rng(1);
+  for (auto& x : brick) x = static_cast<std::uint8_t>(rng() % 256);
+  b.q8 = brick.data();
+  v.blocks.push_back(b);
+  v.roots = {0};
+  render::Camera cam;
+  cam.ortho = true;
+  cam.orthoWidth = 1;
+  cam.eye = {0.5, 0.5, 3};
+  cam.lookAt = {0.5, 0.5, 0};
+  cam.width = cam.height = 256;
+  const render::TransferFunction tf = render::TransferFunction::preset("density", 0, 1);
+  render::RenderOptions o;
+  o.sampling = render::Sampling::kUniform;
+  o.stepFactor = 0.25;
+  o.threads = 1;
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    render::RenderStats s;
+    Image img = render::renderVolume(v, cam, tf, o, &s);
+    benchmark::DoNotOptimize(img.rgba.data());
+    samples += s.samples;
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_InnerLoopQ8)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+bool gDatasetMade = false;
+
+const std::string& dataset() {
+  static const std::string ds = [] {
+    gDatasetMade = true;
+    const std::string dir = "/tmp/amrcast-bench-render-" + std::to_string(getpid());
+    std::filesystem::create_directories(dir);
+    convert::WriteOptions w;
+    w.overwrite = true;
+    convert::writeFlash(dir + "/bow", synth::bowShock({}), w);
+    convert::ConvertOptions o;
+    o.input = dir + "/bow";
+    o.output = dir + "/ds";
+    o.progress = false;
+    o.force = true;
+    o.variables = {"dens"};
+    o.uniform = true;
+    o.uniformVdb = true;
+    convert::convertDataset(o);
+    return dir + "/ds";
+  }();
+  return ds;
+}
+
+render::Camera camera() {
+  return render::Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 512, 512);
+}
+
+const render::TransferFunction& tf() {
+  static const render::TransferFunction t = [] {
+    // The vertex range of dens (see the manifest) spread over the density preset.
+    return render::TransferFunction::preset("density", 0.225, 4.367);
+  }();
+  return t;
+}
+
+const Image& reference() {
+  static const Image ref = [] {
+    render::LoadOptions lo;
+    lo.data = render::DataKind::kFloat;
+    render::Volume v = render::loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+    render::RenderOptions o;
+    o.sampling = render::Sampling::kUniform;
+    o.stepFactor = 0.25;
+    return render::renderVolume(v, camera(), tf(), o);
+  }();
+  return ref;
+}
+
+void paperCase(benchmark::State& state, render::Form form, render::Sampling sampling) {
+  render::LoadOptions lo;
+  lo.form = form;
+  render::Volume v = render::loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+  render::RenderOptions o;
+  o.sampling = sampling;
+  o.threads = 1;
+  o.earlyTermination = 0.99;
+  Image img;
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    render::RenderStats s;
+    img = render::renderVolume(v, camera(), tf(), o, &s);
+    samples += s.samples;
+  }
+  const ImageMetrics m = compareImages(reference(), img);
+  state.counters["psnr_dB"] = m.psnr;
+  state.counters["ssim"] = m.ssim;
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+}
+
+void BM_UniformSamplingUniformForm(benchmark::State& s) { paperCase(s, render::Form::kUniform, render::Sampling::kUniform); }
+void BM_UniformSamplingAdaptiveForm(benchmark::State& s) { paperCase(s, render::Form::kAdaptive, render::Sampling::kUniform); }
+void BM_AdaptiveSamplingAdaptiveForm(benchmark::State& s) { paperCase(s, render::Form::kAdaptive, render::Sampling::kAdaptive); }
+BENCHMARK(BM_UniformSamplingUniformForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_UniformSamplingAdaptiveForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_AdaptiveSamplingAdaptiveForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  if (gDatasetMade) std::filesystem::remove_all(std::filesystem::path(dataset()).parent_path());
+  return 0;
+}
