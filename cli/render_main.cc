@@ -105,6 +105,10 @@ int run(int argc, char** argv) {
 
   const ManifestVariable* mv = m.variable(var);
   if (!mv) throw UsageError("--var: " + dataset + " has no variable '" + var + "'");
+  if (!render::TransferFunction::isPreset(tfName) && access(tfName.c_str(), R_OK) != 0 &&
+      tfName.find('/') == std::string::npos && tfName.find('.') == std::string::npos) {
+    throw UsageError("--tf: '" + tfName + "' is neither a preset (density, contrast) nor a readable file");
+  }
   const render::TransferFunction tf = render::TransferFunction::isPreset(tfName)
                                           ? render::TransferFunction::preset(tfName, mv->vertexMin, mv->vertexMax)
                                           : render::TransferFunction::load(tfName);

@@ -28,10 +28,12 @@ amrcast_test(convert_tests
 amrcast_test(cli_tests
   cli/info_test.cc
   cli/bad_input_test.cc
-  cli/convert_test.cc)
-add_dependencies(cli_tests amrcast-convert amrcast-report)
+  cli/convert_test.cc
+  cli/render_test.cc)
+add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
 amrcast_test(render_tests
   render/render_test_util.cc
-  render/raycaster_test.cc)
+  render/raycaster_test.cc
+  render/transfer_function_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)

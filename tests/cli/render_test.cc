@@ -1,0 +1,105 @@
+// amrcast-render and amrcast-report compare as a user runs them.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/image.h"
+#include "tests/test_util.h"
+
+namespace amrcast {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+class RenderCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(test::scratchDir("render-cli"));
+    ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + *dir_ + "/bow").exitCode, 0);
+    test::CommandResult c = test::run(test::tool("amrcast-convert") + " -q " + *dir_ + "/bow -o " + *dir_ +
+                                      "/ds --vars dens,pres --uniform --uniform-vars dens");
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  test::CommandResult render(const std::string& args) {
+    return test::run(test::tool("amrcast-render") + " " + *dir_ + "/ds " + args);
+  }
+  static std::string* dir_;
+};
+std::string* RenderCli::dir_ = nullptr;
+
+TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
+  const std::string d = *dir_;
+  test::CommandResult r = render("--size 64x48 --overlay blocks --shade -o " + d + "/a.exr --png " + d + "/a.png --timings " +
+                                 d + "/a.json -v");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("blocks: 361 in the dataset"), std::string::npos) << r.err;
+  std::map<std::string, std::string> attrs;
+  Image img = readExr(d + "/a.exr", &attrs);
+  EXPECT_EQ(img.width, 64);
+  EXPECT_EQ(img.height, 48);
+  EXPECT_NE(attrs["amrcast:command"].find("--overlay blocks"), std::string::npos);
+  EXPECT_NE(attrs["amrcast:settings"].find("\"sampling\":\"adaptive\""), std::string::npos);
+  EXPECT_TRUE(fs::file_size(d + "/a.png") > 100);
+  std::ifstream in(d + "/a.json");
+  json t = json::parse(in);
+  EXPECT_EQ(t["blocks"]["total"], 361);
+  EXPECT_GT(t["blocks"]["culled_opacity"].get<int>(), 0);
+  EXPECT_EQ(t["ranks"][0]["rank"], 0);
+  EXPECT_GT(t["bytes_read"].get<double>(), 0);
+}
+
+TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
+  const std::string d = *dir_;
+  ASSERT_EQ(render("--size 48x48 --reference --step-factor 0.25 -o " + d + "/ref.exr --force").exitCode, 0);
+  for (const std::string c : {"--form uniform --sampling uniform", "--form adaptive --sampling uniform",
+                              "--form adaptive --sampling adaptive"}) {
+    ASSERT_EQ(render("--size 48x48 " + c + " -o " + d + "/c.exr --force").exitCode, 0) << c;
+    test::CommandResult cmp = test::run(test::tool("amrcast-report") + " compare --json " + d + "/ref.exr " + d +
+                                        "/c.exr --diff " + d + "/diff.png");
+    ASSERT_EQ(cmp.exitCode, 0) << cmp.err;
+    json m = json::parse(cmp.out);
+    EXPECT_GT(m["psnr"].get<double>(), 40.0) << c;
+    EXPECT_GT(m["ssim"].get<double>(), 0.98) << c;
+  }
+  test::CommandResult same = test::run(test::tool("amrcast-report") + " compare " + d + "/ref.exr " + d + "/ref.exr");
+  EXPECT_NE(same.out.find("PSNR inf dB"), std::string::npos) << same.out;
+}
+
+TEST_F(RenderCli, ClearErrors) {
+  const std::string d = *dir_;
+  struct Case {
+    std::string args, message;
+  } cases[] = {
+      {"--var temp -o " + d + "/x.exr", "--var: " + d + "/ds has no variable 'temp'"},
+      {"--var pres --form uniform -o " + d + "/x.exr", "no uniform mesh of 'pres' (convert with --uniform)"},
+      {"--form uniform --data float -o " + d + "/x.exr", "no uniform mesh of 'dens' (convert with --uniform-vdb)"},
+      {"--tf /nonexistent.tf -o " + d + "/x.exr", "/nonexistent.tf: cannot read the transfer function"},
+      {"--tf rainbow -o " + d + "/x.exr", "--tf: 'rainbow' is neither a preset (density, contrast) nor a readable file"},
+      {"--size 0x5 -o " + d + "/x.exr", "--size"},
+      {"--eye 1,2 -o " + d + "/x.exr", "--eye: '1,2' is not X,Y,Z"},
+      {"--eye 0,0,0 --look-at 0,0,0 -o " + d + "/x.exr", "--eye and --look-at are the same point"},
+      {"--max-level 9 -o " + d + "/x.exr", "--max-level must lie between 1 and 7"},
+      {"--step-factor 0 -o " + d + "/x.exr", "--step-factor must be a positive number"},
+      {"--step-factor 1e-7 -o " + d + "/x.exr", "--step-factor 1e-07 would need"},
+  };
+  for (const Case& c : cases) {
+    test::CommandResult r = render(c.args);
+    EXPECT_EQ(r.exitCode, 1) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << " -> " << r.err;
+    EXPECT_FALSE(fs::exists(d + "/x.exr")) << c.args;
+  }
+  ASSERT_EQ(render("--size 8x8 -o " + d + "/once.exr").exitCode, 0);
+  test::CommandResult again = render("--size 8x8 -o " + d + "/once.exr");
+  EXPECT_EQ(again.exitCode, 1);
+  EXPECT_NE(again.err.find("exists (use --force to replace it)"), std::string::npos);
+  test::CommandResult nods = test::run(test::tool("amrcast-render") + " " + d + " -o " + d + "/y.exr");
+  EXPECT_EQ(nods.exitCode, 1);
+  EXPECT_NE(nods.err.find("no manifest.json (not an amrcast dataset folder)"), std::string::npos) << nods.err;
+}
+
+}  // namespace
+}  // namespace amrcast
