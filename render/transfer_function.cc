@@ -68,19 +68,19 @@ TransferFunction TransferFunction::preset(const std::string& name, double lo, do
   // crosses hundreds of finest cells.
   if (name == "density") {
     // Fig. 5: the low-density background clear, rising opacity from blue through green to red.
-    return TransferFunction({{at(0.00), {0.10f, 0.20f, 0.60f, 0.000f}},
-                             {at(0.30), {0.10f, 0.30f, 0.90f, 0.000f}},
-                             {at(0.50), {0.10f, 0.80f, 0.60f, 0.0015f}},
-                             {at(0.75), {0.95f, 0.85f, 0.15f, 0.006f}},
-                             {at(1.00), {0.95f, 0.20f, 0.10f, 0.020f}}});
+    return TransferFunction({{at(0.00), {0.10f, 0.20f, 0.60f, 0.0000f}},
+                             {at(0.30), {0.10f, 0.30f, 0.90f, 0.0000f}},
+                             {at(0.55), {0.10f, 0.80f, 0.60f, 0.0008f}},
+                             {at(0.80), {0.95f, 0.85f, 0.15f, 0.0030f}},
+                             {at(1.00), {0.95f, 0.20f, 0.10f, 0.0120f}}});
   }
   if (name == "contrast") {
-    // Fig. 6: the lowest and the highest values enhanced, the middle clear.
-    return TransferFunction({{at(0.00), {0.10f, 0.30f, 1.00f, 0.030f}},
-                             {at(0.10), {0.20f, 0.60f, 1.00f, 0.008f}},
-                             {at(0.25), {0.50f, 0.50f, 0.50f, 0.000f}},
-                             {at(0.75), {0.60f, 0.60f, 0.40f, 0.000f}},
-                             {at(0.90), {1.00f, 0.60f, 0.10f, 0.008f}},
+    // Fig. 6: the lowest and the highest values enhanced, everything between clear.
+    return TransferFunction({{at(0.00), {0.10f, 0.30f, 1.00f, 0.040f}},
+                             {at(0.06), {0.20f, 0.60f, 1.00f, 0.004f}},
+                             {at(0.10), {0.50f, 0.50f, 0.50f, 0.000f}},
+                             {at(0.85), {0.60f, 0.60f, 0.40f, 0.000f}},
+                             {at(0.93), {1.00f, 0.60f, 0.10f, 0.004f}},
                              {at(1.00), {1.00f, 0.20f, 0.05f, 0.040f}}});
   }
   throw UsageError("--tf: unknown preset '" + name + "' (density, contrast, or a file)");
