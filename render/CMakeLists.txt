@@ -1,5 +1,10 @@
 add_library(amrcast_render
   camera.cc
+  comm/in_process.cc
+  compositing/compositing.cc
+  compositing/direct_send.cc
+  compositing/radix_k.cc
+  partition.cc
   raycaster.cc
   transfer_function.cc
   volume.cc

@@ -35,5 +35,6 @@ add_dependencies(cli_tests amrcast-info amrcast-synth)
 amrcast_test(render_tests
   render/render_test_util.cc
   render/raycaster_test.cc
-  render/transfer_function_test.cc)
+  render/transfer_function_test.cc
+  render/compositing_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)

@@ -1,0 +1,60 @@
+// The one small interface MPI hides behind (DESIGN §6, STYLE: IceT's communicator table): point
+// to point messages of bytes, a max-reduction, and gathers. MPI is one implementation
+// (mpi_communicator.h); threads with mailboxes the other (runInProcess), so that every
+// compositing strategy is tested in one process.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace amrcast::render {
+
+using Bytes = std::vector<std::uint8_t>;
+constexpr int kAnySource = -1;
+
+struct CommStats {
+  std::uint64_t bytesSent = 0, bytesReceived = 0, messagesSent = 0, messagesReceived = 0;
+  double waitSeconds = 0;  // blocked in receives
+};
+
+class Communicator {
+ public:
+  virtual ~Communicator() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // Non-blocking: the message is taken over and delivered in order per (source, tag).
+  virtual void send(int dest, int tag, Bytes data) = 0;
+  // Blocking; source may be kAnySource. Returns the source.
+  virtual int recv(int source, int tag, Bytes* data) = 0;
+  // Non-blocking: false if nothing from `source` with `tag` is waiting.
+  virtual bool tryRecv(int source, int tag, Bytes* data, int* from) = 0;
+  virtual double allreduceMax(double value) = 0;
+  // Every rank's bytes on `root` (empty elsewhere).
+  virtual std::vector<Bytes> gather(const Bytes& mine, int root) = 0;
+  // Completes outstanding sends.
+  virtual void flush() {}
+  CommStats stats;
+};
+
+// Runs fn on `size` threads, each with its own in-process communicator. An exception on any
+// rank is rethrown (the first one) after every thread ended; receives never wait forever for a
+// rank that failed.
+void runInProcess(int size, const std::function<void(Communicator&)>& fn);
+
+// Serialization helpers for messages.
+template <typename T>
+void put(Bytes& b, const T& v) {
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+  b.insert(b.end(), p, p + sizeof(T));
+}
+template <typename T>
+T take(const Bytes& b, std::size_t* pos) {
+  T v{};
+  if (*pos + sizeof(T) <= b.size()) std::copy(b.begin() + *pos, b.begin() + *pos + sizeof(T), reinterpret_cast<std::uint8_t*>(&v));
+  *pos += sizeof(T);
+  return v;
+}
+
+}  // namespace amrcast::render

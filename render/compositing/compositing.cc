@@ -1,0 +1,126 @@
+// Dispatch and the pieces the compositing strategies share; see compositing.h.
+#include "render/compositing/compositing.h"
+
+#include <algorithm>
+
+#include "common/error.h"
+
+namespace amrcast::render {
+
+Compositor parseCompositor(const std::string& name) {
+  if (name == "binary-swap") return Compositor::kBinarySwap;
+  if (name == "radix-k") return Compositor::kRadixK;
+  if (name == "direct-send") return Compositor::kDirectSend;
+  throw UsageError("--compositor: '" + name + "' is not binary-swap, radix-k or direct-send");
+}
+
+Image composite(Compositor c, Communicator& comm, CompositeInput& in) {
+  if (static_cast<int>(in.position.size()) != comm.size()) throw Error("visibility order does not cover every rank");
+  switch (c) {
+    case Compositor::kBinarySwap: return compositing::binarySwap(comm, in);
+    case Compositor::kRadixK: return compositing::radixK(comm, in);
+    case Compositor::kDirectSend: return compositing::directSend(comm, in);
+  }
+  return {};
+}
+
+namespace compositing {
+
+Rect split(const Rect& r, int k, int i) {
+  Rect out = r;
+  if (r.x1 - r.x0 >= r.y1 - r.y0) {
+    const int len = r.x1 - r.x0;
+    out.x0 = r.x0 + static_cast<int>(static_cast<long>(len) * i / k);
+    out.x1 = r.x0 + static_cast<int>(static_cast<long>(len) * (i + 1) / k);
+  } else {
+    const int len = r.y1 - r.y0;
+    out.y0 = r.y0 + static_cast<int>(static_cast<long>(len) * i / k);
+    out.y1 = r.y0 + static_cast<int>(static_cast<long>(len) * (i + 1) / k);
+  }
+  return out;
+}
+
+Rect nonEmpty(const Image& img, const Rect& r) {
+  Rect b{r.x1, r.y1, r.x0, r.y0};
+  for (int y = r.y0; y < r.y1; ++y) {
+    const float* row = img.pixel(0, y);
+    for (int x = r.x0; x < r.x1; ++x) {
+      const float* p = row + 4 * x;
+      if (p[3] > 0 || p[0] != 0 || p[1] != 0 || p[2] != 0) {
+        b.x0 = std::min(b.x0, x), b.x1 = std::max(b.x1, x + 1);
+        b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y + 1);
+      }
+    }
+  }
+  if (b.empty()) b = {r.x0, r.y0, r.x0, r.y0};
+  return b;
+}
+
+Bytes pack(const Image& img, const Rect& r) {
+  const Rect t = nonEmpty(img, r);
+  Bytes b;
+  const int hdr[4] = {t.x0, t.y0, t.x1, t.y1};
+  for (int v : hdr) put(b, v);
+  const std::size_t n = t.empty() ? 0 : static_cast<std::size_t>(t.x1 - t.x0) * (t.y1 - t.y0) * 4;
+  b.reserve(b.size() + n * sizeof(float));
+  for (int y = t.y0; y < t.y1 && !t.empty(); ++y) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(t.x0, y));
+    b.insert(b.end(), p, p + static_cast<std::size_t>(t.x1 - t.x0) * 4 * sizeof(float));
+  }
+  return b;
+}
+
+Rect unpack(const Bytes& b, std::vector<float>* pixels) {
+  std::size_t pos = 0;
+  Rect r;
+  r.x0 = take<int>(b, &pos), r.y0 = take<int>(b, &pos), r.x1 = take<int>(b, &pos), r.y1 = take<int>(b, &pos);
+  const std::size_t n = r.empty() ? 0 : static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * 4;
+  if (b.size() != pos + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
+  pixels->resize(n);
+  if (n) std::copy(b.begin() + static_cast<long>(pos), b.end(), reinterpret_cast<std::uint8_t*>(pixels->data()));
+  return r;
+}
+
+void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<float>& piece, bool pieceInFront) {
+  // Outside the piece's rectangle the piece is empty: dst stays as it is.
+  const int x0 = std::max(r.x0, pr.x0), x1 = std::min(r.x1, pr.x1);
+  const int y0 = std::max(r.y0, pr.y0), y1 = std::min(r.y1, pr.y1);
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      float* d = dst.pixel(x, y);
+      const float* s = &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (x - pr.x0)) * 4];
+      if (pieceInFront) {
+        const float t = 1 - s[3];
+        for (int c = 0; c < 4; ++c) d[c] = s[c] + t * d[c];
+      } else {
+        const float t = 1 - d[3];
+        for (int c = 0; c < 4; ++c) d[c] = d[c] + t * s[c];
+      }
+    }
+  }
+}
+
+Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height) {
+  Bytes b;
+  const int hdr[4] = {mine.x0, mine.y0, mine.x1, mine.y1};
+  for (int v : hdr) put(b, v);
+  for (int y = mine.y0; y < mine.y1 && !mine.empty(); ++y) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(mine.x0, y));
+    b.insert(b.end(), p, p + static_cast<std::size_t>(mine.x1 - mine.x0) * 4 * sizeof(float));
+  }
+  std::vector<Bytes> all = comm.gather(b, 0);
+  if (comm.rank() != 0) return {};
+  Image out(width, height);
+  std::vector<float> px;
+  for (const Bytes& piece : all) {
+    const Rect r = unpack(piece, &px);
+    for (int y = r.y0; y < r.y1; ++y) {
+      std::copy_n(&px[static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0) * 4], static_cast<std::size_t>(r.x1 - r.x0) * 4,
+                  out.pixel(r.x0, y));
+    }
+  }
+  return out;
+}
+
+}  // namespace compositing
+}  // namespace amrcast::render

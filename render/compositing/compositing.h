@@ -1,0 +1,52 @@
+// Image compositing strategies for partial images of disjoint subdomains (DESIGN §6; STYLE: one
+// file per algorithm behind one signature, dispatched by name): binary-swap (binary_swap.cc),
+// radix-k (radix_k.cc), direct-send (direct_send.cc). All use the k-d tree's visibility order.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/image.h"
+#include "render/comm/communicator.h"
+
+namespace amrcast::render {
+
+enum class Compositor { kBinarySwap, kRadixK, kDirectSend };
+Compositor parseCompositor(const std::string& name);
+
+struct Rect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) × [y0, y1)
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+struct CompositeInput {
+  Image* image = nullptr;      // this rank's full-size partial image (premultiplied); overwritten
+  std::vector<int> position;   // position[rank] front to back, for every rank
+  std::vector<int> radices;    // radix-k factors (powers of two), product = the largest power of
+                               // two ≤ P; empty: all 4s then a 2
+};
+
+// Rank 0 receives the composited image; the other ranks an empty Image. Collective.
+Image composite(Compositor c, Communicator& comm, CompositeInput& in);
+
+namespace compositing {
+
+Image binarySwap(Communicator& comm, CompositeInput& in);
+Image radixK(Communicator& comm, CompositeInput& in);
+Image directSend(Communicator& comm, CompositeInput& in);
+
+// Shared pieces.
+Rect split(const Rect& r, int k, int i);  // the i-th of k strips across the longer side
+Rect nonEmpty(const Image& img, const Rect& r);  // bounding rectangle of alpha > 0 (trimming)
+Bytes pack(const Image& img, const Rect& r);     // the trimmed piece of r
+// Unpacks a piece; returns its rectangle and pixels (row-major RGBA).
+Rect unpack(const Bytes& b, std::vector<float>* pixels);
+// dst[r] = front over back, where the back piece is given as a packed rectangle.
+void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const std::vector<float>& piece, bool pieceInFront);
+// Assembles each rank's final region on rank 0.
+Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height);
+// Tag values of the strategies' messages.
+constexpr int kTagFold = 100, kTagStage = 101, kTagGather = 102;
+
+}  // namespace compositing
+}  // namespace amrcast::render

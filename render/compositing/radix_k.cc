@@ -1,0 +1,134 @@
+// Radix-k compositing (Peterka et al. 2009), and binary-swap (Ma et al. 1994) as its k = 2 case.
+// Ranks p2..P−1 (p2 the largest power of two ≤ P) first fold their image into their k-d sibling
+// i − p2; then in each round, groups of k ranks that differ only in that round's digit — k-d
+// subtrees, so contiguous in the visibility order — split their current region into k strips,
+// each keeps one and receives the other k−1 members' pieces of it, and composites the k pieces
+// in visibility order. Digits are taken from the lowest bits up, so that siblings merge first.
+#include <algorithm>
+
+#include "common/error.h"
+#include "render/compositing/compositing.h"
+
+namespace amrcast::render::compositing {
+namespace {
+
+Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices) {
+  const int P = comm.size(), r = comm.rank();
+  Image& img = *in.image;
+  const int W = img.width, H = img.height;
+  int p2 = 1;
+  while (p2 * 2 <= P) p2 *= 2;
+  // The front-most position of each super-leaf (a rank below p2 and its folded partner).
+  std::vector<int> leafFront(static_cast<std::size_t>(p2));
+  for (int i = 0; i < p2; ++i) {
+    leafFront[i] = in.position[i];
+    if (p2 + i < P) leafFront[i] = std::min(leafFront[i], in.position[p2 + i]);
+  }
+  // Fold.
+  if (r >= p2) {
+    comm.send(r - p2, kTagFold, pack(img, {0, 0, W, H}));
+    return gatherRegions(comm, img, {0, 0, 0, 0}, W, H);
+  }
+  if (r + p2 < P) {
+    Bytes b;
+    comm.recv(r + p2, kTagFold, &b);
+    std::vector<float> px;
+    const Rect pr = unpack(b, &px);
+    overPiece(img, {0, 0, W, H}, pr, px, in.position[r + p2] < in.position[r]);
+  }
+  int product = 1;
+  for (int k : radices) {
+    if (k < 2 || (k & (k - 1)) != 0) throw UsageError("--radix: every factor must be a power of two >= 2");
+    product *= k;
+  }
+  if (product != p2) {
+    throw UsageError("--radix: the factors multiply to " + std::to_string(product) + ", not " + std::to_string(p2) +
+                     " (the largest power of two <= the number of ranks)");
+  }
+  Rect region{0, 0, W, H};
+  int shift = 0;  // bits below `shift` are already merged
+  for (int k : radices) {
+    int bits = 0;
+    while ((1 << bits) < k) ++bits;
+    const int digit = (r >> shift) & (k - 1);
+    const int base = r & ~(((k - 1) << shift));
+    // Front position of member m's subtree: super-leaves sharing m's bits from `shift` up.
+    auto front = [&](int m) {
+      const int member = base | (m << shift);
+      int f = 1 << 30;
+      for (int q = 0; q < p2; ++q) {
+        if ((q >> shift) == (member >> shift)) f = std::min(f, leafFront[q]);
+      }
+      return f;
+    };
+    for (int m = 0; m < k; ++m) {
+      if (m == digit) continue;
+      comm.send(base | (m << shift), kTagStage, pack(img, split(region, k, m)));
+    }
+    const Rect keep = split(region, k, digit);
+    struct Piece {
+      int front;
+      Rect rect;
+      std::vector<float> px;
+      bool own;
+    };
+    std::vector<Piece> pieces;
+    pieces.push_back({front(digit), keep, {}, true});
+    for (int m = 0; m < k; ++m) {
+      if (m == digit) continue;
+      Bytes b;
+      comm.recv(base | (m << shift), kTagStage, &b);
+      Piece p{front(m), {}, {}, false};
+      p.rect = unpack(b, &p.px);
+      pieces.push_back(std::move(p));
+    }
+    std::sort(pieces.begin(), pieces.end(), [](const Piece& a, const Piece& b) { return a.front < b.front; });
+    // Composite front to back into a scratch region, then copy back.
+    Image acc(W, H);
+    for (int y = keep.y0; y < keep.y1; ++y) std::fill_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, 0.0f);
+    for (const Piece& p : pieces) {
+      if (p.own) {
+        // Own pixels, behind what is accumulated.
+        for (int y = keep.y0; y < keep.y1; ++y)
+          for (int x = keep.x0; x < keep.x1; ++x) {
+            float* d = acc.pixel(x, y);
+            const float* s = img.pixel(x, y);
+            const float t = 1 - d[3];
+            for (int c = 0; c < 4; ++c) d[c] += t * s[c];
+          }
+      } else {
+        overPiece(acc, keep, p.rect, p.px, false);
+      }
+    }
+    for (int y = keep.y0; y < keep.y1; ++y) std::copy_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, img.pixel(keep.x0, y));
+    region = keep;
+    shift += bits;
+  }
+  return gatherRegions(comm, img, region, W, H);
+}
+
+}  // namespace
+
+Image radixK(Communicator& comm, CompositeInput& in) {
+  int p2 = 1;
+  while (p2 * 2 <= comm.size()) p2 *= 2;
+  std::vector<int> radices = in.radices;
+  if (radices.empty()) {
+    for (int left = p2; left > 1;) {
+      const int k = left % 4 == 0 ? 4 : 2;
+      radices.push_back(k);
+      left /= k;
+    }
+  }
+  return exchange(comm, in, radices);
+}
+
+Image binarySwap(Communicator& comm, CompositeInput& in) {
+  int p2 = 1;
+  while (p2 * 2 <= comm.size()) p2 *= 2;
+  std::vector<int> radices;
+  for (int left = p2; left > 1; left /= 2) radices.push_back(2);
+  return exchange(comm, in, radices);
+}
+
+}  // namespace amrcast::render::compositing

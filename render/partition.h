@@ -1,0 +1,48 @@
+// Data distribution (DESIGN §6): the k-d partition of the uniform mesh into P subdomains of equal
+// cell counts, with its visibility order for a view, and the distributions of AMR leaf blocks.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+#include "render/camera.h"
+
+namespace amrcast::render {
+
+// The tree is built so that binary-swap and radix-k pair siblings: ranks 0..p2−1 (p2 the
+// largest power of two ≤ P) are the leaves of a balanced binary tree over index halves, and
+// for i < P − p2 the leaf i is split once more between ranks i and p2 + i (folded first).
+struct KdPartition {
+  struct Node {
+    int axis = -1;       // split axis; -1 for a leaf
+    double split = 0;    // world coordinate of the split plane
+    int lower = -1, upper = -1;
+    int rank = -1;       // leaf
+  };
+  int ranks = 1, p2 = 1;
+  std::vector<Index3> cellLo, cellHi;  // per rank: finest-lattice cells [lo, hi)
+  std::vector<Box3> box;               // per rank, world
+  std::vector<Node> nodes;
+  int root = 0;
+  // position[rank]: 0 for the subdomain nearest the camera, increasing away from it.
+  std::vector<int> visibility(const Camera& camera) const;
+};
+
+KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks);
+
+enum class Distribution { kRoundRobin, kMorton, kCost };
+Distribution parseDistribution(const std::string& name);
+
+struct BlockInfo {
+  Index3 coord;
+  int level = 0;
+  Box3 box;
+};
+// owner[i] for each block i (only the sampled ones matter): round-robin in table order,
+// contiguous ranges of the Morton order (at the finest level's lattice), or contiguous Morton
+// ranges balanced by the estimated cost (projected area × samples along the view).
+std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks, const std::vector<bool>& sampled,
+                                  int ranks, Distribution d, const Camera& camera, int levels);
+
+}  // namespace amrcast::render

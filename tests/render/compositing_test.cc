@@ -1,0 +1,132 @@
+// Every compositing strategy equals compositing the partial images serially in visibility
+// order, for P = 1…64 (primes included), odd image sizes and blank images, in one process.
+#include "render/compositing/compositing.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "render/partition.h"
+
+namespace amrcast::render {
+namespace {
+
+Image partial(int rank, int w, int h) {
+  std::mt19937 rng(static_cast<unsigned>(rank * 7919 + 3));
+  std::uniform_real_distribution<float> u(0, 1);
+  Image img(w, h);
+  // A random rectangle of colour (premultiplied), the rest blank; some ranks entirely blank.
+  if (rank % 5 == 3) return img;
+  const int x0 = static_cast<int>(u(rng) * w), x1 = std::min(w, x0 + 1 + static_cast<int>(u(rng) * w));
+  const int y0 = static_cast<int>(u(rng) * h), y1 = std::min(h, y0 + 1 + static_cast<int>(u(rng) * h));
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      float* p = img.pixel(x, y);
+      p[3] = 0.2f + 0.6f * u(rng);
+      for (int c = 0; c < 3; ++c) p[c] = p[3] * u(rng);
+    }
+  return img;
+}
+
+Image serial(const std::vector<int>& position, int w, int h) {
+  const int P = static_cast<int>(position.size());
+  std::vector<int> order(P);
+  for (int r = 0; r < P; ++r) order[position[r]] = r;
+  Image acc(w, h);
+  for (int r : order) {
+    Image p = partial(r, w, h);
+    for (std::size_t i = 0; i < acc.rgba.size(); i += 4) {
+      const float t = 1 - acc.rgba[i + 3];
+      for (int c = 0; c < 4; ++c) acc.rgba[i + c] += t * p.rgba[i + c];
+    }
+  }
+  return acc;
+}
+
+void check(Compositor c, int P, std::vector<int> radices = {}) {
+  const int w = 37, h = 23;
+  const KdPartition kd = partitionLattice({64, 48, 40}, {{0, 0, 0}, {1, 1, 1}}, P);
+  Camera cam;
+  cam.eye = {1.7 - 0.1 * (P % 7), -0.6 + 0.2 * (P % 5), 2.1 - 0.3 * (P % 3)};
+  cam.lookAt = {0.5, 0.5, 0.5};
+  const std::vector<int> position = kd.visibility(cam);
+  const Image expected = serial(position, w, h);
+  Image result;
+  runInProcess(P, [&](Communicator& comm) {
+    Image mine = partial(comm.rank(), w, h);
+    CompositeInput in;
+    in.image = &mine;
+    in.position = position;
+    in.radices = radices;
+    Image out = composite(c, comm, in);
+    if (comm.rank() == 0) result = std::move(out);
+  });
+  ASSERT_EQ(result.width, w);
+  double worst = 0;
+  for (std::size_t i = 0; i < result.rgba.size(); ++i) worst = std::max(worst, double(std::fabs(result.rgba[i] - expected.rgba[i])));
+  EXPECT_LT(worst, 1e-6) << "compositor " << int(c) << " P " << P;
+}
+
+TEST(Compositing, BinarySwapForEveryRankCount) {
+  for (int P = 1; P <= 64; P += (P < 17 ? 1 : 7)) check(Compositor::kBinarySwap, P);
+  for (int P : {31, 37, 61, 64}) check(Compositor::kBinarySwap, P);
+}
+
+TEST(Compositing, RadixKForEveryRankCount) {
+  for (int P = 1; P <= 64; P += (P < 17 ? 1 : 7)) check(Compositor::kRadixK, P);
+  check(Compositor::kRadixK, 16, {2, 8});
+  check(Compositor::kRadixK, 19, {16});
+  check(Compositor::kRadixK, 64, {4, 4, 4});
+}
+
+TEST(Compositing, DirectSendForEveryRankCount) {
+  for (int P = 1; P <= 64; P += (P < 17 ? 1 : 7)) check(Compositor::kDirectSend, P);
+  for (int P : {29, 53}) check(Compositor::kDirectSend, P);
+}
+
+TEST(Partition, EqualCellCountsAndATiling) {
+  for (int P = 1; P <= 24; ++P) {
+    const Index3 cells{64, 48, 40};
+    const KdPartition kd = partitionLattice(cells, {{0, 0, 0}, {1, 1, 1}}, P);
+    std::int64_t total = 0, lo = 1LL << 60, hi = 0;
+    for (int r = 0; r < P; ++r) {
+      const std::int64_t n = (kd.cellHi[r].i - kd.cellLo[r].i) * (kd.cellHi[r].j - kd.cellLo[r].j) *
+                             (kd.cellHi[r].k - kd.cellLo[r].k);
+      total += n;
+      lo = std::min(lo, n);
+      hi = std::max(hi, n);
+    }
+    EXPECT_EQ(total, 64 * 48 * 40) << P;
+    EXPECT_LT(static_cast<double>(hi) / lo, 1.2) << "P " << P;  // whole cell planes on a small lattice
+    const std::vector<int> pos = kd.visibility(Camera{});
+    std::vector<int> seen(P, 0);
+    for (int p : pos) seen.at(p)++;
+    for (int s : seen) EXPECT_EQ(s, 1);
+  }
+}
+
+TEST(Partition, NearlyEqualOnThePapersLattice) {
+  for (int P : {2, 3, 5, 7, 8, 12, 32}) {
+    const KdPartition kd = partitionLattice({512, 512, 512}, {{0, 0, 0}, {1, 1, 1}}, P);
+    std::int64_t lo = 1LL << 60, hi = 0;
+    for (int r = 0; r < P; ++r) {
+      const std::int64_t n = (kd.cellHi[r].i - kd.cellLo[r].i) * (kd.cellHi[r].j - kd.cellLo[r].j) *
+                             (kd.cellHi[r].k - kd.cellLo[r].k);
+      lo = std::min(lo, n);
+      hi = std::max(hi, n);
+    }
+    EXPECT_LT(static_cast<double>(hi) / lo, 1.02) << P;
+  }
+}
+
+TEST(InProcess, FailureOnOneRankEndsEveryRank) {
+  EXPECT_THROW(runInProcess(4, [](Communicator& comm) {
+                 if (comm.rank() == 2) throw std::runtime_error("rank 2 cannot read its data");
+                 Bytes b;
+                 comm.recv(2, 7, &b);  // would wait forever
+               }),
+               std::runtime_error);
+}
+
+}  // namespace
+}  // namespace amrcast::render
