@@ -44,6 +44,7 @@ list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(PNG REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)
 
 add_subdirectory(common)
 add_subdirectory(convert)

@@ -89,7 +89,7 @@ std::uint8_t Quantizer::quantize(double v) const {
   const double t = (map(v) - lo) / (hi - lo);
   if (!(t > 0)) return 0;  // also NaN
   if (t >= 1) return 255;
-  return static_cast<std::uint8_t>(std::lround(255.0 * t));
+  return static_cast<std::uint8_t>(255.0 * t + 0.5);  // t in (0, 1): round half up
 }
 
 double Quantizer::dequantize(std::uint8_t q) const {

@@ -63,7 +63,8 @@ class Tracer {
     return o_.sampling == Sampling::kUniform ? uniformStep_ : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
   }
 
-  void trace(int x, int y, float* out, std::uint64_t* samples, std::uint64_t* segments) {
+  // Sets up the ray through pixel (x, y) and its domain chord; false if it misses the domain.
+  bool setup(int x, int y, std::uint64_t* samples, std::uint64_t* segments) {
     Vec3 o, d;
     cam_.ray(x, y, &o, &d);
     o_ray_ = o;
@@ -73,9 +74,9 @@ class Tracer {
     segments_ = segments;
     stop_ = false;
     const bool closed[3] = {true, true, true};
-    if (!intersect(v_.domain, closed, o, d, &T0_, &T1_)) return;
+    if (!intersect(v_.domain, closed, o, d, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
-    if (!(T1_ > T0_)) return;
+    if (!(T1_ > T0_)) return false;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
     kFirst_ = std::ceil(T0_ / uniformStep_);
     if (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
@@ -83,9 +84,42 @@ class Tracer {
     if (!(kLast_ * uniformStep_ < T1_)) kLast_ -= 1;
     while ((kLast_ + 1) * uniformStep_ < T1_) kLast_ += 1;
     midpointOnly_ = o_.sampling == Sampling::kUniform && !(kFirst_ * uniformStep_ < T1_);
-    visit(v_.roots);
+    return true;
+  }
+
+  void trace(int x, int y, float* out, std::uint64_t* samples, std::uint64_t* segments) {
+    if (setup(x, y, samples, segments)) visit(v_.roots);
     out[0] = static_cast<float>(acc_.r), out[1] = static_cast<float>(acc_.g);
     out[2] = static_cast<float>(acc_.b), out[3] = static_cast<float>(acc_.a);
+  }
+
+  // The ray segments one block gives pixel (x, y): the block-edge overlay (if any) and the
+  // block's own, each at the block's entry depth. Returns how many were written (0–2).
+  int segments(int x, int y, int id, RaySegment out[2], std::uint64_t* samples, std::uint64_t* segs) {
+    if (!setup(x, y, samples, segs)) return 0;
+    const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
+    double t0, t1;
+    if (!intersect(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) return 0;
+    t0 = std::max(t0, T0_);
+    t1 = std::min(t1, T1_);
+    if (!(t1 > t0)) return 0;
+    int n = 0;
+    if (o_.overlay && t0 > T0_) {
+      overlay(b, t0);
+      if (acc_.a > 0) {
+        out[n++] = {t0, {static_cast<float>(acc_.r), static_cast<float>(acc_.g), static_cast<float>(acc_.b),
+                         static_cast<float>(acc_.a)}};
+      }
+      acc_ = Accum();
+    }
+    noOverlay_ = true;  // drawn above, as its own segment
+    block(b, t0, t1);
+    noOverlay_ = false;
+    if (acc_.a > 0 || acc_.r > 0 || acc_.g > 0 || acc_.b > 0) {
+      out[n++] = {t0, {static_cast<float>(acc_.r), static_cast<float>(acc_.g), static_cast<float>(acc_.b),
+                       static_cast<float>(acc_.a)}};
+    }
+    return n;
   }
 
  private:
@@ -244,7 +278,7 @@ class Tracer {
   }
 
   void block(const VolumeBlock& b, double t0, double t1) {
-    if (o_.overlay && t0 > T0_) overlay(b, t0);
+    if (o_.overlay && !noOverlay_ && t0 > T0_) overlay(b, t0);
     if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
     Accum seg;
     const double step = stepFor(b);
@@ -320,13 +354,63 @@ class Tracer {
   double ref_ = 1, uniformStep_ = 1;
   Vec3 o_ray_, d_;
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
-  bool midpointOnly_ = false, stop_ = false;
+  bool midpointOnly_ = false, stop_ = false, noOverlay_ = false;
   Accum acc_;
   std::uint64_t* samples_ = nullptr;
   std::uint64_t* segments_ = nullptr;
 };
 
+// Conservative screen rectangle of a box; the whole image when it straddles the eye plane.
+void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int* y1) {
+  double fx0 = 1e300, fy0 = 1e300, fx1 = -1e300, fy1 = -1e300;
+  int front = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z};
+    double px, py;
+    if (!cam.project(p, &px, &py)) continue;
+    ++front;
+    fx0 = std::min(fx0, px), fx1 = std::max(fx1, px), fy0 = std::min(fy0, py), fy1 = std::max(fy1, py);
+  }
+  if (front < 8) {
+    *x0 = 0, *y0 = 0, *x1 = cam.width, *y1 = cam.height;
+    return;
+  }
+  *x0 = std::max(0, static_cast<int>(std::floor(fx0)) - 1);
+  *y0 = std::max(0, static_cast<int>(std::floor(fy0)) - 1);
+  *x1 = std::min(cam.width, static_cast<int>(std::ceil(fx1)) + 1);
+  *y1 = std::min(cam.height, static_cast<int>(std::ceil(fy1)) + 1);
+}
+
 }  // namespace
+
+void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera, const TransferFunction& tf,
+                const RenderOptions& options, const SegmentSink& emit, const std::function<void()>& poll,
+                RenderStats* stats) {
+  camera.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  Tracer tr(volume, camera, tf, options);
+  std::uint64_t samples = 0, segs = 0, produced = 0;
+  RaySegment out[2];
+  for (int id : blocks) {
+    const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
+    if (!b.loaded) continue;
+    int x0, y0, x1, y1;
+    footprint(camera, b.box, &x0, &y0, &x1, &y1);
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        const int n = tr.segments(x, y, id, out, &samples, &segs);
+        for (int i = 0; i < n; ++i) emit(y * camera.width + x, out[i]);
+        produced += static_cast<std::uint64_t>(n);
+      }
+      if (poll) poll();
+    }
+  }
+  if (stats) {
+    stats->samples = samples;
+    stats->segments = produced;
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+}
 
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    const RenderOptions& options, RenderStats* stats) {

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "common/error.h"
 #include "common/hierarchy.h"
@@ -78,7 +79,34 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     b.qmin = vol.cache->blocks()[0].qmin;
     b.qmax = vol.cache->blocks()[0].qmax;
     const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
-    if (o.data == DataKind::kQ8) {
+    vol.uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
+    if (o.ranks > 1) {
+      // This rank's k-d subdomain: its cells and one ghost vertex layer above them.
+      const Index3 lattice = b.verts;
+      const KdPartition kd = partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, m.domain, o.ranks);
+      const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
+      b.box = kd.box[o.rank];
+      b.verts = {hi.i - lo.i + 1, hi.j - lo.j + 1, hi.k - lo.k + 1};
+      for (int a = 0; a < 3; ++a) b.upperClosed[a] = hi[a] == lattice[a] - 1;
+      const std::uint64_t sub = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
+      if (o.data == DataKind::kQ8) {
+        b.ownedQ8.resize(sub);
+        const std::uint8_t* src = vol.cache->brick(0);
+        std::uint8_t* dst = b.ownedQ8.data();
+        for (std::int64_t k = 0; k < b.verts.k; ++k)
+          for (std::int64_t j = 0; j < b.verts.j; ++j) {
+            std::memcpy(dst, src + ((lo.k + k) * lattice.j + lo.j + j) * lattice.i + lo.i, static_cast<std::size_t>(b.verts.i));
+            dst += b.verts.i;
+          }
+        b.q8 = b.ownedQ8.data();
+        st.bytesRead = sub;
+      } else {
+        convert::VdbFile vdb(folder + "/" + mv->uniformVdbFile, {variable});
+        b.values.resize(sub);
+        vdb.floatBox(variable, lo, b.verts, b.values.data());
+        st.bytesRead = sub * 4;
+      }
+    } else if (o.data == DataKind::kQ8) {
       b.q8 = vol.cache->brick(0);
       st.bytesRead = n;
     } else {
@@ -116,6 +144,7 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   st.blocks = static_cast<std::int64_t>(h.blocks.size());
   vol.blocks.resize(h.blocks.size());
   const Index3 verts = q8.header().brickVerts;
+  std::vector<bool> visible(h.blocks.size(), false);
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
     const Block& hb = h.blocks[i];
     VolumeBlock& b = vol.blocks[i];
@@ -136,16 +165,16 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     if (!b.sampled) continue;
     ++st.candidates;
     if (o.cull) {
-      float visible = 0;
+      float shown = 0;
       if (o.data == DataKind::kQ8) {
-        for (int q = b.qmin; q <= b.qmax; ++q) visible = std::max(visible, table[q].a);
+        for (int q = b.qmin; q <= b.qmax; ++q) shown = std::max(shown, table[q].a);
       } else {
         // Float values lie within half a step of the quantized range.
         const double lo = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
         const double hi = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
-        visible = tf.maxOpacity(lo, hi);
+        shown = tf.maxOpacity(lo, hi);
       }
-      if (!(visible > 0)) {
+      if (!(shown > 0)) {
         ++st.culledOpacity;
         continue;
       }
@@ -154,6 +183,22 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
         continue;
       }
     }
+    visible[i] = true;
+  }
+  std::vector<int> owner(h.blocks.size(), 0);
+  if (o.ranks > 1) {
+    std::vector<BlockInfo> info(h.blocks.size());
+    for (std::size_t i = 0; i < h.blocks.size(); ++i) info[i] = {h.blocks[i].coord, h.blocks[i].level, vol.blocks[i].box};
+    owner = distributeBlocks(info, visible, o.ranks, o.distribution, camera, m.levels);
+  }
+  for (std::size_t i = 0; i < h.blocks.size(); ++i) {
+    if (!visible[i]) continue;
+    if (owner[i] != o.rank) {
+      ++st.otherRanks;
+      continue;
+    }
+    const Block& hb = h.blocks[i];
+    VolumeBlock& b = vol.blocks[i];
     b.loaded = true;
     ++st.loaded;
     const std::uint64_t n = static_cast<std::uint64_t>(verts.i) * verts.j * verts.k;

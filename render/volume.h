@@ -13,6 +13,7 @@
 #include "common/geometry.h"
 #include "convert/q8_cache.h"
 #include "render/camera.h"
+#include "render/partition.h"
 #include "render/transfer_function.h"
 
 namespace amrcast::render {
@@ -30,7 +31,8 @@ struct VolumeBlock {
   bool upperClosed[3] = {false, false, false};  // the box's upper face is the domain's
   std::array<int, 8> children{-1, -1, -1, -1, -1, -1, -1, -1};
   std::uint8_t qmin = 0, qmax = 255;
-  const std::uint8_t* q8 = nullptr;  // into the mapped cache
+  const std::uint8_t* q8 = nullptr;  // into the mapped cache, or ownedQ8
+  std::vector<std::uint8_t> ownedQ8;  // a copied sub-box (a rank's uniform subdomain)
   std::vector<float> values;         // float data
 };
 
@@ -43,6 +45,7 @@ struct Volume {
   convert::Quantizer quantizer;
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
+  Index3 uniformCells;  // uniform form: cells of the whole lattice
   std::shared_ptr<convert::Q8File> cache;  // keeps the mapping alive
 };
 
@@ -51,6 +54,10 @@ struct LoadOptions {
   DataKind data = DataKind::kQ8;
   int maxLevel = -1;  // 0-based level cap; -1: none
   bool cull = true;
+  // This rank's share (DESIGN §6): the adaptive form's visible blocks dealt by `distribution`,
+  // the uniform form's k-d subdomain (with one ghost vertex layer). Only that is read.
+  int rank = 0, ranks = 1;
+  Distribution distribution = Distribution::kRoundRobin;
 };
 
 struct LoadStats {
@@ -60,6 +67,7 @@ struct LoadStats {
   std::int64_t culledOpacity = 0;  // value range invisible under the transfer function
   std::int64_t culledView = 0;     // outside the view
   std::int64_t belowCap = 0;       // finer than --max-level
+  std::int64_t otherRanks = 0;     // visible, but held by another rank
   std::uint64_t bytesRead = 0;     // brick bytes loaded
   double seconds = 0;
 };

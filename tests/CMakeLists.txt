@@ -36,5 +36,6 @@ amrcast_test(render_tests
   render/render_test_util.cc
   render/raycaster_test.cc
   render/transfer_function_test.cc
-  render/compositing_test.cc)
+  render/compositing_test.cc
+  render/parallel_render_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)

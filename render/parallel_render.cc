@@ -1,0 +1,77 @@
+// Parallel rendering drivers; see parallel_render.h.
+#include "render/parallel_render.h"
+
+#include <chrono>
+#include <ctime>
+
+#include "render/partition.h"
+
+namespace amrcast::render {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double cpuNow() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+}  // namespace
+
+Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable, LoadOptions load,
+                     const TransferFunction& tf, const Camera& camera, RenderOptions render,
+                     const ParallelOptions& parallel, RankTimings* t) {
+  RankTimings local;
+  RankTimings& tm = t ? *t : local;
+  tm.rank = comm.rank();
+  load.rank = comm.rank();
+  load.ranks = comm.size();
+  const CommStats before = comm.stats;
+  Volume vol = loadVolume(folder, variable, load, tf, camera, &tm.load);
+  tm.loadSeconds = tm.load.seconds;
+  tm.bytesRead = tm.load.bytesRead;
+  tm.blocksHeld = tm.load.loaded;
+  const auto t0 = Clock::now();
+  const double c0 = cpuNow();
+  Image out;
+  if (load.form == Form::kUniform) {
+    RenderStats rs;
+    Image mine = renderVolume(vol, camera, tf, render, &rs);
+    tm.renderSeconds = rs.seconds;
+    tm.samples = rs.samples;
+    const auto tc = Clock::now();
+    const KdPartition kd = partitionLattice(vol.uniformCells, vol.domain, comm.size());
+    CompositeInput in;
+    in.image = &mine;
+    in.position = kd.visibility(camera);
+    in.radices = parallel.radices;
+    out = composite(parallel.compositor, comm, in);
+    tm.compositeSeconds = since(tc);
+  } else {
+    SegmentExchange ex(comm, parallel.partition, camera.width, camera.height, parallel.segmentBuffer);
+    std::vector<int> mine;
+    for (std::size_t i = 0; i < vol.blocks.size(); ++i) {
+      if (vol.blocks[i].loaded) mine.push_back(static_cast<int>(i));
+    }
+    RenderStats rs;
+    castBlocks(
+        vol, mine, camera, tf, render, [&](int pixel, const RaySegment& s) { ex.add(pixel, s); },
+        [&] { ex.poll(); }, &rs);
+    tm.renderSeconds = rs.seconds;
+    tm.samples = rs.samples;
+    const auto tc = Clock::now();
+    ex.finish();
+    out = ex.composite();
+    tm.compositeSeconds = since(tc);
+    tm.segments = ex.produced();
+  }
+  comm.flush();
+  tm.totalSeconds = since(t0);
+  tm.cpuSeconds = cpuNow() - c0;
+  tm.comm.bytesSent = comm.stats.bytesSent - before.bytesSent;
+  tm.comm.bytesReceived = comm.stats.bytesReceived - before.bytesReceived;
+  tm.comm.messagesSent = comm.stats.messagesSent - before.messagesSent;
+  tm.comm.messagesReceived = comm.stats.messagesReceived - before.messagesReceived;
+  tm.comm.waitSeconds = comm.stats.waitSeconds - before.waitSeconds;
+  tm.waitSeconds = tm.comm.waitSeconds;
+  return out;
+}
+
+}  // namespace amrcast::render

@@ -1,0 +1,140 @@
+// Segment exchange; see segment_exchange.h.
+#include "render/segment_exchange.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "common/error.h"
+
+namespace amrcast::render {
+namespace {
+constexpr int kTagSegments = 200;
+constexpr int kTile = 16;
+}  // namespace
+
+ImagePartition parseImagePartition(const std::string& name) {
+  if (name == "pixel") return ImagePartition::kPixel;
+  if (name == "scanline") return ImagePartition::kScanline;
+  if (name == "tile") return ImagePartition::kTile;
+  throw UsageError("--image-partition: '" + name + "' is not pixel, scanline or tile");
+}
+
+int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
+  switch (p) {
+    case ImagePartition::kPixel: return pixel % ranks;
+    case ImagePartition::kScanline: return (pixel / width) % ranks;
+    case ImagePartition::kTile: {
+      const int x = pixel % width, y = pixel / width, tilesX = (width + kTile - 1) / kTile;
+      return ((y / kTile) * tilesX + x / kTile) % ranks;
+    }
+  }
+  return 0;
+}
+
+SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height,
+                                 std::size_t bufferBytes)
+    : comm_(comm), partition_(partition), width_(width), height_(height), bufferBytes_(bufferBytes),
+      out_(static_cast<std::size_t>(comm.size())) {}
+
+void SegmentExchange::append(int pixel, const RaySegment& s) { mine_.emplace_back(pixel, s); }
+
+void SegmentExchange::add(int pixel, const RaySegment& s) {
+  ++produced_;
+  const int dest = pixelOwner(partition_, pixel, width_, height_, comm_.size());
+  if (dest == comm_.rank()) {
+    append(pixel, s);
+    return;
+  }
+  Bytes& b = out_[static_cast<std::size_t>(dest)];
+  put(b, static_cast<std::int32_t>(pixel));
+  put(b, s.depth);
+  for (float c : s.rgba) put(b, c);
+  if (b.size() + kRecord > bufferBytes_) sendBuffer(dest);
+}
+
+void SegmentExchange::sendBuffer(int dest) {
+  Bytes& b = out_[static_cast<std::size_t>(dest)];
+  if (b.empty()) return;
+  comm_.send(dest, kTagSegments, std::move(b));
+  b = Bytes();
+}
+
+void SegmentExchange::receive(const Bytes& b) {
+  if (b.size() % kRecord != 0) throw Error("segment exchange: a message of the wrong size");
+  std::size_t pos = 0;
+  while (pos < b.size()) {
+    const int pixel = take<std::int32_t>(b, &pos);
+    RaySegment s;
+    s.depth = take<double>(b, &pos);
+    for (float& c : s.rgba) c = take<float>(b, &pos);
+    append(pixel, s);
+  }
+}
+
+// Segment buffers are never empty, so an empty message on the same tag means "done"; per
+// (source, tag) messages arrive in order, so a rank's segments always precede its "done".
+void SegmentExchange::poll() {
+  Bytes b;
+  int from = -1;
+  while (comm_.tryRecv(kAnySource, kTagSegments, &b, &from)) {
+    if (b.empty()) {
+      ++doneFrom_;
+    } else {
+      receive(b);
+    }
+  }
+}
+
+void SegmentExchange::finish() {
+  const int P = comm_.size();
+  for (int d = 0; d < P; ++d) {
+    if (d != comm_.rank()) sendBuffer(d);
+  }
+  for (int d = 0; d < P; ++d) {
+    if (d != comm_.rank()) comm_.send(d, kTagSegments, Bytes());
+  }
+  while (doneFrom_ < P - 1) {
+    Bytes b;
+    comm_.recv(kAnySource, kTagSegments, &b);
+    if (b.empty()) {
+      ++doneFrom_;
+    } else {
+      receive(b);
+    }
+  }
+}
+
+Image SegmentExchange::composite() {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::stable_sort(mine_.begin(), mine_.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : a.second.depth < b.second.depth;
+  });
+  Bytes px;
+  for (std::size_t i = 0; i < mine_.size();) {
+    const int pixel = mine_[i].first;
+    double r = 0, g = 0, bl = 0, a = 0;
+    for (; i < mine_.size() && mine_[i].first == pixel; ++i) {
+      const float* s = mine_[i].second.rgba;
+      const double t = 1 - a;
+      r += t * s[0], g += t * s[1], bl += t * s[2], a += t * s[3];
+    }
+    put(px, static_cast<std::int32_t>(pixel));
+    for (double c : {r, g, bl, a}) put(px, static_cast<float>(c));
+  }
+  compositeSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<Bytes> all = comm_.gather(px, 0);
+  if (comm_.rank() != 0) return {};
+  Image img(width_, height_);
+  for (const Bytes& b : all) {
+    std::size_t pos = 0;
+    while (pos + 20 <= b.size()) {
+      const int pixel = take<std::int32_t>(b, &pos);
+      float* d = img.rgba.data() + static_cast<std::size_t>(pixel) * 4;
+      for (int c = 0; c < 4; ++c) d[c] = take<float>(b, &pos);
+    }
+  }
+  return img;
+}
+
+}  // namespace amrcast::render

@@ -1,0 +1,51 @@
+// Buffered asynchronous direct-send of ray segments (DESIGN §6, paper §5): pixels are owned by
+// ranks (pixel, scanline or tile interleaving); a rank buffers the segments it produces per
+// destination and sends a buffer when it fills (0 bytes: one message per segment, the naive
+// baseline), receives others' segments while it renders, ends with one "done" message to every
+// rank instead of a barrier, and composites the segments of the pixels it owns by depth.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/image.h"
+#include "render/comm/communicator.h"
+#include "render/raycaster.h"
+
+namespace amrcast::render {
+
+enum class ImagePartition { kPixel, kScanline, kTile };
+ImagePartition parseImagePartition(const std::string& name);
+int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks);
+
+class SegmentExchange {
+ public:
+  SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height, std::size_t bufferBytes);
+  void add(int pixel, const RaySegment& s);
+  void poll();  // takes in whatever has arrived
+  // Flushes, says "done" to every rank, and receives until every rank has said so.
+  void finish();
+  // The owned pixels composited front to back (stable by depth), gathered on rank 0.
+  Image composite();
+  std::uint64_t produced() const { return produced_; }
+  double compositeSeconds() const { return compositeSeconds_; }
+
+ private:
+  static constexpr std::size_t kRecord = 4 + 8 + 16;
+  void append(int pixel, const RaySegment& s);
+  void sendBuffer(int dest);
+  void receive(const Bytes& b);
+
+  Communicator& comm_;
+  ImagePartition partition_;
+  int width_, height_;
+  std::size_t bufferBytes_;
+  std::vector<Bytes> out_;
+  std::vector<std::pair<int, RaySegment>> mine_;  // segments of pixels this rank owns
+  std::uint64_t produced_ = 0;
+  int doneFrom_ = 0;
+  double compositeSeconds_ = 0;
+};
+
+}  // namespace amrcast::render

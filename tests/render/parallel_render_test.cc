@@ -1,0 +1,145 @@
+// Parallel equals serial: every compositor (uniform form) and every distribution and image
+// partition (adaptive form) give the one-process image within 1e-5, for many rank counts, with
+// the in-process communicator; and each rank reads only its share.
+#include "render/parallel_render.h"
+
+#include <gtest/gtest.h>
+
+#include "examples/synth/datasets.h"
+#include "tests/render/render_test_util.h"
+
+namespace amrcast::render {
+namespace {
+
+// The bow shock for the adaptive form; a smaller random tree with its uniform mesh (65³) for
+// the uniform form.
+const std::string& bowShock() {
+  static const std::string ds = test::makeDataset(synth::bowShock({}), "parallel-bow");
+  return ds;
+}
+const std::string& smallTree() {
+  static const std::string ds = [] {
+    synth::RandomOptions o;
+    o.seed = 8;
+    o.levels = 4;
+    o.rootBlocks = {2, 1, 1};
+    return test::makeDataset(synth::randomTree(o), "parallel-uniform", true);
+  }();
+  return ds;
+}
+Form gForm = Form::kAdaptive;
+const std::string& dataset() { return gForm == Form::kUniform ? smallTree() : bowShock(); }
+
+Camera camera() {
+  return gForm == Form::kUniform ? Camera::frame({{-1, -0.5, -0.5}, {1, 0.5, 0.5}}, 40, 32)
+                                 : Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 40, 32);
+}
+
+const TransferFunction& tf() {
+  static const TransferFunction bow = TransferFunction::preset("density", 0.225, 4.37);
+  static const TransferFunction small = TransferFunction::preset("density", 1.0, 3.0);
+  return gForm == Form::kUniform ? small : bow;
+}
+
+Image serialImage(Form form, Sampling sampling) {
+  gForm = form;
+  LoadOptions lo;
+  lo.form = form;
+  Volume v = loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+  RenderOptions ro;
+  ro.sampling = sampling;
+  return renderVolume(v, camera(), tf(), ro);
+}
+
+double alphaSum(const Image& img) {
+  double s = 0;
+  for (std::size_t i = 3; i < img.rgba.size(); i += 4) s += img.rgba[i];
+  return s;
+}
+
+struct RunResult {
+  Image image;
+  std::vector<RankTimings> timings;
+};
+
+RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& po, Distribution d = Distribution::kRoundRobin) {
+  gForm = form;
+  RunResult run;
+  run.timings.resize(static_cast<std::size_t>(P));
+  runInProcess(P, [&](Communicator& comm) {
+    LoadOptions lo;
+    lo.form = form;
+    lo.distribution = d;
+    RenderOptions ro;
+    ro.sampling = sampling;
+    ro.threads = 1;
+    Image img = renderParallel(comm, dataset(), "dens", lo, tf(), camera(), ro, po, &run.timings[comm.rank()]);
+    if (comm.rank() == 0) run.image = std::move(img);
+  });
+  return run;
+}
+
+TEST(ParallelRender, UniformFormEveryCompositorEqualsSerial) {
+  const Image serial = serialImage(Form::kUniform, Sampling::kUniform);
+  ASSERT_GT(alphaSum(serial), 20.0) << "a scene worth compositing";
+  for (Compositor c : {Compositor::kBinarySwap, Compositor::kRadixK, Compositor::kDirectSend}) {
+    for (int P : {1, 2, 3, 4, 5, 8, 13}) {
+      ParallelOptions po;
+      po.compositor = c;
+      RunResult r = parallel(P, Form::kUniform, Sampling::kUniform, po);
+      EXPECT_LT(test::maxAbsDiff(r.image, serial), 1e-5) << "compositor " << int(c) << " P " << P;
+    }
+  }
+}
+
+TEST(ParallelRender, AdaptiveFormEveryDistributionAndPartitionEqualsSerial) {
+  for (Sampling s : {Sampling::kAdaptive, Sampling::kUniform}) {
+    const Image serial = serialImage(Form::kAdaptive, s);
+    ASSERT_GT(alphaSum(serial), 20.0);
+    for (Distribution d : {Distribution::kRoundRobin, Distribution::kMorton, Distribution::kCost}) {
+      for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+        for (int P : {1, 2, 3, 5, 8}) {
+          ParallelOptions po;
+          po.partition = ip;
+          po.segmentBuffer = P == 3 ? 0 : 4096;
+          RunResult r = parallel(P, Form::kAdaptive, s, po, d);
+          EXPECT_LT(test::maxAbsDiff(r.image, serial), 1e-5)
+              << "sampling " << int(s) << " distribution " << int(d) << " partition " << int(ip) << " P " << P;
+        }
+      }
+    }
+  }
+}
+
+TEST(ParallelRender, EachRankReadsAboutItsShare) {
+  for (Form form : {Form::kUniform, Form::kAdaptive}) {
+    const int P = 4;
+    ParallelOptions po;
+    RunResult r = parallel(P, form, Sampling::kUniform, po);
+    std::uint64_t total = 0, most = 0;
+    for (const RankTimings& t : r.timings) {
+      total += t.bytesRead;
+      most = std::max(most, t.bytesRead);
+    }
+    const RunResult one = parallel(1, form, Sampling::kUniform, po);
+    // The shares add up to about the whole (ghost layers for subdomains), and none is far above 1/P.
+    EXPECT_LT(static_cast<double>(total), 1.05 * one.timings[0].bytesRead);
+    EXPECT_GT(static_cast<double>(total), 0.99 * one.timings[0].bytesRead);
+    EXPECT_LT(static_cast<double>(most), 1.15 * one.timings[0].bytesRead / P) << "form " << int(form);
+  }
+}
+
+TEST(ParallelRender, BufferingCutsTheMessageCount) {
+  ParallelOptions naive, buffered;
+  naive.segmentBuffer = 0;
+  RunResult a = parallel(4, Form::kAdaptive, Sampling::kAdaptive, naive);
+  RunResult b = parallel(4, Form::kAdaptive, Sampling::kAdaptive, buffered);
+  std::uint64_t ma = 0, mb = 0;
+  for (const RankTimings& t : a.timings) ma += t.comm.messagesSent;
+  for (const RankTimings& t : b.timings) mb += t.comm.messagesSent;
+  EXPECT_GT(ma, 10 * mb);
+  EXPECT_LT(test::maxAbsDiff(a.image, b.image), 1e-6);
+}
+
+}  // namespace
+}  // namespace amrcast::render
