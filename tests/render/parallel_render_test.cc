@@ -37,7 +37,8 @@ Camera camera() {
 
 const TransferFunction& tf() {
   static const TransferFunction bow = TransferFunction::preset("density", 0.225, 4.37);
-  static const TransferFunction small = TransferFunction::preset("density", 1.0, 3.0);
+  static const TransferFunction small({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}}, {2.0, {0.3f, 0.9f, 0.4f, 0.03f}},
+                                       {3.0, {1.0f, 0.3f, 0.1f, 0.1f}}});
   return gForm == Form::kUniform ? small : bow;
 }
 
