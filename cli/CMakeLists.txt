@@ -19,5 +19,5 @@ add_dependencies(amrcast-report amrcast-render)
 set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_executable(amrcast-render render_main.cc)
-target_link_libraries(amrcast-render PRIVATE amrcast_cli_util amrcast::render CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
+target_link_libraries(amrcast-render PRIVATE amrcast_cli_util amrcast::render amrcast::render_mpi CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
 set_target_properties(amrcast-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,8 +1,10 @@
-// amrcast-render: volume-renders a dataset folder (adaptive or uniform form) into EXR/PNG.
+// amrcast-render: volume-renders a dataset folder (adaptive or uniform form) into EXR/PNG, in one
+// process or, under mpirun, on P ranks (DESIGN §5–6).
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -12,6 +14,8 @@
 #include "common/image.h"
 #include "common/manifest.h"
 #include "common/progress.h"
+#include "render/comm/mpi_communicator.h"
+#include "render/parallel_render.h"
 #include "render/raycaster.h"
 #include "render/volume.h"
 
@@ -19,6 +23,61 @@ namespace {
 
 using namespace amrcast;
 using nlohmann::json;
+
+struct Options {
+  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf = "density";
+  std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay, background = "0,0,0";
+  double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
+  int maxLevel = 0, threads = 0;
+  bool shade = false, reference = false, noCull = false, force = false, verbose = false, stepGiven = false;
+  // Parallel.
+  std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
+  std::size_t segmentBuffer = 64 * 1024;
+};
+
+void addOptions(CLI::App& app, Options& o) {
+  app.add_option("dataset", o.dataset, "dataset folder")->required();
+  app.add_option("--var", o.var, "variable to render")->capture_default_str();
+  app.add_option("--form", o.form, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
+  app.add_option("--sampling", o.sampling, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
+  app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")->capture_default_str();
+  app.add_option("--data", o.data, "q8 (8-bit cache) | float (levels.vdb)")->capture_default_str()->check(CLI::IsMember({"q8", "float"}));
+  app.add_option("--camera", o.cameraFile, "camera file: eye/look_at/up/fov|ortho/size lines");
+  app.add_option("--eye", o.eye, "eye position X,Y,Z (default: a 3/4 view framing the domain)");
+  app.add_option("--look-at", o.lookAt, "point looked at X,Y,Z");
+  app.add_option("--up", o.up, "up vector X,Y,Z");
+  app.add_option("--fov", o.fov, "vertical field of view in degrees (perspective, default 30)");
+  app.add_option("--ortho", o.ortho, "orthographic view of this width");
+  app.add_option("--size", o.size, "image size WxH")->capture_default_str();
+  app.add_option("--tf", o.tf, "transfer function file, or a preset: density (Fig. 5), contrast (Fig. 6)")->capture_default_str();
+  app.add_option("--reference-length", o.refLength, "opacity is given per this length (default: finest cell)");
+  app.add_flag("--shade", o.shade, "shade with the analytic trilinear gradient");
+  app.add_option("--overlay", o.overlay, "draw 'blocks' edges into the image")->check(CLI::IsMember({"blocks"}));
+  app.add_option("--max-level", o.maxLevel, "finest refine level to use (1 = root; parents stand in below)");
+  app.add_option("--early-termination", o.earlyTermination, "stop rays at this opacity (1: never)")->capture_default_str();
+  app.add_flag("--reference", o.reference, "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early termination");
+  app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
+  app.add_option("-o,--output", o.output, "EXR image to write")->required();
+  app.add_option("--png", o.png, "also write a PNG over --background");
+  app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")->capture_default_str();
+  app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
+  app.add_option("--threads", o.threads, "worker threads (default: all cores; 1 per rank under mpirun)");
+  app.add_flag("--force", o.force, "replace existing outputs");
+  app.add_flag("-v,--verbose", o.verbose, "print the settings, block counts and (under mpirun) the per-rank table");
+  auto* par = app.add_option_group("parallel", "under mpirun -np P");
+  par->add_option("--compositor", o.compositor, "uniform form: binary-swap | radix-k | direct-send")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"binary-swap", "radix-k", "direct-send"}));
+  par->add_option("--distribution", o.distribution, "adaptive form: round-robin | morton | cost")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"round-robin", "morton", "cost"}));
+  par->add_option("--image-partition", o.partition, "adaptive form: pixel | scanline | tile ownership")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"pixel", "scanline", "tile"}));
+  par->add_option("--segment-buffer", o.segmentBuffer, "bytes buffered per destination (0: one message per segment)")
+      ->capture_default_str();
+  par->add_option("--radix", o.radix, "radix-k factors K[,K...] (powers of two; default 4s then 2)");
+}
 
 Vec3 parseVec(const std::string& s, const std::string& option) {
   Vec3 v;
@@ -28,148 +87,185 @@ Vec3 parseVec(const std::string& s, const std::string& option) {
   return v;
 }
 
-int run(int argc, char** argv) {
-  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tfName = "density";
-  std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay, background = "0,0,0";
-  double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
-  int maxLevel = 0, threads = 0;
-  bool shade = false, reference = false, noCull = false, force = false, verbose = false;
-  CLI::App app{
-      "Volume-renders a dataset folder written by amrcast-convert, in one process.\n"
-      "Forms: adaptive (the AMR blocks, from <var>.q8 or levels.vdb) or uniform (the uniform mesh,\n"
-      "from uniform-<var>.q8 or .vdb). Sampling: uniform (one step, the finest cell x factor) or\n"
-      "adaptive (each level's cell x factor). Only what the scene needs is loaded: that variable,\n"
-      "blocks down to --max-level, inside the view, and visible under the transfer function.",
-      "amrcast-render"};
-  app.add_option("dataset", dataset, "dataset folder")->required();
-  app.add_option("--var", var, "variable to render")->capture_default_str();
-  app.add_option("--form", form, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
-  app.add_option("--sampling", sampling, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
-  app.add_option("--step-factor", stepFactor, "sample step as a fraction of the cell size")->capture_default_str();
-  app.add_option("--data", data, "q8 (8-bit cache) | float (levels.vdb)")->capture_default_str()->check(CLI::IsMember({"q8", "float"}));
-  app.add_option("--camera", cameraFile, "camera file: eye/look_at/up/fov|ortho/size lines");
-  app.add_option("--eye", eye, "eye position X,Y,Z (default: a 3/4 view framing the domain)");
-  app.add_option("--look-at", lookAt, "point looked at X,Y,Z");
-  app.add_option("--up", up, "up vector X,Y,Z");
-  app.add_option("--fov", fov, "vertical field of view in degrees (perspective, default 30)");
-  app.add_option("--ortho", ortho, "orthographic view of this width");
-  app.add_option("--size", size, "image size WxH")->capture_default_str();
-  app.add_option("--tf", tfName, "transfer function file, or a preset: density (Fig. 5), contrast (Fig. 6)")->capture_default_str();
-  app.add_option("--reference-length", refLength, "opacity is given per this length (default: finest cell)");
-  app.add_flag("--shade", shade, "shade with the analytic trilinear gradient");
-  app.add_option("--overlay", overlay, "draw 'blocks' edges into the image")->check(CLI::IsMember({"blocks"}));
-  app.add_option("--max-level", maxLevel, "finest refine level to use (1 = root; parents stand in below)");
-  app.add_option("--early-termination", earlyTermination, "stop rays at this opacity (1: never)")->capture_default_str();
-  app.add_flag("--reference", reference, "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early termination");
-  app.add_flag("--no-cull", noCull, "load every block (for checking that culling is exact)");
-  app.add_option("-o,--output", output, "EXR image to write")->required();
-  app.add_option("--png", png, "also write a PNG over --background");
-  app.add_option("--background", background, "PNG background R,G,B in [0,1]")->capture_default_str();
-  app.add_option("--timings", timings, "write timings and block counts as JSON");
-  app.add_option("--threads", threads, "worker threads (default: all cores)");
-  app.add_flag("--force", force, "replace existing outputs");
-  app.add_flag("-v,--verbose", verbose, "print the settings as a command line, and block counts");
+struct Scene {
+  Manifest manifest;
+  render::Camera camera;
+  render::TransferFunction tf;
+  render::LoadOptions load;
+  render::RenderOptions render;
+  render::ParallelOptions parallel;
+  json settings;
+  std::string command;
+};
+
+Scene prepare(Options& o, int argc, char** argv, int ranks) {
+  if (o.reference) {
+    o.data = "float";
+    o.sampling = "uniform";
+    o.earlyTermination = 1.0;
+    if (!o.stepGiven) o.stepFactor = 0.1;
+  }
+  for (const std::string& out : {o.output, o.png, o.timings}) {
+    if (!out.empty() && !o.force && access(out.c_str(), F_OK) == 0) throw UsageError(out + ": exists (use --force to replace it)");
+  }
+  if (!(o.earlyTermination > 0)) throw UsageError("--early-termination must be positive");
+  Scene s;
+  s.manifest = readManifest(o.dataset);
+  const Manifest& m = s.manifest;
+  render::Camera cam = render::Camera::frame(m.domain, 512, 512);
+  Index3 sz = cli::parseTriple(o.size, "--size");
+  if (o.size.find('x') == o.size.rfind('x')) sz.k = 1;
+  if (sz.i < 1 || sz.j < 1 || sz.i > 100000 || sz.j > 100000) throw UsageError("--size: '" + o.size + "' must be WxH with 1..100000");
+  cam.width = static_cast<int>(sz.i);
+  cam.height = static_cast<int>(sz.j);
+  if (!o.cameraFile.empty()) cam = render::Camera::load(o.cameraFile, cam);
+  if (!o.eye.empty()) cam.eye = parseVec(o.eye, "--eye");
+  if (!o.lookAt.empty()) cam.lookAt = parseVec(o.lookAt, "--look-at");
+  if (!o.up.empty()) cam.up = parseVec(o.up, "--up");
+  if (o.fov > 0) cam.fovDeg = o.fov, cam.ortho = false;
+  if (o.ortho > 0) cam.orthoWidth = o.ortho, cam.ortho = true;
+  cam.validate();
+  s.camera = cam;
+  const ManifestVariable* mv = m.variable(o.var);
+  if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
+  if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 && o.tf.find('/') == std::string::npos &&
+      o.tf.find('.') == std::string::npos) {
+    throw UsageError("--tf: '" + o.tf + "' is neither a preset (density, contrast) nor a readable file");
+  }
+  s.tf = render::TransferFunction::isPreset(o.tf) ? render::TransferFunction::preset(o.tf, mv->vertexMin, mv->vertexMax)
+                                                   : render::TransferFunction::load(o.tf);
+  s.load.form = o.form == "uniform" ? render::Form::kUniform : render::Form::kAdaptive;
+  s.load.data = o.data == "float" ? render::DataKind::kFloat : render::DataKind::kQ8;
+  if (o.maxLevel != 0) {
+    if (o.maxLevel < 1 || o.maxLevel > m.levels) {
+      throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) + " (the refine levels)");
+    }
+    s.load.maxLevel = o.maxLevel - 1;
+  }
+  s.load.cull = !o.noCull;
+  s.load.distribution = render::parseDistribution(o.distribution);
+  s.render.sampling = o.sampling == "uniform" ? render::Sampling::kUniform : render::Sampling::kAdaptive;
+  s.render.stepFactor = o.stepFactor;
+  s.render.earlyTermination = o.earlyTermination;
+  s.render.referenceLength = o.refLength;
+  s.render.shade = o.shade;
+  s.render.overlay = o.overlay == "blocks";
+  s.render.threads = ranks > 1 && o.threads == 0 ? 1 : o.threads;
+  s.parallel.compositor = render::parseCompositor(o.compositor);
+  s.parallel.partition = render::parseImagePartition(o.partition);
+  s.parallel.segmentBuffer = o.segmentBuffer;
+  if (!o.radix.empty()) {
+    std::istringstream in(o.radix);
+    std::string k;
+    while (std::getline(in, k, ',')) {
+      if (k.empty() || k.find_first_not_of("0123456789") != std::string::npos || k.size() > 6) {
+        throw UsageError("--radix: '" + o.radix + "' is not K[,K...]");
+      }
+      s.parallel.radices.push_back(std::stoi(k));
+    }
+  }
+  s.command = "amrcast-render";
+  for (int i = 1; i < argc; ++i) s.command += std::string(" ") + argv[i];
+  s.settings = {{"dataset", o.dataset}, {"var", o.var}, {"form", o.form}, {"sampling", o.sampling},
+                {"step_factor", o.stepFactor}, {"data", o.data}, {"tf", o.tf}, {"camera", cam.describe()},
+                {"max_level", o.maxLevel}, {"early_termination", o.earlyTermination}, {"shade", o.shade},
+                {"overlay", o.overlay}, {"reference", o.reference}, {"cull", !o.noCull}, {"ranks", ranks},
+                {"compositor", o.compositor}, {"distribution", o.distribution}, {"image_partition", o.partition},
+                {"segment_buffer", o.segmentBuffer}, {"radix", o.radix}};
+  return s;
+}
+
+json rankJson(const render::RankTimings& t) {
+  return {{"rank", t.rank},
+          {"load_s", t.loadSeconds},
+          {"render_s", t.renderSeconds},
+          {"composite_s", t.compositeSeconds},
+          {"wait_s", t.waitSeconds},
+          {"total_s", t.totalSeconds},
+          {"cpu_s", t.cpuSeconds},
+          {"bytes_read", t.bytesRead},
+          {"bytes_sent", t.comm.bytesSent},
+          {"bytes_received", t.comm.bytesReceived},
+          {"messages_sent", t.comm.messagesSent},
+          {"messages_received", t.comm.messagesReceived},
+          {"segments", t.segments},
+          {"samples", t.samples},
+          {"blocks_held", t.blocksHeld}};
+}
+
+void writeOutputs(const Options& o, const Scene& s, const Image& img, const json& ranks, const render::LoadStats& ls) {
+  json blocks = {{"total", ls.blocks}, {"candidates", ls.candidates}, {"loaded", ls.loaded},
+                 {"culled_opacity", ls.culledOpacity}, {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
+  writeExr(o.output, img,
+           {{"amrcast:command", s.command}, {"amrcast:settings", s.settings.dump()}, {"amrcast:transfer_function", s.tf.toText()}});
+  if (!o.png.empty()) {
+    const Vec3 bg = parseVec(o.background, "--background");
+    const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y), static_cast<float>(bg.z)};
+    writePng(o.png, img, b);
+  }
+  if (!o.timings.empty()) {
+    double render = 0, total = 0;
+    std::uint64_t samples = 0, segments = 0, bytes = 0;
+    for (const json& r : ranks) {
+      render = std::max(render, r["render_s"].get<double>());
+      total = std::max(total, r["total_s"].get<double>());
+      samples += r["samples"].get<std::uint64_t>();
+      segments += r["segments"].get<std::uint64_t>();
+      bytes += r["bytes_read"].get<std::uint64_t>();
+    }
+    json t = {{"command", s.command},
+              {"settings", s.settings},
+              {"ranks", ranks},
+              {"blocks", blocks},
+              {"bytes_read", bytes},
+              {"samples", samples},
+              {"segments", segments},
+              {"render_s", render},
+              {"total_s", total},
+              {"load_s", ls.seconds}};
+    std::ofstream f(o.timings + ".tmp");
+    f << t.dump(2) << "\n";
+    f.close();
+    if (!f || std::rename((o.timings + ".tmp").c_str(), o.timings.c_str()) != 0) throw Error(o.timings + ": cannot write");
+  }
+}
+
+const char* kAbout =
+    "Volume-renders a dataset folder written by amrcast-convert.\n"
+    "Forms: adaptive (the AMR blocks, from <var>.q8 or levels.vdb) or uniform (the uniform mesh,\n"
+    "from uniform-<var>.q8 or .vdb). Sampling: uniform (one step, the finest cell x factor) or\n"
+    "adaptive (each level's cell x factor). Only what the scene needs is loaded: that variable,\n"
+    "blocks down to --max-level, inside the view, and visible under the transfer function.\n"
+    "Under mpirun -np P the uniform form is split into k-d subdomains composited by\n"
+    "--compositor; the adaptive form's blocks are dealt by --distribution and their ray segments\n"
+    "sent to the pixels' owners (--image-partition), buffered by --segment-buffer.";
+
+int serialMain(int argc, char** argv) {
+  Options o;
+  CLI::App app{kAbout, "amrcast-render"};
+  addOptions(app, o);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  bool stepGiven = app.count("--step-factor") > 0;
-  if (reference) {
-    data = "float";
-    sampling = "uniform";
-    earlyTermination = 1.0;
-    if (!stepGiven) stepFactor = 0.1;
-  }
-  for (const std::string& out : {output, png, timings}) {
-    if (!out.empty() && !force && access(out.c_str(), F_OK) == 0) throw UsageError(out + ": exists (use --force to replace it)");
-  }
-  if (!(earlyTermination > 0)) throw UsageError("--early-termination must be positive");
-
-  const Manifest m = readManifest(dataset);
-  render::Camera cam = render::Camera::frame(m.domain, 512, 512);
-  {
-    Index3 s = cli::parseTriple(size, "--size");
-    if (s.k != 1 && size.find('x') == size.rfind('x')) s.k = 1;
-    if (s.i < 1 || s.j < 1 || s.i > 100000 || s.j > 100000) throw UsageError("--size: '" + size + "' must be WxH with 1..100000");
-    cam.width = static_cast<int>(s.i);
-    cam.height = static_cast<int>(s.j);
-  }
-  if (!cameraFile.empty()) cam = render::Camera::load(cameraFile, cam);
-  if (!eye.empty()) cam.eye = parseVec(eye, "--eye");
-  if (!lookAt.empty()) cam.lookAt = parseVec(lookAt, "--look-at");
-  if (!up.empty()) cam.up = parseVec(up, "--up");
-  if (fov > 0) cam.fovDeg = fov, cam.ortho = false;
-  if (ortho > 0) cam.orthoWidth = ortho, cam.ortho = true;
-  cam.validate();
-
-  const ManifestVariable* mv = m.variable(var);
-  if (!mv) throw UsageError("--var: " + dataset + " has no variable '" + var + "'");
-  if (!render::TransferFunction::isPreset(tfName) && access(tfName.c_str(), R_OK) != 0 &&
-      tfName.find('/') == std::string::npos && tfName.find('.') == std::string::npos) {
-    throw UsageError("--tf: '" + tfName + "' is neither a preset (density, contrast) nor a readable file");
-  }
-  const render::TransferFunction tf = render::TransferFunction::isPreset(tfName)
-                                          ? render::TransferFunction::preset(tfName, mv->vertexMin, mv->vertexMax)
-                                          : render::TransferFunction::load(tfName);
-  render::LoadOptions lo;
-  lo.form = form == "uniform" ? render::Form::kUniform : render::Form::kAdaptive;
-  lo.data = data == "float" ? render::DataKind::kFloat : render::DataKind::kQ8;
-  if (maxLevel != 0) {
-    if (maxLevel < 1 || maxLevel > m.levels) {
-      throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) + " (the refine levels)");
-    }
-    lo.maxLevel = maxLevel - 1;
-  }
-  lo.cull = !noCull;
+  o.stepGiven = app.count("--step-factor") > 0;
+  Scene s = prepare(o, argc, argv, 1);
   render::LoadStats ls;
-  render::Volume vol = render::loadVolume(dataset, var, lo, tf, cam, &ls);
-
-  render::RenderOptions ro;
-  ro.sampling = sampling == "uniform" ? render::Sampling::kUniform : render::Sampling::kAdaptive;
-  ro.stepFactor = stepFactor;
-  ro.earlyTermination = earlyTermination;
-  ro.referenceLength = refLength;
-  ro.shade = shade;
-  ro.overlay = overlay == "blocks";
-  ro.threads = threads;
+  render::Volume vol = render::loadVolume(o.dataset, o.var, s.load, s.tf, s.camera, &ls);
   render::RenderStats rs;
-  Image img = render::renderVolume(vol, cam, tf, ro, &rs);
-
-  std::string cmd = "amrcast-render";
-  for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
-  json settings = {{"dataset", dataset}, {"var", var}, {"form", form}, {"sampling", sampling},
-                   {"step_factor", stepFactor}, {"data", data}, {"tf", tfName}, {"camera", cam.describe()},
-                   {"max_level", maxLevel}, {"early_termination", earlyTermination}, {"shade", shade},
-                   {"overlay", overlay}, {"reference", reference}, {"cull", !noCull},
-                   {"reference_length", refLength > 0 ? refLength : vol.finestCell}};
-  json blocks = {{"total", ls.blocks}, {"candidates", ls.candidates}, {"loaded", ls.loaded},
-                 {"culled_opacity", ls.culledOpacity}, {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
-  writeExr(output, img, {{"amrcast:command", cmd}, {"amrcast:settings", settings.dump()}, {"amrcast:transfer_function", tf.toText()}});
-  if (!png.empty()) {
-    const Vec3 bg = parseVec(background, "--background");
-    const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y), static_cast<float>(bg.z)};
-    writePng(png, img, b);
-  }
-  if (!timings.empty()) {
-    json t = {{"command", cmd},
-              {"settings", settings},
-              {"ranks", json::array({{{"rank", 0}, {"load_s", ls.seconds}, {"render_s", rs.seconds}, {"composite_s", 0.0},
-                                      {"wait_s", 0.0}, {"bytes_read", ls.bytesRead}, {"blocks_loaded", ls.loaded},
-                                      {"samples", rs.samples}, {"segments", rs.segments}}})},
-              {"blocks", blocks},
-              {"bytes_read", ls.bytesRead},
-              {"samples", rs.samples},
-              {"segments", rs.segments},
-              {"render_s", rs.seconds},
-              {"load_s", ls.seconds}};
-    std::ofstream f(timings + ".tmp");
-    f << t.dump(2) << "\n";
-    f.close();
-    if (!f || std::rename((timings + ".tmp").c_str(), timings.c_str()) != 0) throw Error(timings + ": cannot write");
-  }
-  if (verbose) {
-    std::fprintf(stderr, "settings: %s\n", settings.dump().c_str());
+  Image img = render::renderVolume(vol, s.camera, s.tf, s.render, &rs);
+  render::RankTimings t;
+  t.loadSeconds = ls.seconds;
+  t.renderSeconds = rs.seconds;
+  t.totalSeconds = rs.seconds;
+  t.samples = rs.samples;
+  t.segments = rs.segments;
+  t.bytesRead = ls.bytesRead;
+  t.blocksHeld = ls.loaded;
+  writeOutputs(o, s, img, json::array({rankJson(t)}), ls);
+  if (o.verbose) {
+    std::fprintf(stderr, "settings: %s\n", s.settings.dump().c_str());
     std::fprintf(stderr,
                  "blocks: %lld in the dataset, %lld at this level cap, %lld loaded, %lld culled by opacity, %lld culled by "
                  "view; %s read; %llu samples, %llu segments; load %.3f s, render %.3f s\n",
@@ -181,6 +277,81 @@ int run(int argc, char** argv) {
   return 0;
 }
 
+// Under mpirun: every rank parses and prepares; failures are agreed on so that all ranks exit
+// with one message from rank 0 and code 1, never a hang.
+int parallelMain(render::Communicator& comm, int argc, char** argv) {
+  const bool root = comm.rank() == 0;
+  Options o;
+  CLI::App app{kAbout, "amrcast-render"};
+  addOptions(app, o);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return root ? app.exit(e) : e.get_exit_code();
+  }
+  o.stepGiven = app.count("--step-factor") > 0;
+  try {
+    Scene s;
+    std::string error;
+    try {
+      s = prepare(o, argc, argv, comm.size());
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    render::agree(comm, error);
+    render::RankTimings mine;
+    Image img = render::renderParallel(comm, o.dataset, o.var, s.load, s.tf, s.camera, s.render, s.parallel, &mine);
+    const std::string js = rankJson(mine).dump();
+    std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
+    error.clear();
+    if (root) {
+      json ranks = json::array();
+      for (const render::Bytes& b : all) ranks.push_back(json::parse(std::string(b.begin(), b.end())));
+      try {
+        writeOutputs(o, s, img, ranks, mine.load);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      if (o.verbose || error.empty()) {
+        std::printf("| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | recv MB | msgs recv | segments | blocks |\n");
+        std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        for (const json& r : ranks) {
+          std::printf("| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld |\n", r["rank"].get<int>(),
+                      r["load_s"].get<double>(), r["render_s"].get<double>(), r["composite_s"].get<double>(),
+                      r["wait_s"].get<double>(), r["cpu_s"].get<double>(), r["bytes_sent"].get<double>() / 1e6,
+                      r["messages_sent"].get<unsigned long long>(), r["bytes_received"].get<double>() / 1e6,
+                      r["messages_received"].get<unsigned long long>(), r["segments"].get<unsigned long long>(),
+                      r["blocks_held"].get<long long>());
+        }
+      }
+    }
+    render::agree(comm, error);
+  } catch (const render::AgreedFailure& f) {
+    if (f.reporter()) std::fprintf(stderr, "amrcast-render: %s\n", f.what());
+    return 1;
+  } catch (const std::exception& e) {
+    // A failure inside a collective phase: end every rank at once.
+    std::fprintf(stderr, "amrcast-render: rank %d: %s\n", comm.rank(), e.what());
+    std::fflush(stderr);
+    render::MpiSession::abort(1);
+  }
+  return 0;
+}
+
+bool launchedByMpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"}) {
+    if (std::getenv(v)) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
-int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-render", run, argc, argv); }
+int main(int argc, char** argv) {
+  // Without mpirun this is the one-process renderer and MPI is never initialized.
+  if (!launchedByMpi()) return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
+  amrcast::render::MpiSession mpi(&argc, &argv);
+  amrcast::render::Communicator& comm = mpi.world();
+  if (comm.size() == 1) return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
+  return parallelMain(comm, argc, argv);
+}

@@ -1,5 +1,6 @@
 add_library(amrcast_render
   camera.cc
+  comm/agree.cc
   comm/in_process.cc
   compositing/compositing.cc
   compositing/direct_send.cc

@@ -24,7 +24,14 @@ Image renderParallel(Communicator& comm, const std::string& folder, const std::s
   load.rank = comm.rank();
   load.ranks = comm.size();
   const CommStats before = comm.stats;
-  Volume vol = loadVolume(folder, variable, load, tf, camera, &tm.load);
+  Volume vol;
+  std::string error;
+  try {
+    vol = loadVolume(folder, variable, load, tf, camera, &tm.load);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  agree(comm, error);
   tm.loadSeconds = tm.load.seconds;
   tm.bytesRead = tm.load.bytesRead;
   tm.blocksHeld = tm.load.loaded;

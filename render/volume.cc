@@ -205,6 +205,17 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     if (o.data == DataKind::kQ8) {
       b.q8 = q8.brick(i);
       st.bytesRead += n;
+      // The structure was checked when the cache was mapped; the bricks a rank reads are checked
+      // against their stored range here, so that a damaged brick is named, not rendered.
+      std::uint8_t lo = 255, hi = 0;
+      for (std::uint64_t j = 0; j < n; ++j) {
+        lo = std::min(lo, b.q8[j]);
+        hi = std::max(hi, b.q8[j]);
+      }
+      if (lo != b.qmin || hi != b.qmax) {
+        throw FormatError(folder + "/" + mv->q8File + ": block " + std::to_string(i + 1) +
+                          ": brick bytes disagree with its stored min/max (the file is damaged)");
+      }
     } else {
       b.values.resize(n);
       const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j, hb.coord.k * h.blockCells.k};

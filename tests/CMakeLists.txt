@@ -39,3 +39,18 @@ amrcast_test(render_tests
   render/compositing_test.cc
   render/parallel_render_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)
+
+# MPI: the real thing under mpiexec, on a dataset made once (a CTest fixture).
+set(AMRCAST_MPI_DATA ${CMAKE_CURRENT_BINARY_DIR}/mpi-data)
+add_test(NAME mpi_make_dataset COMMAND bash -c
+  "rm -rf '${AMRCAST_MPI_DATA}' && mkdir -p '${AMRCAST_MPI_DATA}' && \
+   '${PROJECT_BINARY_DIR}/bin/amrcast-synth' bowshock -q -o '${AMRCAST_MPI_DATA}/bow' && \
+   '${PROJECT_BINARY_DIR}/bin/amrcast-convert' -q '${AMRCAST_MPI_DATA}/bow' -o '${AMRCAST_MPI_DATA}/ds' --vars dens --uniform")
+set_tests_properties(mpi_make_dataset PROPERTIES FIXTURES_SETUP mpi_data)
+foreach(P 1 2 3 4 5 8)
+  add_test(NAME mpi_parallel_equals_serial_np${P}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/parallel_equals_serial.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds ${P})
+  set_tests_properties(mpi_parallel_equals_serial_np${P} PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 600 RUN_SERIAL ON)
+endforeach()
+add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
+set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)

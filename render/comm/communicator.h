@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -56,5 +57,24 @@ T take(const Bytes& b, std::size_t* pos) {
   *pos += sizeof(T);
   return v;
 }
+
+}  // namespace amrcast::render
+
+namespace amrcast::render {
+
+// A failure every rank agreed on; what() is the failing rank's message on rank 0.
+class AgreedFailure : public std::runtime_error {
+ public:
+  AgreedFailure(const std::string& what, bool reporter) : std::runtime_error(what), reporter_(reporter) {}
+  bool reporter() const { return reporter_; }  // the rank that should print it (rank 0)
+
+ private:
+  bool reporter_;
+};
+
+// Collective: every rank passes its error ("" for none). If any rank failed, every rank throws
+// AgreedFailure carrying (on rank 0) the message of the lowest failing rank — so that a failure
+// on one rank never leaves the others waiting in a collective.
+void agree(Communicator& comm, const std::string& error);
 
 }  // namespace amrcast::render
