@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -254,8 +255,10 @@ int serialMain(int argc, char** argv) {
   render::LoadStats ls;
   render::Volume vol = render::loadVolume(o.dataset, o.var, s.load, s.tf, s.camera, &ls);
   render::RenderStats rs;
+  const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
   Image img = render::renderVolume(vol, s.camera, s.tf, s.render, &rs);
   render::RankTimings t;
+  t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
   t.loadSeconds = ls.seconds;
   t.renderSeconds = rs.seconds;
   t.totalSeconds = rs.seconds;
