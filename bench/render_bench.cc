@@ -19,6 +19,7 @@ namespace {
 
 using namespace amrcast;
 
+// state.range(0): samples per cell edge along the ray (the step is 1/range of a cell).
 void BM_InnerLoopQ8(benchmark::State& state) {
   render::Volume v;
   v.domain = {{0, 0, 0}, {1, 1, 1}};
@@ -45,7 +46,7 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   const render::TransferFunction tf = render::TransferFunction::preset("density", 0, 1);
   render::RenderOptions o;
   o.sampling = render::Sampling::kUniform;
-  o.stepFactor = 0.25;
+  o.stepFactor = 1.0 / static_cast<double>(state.range(0));
   o.threads = 1;
   std::uint64_t samples = 0;
   for (auto _ : state) {
@@ -56,7 +57,7 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   }
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_InnerLoopQ8)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_InnerLoopQ8)->Arg(4)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 bool gDatasetMade = false;
 

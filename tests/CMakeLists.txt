@@ -37,7 +37,8 @@ amrcast_test(render_tests
   render/raycaster_test.cc
   render/transfer_function_test.cc
   render/compositing_test.cc
-  render/parallel_render_test.cc)
+  render/parallel_render_test.cc
+  render/segment_exchange_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)
 
 # MPI: the real thing under mpiexec, on a dataset made once (a CTest fixture).

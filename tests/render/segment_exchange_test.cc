@@ -1,0 +1,97 @@
+// The segment exchange composites every pixel's segments in depth order whoever produced them,
+// for P = 1…64 (primes included), every image partition and buffer size (0: a message per
+// segment), with the in-process communicator.
+#include "render/segment_exchange.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+namespace amrcast::render {
+namespace {
+
+constexpr int kW = 29, kH = 17;
+
+// Rank r's segments: random pixels, depths unique across ranks.
+std::vector<std::pair<int, RaySegment>> segmentsOf(int rank) {
+  std::mt19937 rng(static_cast<unsigned>(rank + 11));
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<std::pair<int, RaySegment>> out;
+  const int n = 40 + rank % 7 * 13;
+  for (int i = 0; i < n; ++i) {
+    RaySegment s;
+    s.depth = 1 + u(rng) + 1e-6 * rank;  // distinct
+    s.rgba[3] = 0.1f + 0.5f * u(rng);
+    for (int c = 0; c < 3; ++c) s.rgba[c] = s.rgba[3] * u(rng);
+    out.emplace_back(static_cast<int>(u(rng) * kW * kH) % (kW * kH), s);
+  }
+  return out;
+}
+
+Image serial(int P) {
+  std::map<int, std::vector<RaySegment>> per;
+  for (int r = 0; r < P; ++r) {
+    for (auto& [p, s] : segmentsOf(r)) per[p].push_back(s);
+  }
+  Image img(kW, kH);
+  for (auto& [p, v] : per) {
+    std::sort(v.begin(), v.end(), [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
+    double acc[4] = {0, 0, 0, 0};
+    for (const RaySegment& s : v) {
+      const double t = 1 - acc[3];
+      for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
+    }
+    for (int c = 0; c < 4; ++c) img.rgba[static_cast<std::size_t>(p) * 4 + c] = static_cast<float>(acc[c]);
+  }
+  return img;
+}
+
+TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
+  for (int P : {1, 2, 3, 4, 5, 7, 8, 13, 16, 31, 37, 64}) {
+    const Image expected = serial(P);
+    for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+      for (std::size_t buffer : {std::size_t(0), std::size_t(100), std::size_t(65536)}) {
+        Image got;
+        std::uint64_t messages = 0;
+        std::mutex m;
+        runInProcess(P, [&](Communicator& comm) {
+          SegmentExchange ex(comm, ip, kW, kH, buffer);
+          int i = 0;
+          for (auto& [p, s] : segmentsOf(comm.rank())) {
+            ex.add(p, s);
+            if (++i % 9 == 0) ex.poll();  // overlap: take in what has arrived
+          }
+          ex.finish();
+          Image img = ex.composite();
+          std::lock_guard<std::mutex> l(m);
+          messages += comm.stats.messagesSent;
+          if (comm.rank() == 0) got = std::move(img);
+        });
+        double worst = 0;
+        for (std::size_t k = 0; k < got.rgba.size(); ++k) worst = std::max(worst, double(std::fabs(got.rgba[k] - expected.rgba[k])));
+        EXPECT_LT(worst, 1e-6) << "P " << P << " partition " << int(ip) << " buffer " << buffer;
+      }
+    }
+  }
+}
+
+TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
+  for (int P : {1, 3, 8, 17}) {
+    for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+      std::vector<int> count(static_cast<std::size_t>(P), 0);
+      for (int p = 0; p < kW * kH; ++p) {
+        const int o = pixelOwner(ip, p, kW, kH, P);
+        ASSERT_GE(o, 0);
+        ASSERT_LT(o, P);
+        count[o]++;
+      }
+      if (ip == ImagePartition::kPixel) {
+        for (int c : count) EXPECT_LE(std::abs(c - kW * kH / P), 1);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace amrcast::render
