@@ -36,12 +36,19 @@ void run(benchmark::State& state, bool uniform) {
   state.counters["peak_rss_MiB"] = static_cast<double>(amrcast::peakRss()) / (1024.0 * 1024.0);
 }
 
-void BM_ConvertBowShock8Vars(benchmark::State& state) { run(state, false); }
+void BM_ConvertBowShock8Vars(benchmark::State& state) {
+  run(state, false);
+}
 BENCHMARK(BM_ConvertBowShock8Vars)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Runs after the adaptive case so that its peak memory includes the uniform mesh.
-void BM_ConvertBowShock8VarsUniformDens(benchmark::State& state) { run(state, true); }
-BENCHMARK(BM_ConvertBowShock8VarsUniformDens)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+void BM_ConvertBowShock8VarsUniformDens(benchmark::State& state) {
+  run(state, true);
+}
+BENCHMARK(BM_ConvertBowShock8VarsUniformDens)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 
 }  // namespace
 

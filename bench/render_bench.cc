@@ -55,7 +55,8 @@ void BM_InnerLoopQ8(benchmark::State& state) {
     benchmark::DoNotOptimize(img.rgba.data());
     samples += s.samples;
   }
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_InnerLoopQ8)->Arg(4)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -126,15 +127,31 @@ void paperCase(benchmark::State& state, render::Form form, render::Sampling samp
   const ImageMetrics m = compareImages(reference(), img);
   state.counters["psnr_dB"] = m.psnr;
   state.counters["ssim"] = m.ssim;
-  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
 
-void BM_UniformSamplingUniformForm(benchmark::State& s) { paperCase(s, render::Form::kUniform, render::Sampling::kUniform); }
-void BM_UniformSamplingAdaptiveForm(benchmark::State& s) { paperCase(s, render::Form::kAdaptive, render::Sampling::kUniform); }
-void BM_AdaptiveSamplingAdaptiveForm(benchmark::State& s) { paperCase(s, render::Form::kAdaptive, render::Sampling::kAdaptive); }
-BENCHMARK(BM_UniformSamplingUniformForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
-BENCHMARK(BM_UniformSamplingAdaptiveForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
-BENCHMARK(BM_AdaptiveSamplingAdaptiveForm)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+void BM_UniformSamplingUniformForm(benchmark::State& s) {
+  paperCase(s, render::Form::kUniform, render::Sampling::kUniform);
+}
+void BM_UniformSamplingAdaptiveForm(benchmark::State& s) {
+  paperCase(s, render::Form::kAdaptive, render::Sampling::kUniform);
+}
+void BM_AdaptiveSamplingAdaptiveForm(benchmark::State& s) {
+  paperCase(s, render::Form::kAdaptive, render::Sampling::kAdaptive);
+}
+BENCHMARK(BM_UniformSamplingUniformForm)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+BENCHMARK(BM_UniformSamplingAdaptiveForm)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+BENCHMARK(BM_AdaptiveSamplingAdaptiveForm)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
 
 }  // namespace
 

@@ -24,7 +24,8 @@ Index3 parseTriple(const std::string& text, const std::string& option) {
     out.j = out.k = out.i;
   } else if (n == 2) {
     out.k = 1;
-  } else if (n != 3) { throw UsageError(option + ": '" + text + "' is not N or NXxNYxNZ");
+  } else if (n != 3) {
+    throw UsageError(option + ": '" + text + "' is not N or NXxNYxNZ");
   }
   return out;
 }

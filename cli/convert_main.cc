@@ -20,7 +20,8 @@ int run(int argc, char** argv) {
   CLI::App app{
       "Converts a 3D FLASH/PARAMESH HDF5 file into an amrcast dataset folder:\n"
       "  manifest.json  provenance, options, levels, value ranges, output sizes, storage table\n"
-      "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology Int32Grids blocks.L<level>\n"
+      "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology Int32Grids "
+      "blocks.L<level>\n"
       "  <var>.q8       the 8-bit brick cache ((n+1)^3 bytes per block; docs/formats.md)\n"
       "  uniform-<var>.q8 / .vdb  with --uniform / --uniform-vdb: the field on the finest lattice\n"
       "The folder is written under a temporary name and renamed when complete; an existing\n"
@@ -28,25 +29,34 @@ int run(int argc, char** argv) {
       "amrcast-convert"};
   app.add_option("input", o.input, "FLASH HDF5 file (3D)")->required();
   app.add_option("-o,--output", o.output, "dataset folder to write")->required();
-  app.add_option("--vars", o.variables, "variables to convert, comma-separated (default: all)")->delimiter(',');
-  app.add_flag("--uniform", o.uniform, "also write the uniform mesh uniform-<var>.q8");
-  app.add_option("--uniform-vars", o.uniformVariables, "variables for --uniform (default: all converted)")
+  app.add_option("--vars", o.variables, "variables to convert, comma-separated (default: all)")
       ->delimiter(',');
-  app.add_flag("--uniform-vdb", o.uniformVdb, "also write the uniform mesh as an OpenVDB FloatGrid (implies --uniform)");
-  app.add_option("--vertex-mode", vertexMode,
-                 "conforming: crack-free across level jumps; average: the plain mean (to measure cracks)")
+  app.add_flag("--uniform", o.uniform, "also write the uniform mesh uniform-<var>.q8");
+  app.add_option("--uniform-vars", o.uniformVariables,
+                 "variables for --uniform (default: all converted)")
+      ->delimiter(',');
+  app.add_flag("--uniform-vdb", o.uniformVdb,
+               "also write the uniform mesh as an OpenVDB FloatGrid (implies --uniform)");
+  app.add_option(
+         "--vertex-mode", vertexMode,
+         "conforming: crack-free across level jumps; average: the plain mean (to measure cracks)")
       ->capture_default_str()
       ->check(CLI::IsMember({"conforming", "average"}));
-  app.add_option("--quantize", quantize, "8-bit mapping: linear, or log for fields spanning decades")
+  app.add_option("--quantize", quantize,
+                 "8-bit mapping: linear, or log for fields spanning decades")
       ->capture_default_str()
       ->check(CLI::IsMember({"linear", "log"}));
-  app.add_option("--log-floor", o.logFloor, "log mapping: smallest value kept (default: smallest positive)");
-  app.add_option("--nonfinite", nonfinite, "NaN/Inf cells: error, zero, or clamp to the finite range")
+  app.add_option("--log-floor", o.logFloor,
+                 "log mapping: smallest value kept (default: smallest positive)");
+  app.add_option("--nonfinite", nonfinite,
+                 "NaN/Inf cells: error, zero, or clamp to the finite range")
       ->capture_default_str()
       ->check(CLI::IsMember({"error", "zero", "clamp"}));
   app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
-  app.add_option("--max-memory", maxMemory, "refuse work needing more memory (e.g. 8G; default: half of RAM)");
-  app.add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--max-memory", maxMemory,
+                 "refuse work needing more memory (e.g. 8G; default: half of RAM)");
+  app.add_option("--threads", o.threads, "worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--force", o.force, "replace an existing dataset folder");
   app.add_flag("-q,--quiet", quiet, "no progress display and no summary");
   app.add_flag("-v,--verbose", verbose, "echo the options as a command line");
@@ -56,9 +66,10 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
   if (o.uniformVdb) o.uniform = true;
-  o.vertexMode = vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;
+  o.vertexMode =
+      vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;
   o.quantize = quantize == "log" ? convert::Mapping::kLog : convert::Mapping::kLinear;
-  o.nonFinite = nonfinite == "zero" ? convert::NonFinitePolicy::kZero
+  o.nonFinite = nonfinite == "zero"    ? convert::NonFinitePolicy::kZero
                 : nonfinite == "clamp" ? convert::NonFinitePolicy::kClamp
                                        : convert::NonFinitePolicy::kError;
   if (!maxMemory.empty()) o.maxMemory = parseSize(maxMemory, "--max-memory");
@@ -73,14 +84,16 @@ int run(int argc, char** argv) {
   if (!quiet) {
     Manifest m = parseManifest(r.manifestJson, o.output);
     std::printf("%s: %lld blocks (%lld leaves) in %d levels, %zu variable(s)\n", o.output.c_str(),
-                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels, m.variables.size());
+                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
+                m.variables.size());
     for (const ManifestVariable& v : m.variables) {
-      std::printf("  %-6s [%g, %g]  %s (%s)%s\n", v.name.c_str(), v.vertexMin, v.vertexMax, v.q8File.c_str(),
-                  formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
-                  v.uniformQ8File.empty() ? ""
-                                          : ("  " + v.uniformQ8File + " (" +
-                                             formatBytes(static_cast<double>(v.uniformQ8Bytes)) + ")")
-                                                .c_str());
+      std::printf("  %-6s [%g, %g]  %s (%s)%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
+                  v.q8File.c_str(), formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
+                  v.uniformQ8File.empty()
+                      ? ""
+                      : ("  " + v.uniformQ8File + " (" +
+                         formatBytes(static_cast<double>(v.uniformQ8Bytes)) + ")")
+                            .c_str());
     }
     std::printf("  8-bit cache vs. 8-bit uniform mesh: %.1fx smaller (amrcast-report storage %s)\n",
                 m.storage["ratio_uniform_u8_to_q8"], o.output.c_str());
@@ -90,4 +103,6 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-convert", run, argc, argv); }
+int main(int argc, char** argv) {
+  return amrcast::cli::runTool("amrcast-convert", run, argc, argv);
+}

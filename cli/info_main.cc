@@ -1,6 +1,6 @@
 // amrcast-info: what a FLASH file holds, and whether it is a valid AMR hierarchy.
-#include <CLI/CLI.hpp>
 #include <sys/stat.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -53,34 +53,40 @@ int describeDataset(const Options& o) {
         if (f.empty()) continue;
         try {
           amrcast::convert::Q8File q(o.input + "/" + f);
-          if (q.header().variable != v.name) problems.push_back(o.input + "/" + f + ": holds variable '" + q.header().variable + "'");
+          if (q.header().variable != v.name)
+            problems.push_back(o.input + "/" + f + ": holds variable '" + q.header().variable +
+                               "'");
         } catch (const amrcast::Error& e) {
           problems.push_back(e.what());
         }
       }
     }
     struct stat vs {};
-    if (stat((o.input + "/levels.vdb").c_str(), &vs) != 0) problems.push_back(o.input + ": levels.vdb is missing");
+    if (stat((o.input + "/levels.vdb").c_str(), &vs) != 0)
+      problems.push_back(o.input + ": levels.vdb is missing");
   }
   if (o.json) {
     std::printf("%s", m.text.c_str());
   } else {
     std::printf("dataset:       %s\n", o.input.c_str());
     std::printf("converted from %s\n", m.inputPath.c_str());
-    std::printf("blocks:        %lld (%lld leaves) in %d levels of %lldx%lldx%lld cells, vertex mode %s\n",
-                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
-                static_cast<long long>(m.blockSize.i), static_cast<long long>(m.blockSize.j),
-                static_cast<long long>(m.blockSize.k), m.vertexMode.c_str());
-    std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", m.domain.lo.x, m.domain.hi.x, m.domain.lo.y,
-                m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
+    std::printf(
+        "blocks:        %lld (%lld leaves) in %d levels of %lldx%lldx%lld cells, vertex mode %s\n",
+        static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
+        static_cast<long long>(m.blockSize.i), static_cast<long long>(m.blockSize.j),
+        static_cast<long long>(m.blockSize.k), m.vertexMode.c_str());
+    std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", m.domain.lo.x, m.domain.hi.x,
+                m.domain.lo.y, m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
     std::printf("variables:     %zu\n", m.variables.size());
     for (const amrcast::ManifestVariable& v : m.variables) {
-      std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax, v.mapping.c_str(),
-                  v.q8File.c_str(), bytes(static_cast<double>(v.q8Bytes)).c_str(),
+      std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
+                  v.mapping.c_str(), v.q8File.c_str(),
+                  bytes(static_cast<double>(v.q8Bytes)).c_str(),
                   v.uniformQ8File.empty() ? "" : ("  " + v.uniformQ8File).c_str());
     }
-    std::printf("storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
-                100.0 / m.storage.at("ratio_uniform_u8_to_q8"));
+    std::printf(
+        "storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
+        100.0 / m.storage.at("ratio_uniform_u8_to_q8"));
   }
   for (const std::string& p : problems) std::fprintf(stderr, "amrcast-info: %s\n", p.c_str());
   return problems.empty() ? 0 : 1;
@@ -97,11 +103,14 @@ int run(int argc, char** argv) {
       "For a dataset folder written by amrcast-convert it prints the manifest (--json: as is);\n"
       "--check then validates every .q8 file (sizes, offsets, checksum).",
       "amrcast-info"};
-  app.add_option("input", o.input, "FLASH HDF5 file (plot or checkpoint, format 7-9), or a dataset folder")->required();
+  app.add_option("input", o.input,
+                 "FLASH HDF5 file (plot or checkpoint, format 7-9), or a dataset folder")
+      ->required();
   app.add_flag("--json", o.json, "print one JSON object instead of text");
   app.add_flag("--check", o.check, "validate; exit 1 and list the violations if any");
   app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
-  app.add_option("--vars", o.vars, "variables to compute ranges for (default: all)")->delimiter(',');
+  app.add_option("--vars", o.vars, "variables to compute ranges for (default: all)")
+      ->delimiter(',');
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -147,7 +156,8 @@ int run(int argc, char** argv) {
     for (int a = 0; a < 3; ++a) uniform[a] *= h.blockCells[a];
   }
   const double uniformCells = static_cast<double>(uniform.i) * uniform.j * uniform.k;
-  const double uniformVertices = static_cast<double>(uniform.i + 1) * (h.dims >= 2 ? uniform.j + 1 : 1) *
+  const double uniformVertices = static_cast<double>(uniform.i + 1) *
+                                 (h.dims >= 2 ? uniform.j + 1 : 1) *
                                  (h.dims >= 3 ? uniform.k + 1 : 1);
   const bool valid = d.violations.empty();
 
@@ -182,7 +192,8 @@ int run(int argc, char** argv) {
           }
         }
         const amrcast::Vec3 dx = h.cellSize(l);
-        levels.push_back({{"level", l + 1}, {"blocks", nb}, {"leaves", nl}, {"cell_size", {dx.x, dx.y, dx.z}}});
+        levels.push_back(
+            {{"level", l + 1}, {"blocks", nb}, {"leaves", nl}, {"cell_size", {dx.x, dx.y, dx.z}}});
       }
       j["per_level"] = levels;
       j["root_blocks"] = {h.rootBlocks.i, h.rootBlocks.j, h.rootBlocks.k};
@@ -206,20 +217,24 @@ int run(int argc, char** argv) {
     j["valid"] = valid;
     json v = json::array();
     for (const amrcast::Violation& x : d.violations) {
-      v.push_back({{"block", x.block >= 0 ? json(x.block + 1) : json(nullptr)}, {"rule", x.rule}, {"message", x.toString()}});
+      v.push_back({{"block", x.block >= 0 ? json(x.block + 1) : json(nullptr)},
+                   {"rule", x.rule},
+                   {"message", x.toString()}});
     }
     j["violations"] = v;
     j["volume_tools"] = info.dims == 3 ? "ok" : "needs a 3D dataset";
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("file:          %s\n", o.input.c_str());
-    std::printf("format:        FLASH %s file, format version %d%s%s, %s\n", info.fileType().c_str(),
-                info.formatVersion, info.flashVersion.empty() ? "" : ", written by ",
-                info.flashVersion.c_str(), amrcast::convert::toString(info.precision));
+    std::printf("format:        FLASH %s file, format version %d%s%s, %s\n",
+                info.fileType().c_str(), info.formatVersion,
+                info.flashVersion.empty() ? "" : ", written by ", info.flashVersion.c_str(),
+                amrcast::convert::toString(info.precision));
     std::printf("dimensions:    %dD%s\n", info.dims,
                 info.dims == 3 ? "" : " (conversion and rendering need a 3D dataset)");
-    std::printf("block size:    %lld x %lld x %lld cells\n", static_cast<long long>(info.blockCells.i),
-                static_cast<long long>(info.blockCells.j), static_cast<long long>(info.blockCells.k));
+    std::printf(
+        "block size:    %lld x %lld x %lld cells\n", static_cast<long long>(info.blockCells.i),
+        static_cast<long long>(info.blockCells.j), static_cast<long long>(info.blockCells.k));
     if (d.usable) {
       std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", h.domain.lo.x, h.domain.hi.x,
                   h.domain.lo.y, h.domain.hi.y, h.domain.lo.z, h.domain.hi.z);
@@ -236,24 +251,30 @@ int run(int argc, char** argv) {
             nl += b.leaf ? 1 : 0;
           }
         }
-        std::printf("  %-6d %8lld %8lld  %g\n", l + 1, static_cast<long long>(nb), static_cast<long long>(nl),
-                    h.cellSize(l).x);
+        std::printf("  %-6d %8lld %8lld  %g\n", l + 1, static_cast<long long>(nb),
+                    static_cast<long long>(nl), h.cellSize(l).x);
       }
     } else {
-      std::printf("blocks:        %lld (geometry unusable, see below)\n", static_cast<long long>(info.blockCount));
+      std::printf("blocks:        %lld (geometry unusable, see below)\n",
+                  static_cast<long long>(info.blockCount));
     }
     std::printf("time:          %g (step %lld)\n", info.time, static_cast<long long>(info.nstep));
     std::printf("variables:     %zu\n", info.variables.size());
-    for (const Stats& s : stats) std::printf("  %-6s min %-14.7g max %.7g\n", s.name.c_str(), s.min, s.max);
+    for (const Stats& s : stats)
+      std::printf("  %-6s min %-14.7g max %.7g\n", s.name.c_str(), s.min, s.max);
     if (d.usable) {
-      std::printf("uniform mesh:  %lld x %lld x %lld cells at the finest level: %s as float32, %s as uint8\n",
-                  static_cast<long long>(uniform.i), static_cast<long long>(uniform.j),
-                  static_cast<long long>(uniform.k), bytes(uniformCells * 4).c_str(), bytes(uniformCells).c_str());
+      std::printf(
+          "uniform mesh:  %lld x %lld x %lld cells at the finest level: %s as float32, %s as "
+          "uint8\n",
+          static_cast<long long>(uniform.i), static_cast<long long>(uniform.j),
+          static_cast<long long>(uniform.k), bytes(uniformCells * 4).c_str(),
+          bytes(uniformCells).c_str());
     }
     if (valid) {
       std::printf("valid:         yes\n");
     } else {
-      std::printf("valid:         no, %zu violation(s)%s\n", d.violations.size(), o.check ? "" : " (run with --check to list them)");
+      std::printf("valid:         no, %zu violation(s)%s\n", d.violations.size(),
+                  o.check ? "" : " (run with --check to list them)");
     }
   }
   if (o.check && !valid) {
@@ -267,4 +288,6 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-info", run, argc, argv); }
+int main(int argc, char** argv) {
+  return amrcast::cli::runTool("amrcast-info", run, argc, argv);
+}

@@ -1,7 +1,7 @@
 // amrcast-render: volume-renders a dataset folder (adaptive or uniform form) into EXR/PNG, in one
 // process or, under mpirun, on P ranks (DESIGN §5–6).
-#include <CLI/CLI.hpp>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -26,11 +26,14 @@ using namespace amrcast;
 using nlohmann::json;
 
 struct Options {
-  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf = "density";
-  std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay, background = "0,0,0";
+  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8",
+                       tf = "density";
+  std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
+                                           background = "0,0,0";
   double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
   int maxLevel = 0, threads = 0;
-  bool shade = false, reference = false, noCull = false, force = false, verbose = false, stepGiven = false;
+  bool shade = false, reference = false, noCull = false, force = false, verbose = false,
+       stepGiven = false;
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
   std::size_t segmentBuffer = 64 * 1024;
@@ -39,10 +42,17 @@ struct Options {
 void addOptions(CLI::App& app, Options& o) {
   app.add_option("dataset", o.dataset, "dataset folder")->required();
   app.add_option("--var", o.var, "variable to render")->capture_default_str();
-  app.add_option("--form", o.form, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
-  app.add_option("--sampling", o.sampling, "adaptive | uniform")->capture_default_str()->check(CLI::IsMember({"adaptive", "uniform"}));
-  app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")->capture_default_str();
-  app.add_option("--data", o.data, "q8 (8-bit cache) | float (levels.vdb)")->capture_default_str()->check(CLI::IsMember({"q8", "float"}));
+  app.add_option("--form", o.form, "adaptive | uniform")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"adaptive", "uniform"}));
+  app.add_option("--sampling", o.sampling, "adaptive | uniform")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"adaptive", "uniform"}));
+  app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")
+      ->capture_default_str();
+  app.add_option("--data", o.data, "q8 (8-bit cache) | float (levels.vdb)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"q8", "float"}));
   app.add_option("--camera", o.cameraFile, "camera file: eye/look_at/up/fov|ortho/size lines");
   app.add_option("--eye", o.eye, "eye position X,Y,Z (default: a 3/4 view framing the domain)");
   app.add_option("--look-at", o.lookAt, "point looked at X,Y,Z");
@@ -50,21 +60,32 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--fov", o.fov, "vertical field of view in degrees (perspective, default 30)");
   app.add_option("--ortho", o.ortho, "orthographic view of this width");
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
-  app.add_option("--tf", o.tf, "transfer function file, or a preset: density (Fig. 5), contrast (Fig. 6)")->capture_default_str();
-  app.add_option("--reference-length", o.refLength, "opacity is given per this length (default: finest cell)");
+  app.add_option("--tf", o.tf,
+                 "transfer function file, or a preset: density (Fig. 5), contrast (Fig. 6)")
+      ->capture_default_str();
+  app.add_option("--reference-length", o.refLength,
+                 "opacity is given per this length (default: finest cell)");
   app.add_flag("--shade", o.shade, "shade with the analytic trilinear gradient");
-  app.add_option("--overlay", o.overlay, "draw 'blocks' edges into the image")->check(CLI::IsMember({"blocks"}));
-  app.add_option("--max-level", o.maxLevel, "finest refine level to use (1 = root; parents stand in below)");
-  app.add_option("--early-termination", o.earlyTermination, "stop rays at this opacity (1: never)")->capture_default_str();
-  app.add_flag("--reference", o.reference, "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early termination");
+  app.add_option("--overlay", o.overlay, "draw 'blocks' edges into the image")
+      ->check(CLI::IsMember({"blocks"}));
+  app.add_option("--max-level", o.maxLevel,
+                 "finest refine level to use (1 = root; parents stand in below)");
+  app.add_option("--early-termination", o.earlyTermination, "stop rays at this opacity (1: never)")
+      ->capture_default_str();
+  app.add_flag("--reference", o.reference,
+               "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early "
+               "termination");
   app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
   app.add_option("-o,--output", o.output, "EXR image to write")->required();
   app.add_option("--png", o.png, "also write a PNG over --background");
-  app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")->capture_default_str();
+  app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")
+      ->capture_default_str();
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
-  app.add_option("--threads", o.threads, "worker threads (default: all cores; 1 per rank under mpirun)");
+  app.add_option("--threads", o.threads,
+                 "worker threads (default: all cores; 1 per rank under mpirun)");
   app.add_flag("--force", o.force, "replace existing outputs");
-  app.add_flag("-v,--verbose", o.verbose, "print the settings, block counts and (under mpirun) the per-rank table");
+  app.add_flag("-v,--verbose", o.verbose,
+               "print the settings, block counts and (under mpirun) the per-rank table");
   auto* par = app.add_option_group("parallel", "under mpirun -np P");
   par->add_option("--compositor", o.compositor, "uniform form: binary-swap | radix-k | direct-send")
       ->capture_default_str()
@@ -72,19 +93,23 @@ void addOptions(CLI::App& app, Options& o) {
   par->add_option("--distribution", o.distribution, "adaptive form: round-robin | morton | cost")
       ->capture_default_str()
       ->check(CLI::IsMember({"round-robin", "morton", "cost"}));
-  par->add_option("--image-partition", o.partition, "adaptive form: pixel | scanline | tile ownership")
+  par->add_option("--image-partition", o.partition,
+                  "adaptive form: pixel | scanline | tile ownership")
       ->capture_default_str()
       ->check(CLI::IsMember({"pixel", "scanline", "tile"}));
-  par->add_option("--segment-buffer", o.segmentBuffer, "bytes buffered per destination (0: one message per segment)")
+  par->add_option("--segment-buffer", o.segmentBuffer,
+                  "bytes buffered per destination (0: one message per segment)")
       ->capture_default_str();
-  par->add_option("--radix", o.radix, "radix-k factors K[,K...] (powers of two; default 4s then 2)");
+  par->add_option("--radix", o.radix,
+                  "radix-k factors K[,K...] (powers of two; default 4s then 2)");
 }
 
 Vec3 parseVec(const std::string& s, const std::string& option) {
   Vec3 v;
   char c1 = 0, c2 = 0;
   std::istringstream in(s);
-  if (!(in >> v.x >> c1 >> v.y >> c2 >> v.z) || c1 != ',' || c2 != ',') throw UsageError(option + ": '" + s + "' is not X,Y,Z");
+  if (!(in >> v.x >> c1 >> v.y >> c2 >> v.z) || c1 != ',' || c2 != ',')
+    throw UsageError(option + ": '" + s + "' is not X,Y,Z");
   return v;
 }
 
@@ -107,7 +132,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
     if (!o.stepGiven) o.stepFactor = 0.1;
   }
   for (const std::string& out : {o.output, o.png, o.timings}) {
-    if (!out.empty() && !o.force && access(out.c_str(), F_OK) == 0) throw UsageError(out + ": exists (use --force to replace it)");
+    if (!out.empty() && !o.force && access(out.c_str(), F_OK) == 0)
+      throw UsageError(out + ": exists (use --force to replace it)");
   }
   if (!(o.earlyTermination > 0)) throw UsageError("--early-termination must be positive");
   Scene s;
@@ -116,7 +142,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   render::Camera cam = render::Camera::frame(m.domain, 512, 512);
   Index3 sz = cli::parseTriple(o.size, "--size");
   if (o.size.find('x') == o.size.rfind('x')) sz.k = 1;
-  if (sz.i < 1 || sz.j < 1 || sz.i > 100000 || sz.j > 100000) throw UsageError("--size: '" + o.size + "' must be WxH with 1..100000");
+  if (sz.i < 1 || sz.j < 1 || sz.i > 100000 || sz.j > 100000)
+    throw UsageError("--size: '" + o.size + "' must be WxH with 1..100000");
   cam.width = static_cast<int>(sz.i);
   cam.height = static_cast<int>(sz.j);
   if (!o.cameraFile.empty()) cam = render::Camera::load(o.cameraFile, cam);
@@ -129,23 +156,27 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   s.camera = cam;
   const ManifestVariable* mv = m.variable(o.var);
   if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
-  if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 && o.tf.find('/') == std::string::npos &&
-      o.tf.find('.') == std::string::npos) {
-    throw UsageError("--tf: '" + o.tf + "' is neither a preset (density, contrast) nor a readable file");
+  if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 &&
+      o.tf.find('/') == std::string::npos && o.tf.find('.') == std::string::npos) {
+    throw UsageError("--tf: '" + o.tf +
+                     "' is neither a preset (density, contrast) nor a readable file");
   }
-  s.tf = render::TransferFunction::isPreset(o.tf) ? render::TransferFunction::preset(o.tf, mv->vertexMin, mv->vertexMax)
-                                                   : render::TransferFunction::load(o.tf);
+  s.tf = render::TransferFunction::isPreset(o.tf)
+             ? render::TransferFunction::preset(o.tf, mv->vertexMin, mv->vertexMax)
+             : render::TransferFunction::load(o.tf);
   s.load.form = o.form == "uniform" ? render::Form::kUniform : render::Form::kAdaptive;
   s.load.data = o.data == "float" ? render::DataKind::kFloat : render::DataKind::kQ8;
   if (o.maxLevel != 0) {
     if (o.maxLevel < 1 || o.maxLevel > m.levels) {
-      throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) + " (the refine levels)");
+      throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
+                       " (the refine levels)");
     }
     s.load.maxLevel = o.maxLevel - 1;
   }
   s.load.cull = !o.noCull;
   s.load.distribution = render::parseDistribution(o.distribution);
-  s.render.sampling = o.sampling == "uniform" ? render::Sampling::kUniform : render::Sampling::kAdaptive;
+  s.render.sampling =
+      o.sampling == "uniform" ? render::Sampling::kUniform : render::Sampling::kAdaptive;
   s.render.stepFactor = o.stepFactor;
   s.render.earlyTermination = o.earlyTermination;
   s.render.referenceLength = o.refLength;
@@ -167,12 +198,26 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   }
   s.command = "amrcast-render";
   for (int i = 1; i < argc; ++i) s.command += std::string(" ") + argv[i];
-  s.settings = {{"dataset", o.dataset}, {"var", o.var}, {"form", o.form}, {"sampling", o.sampling},
-                {"step_factor", o.stepFactor}, {"data", o.data}, {"tf", o.tf}, {"camera", cam.describe()},
-                {"max_level", o.maxLevel}, {"early_termination", o.earlyTermination}, {"shade", o.shade},
-                {"overlay", o.overlay}, {"reference", o.reference}, {"cull", !o.noCull}, {"ranks", ranks},
-                {"compositor", o.compositor}, {"distribution", o.distribution}, {"image_partition", o.partition},
-                {"segment_buffer", o.segmentBuffer}, {"radix", o.radix}};
+  s.settings = {{"dataset", o.dataset},
+                {"var", o.var},
+                {"form", o.form},
+                {"sampling", o.sampling},
+                {"step_factor", o.stepFactor},
+                {"data", o.data},
+                {"tf", o.tf},
+                {"camera", cam.describe()},
+                {"max_level", o.maxLevel},
+                {"early_termination", o.earlyTermination},
+                {"shade", o.shade},
+                {"overlay", o.overlay},
+                {"reference", o.reference},
+                {"cull", !o.noCull},
+                {"ranks", ranks},
+                {"compositor", o.compositor},
+                {"distribution", o.distribution},
+                {"image_partition", o.partition},
+                {"segment_buffer", o.segmentBuffer},
+                {"radix", o.radix}};
   return s;
 }
 
@@ -194,14 +239,19 @@ json rankJson(const render::RankTimings& t) {
           {"blocks_held", t.blocksHeld}};
 }
 
-void writeOutputs(const Options& o, const Scene& s, const Image& img, const json& ranks, const render::LoadStats& ls) {
-  json blocks = {{"total", ls.blocks}, {"candidates", ls.candidates}, {"loaded", ls.loaded},
-                 {"culled_opacity", ls.culledOpacity}, {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
+void writeOutputs(const Options& o, const Scene& s, const Image& img, const json& ranks,
+                  const render::LoadStats& ls) {
+  json blocks = {{"total", ls.blocks},           {"candidates", ls.candidates},
+                 {"loaded", ls.loaded},          {"culled_opacity", ls.culledOpacity},
+                 {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
   writeExr(o.output, img,
-           {{"amrcast:command", s.command}, {"amrcast:settings", s.settings.dump()}, {"amrcast:transfer_function", s.tf.toText()}});
+           {{"amrcast:command", s.command},
+            {"amrcast:settings", s.settings.dump()},
+            {"amrcast:transfer_function", s.tf.toText()}});
   if (!o.png.empty()) {
     const Vec3 bg = parseVec(o.background, "--background");
-    const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y), static_cast<float>(bg.z)};
+    const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y),
+                        static_cast<float>(bg.z)};
     writePng(o.png, img, b);
   }
   if (!o.timings.empty()) {
@@ -214,20 +264,15 @@ void writeOutputs(const Options& o, const Scene& s, const Image& img, const json
       segments += r["segments"].get<std::uint64_t>();
       bytes += r["bytes_read"].get<std::uint64_t>();
     }
-    json t = {{"command", s.command},
-              {"settings", s.settings},
-              {"ranks", ranks},
-              {"blocks", blocks},
-              {"bytes_read", bytes},
-              {"samples", samples},
-              {"segments", segments},
-              {"render_s", render},
-              {"total_s", total},
+    json t = {{"command", s.command}, {"settings", s.settings}, {"ranks", ranks},
+              {"blocks", blocks},     {"bytes_read", bytes},    {"samples", samples},
+              {"segments", segments}, {"render_s", render},     {"total_s", total},
               {"load_s", ls.seconds}};
     std::ofstream f(o.timings + ".tmp");
     f << t.dump(2) << "\n";
     f.close();
-    if (!f || std::rename((o.timings + ".tmp").c_str(), o.timings.c_str()) != 0) throw Error(o.timings + ": cannot write");
+    if (!f || std::rename((o.timings + ".tmp").c_str(), o.timings.c_str()) != 0)
+      throw Error(o.timings + ": cannot write");
   }
 }
 
@@ -270,11 +315,14 @@ int serialMain(int argc, char** argv) {
   if (o.verbose) {
     std::fprintf(stderr, "settings: %s\n", s.settings.dump().c_str());
     std::fprintf(stderr,
-                 "blocks: %lld in the dataset, %lld at this level cap, %lld loaded, %lld culled by opacity, %lld culled by "
+                 "blocks: %lld in the dataset, %lld at this level cap, %lld loaded, %lld culled by "
+                 "opacity, %lld culled by "
                  "view; %s read; %llu samples, %llu segments; load %.3f s, render %.3f s\n",
-                 static_cast<long long>(ls.blocks), static_cast<long long>(ls.candidates), static_cast<long long>(ls.loaded),
-                 static_cast<long long>(ls.culledOpacity), static_cast<long long>(ls.culledView),
-                 formatBytes(static_cast<double>(ls.bytesRead)).c_str(), static_cast<unsigned long long>(rs.samples),
+                 static_cast<long long>(ls.blocks), static_cast<long long>(ls.candidates),
+                 static_cast<long long>(ls.loaded), static_cast<long long>(ls.culledOpacity),
+                 static_cast<long long>(ls.culledView),
+                 formatBytes(static_cast<double>(ls.bytesRead)).c_str(),
+                 static_cast<unsigned long long>(rs.samples),
                  static_cast<unsigned long long>(rs.segments), ls.seconds, rs.seconds);
   }
   return 0;
@@ -303,28 +351,35 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
     }
     render::agree(comm, error);
     render::RankTimings mine;
-    Image img = render::renderParallel(comm, o.dataset, o.var, s.load, s.tf, s.camera, s.render, s.parallel, &mine);
+    Image img = render::renderParallel(comm, o.dataset, o.var, s.load, s.tf, s.camera, s.render,
+                                       s.parallel, &mine);
     const std::string js = rankJson(mine).dump();
     std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
     error.clear();
     if (root) {
       json ranks = json::array();
-      for (const render::Bytes& b : all) ranks.push_back(json::parse(std::string(b.begin(), b.end())));
+      for (const render::Bytes& b : all)
+        ranks.push_back(json::parse(std::string(b.begin(), b.end())));
       try {
         writeOutputs(o, s, img, ranks, mine.load);
       } catch (const std::exception& e) {
         error = e.what();
       }
       if (o.verbose || error.empty()) {
-        std::printf("| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | recv MB | msgs recv | segments | blocks |\n");
+        std::printf(
+            "| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | "
+            "recv MB | msgs recv | segments | blocks |\n");
         std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
         for (const json& r : ranks) {
-          std::printf("| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld |\n", r["rank"].get<int>(),
-                      r["load_s"].get<double>(), r["render_s"].get<double>(), r["composite_s"].get<double>(),
-                      r["wait_s"].get<double>(), r["cpu_s"].get<double>(), r["bytes_sent"].get<double>() / 1e6,
-                      r["messages_sent"].get<unsigned long long>(), r["bytes_received"].get<double>() / 1e6,
-                      r["messages_received"].get<unsigned long long>(), r["segments"].get<unsigned long long>(),
-                      r["blocks_held"].get<long long>());
+          std::printf(
+              "| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld "
+              "|\n",
+              r["rank"].get<int>(), r["load_s"].get<double>(), r["render_s"].get<double>(),
+              r["composite_s"].get<double>(), r["wait_s"].get<double>(), r["cpu_s"].get<double>(),
+              r["bytes_sent"].get<double>() / 1e6, r["messages_sent"].get<unsigned long long>(),
+              r["bytes_received"].get<double>() / 1e6,
+              r["messages_received"].get<unsigned long long>(),
+              r["segments"].get<unsigned long long>(), r["blocks_held"].get<long long>());
         }
       }
     }

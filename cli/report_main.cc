@@ -26,19 +26,22 @@ void writeText(const std::string& path, const std::string& text) {
 }
 
 int run(int argc, char** argv) {
-  CLI::App app{"Reports built from the files amrcast tools write; every number comes from them.", "amrcast-report"};
+  CLI::App app{"Reports built from the files amrcast tools write; every number comes from them.",
+               "amrcast-report"};
   app.require_subcommand(1);
   std::string folder, markdown, csv;
   CLI::App* storage = app.add_subcommand(
-      "storage", "the paper's storage comparison for a dataset folder: uniform vs adaptive, float vs 8-bit, "
-                 "measured sizes beside the formulas, and ratios");
+      "storage",
+      "the paper's storage comparison for a dataset folder: uniform vs adaptive, float vs 8-bit, "
+      "measured sizes beside the formulas, and ratios");
   storage->add_option("dataset", folder, "dataset folder written by amrcast-convert")->required();
   storage->add_option("-o,--markdown", markdown, "also write the Markdown to this file");
   storage->add_option("--csv", csv, "also write the table as CSV to this file");
   std::string imageA, imageB, diff;
   double gain = 10;
-  CLI::App* compare = app.add_subcommand(
-      "compare", "compares two EXR images: PSNR (peak 1, all four channels), SSIM (luminance), RMSE, max error");
+  CLI::App* compare = app.add_subcommand("compare",
+                                         "compares two EXR images: PSNR (peak 1, all four "
+                                         "channels), SSIM (luminance), RMSE, max error");
   compare->add_option("a", imageA, "first EXR (e.g. the reference)")->required();
   compare->add_option("b", imageB, "second EXR")->required();
   compare->add_option("--diff", diff, "write |a - b| x gain as an EXR (.exr) or PNG (.png)");
@@ -61,11 +64,12 @@ int run(int argc, char** argv) {
     const ImageMetrics m = compareImages(a, b);
     if (json) {
       std::printf("{\"psnr\": %s, \"ssim\": %.6f, \"rmse\": %.6g, \"max_error\": %.6g}\n",
-                  std::isinf(m.psnr) ? "null" : std::to_string(m.psnr).c_str(), m.ssim, m.rmse, m.maxError);
+                  std::isinf(m.psnr) ? "null" : std::to_string(m.psnr).c_str(), m.ssim, m.rmse,
+                  m.maxError);
     } else {
       std::printf("PSNR %s dB  SSIM %.5f  RMSE %.4g  max error %.4g  (%dx%d)\n",
-                  std::isinf(m.psnr) ? "inf" : std::to_string(m.psnr).c_str(), m.ssim, m.rmse, m.maxError, a.width,
-                  a.height);
+                  std::isinf(m.psnr) ? "inf" : std::to_string(m.psnr).c_str(), m.ssim, m.rmse,
+                  m.maxError, a.width, a.height);
     }
     if (!diff.empty()) {
       const Image d = differenceImage(a, b, static_cast<float>(gain));
@@ -82,4 +86,6 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-report", run, argc, argv); }
+int main(int argc, char** argv) {
+  return amrcast::cli::runTool("amrcast-report", run, argc, argv);
+}

@@ -13,7 +13,8 @@ namespace amrcast::cli {
 StorageReport storageReport(const Manifest& m) {
   auto get = [&](const char* k) {
     auto it = m.storage.find(k);
-    if (it == m.storage.end()) throw FormatError(m.folder + ": manifest.json: storage table lacks '" + std::string(k) + "'");
+    if (it == m.storage.end())
+      throw FormatError(m.folder + ": manifest.json: storage table lacks '" + std::string(k) + "'");
     return it->second;
   };
   const double uniformU8 = get("uniform_u8_bytes");
@@ -22,52 +23,65 @@ StorageReport storageReport(const Manifest& m) {
   char nb[64], cellsF[64], vertsF[64], latticeF[96];
   std::snprintf(nb, sizeof nb, "%lld", static_cast<long long>(m.blocks));
   std::snprintf(cellsF, sizeof cellsF, "%lld", static_cast<long long>(n.i * n.j * n.k));
-  std::snprintf(vertsF, sizeof vertsF, "%lld", static_cast<long long>((n.i + 1) * (n.j + 1) * (n.k + 1)));
-  std::snprintf(latticeF, sizeof latticeF, "%lld×%lld×%lld", static_cast<long long>(u.i), static_cast<long long>(u.j),
-                static_cast<long long>(u.k));
+  std::snprintf(vertsF, sizeof vertsF, "%lld",
+                static_cast<long long>((n.i + 1) * (n.j + 1) * (n.k + 1)));
+  std::snprintf(latticeF, sizeof latticeF, "%lld×%lld×%lld", static_cast<long long>(u.i),
+                static_cast<long long>(u.j), static_cast<long long>(u.k));
   struct Row {
     std::string form, formula;
     double formulaBytes;
     double measured;  // < 0: not written
   };
-  const double measuredUniformQ8 = m.storage.count("uniform_q8_bytes") ? m.storage.at("uniform_q8_bytes") : -1;
-  const double measuredUniformVdb = m.storage.count("uniform_vdb_bytes") ? m.storage.at("uniform_vdb_bytes") : -1;
+  const double measuredUniformQ8 =
+      m.storage.count("uniform_q8_bytes") ? m.storage.at("uniform_q8_bytes") : -1;
+  const double measuredUniformVdb =
+      m.storage.count("uniform_vdb_bytes") ? m.storage.at("uniform_vdb_bytes") : -1;
   std::vector<Row> rows = {
-      {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", get("uniform_float_bytes"), measuredUniformVdb},
+      {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", get("uniform_float_bytes"),
+       measuredUniformVdb},
       {"uniform mesh, uint8 vertices", latticeF, uniformU8, measuredUniformQ8},
-      {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4", get("cell_float_bytes"), -1},
-      {"AMR blocks, float32 vertices", std::string(nb) + " · " + vertsF + " · 4", get("vertex_float_bytes"),
-       get("vdb_bytes")},
-      {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF, get("vertex_u8_bytes"),
-       get("q8_bytes")},
+      {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4",
+       get("cell_float_bytes"), -1},
+      {"AMR blocks, float32 vertices", std::string(nb) + " · " + vertsF + " · 4",
+       get("vertex_float_bytes"), get("vdb_bytes")},
+      {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF,
+       get("vertex_u8_bytes"), get("q8_bytes")},
   };
   std::ostringstream md, csv;
   md << "# Storage: " << m.folder << "\n\n"
-     << m.blocks << " blocks (" << m.leaves << " leaves) in " << m.levels << " levels of " << n.i << "×" << n.j
-     << "×" << n.k << " cells; the uniform mesh at the finest level has " << latticeF << " vertices. "
+     << m.blocks << " blocks (" << m.leaves << " leaves) in " << m.levels << " levels of " << n.i
+     << "×" << n.j << "×" << n.k << " cells; the uniform mesh at the finest level has " << latticeF
+     << " vertices. "
      << "Sizes are per variable. Measured: the uniform float row is `uniform-<var>.vdb` (OpenVDB, "
-     << "compressed) when written, the AMR float-vertex row is `levels.vdb` per variable (OpenVDB, with "
-     << "topology grids), the uint8 rows are the `.q8` files (header, table, 64-byte-aligned bricks).\n\n";
-  md << "| form | formula | bytes (formula) | bytes (measured) | uniform uint8 ÷ this |\n|---|---|---:|---:|---:|\n";
+     << "compressed) when written, the AMR float-vertex row is `levels.vdb` per variable (OpenVDB, "
+        "with "
+     << "topology grids), the uint8 rows are the `.q8` files (header, table, 64-byte-aligned "
+        "bricks).\n\n";
+  md << "| form | formula | bytes (formula) | bytes (measured) | uniform uint8 ÷ this "
+        "|\n|---|---|---:|---:|---:|\n";
   csv << "form,formula,formula_bytes,measured_bytes,uniform_u8_over_this\n";
   for (const Row& r : rows) {
     const double base = r.measured >= 0 ? r.measured : r.formulaBytes;
     char ratio[32];
     std::snprintf(ratio, sizeof ratio, "%.1f", uniformU8 / base);
     md << "| " << r.form << " | " << r.formula << " | " << formatBytes(r.formulaBytes) << " | "
-       << (r.measured >= 0 ? formatBytes(r.measured) : std::string("—")) << " | " << ratio << " |\n";
+       << (r.measured >= 0 ? formatBytes(r.measured) : std::string("—")) << " | " << ratio
+       << " |\n";
     char line[512];
-    std::snprintf(line, sizeof line, "\"%s\",\"%s\",%.0f,%s,%.3f\n", r.form.c_str(), r.formula.c_str(), r.formulaBytes,
-                  r.measured >= 0 ? std::to_string(static_cast<long long>(r.measured)).c_str() : "", uniformU8 / base);
+    std::snprintf(line, sizeof line, "\"%s\",\"%s\",%.0f,%s,%.3f\n", r.form.c_str(),
+                  r.formula.c_str(), r.formulaBytes,
+                  r.measured >= 0 ? std::to_string(static_cast<long long>(r.measured)).c_str() : "",
+                  uniformU8 / base);
     csv << line;
   }
   const double q8 = get("q8_bytes");
   char summary[512];
-  std::snprintf(summary, sizeof summary,
-                "\nThe 8-bit brick cache is %.3f%% of the 8-bit uniform mesh: storage reduced %.0f× "
-                "(paper: about 800× for its 361-block, 7-level bow shock). In cells, the uniform mesh holds "
-                "%.0f× as many as the AMR blocks.\n",
-                100.0 * q8 / uniformU8, uniformU8 / q8, get("ratio_uniform_cells_to_amr_cells"));
+  std::snprintf(
+      summary, sizeof summary,
+      "\nThe 8-bit brick cache is %.3f%% of the 8-bit uniform mesh: storage reduced %.0f× "
+      "(paper: about 800× for its 361-block, 7-level bow shock). In cells, the uniform mesh holds "
+      "%.0f× as many as the AMR blocks.\n",
+      100.0 * q8 / uniformU8, uniformU8 / q8, get("ratio_uniform_cells_to_amr_cells"));
   md << summary;
   return {md.str(), csv.str()};
 }

@@ -69,10 +69,10 @@ BuildResult buildHierarchy(const BlockTable& t) {
       // (rounding may even invert them), so only root boxes must have positive length here.
       const bool empty = l == 1 && !(box.hi[a] > box.lo[a]);
       if (!std::isfinite(box.lo[a]) || !std::isfinite(box.hi[a]) || empty) {
-        r.violations.push_back(blockViolation(
-            b, l - 1, {}, "bbox-invalid",
-            std::string("bounding box along ") + kAxis[a] + " is [" + num(box.lo[a]) + ", " +
-                num(box.hi[a]) + "], not a finite interval of positive length"));
+        r.violations.push_back(blockViolation(b, l - 1, {}, "bbox-invalid",
+                                              std::string("bounding box along ") + kAxis[a] +
+                                                  " is [" + num(box.lo[a]) + ", " + num(box.hi[a]) +
+                                                  "], not a finite interval of positive length"));
         fatal = true;
         break;
       }
@@ -93,14 +93,14 @@ BuildResult buildHierarchy(const BlockTable& t) {
     }
   }
   if (firstRoot < 0) {
-    r.violations.push_back(fileViolation(
-        "levels-contiguous", "no block has refine level 1: levels must start at 1"));
+    r.violations.push_back(
+        fileViolation("levels-contiguous", "no block has refine level 1: levels must start at 1"));
     return r;
   }
   Vec3 tol;
   for (int a = 0; a < 3; ++a) {
-    const double mag = std::max({std::fabs(h.domain.lo[a]), std::fabs(h.domain.hi[a]),
-                                 h.domain.hi[a] - h.domain.lo[a]});
+    const double mag = std::max(
+        {std::fabs(h.domain.lo[a]), std::fabs(h.domain.hi[a]), h.domain.hi[a] - h.domain.lo[a]});
     tol[a] = 8.0 * t.geometryEpsilon * mag;
   }
   const Vec3 rootExtent = t.bbox[firstRoot].extent();
@@ -140,11 +140,11 @@ BuildResult buildHierarchy(const BlockTable& t) {
       }
       const double got = box.hi[a] - box.lo[a];
       if (std::fabs(got - ext[a]) > 2.0 * tol[a] + 1e-6 * ext[a]) {
-        r.violations.push_back(blockViolation(
-            b, blk.level, {}, "bbox-level",
-            std::string("bounding box extent ") + num(got) + " along " + kAxis[a] +
-                " does not match refine level " + std::to_string(blk.level + 1) + " (expected " +
-                num(ext[a]) + ")"));
+        r.violations.push_back(
+            blockViolation(b, blk.level, {}, "bbox-level",
+                           std::string("bounding box extent ") + num(got) + " along " + kAxis[a] +
+                               " does not match refine level " + std::to_string(blk.level + 1) +
+                               " (expected " + num(ext[a]) + ")"));
         ok = false;
         break;
       }
@@ -155,8 +155,7 @@ BuildResult buildHierarchy(const BlockTable& t) {
         r.violations.push_back(blockViolation(
             b, blk.level, {}, "bbox-lattice",
             std::string("lower corner ") + num(box.lo[a]) + " along " + kAxis[a] +
-                " is not on the refine level " + std::to_string(blk.level + 1) +
-                " block lattice"));
+                " is not on the refine level " + std::to_string(blk.level + 1) + " block lattice"));
         ok = false;
         break;
       }
@@ -225,10 +224,10 @@ BuildResult buildHierarchy(const BlockTable& t) {
       }
       if (!t.center.empty() &&
           !(std::fabs(t.center[b][a] - 0.5 * (box.lo[a] + box.hi[a])) <= slack)) {
-        r.violations.push_back(blockViolation(
-            b, blk.level, blk.coord, "coordinates",
-            std::string("\"coordinates\" ") + num(t.center[b][a]) + " along " + kAxis[a] +
-                " is not the centre of its bounding box"));
+        r.violations.push_back(blockViolation(b, blk.level, blk.coord, "coordinates",
+                                              std::string("\"coordinates\" ") +
+                                                  num(t.center[b][a]) + " along " + kAxis[a] +
+                                                  " is not the centre of its bounding box"));
         break;
       }
     }

@@ -37,6 +37,8 @@ struct BuildResult {
 BuildResult buildHierarchy(const BlockTable& table);
 
 // Number of gid columns PARAMESH writes for a dimensionality: faces, parent, children.
-inline int gidWidthFor(int dims) { return 2 * dims + 1 + (1 << dims); }
+inline int gidWidthFor(int dims) {
+  return 2 * dims + 1 + (1 << dims);
+}
 
 }  // namespace amrcast

@@ -159,7 +159,8 @@ Variable* Hierarchy::variable(const std::string& name) {
 std::vector<Violation> validateStructure(const Hierarchy& h, const ValidateOptions& options) {
   std::vector<Violation> out;
   auto add = [&](int b, const char* rule, std::string msg) {
-    if (out.size() < options.maxViolations) out.push_back(makeViolation(h, b, rule, std::move(msg)));
+    if (out.size() < options.maxViolations)
+      out.push_back(makeViolation(h, b, rule, std::move(msg)));
   };
   if (h.blocks.empty()) {
     add(-1, "no-blocks", "the file holds no blocks");
@@ -272,8 +273,10 @@ std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolatio
       std::int64_t nan = 0, inf = 0;
       const float* p = v.data.data() + b * cells;
       for (std::int64_t c = 0; c < cells; ++c) {
-        if (std::isnan(p[c])) ++nan;
-        else if (std::isinf(p[c])) ++inf;
+        if (std::isnan(p[c]))
+          ++nan;
+        else if (std::isinf(p[c]))
+          ++inf;
       }
       if (nan + inf > 0) {
         std::string what;

@@ -35,8 +35,8 @@ struct Variable {
 
 // One broken rule, naming the block (-1: the file as a whole) and the rule.
 struct Violation {
-  int block = -1;    // 0-based index; printed 1-based, as FLASH's gid numbers blocks
-  int level = -1;    // 0-based level of that block, printed as the 1-based refine level
+  int block = -1;  // 0-based index; printed 1-based, as FLASH's gid numbers blocks
+  int level = -1;  // 0-based level of that block, printed as the 1-based refine level
   Index3 coord;
   std::string rule;  // short stable identifier, e.g. "unbalanced"
   std::string message;
@@ -92,6 +92,8 @@ std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolatio
 void restrictToParents(Hierarchy& h);
 
 // Offset of PARAMESH child slot c within its parent, in child-level blocks.
-inline Index3 childOffset(int c) { return {c & 1, (c >> 1) & 1, (c >> 2) & 1}; }
+inline Index3 childOffset(int c) {
+  return {c & 1, (c >> 1) & 1, (c >> 2) & 1};
+}
 
 }  // namespace amrcast

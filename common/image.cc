@@ -28,19 +28,22 @@ void commit(const std::string& tmp, const std::string& path) {
 
 }  // namespace
 
-void writeExr(const std::string& path, const Image& image, const std::map<std::string, std::string>& attributes) {
+void writeExr(const std::string& path, const Image& image,
+              const std::map<std::string, std::string>& attributes) {
   if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
   const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".exr";
   try {
     Imf::Header header(image.width, image.height);
-    for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    for (const char* c : {"R", "G", "B", "A"})
+      header.channels().insert(c, Imf::Channel(Imf::FLOAT));
     for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
     Imf::OutputFile file(tmp.c_str(), header);
     Imf::FrameBuffer fb;
     const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(image.width);
     char* base = reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
     const char* names[4] = {"R", "G", "B", "A"};
-    for (int c = 0; c < 4; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+    for (int c = 0; c < 4; ++c)
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   } catch (const std::exception& e) {
@@ -62,13 +65,15 @@ Image readExr(const std::string& path, std::map<std::string, std::string>* attri
                   static_cast<std::ptrdiff_t>(dw.min.y) * static_cast<std::ptrdiff_t>(ys));
     const char* names[4] = {"R", "G", "B", "A"};
     for (int c = 0; c < 4; ++c) {
-      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+      fb.insert(names[c],
+                Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
     }
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
     if (attributes) {
       for (auto it = file.header().begin(); it != file.header().end(); ++it) {
-        if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) (*attributes)[it.name()] = s->value();
+        if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+          (*attributes)[it.name()] = s->value();
       }
     }
     return img;
@@ -91,8 +96,9 @@ void writePng(const std::string& path, const Image& image, const float backgroun
     throw Error(path + ": cannot write PNG");
   }
   png_init_io(png, f);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
-               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
+               static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {
@@ -114,8 +120,9 @@ void writePng(const std::string& path, const Image& image, const float backgroun
 
 ImageMetrics compareImages(const Image& a, const Image& b) {
   if (a.width != b.width || a.height != b.height) {
-    throw UsageError("images differ in size: " + std::to_string(a.width) + "x" + std::to_string(a.height) + " and " +
-                     std::to_string(b.width) + "x" + std::to_string(b.height));
+    throw UsageError("images differ in size: " + std::to_string(a.width) + "x" +
+                     std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
+                     std::to_string(b.height));
   }
   ImageMetrics m;
   double se = 0;
@@ -169,7 +176,8 @@ Image differenceImage(const Image& a, const Image& b, float gain) {
   if (a.width != b.width || a.height != b.height) throw UsageError("images differ in size");
   Image d(a.width, a.height);
   for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
-    for (int c = 0; c < 3; ++c) d.rgba[i + c] = std::min(1.0f, gain * std::fabs(a.rgba[i + c] - b.rgba[i + c]));
+    for (int c = 0; c < 3; ++c)
+      d.rgba[i + c] = std::min(1.0f, gain * std::fabs(a.rgba[i + c] - b.rgba[i + c]));
     d.rgba[i + 3] = 1.0f;
   }
   return d;

@@ -13,12 +13,15 @@ struct Image {
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * h * 4, 0.0f) {}
   float* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
-  const float* pixel(int x, int y) const { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
+  const float* pixel(int x, int y) const {
+    return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4;
+  }
 };
 
 // Writes float RGBA EXR atomically; `attributes` become string attributes of the header
 // (the command line and settings, so that every image says how it was made).
-void writeExr(const std::string& path, const Image& image, const std::map<std::string, std::string>& attributes = {});
+void writeExr(const std::string& path, const Image& image,
+              const std::map<std::string, std::string>& attributes = {});
 Image readExr(const std::string& path, std::map<std::string, std::string>* attributes = nullptr);
 
 // Writes an 8-bit sRGB PNG of the image composited over `background` (linear RGB).

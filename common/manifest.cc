@@ -15,14 +15,17 @@ using nlohmann::json;
 
 struct Checker {
   std::string where;
-  [[noreturn]] void fail(const std::string& what) const { throw FormatError(where + ": manifest.json: " + what); }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FormatError(where + ": manifest.json: " + what);
+  }
   const json& field(const json& j, const char* key) const {
     if (!j.is_object() || !j.contains(key)) fail(std::string("missing field '") + key + "'");
     return j.at(key);
   }
   double number(const json& j, const char* key) const {
     const json& v = field(j, key);
-    if (!v.is_number() || !std::isfinite(v.get<double>())) fail(std::string("field '") + key + "' is not a finite number");
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      fail(std::string("field '") + key + "' is not a finite number");
     return v.get<double>();
   }
   std::int64_t integer(const json& j, const char* key, std::int64_t lo, std::int64_t hi) const {
@@ -42,7 +45,8 @@ struct Checker {
     if (!v.is_array() || v.size() != 3) fail(std::string("field '") + key + "' is not a triple");
     Index3 out;
     for (int a = 0; a < 3; ++a) {
-      if (!v[a].is_number_integer()) fail(std::string("field '") + key + "' is not a triple of integers");
+      if (!v[a].is_number_integer())
+        fail(std::string("field '") + key + "' is not a triple of integers");
       out[a] = v[a].get<std::int64_t>();
       if (out[a] < lo || out[a] > hi) fail(std::string("field '") + key + "' is out of range");
     }
@@ -87,12 +91,14 @@ Manifest parseManifest(const std::string& text, const std::string& where) {
   const json& d = c.field(j, "domain");
   const json& lo = c.field(d, "lo");
   const json& hi = c.field(d, "hi");
-  if (!lo.is_array() || !hi.is_array() || lo.size() != 3 || hi.size() != 3) c.fail("field 'domain' is malformed");
+  if (!lo.is_array() || !hi.is_array() || lo.size() != 3 || hi.size() != 3)
+    c.fail("field 'domain' is malformed");
   for (int a = 0; a < 3; ++a) {
     if (!lo[a].is_number() || !hi[a].is_number()) c.fail("field 'domain' is malformed");
     m.domain.lo[a] = lo[a].get<double>();
     m.domain.hi[a] = hi[a].get<double>();
-    if (!std::isfinite(m.domain.lo[a]) || !std::isfinite(m.domain.hi[a]) || !(m.domain.hi[a] > m.domain.lo[a])) {
+    if (!std::isfinite(m.domain.lo[a]) || !std::isfinite(m.domain.hi[a]) ||
+        !(m.domain.hi[a] > m.domain.lo[a])) {
       c.fail("field 'domain' is not a box");
     }
   }
@@ -117,11 +123,13 @@ Manifest parseManifest(const std::string& text, const std::string& where) {
     mv.q8Bytes = static_cast<std::uint64_t>(c.integer(files, "q8_bytes", 0, std::int64_t(1) << 50));
     if (files.contains("uniform_q8")) {
       mv.uniformQ8File = c.fileName(files, "uniform_q8");
-      mv.uniformQ8Bytes = static_cast<std::uint64_t>(c.integer(files, "uniform_q8_bytes", 0, std::int64_t(1) << 50));
+      mv.uniformQ8Bytes = static_cast<std::uint64_t>(
+          c.integer(files, "uniform_q8_bytes", 0, std::int64_t(1) << 50));
     }
     if (files.contains("uniform_vdb")) {
       mv.uniformVdbFile = c.fileName(files, "uniform_vdb");
-      mv.uniformVdbBytes = static_cast<std::uint64_t>(c.integer(files, "uniform_vdb_bytes", 0, std::int64_t(1) << 50));
+      mv.uniformVdbBytes = static_cast<std::uint64_t>(
+          c.integer(files, "uniform_vdb_bytes", 0, std::int64_t(1) << 50));
     }
     m.variables.push_back(mv);
   }

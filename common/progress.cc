@@ -15,7 +15,9 @@
 namespace amrcast {
 namespace {
 std::atomic<int> gSignal{0};
-extern "C" void onSignal(int s) { gSignal.store(s); }
+extern "C" void onSignal(int s) {
+  gSignal.store(s);
+}
 }  // namespace
 
 Progress::Progress(bool enabled) : show_(enabled && isatty(STDERR_FILENO)) {}
@@ -37,7 +39,8 @@ void Progress::update(std::uint64_t done) {
   const auto now = std::chrono::steady_clock::now();
   if (done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
   last_ = now;
-  const double pct = total_ ? 100.0 * static_cast<double>(done) / static_cast<double>(total_) : 100.0;
+  const double pct =
+      total_ ? 100.0 * static_cast<double>(done) / static_cast<double>(total_) : 100.0;
   std::fprintf(stderr, "\r%-40s %5.1f%%", stage_.c_str(), pct);
   std::fflush(stderr);
   open_ = true;
@@ -54,9 +57,12 @@ void installInterruptHandlers() {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
 }
-bool interruptRequested() { return gSignal.load() != 0; }
+bool interruptRequested() {
+  return gSignal.load() != 0;
+}
 void checkInterrupted() {
-  if (const int s = gSignal.load()) throw Error("interrupted by signal " + std::to_string(s) + "; nothing was written");
+  if (const int s = gSignal.load())
+    throw Error("interrupted by signal " + std::to_string(s) + "; nothing was written");
 }
 
 std::uint64_t parseSize(const std::string& text, const std::string& option) {
@@ -70,12 +76,18 @@ std::uint64_t parseSize(const std::string& text, const std::string& option) {
   std::string unit = text.substr(pos);
   for (char& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   double mult = 1;
-  if (unit.empty() || unit == "B") mult = 1;
-  else if (unit == "K" || unit == "KB" || unit == "KIB") mult = 1024.0;
-  else if (unit == "M" || unit == "MB" || unit == "MIB") mult = 1024.0 * 1024;
-  else if (unit == "G" || unit == "GB" || unit == "GIB") mult = 1024.0 * 1024 * 1024;
-  else if (unit == "T" || unit == "TB" || unit == "TIB") mult = 1024.0 * 1024 * 1024 * 1024;
-  else throw UsageError(option + ": unknown unit in '" + text + "' (use K, M, G or T)");
+  if (unit.empty() || unit == "B")
+    mult = 1;
+  else if (unit == "K" || unit == "KB" || unit == "KIB")
+    mult = 1024.0;
+  else if (unit == "M" || unit == "MB" || unit == "MIB")
+    mult = 1024.0 * 1024;
+  else if (unit == "G" || unit == "GB" || unit == "GIB")
+    mult = 1024.0 * 1024 * 1024;
+  else if (unit == "T" || unit == "TB" || unit == "TIB")
+    mult = 1024.0 * 1024 * 1024 * 1024;
+  else
+    throw UsageError(option + ": unknown unit in '" + text + "' (use K, M, G or T)");
   if (!(v >= 0) || !std::isfinite(v * mult) || v * mult > 1.8e19) {
     throw UsageError(option + ": '" + text + "' is not a valid size");
   }
@@ -96,7 +108,9 @@ std::string formatBytes(double b) {
 
 std::uint64_t physicalMemory() {
   const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && size > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size) : 0;
+  return pages > 0 && size > 0
+             ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size)
+             : 0;
 }
 
 std::uint64_t peakRss() {

@@ -27,7 +27,9 @@ using nlohmann::json;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 std::uint32_t fileCrc(const std::string& path, std::uint64_t* size) {
   std::ifstream in(path, std::ios::binary);
@@ -63,8 +65,9 @@ struct TempDir {
 };
 
 // Repairs or reports NaN/Inf in one variable; returns the number of repaired cells.
-std::uint64_t handleNonFinite(const std::string& input, const std::string& name, std::vector<float>& data,
-                              std::int64_t cells, NonFinitePolicy policy) {
+std::uint64_t handleNonFinite(const std::string& input, const std::string& name,
+                              std::vector<float>& data, std::int64_t cells,
+                              NonFinitePolicy policy) {
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   std::uint64_t bad = 0;
   std::int64_t first = -1;
@@ -79,8 +82,8 @@ std::uint64_t handleNonFinite(const std::string& input, const std::string& name,
   }
   if (bad == 0) return 0;
   if (policy == NonFinitePolicy::kError) {
-    throw ValidationError(input + ": block " + std::to_string(first / cells + 1) + ": variable '" + name +
-                          "' has " + std::to_string(bad) +
+    throw ValidationError(input + ": block " + std::to_string(first / cells + 1) + ": variable '" +
+                          name + "' has " + std::to_string(bad) +
                           " NaN/Inf value(s) in all (use --nonfinite=zero|clamp to repair)");
   }
   if (!(lo <= hi)) lo = hi = 0;  // nothing finite at all
@@ -106,7 +109,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   if (out == in || in.string().rfind(out.string() + "/", 0) == 0) {
     throw UsageError(o.output + ": the output would overwrite the input " + o.input);
   }
-  if (fs::exists(out) && !o.force) throw UsageError(o.output + ": exists (use --force to replace it)");
+  if (fs::exists(out) && !o.force)
+    throw UsageError(o.output + ": exists (use --force to replace it)");
   if (fs::exists(out) && !fs::is_directory(out)) {
     throw UsageError(o.output + ": exists and is not a dataset folder; remove it first");
   }
@@ -114,7 +118,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
     throw UsageError(o.output + ": is a non-empty folder without manifest.json; not replacing it");
   }
   if (!fs::is_directory(out.parent_path())) {
-    throw UsageError(o.output + ": the parent folder " + out.parent_path().string() + " does not exist");
+    throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
+                     " does not exist");
   }
 
   Progress progress(o.progress);
@@ -122,14 +127,16 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   FlashFile file(o.input);
   const FlashInfo& info = file.info();
   if (info.dims != 3) {
-    throw UnsupportedError(o.input + ": needs a 3D dataset (this file is " + std::to_string(info.dims) + "D)");
+    throw UnsupportedError(o.input + ": needs a 3D dataset (this file is " +
+                           std::to_string(info.dims) + "D)");
   }
   std::vector<std::string> vars = o.variables.empty() ? info.variables : o.variables;
   for (const std::string& v : vars) {
     if (!file.hasVariable(v)) {
       std::string known;
       for (const std::string& k : info.variables) known += (known.empty() ? "" : ", ") + k;
-      throw UsageError("--vars: no variable '" + v + "' in " + o.input + " (it has: " + known + ")");
+      throw UsageError("--vars: no variable '" + v + "' in " + o.input + " (it has: " + known +
+                       ")");
     }
   }
   std::vector<std::string> uniformVars;
@@ -165,17 +172,20 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   const std::uint64_t vertsPerBlock = static_cast<std::uint64_t>(verts.i * verts.j * verts.k);
   const std::uint64_t adaptiveBytes = nb * (cells * 4 * 2 + vertsPerBlock * (4 * vars.size() + 1));
   if (maxMemory && adaptiveBytes > maxMemory) {
-    throw UsageError("--max-memory: converting needs about " + formatBytes(static_cast<double>(adaptiveBytes)) +
-                     ", more than the limit of " + formatBytes(static_cast<double>(maxMemory)));
+    throw UsageError("--max-memory: converting needs about " +
+                     formatBytes(static_cast<double>(adaptiveBytes)) + ", more than the limit of " +
+                     formatBytes(static_cast<double>(maxMemory)));
   }
   const Index3 lattice = uniformLattice(h);
   if (o.uniform) {
-    const std::uint64_t need = adaptiveBytes + uniformBytes(h, o.uniformVdb) * (o.uniformVdb ? 2 : 1);
+    const std::uint64_t need =
+        adaptiveBytes + uniformBytes(h, o.uniformVdb) * (o.uniformVdb ? 2 : 1);
     if (maxMemory && need > maxMemory) {
       throw UsageError("--max-memory: the uniform mesh of " + std::to_string(lattice.i) + "x" +
-                       std::to_string(lattice.j) + "x" + std::to_string(lattice.k) + " vertices needs about " +
-                       formatBytes(static_cast<double>(need)) + ", more than the limit of " +
-                       formatBytes(static_cast<double>(maxMemory)) + " (raise --max-memory or drop --uniform)");
+                       std::to_string(lattice.j) + "x" + std::to_string(lattice.k) +
+                       " vertices needs about " + formatBytes(static_cast<double>(need)) +
+                       ", more than the limit of " + formatBytes(static_cast<double>(maxMemory)) +
+                       " (raise --max-memory or drop --uniform)");
     }
   }
 
@@ -199,7 +209,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
     auto t = Clock::now();
     Hierarchy one = h;
     one.variables = {{name, file.readVariable(name)}};
-    const std::uint64_t repaired = handleNonFinite(o.input, name, one.variables[0].data, h.cellsPerBlock(), o.nonFinite);
+    const std::uint64_t repaired =
+        handleNonFinite(o.input, name, one.variables[0].data, h.cellsPerBlock(), o.nonFinite);
     // Parents: the average of their children, finest first; how far the file's values were.
     const std::vector<float> fromFile = one.variables[0].data;
     restrictToParents(one);
@@ -275,8 +286,12 @@ ConvertResult convertDataset(const ConvertOptions& o) {
                {"vertex_max", vf.max},
                {"nonfinite_repaired", repaired},
                {"parent_max_difference", parentDiff},
-               {"quantization", {{"mapping", toString(q.mapping)}, {"min", q.min}, {"max", q.max},
-                                 {"floor", q.floor}, {"step", q.step()}}},
+               {"quantization",
+                {{"mapping", toString(q.mapping)},
+                 {"min", q.min},
+                 {"max", q.max},
+                 {"floor", q.floor},
+                 {"step", q.step()}}},
                {"files", {{"q8", q8Name}, {"q8_bytes", thisQ8}}}};
 
     if (std::find(uniformVars.begin(), uniformVars.end(), name) != uniformVars.end()) {
@@ -306,8 +321,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
       jv["files"]["uniform_q8_bytes"] = fileSize(tmp.path / un);
       if (o.uniformVdb) {
         const std::string uv = "uniform-" + name + ".vdb";
-        writeDenseVdb((tmp.path / uv).string(), name, denseFloat.data(), lattice, h.cellSize(h.levelCount() - 1),
-                      h.domain.lo);
+        writeDenseVdb((tmp.path / uv).string(), name, denseFloat.data(), lattice,
+                      h.cellSize(h.levelCount() - 1), h.domain.lo);
         uniformVdbBytes += fileSize(tmp.path / uv);
         jv["files"]["uniform_vdb"] = uv;
         jv["files"]["uniform_vdb_bytes"] = fileSize(tmp.path / uv);
@@ -332,7 +347,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   std::uint64_t leaves = 0;
   for (const Block& b : h.blocks) leaves += b.leaf ? 1 : 0;
   const double nv = static_cast<double>(vars.size());
-  const double uniformCells = static_cast<double>(lattice.i - 1) * (lattice.j - 1) * (lattice.k - 1);
+  const double uniformCells =
+      static_cast<double>(lattice.i - 1) * (lattice.j - 1) * (lattice.k - 1);
   const double uniformVerts = static_cast<double>(lattice.i) * lattice.j * lattice.k;
   const double cellFloat = static_cast<double>(nb * cells * 4);
   const double vertexFloat = static_cast<double>(nb * vertsPerBlock * 4);
@@ -362,10 +378,12 @@ ConvertResult convertDataset(const ConvertOptions& o) {
       {"ratio_uniform_float_to_vdb", uniformVerts * 4 / (static_cast<double>(vdbBytes) / nv)},
   };
   if (uniformQ8Bytes) {
-    storage["uniform_q8_bytes"] = static_cast<double>(uniformQ8Bytes) / static_cast<double>(uniformVars.size());
+    storage["uniform_q8_bytes"] =
+        static_cast<double>(uniformQ8Bytes) / static_cast<double>(uniformVars.size());
   }
   if (uniformVdbBytes) {
-    storage["uniform_vdb_bytes"] = static_cast<double>(uniformVdbBytes) / static_cast<double>(uniformVars.size());
+    storage["uniform_vdb_bytes"] =
+        static_cast<double>(uniformVdbBytes) / static_cast<double>(uniformVars.size());
   }
 
   std::uint64_t inSize = 0;
@@ -383,11 +401,13 @@ ConvertResult convertDataset(const ConvertOptions& o) {
       }
     }
     const Vec3 dx = h.cellSize(l);
-    levels.push_back({{"level", l}, {"blocks", b}, {"leaves", lf}, {"cell_size", {dx.x, dx.y, dx.z}}});
+    levels.push_back(
+        {{"level", l}, {"blocks", b}, {"leaves", lf}, {"cell_size", {dx.x, dx.y, dx.z}}});
   }
   json outputs = json::array();
   for (const auto& entry : fs::directory_iterator(tmp.path)) {
-    outputs.push_back({{"file", entry.path().filename().string()}, {"bytes", fileSize(entry.path())}});
+    outputs.push_back(
+        {{"file", entry.path().filename().string()}, {"bytes", fileSize(entry.path())}});
   }
   timings["read_s"] = readS;
   timings["vertex_s"] = vertexS;
@@ -422,7 +442,9 @@ ConvertResult convertDataset(const ConvertOptions& o) {
         {"allow_unbalanced", o.allowUnbalanced},
         {"max_memory", maxMemory},
         {"threads", o.threads}}},
-      {"domain", {{"lo", {h.domain.lo.x, h.domain.lo.y, h.domain.lo.z}}, {"hi", {h.domain.hi.x, h.domain.hi.y, h.domain.hi.z}}}},
+      {"domain",
+       {{"lo", {h.domain.lo.x, h.domain.lo.y, h.domain.lo.z}},
+        {"hi", {h.domain.hi.x, h.domain.hi.y, h.domain.hi.z}}}},
       {"root_blocks", {h.rootBlocks.i, h.rootBlocks.j, h.rootBlocks.k}},
       {"block_size", {h.blockCells.i, h.blockCells.j, h.blockCells.k}},
       {"levels", L},
@@ -450,7 +472,8 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   if (fs::exists(out)) {
     old = out.parent_path() / (out.filename().string() + ".old-" + std::to_string(getpid()));
     fs::rename(out, old, ec);
-    if (ec) throw Error(o.output + ": cannot move the previous dataset aside (" + ec.message() + ")");
+    if (ec)
+      throw Error(o.output + ": cannot move the previous dataset aside (" + ec.message() + ")");
   }
   fs::rename(tmp.path, out, ec);
   if (ec) {

@@ -21,9 +21,9 @@ struct ConvertOptions {
   bool uniformVdb = false;                    // and uniform-<var>.vdb
   VertexMode vertexMode = VertexMode::kConforming;
   Mapping quantize = Mapping::kLinear;
-  double logFloor = 0;         // log mapping: 0 = the smallest positive value
+  double logFloor = 0;          // log mapping: 0 = the smallest positive value
   std::uint64_t maxMemory = 0;  // 0: half the machine's memory
-  int threads = 0;             // 0: all cores
+  int threads = 0;              // 0: all cores
   bool force = false;
   NonFinitePolicy nonFinite = NonFinitePolicy::kError;
   bool allowUnbalanced = false;

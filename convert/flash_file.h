@@ -28,7 +28,7 @@ struct FlashInfo {
   Precision precision = Precision::kFloat32;          // of the variables
   Precision geometryPrecision = Precision::kFloat32;  // of the bounding boxes
   bool hasRuntimeParameters = false;
-  std::vector<std::string> variables;  // trimmed names, in file order
+  std::vector<std::string> variables;            // trimmed names, in file order
   std::map<std::string, std::int64_t> integers;  // integer scalars and runtime parameters
   std::map<std::string, double> reals;           // real scalars and runtime parameters
   std::map<std::string, std::string> strings;    // string scalars and runtime parameters

@@ -22,7 +22,9 @@ std::string trim(const char* s, std::size_t n) {
 
 }  // namespace
 
-const char* toString(Precision p) { return p == Precision::kFloat64 ? "float64" : "float32"; }
+const char* toString(Precision p) {
+  return p == Precision::kFloat64 ? "float64" : "float32";
+}
 
 struct FlashFile::Impl {
   std::string path;
@@ -49,8 +51,10 @@ struct FlashFile::Impl {
   void expectClass(hid_t ds, const std::string& name, H5T_class_t want) const {
     const H5T_class_t got = h5::typeClass(ds);
     if (got != want) {
-      const char* wantName = want == H5T_INTEGER ? "an integer" : want == H5T_FLOAT ? "a float"
-                             : want == H5T_STRING ? "a string" : "a compound";
+      const char* wantName = want == H5T_INTEGER  ? "an integer"
+                             : want == H5T_FLOAT  ? "a float"
+                             : want == H5T_STRING ? "a string"
+                                                  : "a compound";
       fail("dataset '" + name + "' has the wrong dtype: expected " + wantName + " type");
     }
   }
@@ -90,9 +94,11 @@ struct FlashFile::Impl {
     h5::Id ds = open(name);
     expectClass(ds.get(), name, H5T_COMPOUND);
     std::vector<hsize_t> s = h5::shape(ds.get());
-    if (s.size() != 1) fail("dataset '" + name + "' has shape " + h5::shapeString(s) + ", expected (n)");
+    if (s.size() != 1)
+      fail("dataset '" + name + "' has shape " + h5::shapeString(s) + ", expected (n)");
     h5::Id ftype = h5::type(H5Dget_type(ds.get()));
-    if (H5Tget_member_index(ftype.get(), "name") < 0 || H5Tget_member_index(ftype.get(), "value") < 0) {
+    if (H5Tget_member_index(ftype.get(), "name") < 0 ||
+        H5Tget_member_index(ftype.get(), "value") < 0) {
       fail("dataset '" + name + "' lacks the 'name' and 'value' fields of a FLASH table");
     }
     constexpr std::size_t kName = 81;
@@ -105,7 +111,8 @@ struct FlashFile::Impl {
     h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Row)));
     h5::Id str = h5::stringType(kName);
     H5Tinsert(mtype.get(), "name", offsetof(Row, name), str.get());
-    if (kind == H5T_INTEGER) H5Tinsert(mtype.get(), "value", offsetof(Row, integer), H5T_NATIVE_LLONG);
+    if (kind == H5T_INTEGER)
+      H5Tinsert(mtype.get(), "value", offsetof(Row, integer), H5T_NATIVE_LLONG);
     if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), "value", offsetof(Row, real), H5T_NATIVE_DOUBLE);
     if (kind == H5T_STRING) H5Tinsert(mtype.get(), "value", offsetof(Row, text), str.get());
     std::vector<Row> rows(s[0]);
@@ -141,7 +148,8 @@ struct FlashFile::Impl {
     std::vector<Cell> cells(n);
     h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Cell)));
     h5::Id str = h5::stringType(kText);
-    if (kind == H5T_INTEGER) H5Tinsert(mtype.get(), field, offsetof(Cell, integer), H5T_NATIVE_LLONG);
+    if (kind == H5T_INTEGER)
+      H5Tinsert(mtype.get(), field, offsetof(Cell, integer), H5T_NATIVE_LLONG);
     if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), field, offsetof(Cell, real), H5T_NATIVE_DOUBLE);
     if (kind == H5T_STRING) H5Tinsert(mtype.get(), field, offsetof(Cell, text), str.get());
     if (H5Dread(ds.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, cells.data()) < 0) {
@@ -170,10 +178,12 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   // File format version: FLASH 2 keeps it in its own dataset, FLASH 3+ in "sim info".
   long long version = 0;
   if (h5::exists(m.file.get(), "file format version")) {
-    std::vector<int> v = m.readInts("file format version", h5::shape(m.open("file format version").get()));
+    std::vector<int> v =
+        m.readInts("file format version", h5::shape(m.open("file format version").get()));
     if (v.empty()) m.fail("dataset 'file format version' is empty");
     version = v[0];
-  } else if (!m.readField("sim info", "file format version", H5T_INTEGER, nullptr, &version, nullptr)) {
+  } else if (!m.readField("sim info", "file format version", H5T_INTEGER, nullptr, &version,
+                          nullptr)) {
     if (h5::exists(m.file.get(), "simulation parameters")) {
       version = 7;
     } else {
@@ -182,7 +192,8 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   }
   info_.formatVersion = static_cast<int>(version);
   if (version < 7 || version > 9) {
-    m.fail("unsupported FLASH file format version " + std::to_string(version) + " (7, 8, 9 are read)");
+    m.fail("unsupported FLASH file format version " + std::to_string(version) +
+           " (7, 8, 9 are read)");
   }
   m.readField("sim info", "flash version", H5T_STRING, nullptr, nullptr, &info_.flashVersion);
   m.readField("sim info", "setup call", H5T_STRING, nullptr, nullptr, &info_.setupCall);
@@ -190,10 +201,12 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
 
   for (const char* t : {"integer scalars", "integer runtime parameters", "logical scalars",
                         "logical runtime parameters"}) {
-    m.readTable(t, H5T_INTEGER, [&](const std::string& k, const auto& r) { info_.integers[k] = r.integer; });
+    m.readTable(t, H5T_INTEGER,
+                [&](const std::string& k, const auto& r) { info_.integers[k] = r.integer; });
   }
   for (const char* t : {"real scalars", "real runtime parameters"}) {
-    m.readTable(t, H5T_FLOAT, [&](const std::string& k, const auto& r) { info_.reals[k] = r.real; });
+    m.readTable(t, H5T_FLOAT,
+                [&](const std::string& k, const auto& r) { info_.reals[k] = r.real; });
   }
   for (const char* t : {"string scalars", "string runtime parameters"}) {
     m.readTable(t, H5T_STRING, [&](const std::string& k, const auto& r) {
@@ -226,11 +239,14 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
     if (m.readField("simulation parameters", "nxb", H5T_INTEGER, nullptr, &v, nullptr)) nxb = v;
     if (m.readField("simulation parameters", "nyb", H5T_INTEGER, nullptr, &v, nullptr)) nyb = v;
     if (m.readField("simulation parameters", "nzb", H5T_INTEGER, nullptr, &v, nullptr)) nzb = v;
-    if (m.readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v, nullptr)) {
+    if (m.readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v,
+                    nullptr)) {
       info_.integers["nstep"] = v;
     }
-    if (m.readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr)) info_.reals["time"] = d;
-    if (m.readField("simulation parameters", "timestep", H5T_FLOAT, &d, nullptr, nullptr)) info_.reals["dt"] = d;
+    if (m.readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr))
+      info_.reals["time"] = d;
+    if (m.readField("simulation parameters", "timestep", H5T_FLOAT, &d, nullptr, nullptr))
+      info_.reals["dt"] = d;
     if (m.readField("simulation parameters", "total blocks", H5T_INTEGER, nullptr, &v, nullptr)) {
       info_.integers["globalnumblocks"] = v;
     }
@@ -300,7 +316,8 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
     // PARAMESH's width for the run's dimensionality; the 3D width is accepted for any run.
     std::vector<hsize_t> gs = h5::shape(m.open("gid").get());
     table_.gidWidth = gidWidthFor(info_.dims);
-    if (gs.size() == 2 && gs[1] == static_cast<hsize_t>(gidWidthFor(3))) table_.gidWidth = gidWidthFor(3);
+    if (gs.size() == 2 && gs[1] == static_cast<hsize_t>(gidWidthFor(3)))
+      table_.gidWidth = gidWidthFor(3);
     table_.gid = m.readInts("gid", {nb, static_cast<hsize_t>(table_.gidWidth)});
   }
 
@@ -309,11 +326,13 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   m.expectClass(un.get(), "unknown names", H5T_STRING);
   std::vector<hsize_t> us = h5::shape(un.get());
   if (!(us.size() == 2 && us[1] == 1) && us.size() != 1) {
-    m.fail("dataset 'unknown names' has shape " + h5::shapeString(us) + ", expected (variables, 1)");
+    m.fail("dataset 'unknown names' has shape " + h5::shapeString(us) +
+           ", expected (variables, 1)");
   }
   const std::size_t width = h5::typeSize(un.get());
   h5::Id h5t = h5::type(H5Dget_type(un.get()));
-  if (H5Tis_variable_str(h5t.get()) > 0) m.fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
+  if (H5Tis_variable_str(h5t.get()) > 0)
+    m.fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
   std::vector<char> names(us[0] * (width + 1), '\0');
   h5::Id mt = h5::stringType(width + 1);
   if (us[0] && H5Dread(un.get(), mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, names.data()) < 0) {
@@ -324,11 +343,14 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
     const char* raw = names.data() + v * (width + 1);
     std::string padded(raw, strnlen(raw, width));
     std::string name = trim(raw, width);
-    if (name.empty()) m.fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
+    if (name.empty())
+      m.fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
     std::string ds = h5::exists(m.file.get(), padded) ? padded : name;
     h5::Id vd = m.open(ds);
     m.expectClass(vd.get(), ds, H5T_FLOAT);
-    m.expectShape(vd.get(), ds, {nb, static_cast<hsize_t>(nzb), static_cast<hsize_t>(nyb), static_cast<hsize_t>(nxb)});
+    m.expectShape(
+        vd.get(), ds,
+        {nb, static_cast<hsize_t>(nzb), static_cast<hsize_t>(nyb), static_cast<hsize_t>(nxb)});
     const std::size_t sz = h5::typeSize(vd.get());
     if (firstVar) info_.precision = sz == 8 ? Precision::kFloat64 : Precision::kFloat32;
     firstVar = false;
@@ -354,10 +376,12 @@ std::vector<float> FlashFile::readVariable(const std::string& name,
   }
   h5::Id ds = m.open(it->second);
   const hsize_t nb = static_cast<hsize_t>(info_.blockCount);
-  const hsize_t cells = static_cast<hsize_t>(info_.blockCells.i * info_.blockCells.j * info_.blockCells.k);
+  const hsize_t cells =
+      static_cast<hsize_t>(info_.blockCells.i * info_.blockCells.j * info_.blockCells.k);
   if (blocks.empty()) {
     std::vector<float> out(nb * cells);
-    if (!out.empty() && H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
+    if (!out.empty() &&
+        H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
       m.fail("cannot read variable '" + name + "' (truncated or damaged file?)");
     }
     return out;
@@ -374,7 +398,8 @@ std::vector<float> FlashFile::readVariable(const std::string& name,
     }
     hsize_t start[4] = {static_cast<hsize_t>(blocks[i]), 0, 0, 0};
     hsize_t count[4] = {static_cast<hsize_t>(j - i), static_cast<hsize_t>(info_.blockCells.k),
-                        static_cast<hsize_t>(info_.blockCells.j), static_cast<hsize_t>(info_.blockCells.i)};
+                        static_cast<hsize_t>(info_.blockCells.j),
+                        static_cast<hsize_t>(info_.blockCells.i)};
     H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
     hsize_t memCount = count[0] * cells;
     h5::Id mspace = h5::space(H5Screate_simple(1, &memCount, nullptr));
@@ -396,9 +421,11 @@ FlashData readFlash(const std::string& path, const ReadOptions& options) {
   d.violations = std::move(built.violations);
   d.usable = built.usable;
   if (!d.usable) return d;
-  for (Violation& v : validateStructure(d.hierarchy, options.validate)) d.violations.push_back(std::move(v));
+  for (Violation& v : validateStructure(d.hierarchy, options.validate))
+    d.violations.push_back(std::move(v));
   if (options.loadFields) {
-    std::vector<std::string> vars = options.variables.empty() ? d.info.variables : options.variables;
+    std::vector<std::string> vars =
+        options.variables.empty() ? d.info.variables : options.variables;
     for (const std::string& v : vars) d.hierarchy.variables.push_back({v, file.readVariable(v)});
     for (Violation& v : findNonFinite(d.hierarchy)) d.violations.push_back(std::move(v));
   }

@@ -22,14 +22,15 @@ class Writer {
   Writer(const std::string& path, hid_t file) : path_(path), file_(file) {}
 
   template <typename T>
-  void write(const std::string& name, hid_t fileType, hid_t memType, const std::vector<hsize_t>& dims,
-             const T* data) {
+  void write(const std::string& name, hid_t fileType, hid_t memType,
+             const std::vector<hsize_t>& dims, const T* data) {
     h5::Id sp = h5::space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
     h5::Id ds = h5::dataset(
         H5Dcreate2(file_, name.c_str(), fileType, sp.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
     hsize_t count = 1;
     for (hsize_t d : dims) count *= d;
-    if (!ds || (count > 0 && H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
+    if (!ds ||
+        (count > 0 && H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
       throw Error(path_ + ": cannot write dataset '" + name + "' (disk full?)");
     }
     last_ = std::move(ds);
@@ -38,7 +39,8 @@ class Writer {
   void attribute(const std::string& name, hid_t fileType, hid_t memType, const void* value) {
     hsize_t one = 1;
     h5::Id sp = h5::space(H5Screate_simple(1, &one, nullptr));
-    h5::Id a = h5::attr(H5Acreate2(last_.get(), name.c_str(), fileType, sp.get(), H5P_DEFAULT, H5P_DEFAULT));
+    h5::Id a = h5::attr(
+        H5Acreate2(last_.get(), name.c_str(), fileType, sp.get(), H5P_DEFAULT, H5P_DEFAULT));
     if (!a || H5Awrite(a.get(), memType, value) < 0) {
       throw Error(path_ + ": cannot write attribute '" + name + "'");
     }
@@ -96,7 +98,8 @@ class Writer {
   };
   void record(const std::string& name, const std::vector<Field>& fields) {
     std::size_t total = 0;
-    for (const Field& f : fields) total += f.kind == Field::kInt ? 4 : f.kind == Field::kDouble ? 8 : f.size;
+    for (const Field& f : fields)
+      total += f.kind == Field::kInt ? 4 : f.kind == Field::kDouble ? 8 : f.size;
     std::vector<char> buf(total, '\0');
     h5::Id ft = h5::type(H5Tcreate(H5T_COMPOUND, total));
     std::vector<h5::Id> strings;
@@ -149,7 +152,8 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
   for (std::size_t v = 0; v < h.variables.size(); ++v) {
     const std::string& n = h.variables[v].name;
     if (n.empty() || n.size() > 4) {
-      throw UsageError(path + ": variable name '" + n + "' must have 1 to 4 characters (FLASH's S4)");
+      throw UsageError(path + ": variable name '" + n +
+                       "' must have 1 to 4 characters (FLASH's S4)");
     }
     std::memcpy(names.data() + v * 4, n.data(), n.size());
   }
@@ -247,30 +251,37 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
               F::integer("nyb", h.blockCells.j), F::integer("nzb", h.blockCells.k)});
     return;
   }
-  w.record("sim info", {F::integer("file format version", o.formatVersion),
-                        F::text("setup call", 400, o.setupCall),
-                        F::text("file creation time", 80, stamp),
-                        F::text("flash version", 80, "amrcast-synth (FLASH layout)"),
-                        F::text("build date", 80, stamp),
-                        F::text("build dir", 80, "amrcast"),
-                        F::text("build machine", 80, "amrcast"),
-                        F::text("cflags", 400, ""),
-                        F::text("fflags", 400, ""),
-                        F::text("setup time stamp", 80, stamp),
-                        F::text("build time stamp", 80, stamp)});
+  w.record("sim info",
+           {F::integer("file format version", o.formatVersion),
+            F::text("setup call", 400, o.setupCall), F::text("file creation time", 80, stamp),
+            F::text("flash version", 80, "amrcast-synth (FLASH layout)"),
+            F::text("build date", 80, stamp), F::text("build dir", 80, "amrcast"),
+            F::text("build machine", 80, "amrcast"), F::text("cflags", 400, ""),
+            F::text("fflags", 400, ""), F::text("setup time stamp", 80, stamp),
+            F::text("build time stamp", 80, stamp)});
   const int lmax = h.levelCount();
-  w.table<int>("integer scalars",
-               {{"nxb", static_cast<int>(h.blockCells.i)}, {"nyb", static_cast<int>(h.blockCells.j)},
-                {"nzb", static_cast<int>(h.blockCells.k)}, {"dimensionality", dims},
-                {"globalnumblocks", static_cast<int>(nb)}, {"nstep", static_cast<int>(o.nstep)},
-                {"nbegin", 1}, {"splitnumblocks", 0}, {"splitnumparticles", 0}});
-  w.table<double>("real scalars", {{"time", o.time}, {"dt", o.dt}, {"dtold", o.dt}, {"redshift", 0.0}});
-  w.table<int>("integer runtime parameters",
-               {{"nblockx", static_cast<int>(h.rootBlocks.i)}, {"nblocky", static_cast<int>(h.rootBlocks.j)},
-                {"nblockz", static_cast<int>(h.rootBlocks.k)}, {"lrefine_max", lmax}, {"lrefine_min", 1}});
-  w.table<double>("real runtime parameters",
-                  {{"xmin", h.domain.lo.x}, {"xmax", h.domain.hi.x}, {"ymin", h.domain.lo.y},
-                   {"ymax", h.domain.hi.y}, {"zmin", h.domain.lo.z}, {"zmax", h.domain.hi.z}});
+  w.table<int>("integer scalars", {{"nxb", static_cast<int>(h.blockCells.i)},
+                                   {"nyb", static_cast<int>(h.blockCells.j)},
+                                   {"nzb", static_cast<int>(h.blockCells.k)},
+                                   {"dimensionality", dims},
+                                   {"globalnumblocks", static_cast<int>(nb)},
+                                   {"nstep", static_cast<int>(o.nstep)},
+                                   {"nbegin", 1},
+                                   {"splitnumblocks", 0},
+                                   {"splitnumparticles", 0}});
+  w.table<double>("real scalars",
+                  {{"time", o.time}, {"dt", o.dt}, {"dtold", o.dt}, {"redshift", 0.0}});
+  w.table<int>("integer runtime parameters", {{"nblockx", static_cast<int>(h.rootBlocks.i)},
+                                              {"nblocky", static_cast<int>(h.rootBlocks.j)},
+                                              {"nblockz", static_cast<int>(h.rootBlocks.k)},
+                                              {"lrefine_max", lmax},
+                                              {"lrefine_min", 1}});
+  w.table<double>("real runtime parameters", {{"xmin", h.domain.lo.x},
+                                              {"xmax", h.domain.hi.x},
+                                              {"ymin", h.domain.lo.y},
+                                              {"ymax", h.domain.hi.y},
+                                              {"zmin", h.domain.lo.z},
+                                              {"zmax", h.domain.hi.z}});
   w.table<std::string>("string runtime parameters", {{"geometry", "cartesian"}});
   w.table<int>("logical runtime parameters", {{"useparticles", 0}});
   w.table<std::string>("string scalars", {{"file type", f64 ? "checkpoint" : "plot"}});
@@ -282,7 +293,8 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
 void writeFlash(const std::string& path, const Hierarchy& h, const WriteOptions& o) {
   h5::silenceErrors();
   if (o.formatVersion < 7 || o.formatVersion > 9) {
-    throw UsageError("file format version " + std::to_string(o.formatVersion) + " cannot be written (7, 8 or 9)");
+    throw UsageError("file format version " + std::to_string(o.formatVersion) +
+                     " cannot be written (7, 8 or 9)");
   }
   if (!o.overwrite && access(path.c_str(), F_OK) == 0) {
     throw UsageError(path + ": exists (use --force to replace it)");
@@ -292,9 +304,11 @@ void writeFlash(const std::string& path, const Hierarchy& h, const WriteOptions&
     h5::Id file = h5::file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
     if (!file) throw Error(path + ": cannot create the file (directory missing or not writable?)");
     writeContents(path, file.get(), h, o);
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw Error(path + ": cannot flush (disk full?)");
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
+      throw Error(path + ": cannot flush (disk full?)");
     file.reset();
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot rename the finished file into place");
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+      throw Error(path + ": cannot rename the finished file into place");
   } catch (...) {
     std::remove(tmp.c_str());
     throw;

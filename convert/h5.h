@@ -42,12 +42,24 @@ class Id {
   Closer close_ = nullptr;
 };
 
-inline Id file(hid_t id) { return Id(id, H5Fclose); }
-inline Id dataset(hid_t id) { return Id(id, H5Dclose); }
-inline Id space(hid_t id) { return Id(id, H5Sclose); }
-inline Id type(hid_t id) { return Id(id, H5Tclose); }
-inline Id plist(hid_t id) { return Id(id, H5Pclose); }
-inline Id attr(hid_t id) { return Id(id, H5Aclose); }
+inline Id file(hid_t id) {
+  return Id(id, H5Fclose);
+}
+inline Id dataset(hid_t id) {
+  return Id(id, H5Dclose);
+}
+inline Id space(hid_t id) {
+  return Id(id, H5Sclose);
+}
+inline Id type(hid_t id) {
+  return Id(id, H5Tclose);
+}
+inline Id plist(hid_t id) {
+  return Id(id, H5Pclose);
+}
+inline Id attr(hid_t id) {
+  return Id(id, H5Aclose);
+}
 
 // Turns off HDF5's own error-stack printing once per process: amrcast reports errors itself.
 void silenceErrors();

@@ -92,8 +92,9 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       }
       g->insertMeta("level", openvdb::Int32Metadata(l));
       g->insertMeta("variable", openvdb::StringMetadata(name));
-      g->insertMeta("block_size", openvdb::Vec3IMetadata(openvdb::Vec3i(
-                                      static_cast<int>(n.i), static_cast<int>(n.j), static_cast<int>(n.k))));
+      g->insertMeta("block_size",
+                    openvdb::Vec3IMetadata(openvdb::Vec3i(
+                        static_cast<int>(n.i), static_cast<int>(n.j), static_cast<int>(n.k))));
       g->insertMeta("value_min", openvdb::FloatMetadata(lo));
       g->insertMeta("value_max", openvdb::FloatMetadata(hi));
       g->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
@@ -108,7 +109,8 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
     auto acc = t->getAccessor();
     for (const Block& b : h.blocks) {
       if (b.level != l) continue;
-      acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i), static_cast<openvdb::Int32>(b.coord.j),
+      acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i),
+                                  static_cast<openvdb::Int32>(b.coord.j),
                                   static_cast<openvdb::Int32>(b.coord.k)),
                    b.leaf ? 1 : 2);
     }
@@ -120,8 +122,8 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
   writeGrids(path, grids);
 }
 
-void writeDenseVdb(const std::string& path, const std::string& name, const float* values, Index3 verts,
-                   Vec3 voxel, Vec3 origin) {
+void writeDenseVdb(const std::string& path, const std::string& name, const float* values,
+                   Index3 verts, Vec3 voxel, Vec3 origin) {
   initOpenVdb();
   openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
   g->setName(name);
@@ -154,7 +156,8 @@ struct VdbFile::Impl {
   }
 };
 
-VdbFile::VdbFile(const std::string& path, const std::vector<std::string>& grids) : impl_(std::make_unique<Impl>()) {
+VdbFile::VdbFile(const std::string& path, const std::vector<std::string>& grids)
+    : impl_(std::make_unique<Impl>()) {
   initOpenVdb();
   try {
     openvdb::io::File file(path);
@@ -211,7 +214,8 @@ void VdbFile::floatBox(const std::string& grid, Index3 origin, Index3 size, floa
   for (std::int64_t k = 0; k < size.k; ++k)
     for (std::int64_t j = 0; j < size.j; ++j)
       for (std::int64_t i = 0; i < size.i; ++i) {
-        *out++ = acc.getValue(openvdb::Coord(static_cast<int>(origin.i + i), static_cast<int>(origin.j + j),
+        *out++ = acc.getValue(openvdb::Coord(static_cast<int>(origin.i + i),
+                                             static_cast<int>(origin.j + j),
                                              static_cast<int>(origin.k + k)));
       }
 }

@@ -19,8 +19,8 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
 
 // Writes a dense lattice (x fastest, `verts` per axis) as one FloatGrid named `name` with voxel
 // size `voxel` and origin `origin`.
-void writeDenseVdb(const std::string& path, const std::string& name, const float* values, Index3 verts,
-                   Vec3 voxel, Vec3 origin);
+void writeDenseVdb(const std::string& path, const std::string& name, const float* values,
+                   Index3 verts, Vec3 voxel, Vec3 origin);
 
 // Read access to a .vdb file written above, for tests and tools.
 class VdbFile {

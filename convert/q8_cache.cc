@@ -25,7 +25,9 @@ constexpr std::uint64_t kTrailerSize = 8;
 constexpr std::uint64_t kAlign = 64;
 constexpr std::int64_t kMaxVerts = 1 << 20;
 
-std::uint64_t align(std::uint64_t x) { return (x + kAlign - 1) / kAlign * kAlign; }
+std::uint64_t align(std::uint64_t x) {
+  return (x + kAlign - 1) / kAlign * kAlign;
+}
 
 // Little-endian field access (amrcast targets little-endian machines; memcpy keeps it
 // alignment-safe).
@@ -60,7 +62,9 @@ bool mulOk(std::uint64_t a, std::uint64_t b, std::uint64_t* out) {
 
 }  // namespace
 
-const char* toString(Mapping m) { return m == Mapping::kLog ? "log" : "linear"; }
+const char* toString(Mapping m) {
+  return m == Mapping::kLog ? "log" : "linear";
+}
 const char* toString(NonFinitePolicy p) {
   return p == NonFinitePolicy::kZero ? "zero" : p == NonFinitePolicy::kClamp ? "clamp" : "error";
 }
@@ -71,7 +75,9 @@ Quantizer Quantizer::make(Mapping mapping, double lo, double hi, double floor) {
   q.min = lo;
   q.max = hi;
   if (mapping == Mapping::kLog) {
-    if (!(hi > 0)) throw UsageError("--quantize log needs positive values (the maximum is " + std::to_string(hi) + ")");
+    if (!(hi > 0))
+      throw UsageError("--quantize log needs positive values (the maximum is " +
+                       std::to_string(hi) + ")");
     q.floor = floor > 0 ? floor : (lo > 0 ? lo : hi * 1e-30);
   }
   return q;
@@ -80,8 +86,12 @@ Quantizer Quantizer::make(Mapping mapping, double lo, double hi, double floor) {
 double Quantizer::map(double v) const {
   return mapping == Mapping::kLog ? std::log10(std::max(v, floor)) : v;
 }
-double Quantizer::mappedLo() const { return map(min); }
-double Quantizer::mappedHi() const { return map(max); }
+double Quantizer::mappedLo() const {
+  return map(min);
+}
+double Quantizer::mappedHi() const {
+  return map(max);
+}
 
 std::uint8_t Quantizer::quantize(double v) const {
   const double lo = mappedLo(), hi = mappedHi();
@@ -98,14 +108,18 @@ double Quantizer::dequantize(std::uint8_t q) const {
   return mapping == Mapping::kLog ? std::pow(10.0, m) : m;
 }
 
-double Quantizer::step() const { return (mappedHi() - mappedLo()) / 255.0; }
+double Quantizer::step() const {
+  return (mappedHi() - mappedLo()) / 255.0;
+}
 
 void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> blocks,
              const std::vector<const std::uint8_t*>& bricks) {
   if (blocks.size() != bricks.size()) throw Error(path + ": block table and bricks disagree");
-  if (h.variable.size() >= 32) throw UsageError(path + ": variable name '" + h.variable + "' is too long");
+  if (h.variable.size() >= 32)
+    throw UsageError(path + ": variable name '" + h.variable + "' is too long");
   const std::uint64_t n = blocks.size();
-  const std::uint64_t brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+  const std::uint64_t brickBytes =
+      static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
   const std::uint64_t stride = align(brickBytes);
   const std::uint64_t dataOffset = align(kHeaderSize + kEntrySize * n);
   const std::uint64_t fileSize = dataOffset + stride * n + kTrailerSize;
@@ -206,7 +220,8 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
   try {
     const std::uint8_t* b = base_;
     if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .q8 cache (bad magic)");
-    if (get<std::uint32_t>(b, 8) != kVersion) fail("unsupported .q8 version " + std::to_string(get<std::uint32_t>(b, 8)));
+    if (get<std::uint32_t>(b, 8) != kVersion)
+      fail("unsupported .q8 version " + std::to_string(get<std::uint32_t>(b, 8)));
     if (get<std::uint32_t>(b, 12) != kHeaderSize) fail("bad header size");
     if (get<std::uint64_t>(b, 240) != size_) {
       fail("file size " + std::to_string(size_) + " differs from the recorded " +
@@ -229,7 +244,8 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       h.blockCells[a] = get<std::int32_t>(b, 96 + 4 * a);
       h.rootBlocks[a] = get<std::int64_t>(b, 112 + 8 * a);
       h.brickVerts[a] = get<std::int64_t>(b, 192 + 8 * a);
-      if (!std::isfinite(h.domain.lo[a]) || !std::isfinite(h.domain.hi[a]) || !(h.domain.hi[a] > h.domain.lo[a])) {
+      if (!std::isfinite(h.domain.lo[a]) || !std::isfinite(h.domain.hi[a]) ||
+          !(h.domain.hi[a] > h.domain.lo[a])) {
         fail("bad domain");
       }
       if (h.blockCells[a] < 1 || h.blockCells[a] > kMaxVerts) fail("bad block size");
@@ -237,7 +253,8 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       if (h.brickVerts[a] < 2 || h.brickVerts[a] > kMaxVerts) fail("bad brick size");
     }
     h.levelCount = get<std::uint32_t>(b, 108);
-    if (h.levelCount < 1 || h.levelCount > 40) fail("bad level count " + std::to_string(h.levelCount));
+    if (h.levelCount < 1 || h.levelCount > 40)
+      fail("bad level count " + std::to_string(h.levelCount));
     const std::uint64_t n = get<std::uint64_t>(b, 136);
     const std::uint32_t mapping = get<std::uint32_t>(b, 160), policy = get<std::uint32_t>(b, 164);
     if (mapping > 1) fail("bad quantization mapping");
@@ -247,25 +264,31 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
     h.quantizer.min = get<double>(b, 144);
     h.quantizer.max = get<double>(b, 152);
     h.quantizer.floor = get<double>(b, 168);
-    if (!std::isfinite(h.quantizer.min) || !std::isfinite(h.quantizer.max) || h.quantizer.min > h.quantizer.max) {
+    if (!std::isfinite(h.quantizer.min) || !std::isfinite(h.quantizer.max) ||
+        h.quantizer.min > h.quantizer.max) {
       fail("bad value range");
     }
-    if (h.quantizer.mapping == Mapping::kLog && !(h.quantizer.floor > 0 && std::isfinite(h.quantizer.floor))) {
+    if (h.quantizer.mapping == Mapping::kLog &&
+        !(h.quantizer.floor > 0 && std::isfinite(h.quantizer.floor))) {
       fail("bad log floor");
     }
     h.nonFiniteCount = get<std::uint64_t>(b, 176);
     const std::uint32_t flags = get<std::uint32_t>(b, 184);
-    if (flags > 1 || get<std::uint32_t>(b, 188) != 0 || get<std::uint64_t>(b, 248) != 0) fail("bad flags");
+    if (flags > 1 || get<std::uint32_t>(b, 188) != 0 || get<std::uint64_t>(b, 248) != 0)
+      fail("bad flags");
     h.dense = flags == 1;
-    const std::uint64_t brickBytes = static_cast<std::uint64_t>(h.brickVerts.i) * h.brickVerts.j * h.brickVerts.k;
+    const std::uint64_t brickBytes =
+        static_cast<std::uint64_t>(h.brickVerts.i) * h.brickVerts.j * h.brickVerts.k;
     std::uint64_t table = 0, bricks = 0;
-    if (!mulOk(n, kEntrySize, &table) || !mulOk(n, align(brickBytes), &bricks)) fail("bad block count");
+    if (!mulOk(n, kEntrySize, &table) || !mulOk(n, align(brickBytes), &bricks))
+      fail("bad block count");
     dataOffset_ = get<std::uint64_t>(b, 224);
     stride_ = get<std::uint64_t>(b, 232);
     if (get<std::uint64_t>(b, 216) != kHeaderSize) fail("bad block table offset");
     if (table > size_ || dataOffset_ != align(kHeaderSize + table)) fail("bad data offset");
     if (stride_ != align(brickBytes)) fail("bad brick stride");
-    if (bricks > size_ || dataOffset_ + bricks + kTrailerSize != size_) fail("sizes do not add up to the file size");
+    if (bricks > size_ || dataOffset_ + bricks + kTrailerSize != size_)
+      fail("sizes do not add up to the file size");
     if (h.dense && n != 1) fail("a dense cache holds exactly one brick");
     blocks_.resize(n);
     for (std::uint64_t i = 0; i < n; ++i) {
@@ -282,9 +305,11 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       for (int a = 0; a < 3; ++a) {
         blk.coord[a] = get<std::int64_t>(b, e + 8 + 8 * a);
         const std::int64_t limit = h.rootBlocks[a] << std::min(blk.level, 40);
-        if (blk.coord[a] < 0 || blk.coord[a] >= limit) fail(where + "coordinates outside the domain");
+        if (blk.coord[a] < 0 || blk.coord[a] >= limit)
+          fail(where + "coordinates outside the domain");
       }
-      if (get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i) fail(where + "bad brick offset");
+      if (get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i)
+        fail(where + "bad brick offset");
       if (verify != Verify::kFull) continue;
       std::uint8_t lo = 255, hi = 0;
       const std::uint8_t* d = brick(i);

@@ -51,7 +51,8 @@ void resampleUniform(const Hierarchy& h, const VertexField& f, const RowSink& st
     std::vector<float> row(static_cast<std::size_t>(hi[0] - lo[0]));
     std::vector<std::int64_t> ix(row.size());
     std::vector<double> tx(row.size());
-    for (std::size_t i = 0; i < row.size(); ++i) split(0, static_cast<std::int64_t>(i), &ix[i], &tx[i]);
+    for (std::size_t i = 0; i < row.size(); ++i)
+      split(0, static_cast<std::int64_t>(i), &ix[i], &tx[i]);
     for (std::int64_t k = lo[2]; k < hi[2]; ++k)
       for (std::int64_t j = lo[1]; j < hi[1]; ++j) {
         std::int64_t idx[3];
@@ -63,7 +64,8 @@ void resampleUniform(const Hierarchy& h, const VertexField& f, const RowSink& st
           t[0] = tx[i];
           row[i] = static_cast<float>(trilinear(brick, f.verts, idx, t));
         }
-        storeRow(static_cast<std::uint64_t>((k * lattice.j + j) * lattice.i + lo[0]), row.data(), row.size());
+        storeRow(static_cast<std::uint64_t>((k * lattice.j + j) * lattice.i + lo[0]), row.data(),
+                 row.size());
       }
     const std::size_t d = ++done;
     if (progress) progress(d, leaves.size());

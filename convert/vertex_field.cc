@@ -59,7 +59,8 @@ struct Converter {
       (*local)[a] = c[a] % n[a];
     }
     if (level == around.level) {
-      const std::int64_t di = b.i - around.coord.i, dj = b.j - around.coord.j, dk = b.k - around.coord.k;
+      const std::int64_t di = b.i - around.coord.i, dj = b.j - around.coord.j,
+                         dk = b.k - around.coord.k;
       if (di >= -1 && di <= 1 && dj >= -1 && dj <= 1 && dk >= -1 && dk <= 1) {
         return around.block[(dk + 1) * 9 + (dj + 1) * 3 + di + 1];
       }
@@ -174,7 +175,8 @@ struct Converter {
               Index3 coarse;
               const int f = coarserCover(level, c, &coarse);
               if (f < 0) continue;
-              const Vec3 p{h.domain.lo.x + v.i * dx.x, h.domain.lo.y + v.j * dx.y, h.domain.lo.z + v.k * dx.z};
+              const Vec3 p{h.domain.lo.x + v.i * dx.x, h.domain.lo.y + v.j * dx.y,
+                           h.domain.lo.z + v.k * dx.z};
               value = interpolateBlock(h, out, f, p);
             }
           }
@@ -183,7 +185,8 @@ struct Converter {
             const float* d = var.data.data() + b * h.cellsPerBlock();
             double sum = 0;
             for (int s = 0; s < 8; ++s) {
-              const std::int64_t ci = i - ((s & 1) ? 0 : 1), cj = j - ((s & 2) ? 0 : 1), ck = k - ((s & 4) ? 0 : 1);
+              const std::int64_t ci = i - ((s & 1) ? 0 : 1), cj = j - ((s & 2) ? 0 : 1),
+                                 ck = k - ((s & 4) ? 0 : 1);
               sum += d[(ck * n.j + cj) * n.i + ci];
             }
             value = sum * 0.125;
@@ -198,7 +201,8 @@ thread_local Converter::Around Converter::around;
 
 }  // namespace
 
-VertexField computeVertexField(const Hierarchy& h, const Variable& v, const VertexOptions& options) {
+VertexField computeVertexField(const Hierarchy& h, const Variable& v,
+                               const VertexOptions& options) {
   if (h.dims != 3) throw UnsupportedError("cell-to-vertex conversion needs a 3D dataset");
   if (v.data.size() != h.blocks.size() * static_cast<std::size_t>(h.cellsPerBlock())) {
     throw Error("variable '" + v.name + "' is not loaded for every block");
@@ -219,7 +223,8 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v, const Vert
     for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
       if (h.blocks[b].level == l) blocks.push_back(b);
     }
-    tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t i) { conv.convertBlock(blocks[i]); });
+    tbb::parallel_for(std::size_t(0), blocks.size(),
+                      [&](std::size_t i) { conv.convertBlock(blocks[i]); });
   }
   out.min = std::numeric_limits<float>::infinity();
   out.max = -out.min;
@@ -252,7 +257,9 @@ int findBlock(const Hierarchy& h, Vec3 p, int maxLevel) {
   return b;
 }
 
-int findLeaf(const Hierarchy& h, Vec3 p) { return findBlock(h, p, std::numeric_limits<int>::max()); }
+int findLeaf(const Hierarchy& h, Vec3 p) {
+  return findBlock(h, p, std::numeric_limits<int>::max());
+}
 
 double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p) {
   const Block& blk = h.blocks[block];

@@ -36,7 +36,8 @@ struct VertexOptions {
 // Requires a valid, linked 3D hierarchy whose parents already hold their children's average.
 // Conforming mode (the default) is exact for linear fields everywhere, domain boundary
 // included: see docs/conversion.md for the boundary rule and why it departs from a plain mean.
-VertexField computeVertexField(const Hierarchy& h, const Variable& v, const VertexOptions& options = {});
+VertexField computeVertexField(const Hierarchy& h, const Variable& v,
+                               const VertexOptions& options = {});
 
 // The leaf whose closed box contains p (ties go to the block of higher coordinate, so that every
 // point has one answer); -1 outside the domain.
@@ -45,7 +46,8 @@ int findLeaf(const Hierarchy& h, Vec3 p);
 int findBlock(const Hierarchy& h, Vec3 p, int maxLevel);
 
 // Trilinear interpolation inside one cell of a brick: cell idx (lower vertex), fractions t.
-inline double trilinear(const float* b, const Index3& verts, const std::int64_t idx[3], const double t[3]) {
+inline double trilinear(const float* b, const Index3& verts, const std::int64_t idx[3],
+                        const double t[3]) {
   auto at = [&](int di, int dj, int dk) {
     return static_cast<double>(b[((idx[2] + dk) * verts.j + idx[1] + dj) * verts.i + idx[0] + di]);
   };

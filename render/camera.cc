@@ -10,8 +10,12 @@
 namespace amrcast::render {
 namespace {
 
-Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3 cross(Vec3 a, Vec3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+double dot(Vec3 a, Vec3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 Vec3 normalize(Vec3 a) {
   const double n = std::sqrt(dot(a, a));
   return n > 0 ? a * (1.0 / n) : a;
@@ -20,7 +24,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
-Vec3 Camera::forward() const { return normalize(lookAt - eye); }
+Vec3 Camera::forward() const {
+  return normalize(lookAt - eye);
+}
 
 void Camera::validate() const {
   if (width < 1 || height < 1) throw UsageError("--size: the image needs at least 1x1 pixels");
@@ -28,9 +34,12 @@ void Camera::validate() const {
   const Vec3 f = lookAt - eye;
   if (!(dot(f, f) > 0)) throw UsageError("camera: --eye and --look-at are the same point");
   const Vec3 side = cross(f, up);
-  if (!(dot(side, side) > 1e-24 * dot(f, f) * dot(up, up))) throw UsageError("camera: --up is parallel to the view direction");
-  if (ortho && !(orthoWidth > 0 && std::isfinite(orthoWidth))) throw UsageError("--ortho: the width must be positive");
-  if (!ortho && !(fovDeg > 0 && fovDeg < 180)) throw UsageError("--fov: must lie between 0 and 180 degrees");
+  if (!(dot(side, side) > 1e-24 * dot(f, f) * dot(up, up)))
+    throw UsageError("camera: --up is parallel to the view direction");
+  if (ortho && !(orthoWidth > 0 && std::isfinite(orthoWidth)))
+    throw UsageError("--ortho: the width must be positive");
+  if (!ortho && !(fovDeg > 0 && fovDeg < 180))
+    throw UsageError("--fov: must lie between 0 and 180 degrees");
   for (double v : {eye.x, eye.y, eye.z, lookAt.x, lookAt.y, lookAt.z, up.x, up.y, up.z}) {
     if (!std::isfinite(v)) throw UsageError("camera: coordinates must be finite");
   }
@@ -108,15 +117,20 @@ Camera Camera::parse(const std::string& text, const std::string& where, Camera c
     std::istringstream ls(line);
     std::string key;
     if (!(ls >> key)) continue;
-    auto bad = [&](const std::string& what) { return FormatError(where + ":" + std::to_string(n) + ": " + what); };
+    auto bad = [&](const std::string& what) {
+      return FormatError(where + ":" + std::to_string(n) + ": " + what);
+    };
     auto vec = [&]() {
       Vec3 v;
       if (!(ls >> v.x >> v.y >> v.z)) throw bad("'" + key + "' needs three numbers");
       return v;
     };
-    if (key == "eye") c.eye = vec();
-    else if (key == "look_at") c.lookAt = vec();
-    else if (key == "up") c.up = vec();
+    if (key == "eye")
+      c.eye = vec();
+    else if (key == "look_at")
+      c.lookAt = vec();
+    else if (key == "up")
+      c.up = vec();
     else if (key == "fov") {
       if (!(ls >> c.fovDeg)) throw bad("'fov' needs a number");
       c.ortho = false;
@@ -154,10 +168,12 @@ Camera Camera::load(const std::string& path, Camera base) {
 std::string Camera::describe() const {
   std::ostringstream s;
   s.precision(10);
-  s << "--eye " << eye.x << "," << eye.y << "," << eye.z << " --look-at " << lookAt.x << "," << lookAt.y << ","
-    << lookAt.z << " --up " << up.x << "," << up.y << "," << up.z;
-  if (ortho) s << " --ortho " << orthoWidth;
-  else s << " --fov " << fovDeg;
+  s << "--eye " << eye.x << "," << eye.y << "," << eye.z << " --look-at " << lookAt.x << ","
+    << lookAt.y << "," << lookAt.z << " --up " << up.x << "," << up.y << "," << up.z;
+  if (ortho)
+    s << " --ortho " << orthoWidth;
+  else
+    s << " --fov " << fovDeg;
   s << " --size " << width << "x" << height;
   return s.str();
 }

@@ -9,9 +9,9 @@ namespace amrcast::render {
 
 struct Camera {
   Vec3 eye{0, 0, 5}, lookAt{0, 0, 0}, up{0, 1, 0};
-  double fovDeg = 30;      // vertical field of view (perspective)
+  double fovDeg = 30;  // vertical field of view (perspective)
   bool ortho = false;
-  double orthoWidth = 2;   // visible width in world units (orthographic)
+  double orthoWidth = 2;  // visible width in world units (orthographic)
   int width = 512, height = 512;
 
   // The ray through pixel (x, y) sample point (sx, sy) ∈ [0,1)², y down; d is unit length.

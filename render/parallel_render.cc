@@ -10,14 +10,18 @@ namespace amrcast::render {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-double cpuNow() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+double cpuNow() {
+  return static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+}
 
 }  // namespace
 
-Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable, LoadOptions load,
-                     const TransferFunction& tf, const Camera& camera, RenderOptions render,
-                     const ParallelOptions& parallel, RankTimings* t) {
+Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
+                     LoadOptions load, const TransferFunction& tf, const Camera& camera,
+                     RenderOptions render, const ParallelOptions& parallel, RankTimings* t) {
   RankTimings local;
   RankTimings& tm = t ? *t : local;
   tm.rank = comm.rank();
@@ -52,7 +56,8 @@ Image renderParallel(Communicator& comm, const std::string& folder, const std::s
     out = composite(parallel.compositor, comm, in);
     tm.compositeSeconds = since(tc);
   } else {
-    SegmentExchange ex(comm, parallel.partition, camera.width, camera.height, parallel.segmentBuffer);
+    SegmentExchange ex(comm, parallel.partition, camera.width, camera.height,
+                       parallel.segmentBuffer);
     std::vector<int> mine;
     for (std::size_t i = 0; i < vol.blocks.size(); ++i) {
       if (vol.blocks[i].loaded) mine.push_back(static_cast<int>(i));

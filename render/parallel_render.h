@@ -20,13 +20,14 @@ struct ParallelOptions {
   Compositor compositor = Compositor::kBinarySwap;  // uniform form
   std::vector<int> radices;
   ImagePartition partition = ImagePartition::kPixel;  // adaptive form
-  std::size_t segmentBuffer = 64 * 1024;              // bytes per destination; 0: a message per segment
+  std::size_t segmentBuffer = 64 * 1024;  // bytes per destination; 0: a message per segment
 };
 
 // What one rank did (paper Fig. 7: render + composite, read excluded; Fig. 8: wait).
 struct RankTimings {
   int rank = 0;
-  double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0, totalSeconds = 0;
+  double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0,
+         totalSeconds = 0;
   double cpuSeconds = 0;  // process CPU time over render + composite
   CommStats comm;
   std::uint64_t segments = 0, samples = 0, bytesRead = 0;
@@ -34,8 +35,8 @@ struct RankTimings {
   LoadStats load;
 };
 
-Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable, LoadOptions load,
-                     const TransferFunction& tf, const Camera& camera, RenderOptions render,
-                     const ParallelOptions& parallel, RankTimings* timings);
+Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
+                     LoadOptions load, const TransferFunction& tf, const Camera& camera,
+                     RenderOptions render, const ParallelOptions& parallel, RankTimings* timings);
 
 }  // namespace amrcast::render

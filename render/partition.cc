@@ -18,7 +18,8 @@ struct Builder {
 
   Vec3 world(Index3 c) const {
     Vec3 p;
-    for (int a = 0; a < 3; ++a) p[a] = domain.lo[a] + (domain.hi[a] - domain.lo[a]) * static_cast<double>(c[a]) / cells[a];
+    for (int a = 0; a < 3; ++a)
+      p[a] = domain.lo[a] + (domain.hi[a] - domain.lo[a]) * static_cast<double>(c[a]) / cells[a];
     return p;
   }
 
@@ -86,7 +87,8 @@ struct Builder {
 std::uint64_t morton(Index3 c) {
   std::uint64_t k = 0;
   for (int bit = 0; bit < 21; ++bit) {
-    for (int a = 0; a < 3; ++a) k |= ((static_cast<std::uint64_t>(c[a]) >> bit) & 1ULL) << (3 * bit + a);
+    for (int a = 0; a < 3; ++a)
+      k |= ((static_cast<std::uint64_t>(c[a]) >> bit) & 1ULL) << (3 * bit + a);
   }
   return k;
 }
@@ -119,13 +121,15 @@ std::vector<int> KdPartition::visibility(const Camera& camera) const {
       order.push_back(nd.rank);
       continue;
     }
-    // The side holding the eye (perspective), or the side rays start on (orthographic), is in front.
+    // The side holding the eye (perspective), or the side rays start on (orthographic), is in
+    // front.
     const bool lowerFirst = camera.ortho ? f[nd.axis] > 0 : camera.eye[nd.axis] < nd.split;
     stack.push_back(lowerFirst ? nd.upper : nd.lower);
     stack.push_back(lowerFirst ? nd.lower : nd.upper);
   }
   std::vector<int> position(static_cast<std::size_t>(ranks));
-  for (std::size_t i = 0; i < order.size(); ++i) position[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < order.size(); ++i)
+    position[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
   return position;
 }
 
@@ -136,15 +140,17 @@ Distribution parseDistribution(const std::string& name) {
   throw UsageError("--distribution: '" + name + "' is not round-robin, morton or cost");
 }
 
-std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks, const std::vector<bool>& sampled, int ranks,
-                                  Distribution d, const Camera& camera, int levels) {
+std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks,
+                                  const std::vector<bool>& sampled, int ranks, Distribution d,
+                                  const Camera& camera, int levels) {
   std::vector<int> owner(blocks.size(), 0);
   std::vector<int> ids;
   for (std::size_t i = 0; i < blocks.size(); ++i) {
     if (sampled[i]) ids.push_back(static_cast<int>(i));
   }
   if (d == Distribution::kRoundRobin) {
-    for (std::size_t k = 0; k < ids.size(); ++k) owner[static_cast<std::size_t>(ids[k])] = static_cast<int>(k % ranks);
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      owner[static_cast<std::size_t>(ids[k])] = static_cast<int>(k % ranks);
     return owner;
   }
   auto key = [&](int i) {
@@ -161,13 +167,15 @@ std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks, const st
       const Box3& b = blocks[static_cast<std::size_t>(ids[k])].box;
       double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
       for (int c = 0; c < 8; ++c) {
-        const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z};
+        const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y,
+                     (c & 4) ? b.hi.z : b.lo.z};
         double px, py;
         if (!camera.project(p, &px, &py)) continue;
         x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
       }
       x0 = std::max(x0, 0.0), y0 = std::max(y0, 0.0);
-      x1 = std::min(x1, static_cast<double>(camera.width)), y1 = std::min(y1, static_cast<double>(camera.height));
+      x1 = std::min(x1, static_cast<double>(camera.width)),
+      y1 = std::min(y1, static_cast<double>(camera.height));
       cost[k] = 1.0 + std::max(0.0, x1 - x0) * std::max(0.0, y1 - y0);
     }
   }

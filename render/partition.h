@@ -15,10 +15,10 @@ namespace amrcast::render {
 // for i < P − p2 the leaf i is split once more between ranks i and p2 + i (folded first).
 struct KdPartition {
   struct Node {
-    int axis = -1;       // split axis; -1 for a leaf
-    double split = 0;    // world coordinate of the split plane
+    int axis = -1;     // split axis; -1 for a leaf
+    double split = 0;  // world coordinate of the split plane
     int lower = -1, upper = -1;
-    int rank = -1;       // leaf
+    int rank = -1;  // leaf
   };
   int ranks = 1, p2 = 1;
   std::vector<Index3> cellLo, cellHi;  // per rank: finest-lattice cells [lo, hi)
@@ -42,7 +42,8 @@ struct BlockInfo {
 // owner[i] for each block i (only the sampled ones matter): round-robin in table order,
 // contiguous ranges of the Morton order (at the finest level's lattice), or contiguous Morton
 // ranges balanced by the estimated cost (projected area × samples along the view).
-std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks, const std::vector<bool>& sampled,
-                                  int ranks, Distribution d, const Camera& camera, int levels);
+std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks,
+                                  const std::vector<bool>& sampled, int ranks, Distribution d,
+                                  const Camera& camera, int levels);
 
 }  // namespace amrcast::render

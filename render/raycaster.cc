@@ -1,8 +1,8 @@
 // The ray caster; see raycaster.h.
 #include "render/raycaster.h"
 
-#include <tbb/global_control.h>
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -34,10 +34,12 @@ struct Accum {
 // Half-open intersection [t0, t1) of a ray with a box: a ray lying in a face plane belongs to the
 // block above it, except on the domain's upper faces, so neighbours never both claim it.
 bool intersect(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
-  double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+  double lo = -std::numeric_limits<double>::infinity(),
+         hi = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
     if (d[a] == 0) {
-      if (o[a] < box.lo[a] || o[a] > box.hi[a] || (o[a] == box.hi[a] && !upperClosed[a])) return false;
+      if (o[a] < box.lo[a] || o[a] > box.hi[a] || (o[a] == box.hi[a] && !upperClosed[a]))
+        return false;
       continue;
     }
     double ta = (box.lo[a] - o[a]) / d[a], tb = (box.hi[a] - o[a]) / d[a];
@@ -60,7 +62,9 @@ class Tracer {
 
   // The step a block is sampled with.
   double stepFor(const VolumeBlock& b) const {
-    return o_.sampling == Sampling::kUniform ? uniformStep_ : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
+    return o_.sampling == Sampling::kUniform
+               ? uniformStep_
+               : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
   }
 
   // Sets up the ray through pixel (x, y) and its domain chord; false if it misses the domain.
@@ -95,7 +99,8 @@ class Tracer {
 
   // The ray segments one block gives pixel (x, y): the block-edge overlay (if any) and the
   // block's own, each at the block's entry depth. Returns how many were written (0–2).
-  int segments(int x, int y, int id, RaySegment out[2], std::uint64_t* samples, std::uint64_t* segs) {
+  int segments(int x, int y, int id, RaySegment out[2], std::uint64_t* samples,
+               std::uint64_t* segs) {
     if (!setup(x, y, samples, segs)) return 0;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
@@ -107,8 +112,9 @@ class Tracer {
     if (o_.overlay && t0 > T0_) {
       overlay(b, t0);
       if (acc_.a > 0) {
-        out[n++] = {t0, {static_cast<float>(acc_.r), static_cast<float>(acc_.g), static_cast<float>(acc_.b),
-                         static_cast<float>(acc_.a)}};
+        out[n++] = {t0,
+                    {static_cast<float>(acc_.r), static_cast<float>(acc_.g),
+                     static_cast<float>(acc_.b), static_cast<float>(acc_.a)}};
       }
       acc_ = Accum();
     }
@@ -116,8 +122,9 @@ class Tracer {
     block(b, t0, t1);
     noOverlay_ = false;
     if (acc_.a > 0 || acc_.r > 0 || acc_.g > 0 || acc_.b > 0) {
-      out[n++] = {t0, {static_cast<float>(acc_.r), static_cast<float>(acc_.g), static_cast<float>(acc_.b),
-                       static_cast<float>(acc_.a)}};
+      out[n++] = {t0,
+                  {static_cast<float>(acc_.r), static_cast<float>(acc_.g),
+                   static_cast<float>(acc_.b), static_cast<float>(acc_.a)}};
     }
     return n;
   }
@@ -162,7 +169,8 @@ class Tracer {
     const Vec3 p = o_ray_ + d_ * t;
     const double w = 0.75 * cam_.pixelWidth(t);
     int near = 0;
-    for (int a = 0; a < 3; ++a) near += (std::fabs(p[a] - b.box.lo[a]) < w || std::fabs(p[a] - b.box.hi[a]) < w) ? 1 : 0;
+    for (int a = 0; a < 3; ++a)
+      near += (std::fabs(p[a] - b.box.lo[a]) < w || std::fabs(p[a] - b.box.hi[a]) < w) ? 1 : 0;
     if (near >= 2) {
       acc_.over(0.85 * 0.8, 0.85 * 0.8, 0.85 * 0.8, 0.8);
       ++*segments_;
@@ -209,7 +217,8 @@ class Tracer {
     const int i = std::min(static_cast<int>(q), 254);
     const float f = static_cast<float>(q - i);
     const Rgba &p = table_[i], &n = table_[i + 1];
-    return {p.r + f * (n.r - p.r), p.g + f * (n.g - p.g), p.b + f * (n.b - p.b), p.a + f * (n.a - p.a)};
+    return {p.r + f * (n.r - p.r), p.g + f * (n.g - p.g), p.b + f * (n.b - p.b),
+            p.a + f * (n.a - p.a)};
   }
 
   void addSample(const VolumeBlock& b, double t, double w, Accum& seg) {
@@ -223,7 +232,8 @@ class Tracer {
     double shade = 1;
     if (o_.shade) {
       const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
-      if (g > 0) shade = 0.25 + 0.75 * std::fabs((grad.x * d_.x + grad.y * d_.y + grad.z * d_.z) / g);
+      if (g > 0)
+        shade = 0.25 + 0.75 * std::fabs((grad.x * d_.x + grad.y * d_.y + grad.z * d_.z) / g);
     }
     seg.over(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
@@ -297,29 +307,33 @@ class Tracer {
       const std::int64_t sy = nx, sz = static_cast<std::int64_t>(nx) * ny;
       const std::uint8_t* q8 = b.q8;
       std::uint64_t count = 0;
-      forEachSample(t0, t1, step, [&](double t, double w) __attribute__((always_inline)) {
-        float u = std::min(std::max(static_cast<float>(ox + t * dx), 0.0f), mx);
-        float v = std::min(std::max(static_cast<float>(oy + t * dy), 0.0f), my);
-        float z = std::min(std::max(static_cast<float>(oz + t * dz), 0.0f), mz);
-        const int i = std::min(static_cast<int>(u), nx - 2), j = std::min(static_cast<int>(v), ny - 2),
-                  k = std::min(static_cast<int>(z), static_cast<int>(mz) - 1);
-        u -= static_cast<float>(i), v -= static_cast<float>(j), z -= static_cast<float>(k);
-        const std::uint8_t* c = q8 + (k * sz + j * sy + i);
-        const float x0 = c[0] + (c[1] - c[0]) * u, x1 = c[sy] + (c[sy + 1] - c[sy]) * u;
-        const float x2 = c[sz] + (c[sz + 1] - c[sz]) * u, x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * u;
-        const float y0 = x0 + (x1 - x0) * v, y1 = x2 + (x3 - x2) * v;
-        const float q = y0 + (y1 - y0) * z;
-        const int ti = std::min(static_cast<int>(q), 254);
-        const float f = q - static_cast<float>(ti);
-        ++count;
-        const Rgba& p0 = table_[ti];
-        const Rgba& p1 = table_[ti + 1];
-        const double a = w == step ? corr[ti] + f * (corr[ti + 1] - corr[ti])
-                                   : correctOpacity(p0.a + f * (p1.a - p0.a), w, ref_);
-        if (!(a > 0)) return done();
-        seg.over(a * (p0.r + f * (p1.r - p0.r)), a * (p0.g + f * (p1.g - p0.g)), a * (p0.b + f * (p1.b - p0.b)), a);
-        return done();
-      });
+      forEachSample(
+          t0, t1, step, [&](double t, double w) __attribute__((always_inline)) {
+            float u = std::min(std::max(static_cast<float>(ox + t * dx), 0.0f), mx);
+            float v = std::min(std::max(static_cast<float>(oy + t * dy), 0.0f), my);
+            float z = std::min(std::max(static_cast<float>(oz + t * dz), 0.0f), mz);
+            const int i = std::min(static_cast<int>(u), nx - 2),
+                      j = std::min(static_cast<int>(v), ny - 2),
+                      k = std::min(static_cast<int>(z), static_cast<int>(mz) - 1);
+            u -= static_cast<float>(i), v -= static_cast<float>(j), z -= static_cast<float>(k);
+            const std::uint8_t* c = q8 + (k * sz + j * sy + i);
+            const float x0 = c[0] + (c[1] - c[0]) * u, x1 = c[sy] + (c[sy + 1] - c[sy]) * u;
+            const float x2 = c[sz] + (c[sz + 1] - c[sz]) * u,
+                        x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * u;
+            const float y0 = x0 + (x1 - x0) * v, y1 = x2 + (x3 - x2) * v;
+            const float q = y0 + (y1 - y0) * z;
+            const int ti = std::min(static_cast<int>(q), 254);
+            const float f = q - static_cast<float>(ti);
+            ++count;
+            const Rgba& p0 = table_[ti];
+            const Rgba& p1 = table_[ti + 1];
+            const double a = w == step ? corr[ti] + f * (corr[ti + 1] - corr[ti])
+                                       : correctOpacity(p0.a + f * (p1.a - p0.a), w, ref_);
+            if (!(a > 0)) return done();
+            seg.over(a * (p0.r + f * (p1.r - p0.r)), a * (p0.g + f * (p1.g - p0.g)),
+                     a * (p0.b + f * (p1.b - p0.b)), a);
+            return done();
+          });
       *samples_ += count;
     } else {
       forEachSample(t0, t1, step, [&](double t, double w) {
@@ -340,7 +354,8 @@ class Tracer {
       if (s == step) return t.data();
     }
     std::array<float, 256> t;
-    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(correctOpacity(table_[i].a, step, ref_));
+    for (int i = 0; i < 256; ++i)
+      t[i] = static_cast<float>(correctOpacity(table_[i].a, step, ref_));
     corrected_.emplace_back(step, t);
     return corrected_.back().second.data();
   }
@@ -369,7 +384,8 @@ void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int*
     double px, py;
     if (!cam.project(p, &px, &py)) continue;
     ++front;
-    fx0 = std::min(fx0, px), fx1 = std::max(fx1, px), fy0 = std::min(fy0, py), fy1 = std::max(fy1, py);
+    fx0 = std::min(fx0, px), fx1 = std::max(fx1, px), fy0 = std::min(fy0, py),
+    fy1 = std::max(fy1, py);
   }
   if (front < 8) {
     *x0 = 0, *y0 = 0, *x1 = cam.width, *y1 = cam.height;
@@ -383,9 +399,9 @@ void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int*
 
 }  // namespace
 
-void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera, const TransferFunction& tf,
-                const RenderOptions& options, const SegmentSink& emit, const std::function<void()>& poll,
-                RenderStats* stats) {
+void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
+                const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
+                const std::function<void()>& poll, RenderStats* stats) {
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
   Tracer tr(volume, camera, tf, options);
@@ -431,10 +447,11 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const double estimate = perRay * camera.width * static_cast<double>(camera.height);
   if (estimate > options.maxSamples) {
     char msg[256];
-    std::snprintf(msg, sizeof msg,
-                  "--step-factor %g would need up to %.3g samples for this view, more than the limit %.3g "
-                  "(use a larger step or a smaller image)",
-                  options.stepFactor, estimate, options.maxSamples);
+    std::snprintf(
+        msg, sizeof msg,
+        "--step-factor %g would need up to %.3g samples for this view, more than the limit %.3g "
+        "(use a larger step or a smaller image)",
+        options.stepFactor, estimate, options.maxSamples);
     throw UsageError(msg);
   }
   std::unique_ptr<tbb::global_control> limit;
@@ -445,15 +462,17 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   std::atomic<std::uint64_t> samples{0}, segments{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
-    Tracer tr(volume, camera, tf, options);
-    std::uint64_t s = 0, g = 0;
-    for (int y = rows.begin(); y < rows.end(); ++y) {
-      for (int x = 0; x < camera.width; ++x) tr.trace(x, y, img.pixel(x, y), &s, &g);
-    }
-    samples += s;
-    segments += g;
-  });
+  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height),
+                    [&](const tbb::blocked_range<int>& rows) {
+                      Tracer tr(volume, camera, tf, options);
+                      std::uint64_t s = 0, g = 0;
+                      for (int y = rows.begin(); y < rows.end(); ++y) {
+                        for (int x = 0; x < camera.width; ++x)
+                          tr.trace(x, y, img.pixel(x, y), &s, &g);
+                      }
+                      samples += s;
+                      segments += g;
+                    });
   if (stats) {
     stats->samples = samples.load();
     stats->segments = segments.load();

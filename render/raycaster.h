@@ -50,9 +50,9 @@ using SegmentSink = std::function<void(int pixel, const RaySegment& segment)>;
 // Ray-casts each given block on its own (paper §5): for every pixel of its screen footprint
 // whose ray meets it, the segment it contributes, with the same samples and weights as
 // renderVolume. Early termination applies within a segment only. `poll` runs between rows.
-void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera, const TransferFunction& tf,
-                const RenderOptions& options, const SegmentSink& emit, const std::function<void()>& poll,
-                RenderStats* stats = nullptr);
+void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
+                const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
+                const std::function<void()>& poll, RenderStats* stats = nullptr);
 
 // Opacity of a segment of length w for opacity a per reference length: 1 − (1 − a)^(w/ref),
 // computed stably; 0 for w ≤ 0, 1 for a ≥ 1.

@@ -22,8 +22,10 @@ ImagePartition parseImagePartition(const std::string& name) {
 
 int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
   switch (p) {
-    case ImagePartition::kPixel: return pixel % ranks;
-    case ImagePartition::kScanline: return (pixel / width) % ranks;
+    case ImagePartition::kPixel:
+      return pixel % ranks;
+    case ImagePartition::kScanline:
+      return (pixel / width) % ranks;
     case ImagePartition::kTile: {
       const int x = pixel % width, y = pixel / width, tilesX = (width + kTile - 1) / kTile;
       return ((y / kTile) * tilesX + x / kTile) % ranks;
@@ -32,12 +34,18 @@ int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks
   return 0;
 }
 
-SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height,
-                                 std::size_t bufferBytes)
-    : comm_(comm), partition_(partition), width_(width), height_(height), bufferBytes_(bufferBytes),
+SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, int width,
+                                 int height, std::size_t bufferBytes)
+    : comm_(comm),
+      partition_(partition),
+      width_(width),
+      height_(height),
+      bufferBytes_(bufferBytes),
       out_(static_cast<std::size_t>(comm.size())) {}
 
-void SegmentExchange::append(int pixel, const RaySegment& s) { mine_.emplace_back(pixel, s); }
+void SegmentExchange::append(int pixel, const RaySegment& s) {
+  mine_.emplace_back(pixel, s);
+}
 
 void SegmentExchange::add(int pixel, const RaySegment& s) {
   ++produced_;

@@ -21,7 +21,8 @@ int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks);
 
 class SegmentExchange {
  public:
-  SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height, std::size_t bufferBytes);
+  SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height,
+                  std::size_t bufferBytes);
   void add(int pixel, const RaySegment& s);
   void poll();  // takes in whatever has arrived
   // Flushes, says "done" to every rank, and receives until every rank has said so.

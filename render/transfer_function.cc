@@ -31,20 +31,25 @@ TransferFunction TransferFunction::parse(const std::string& text, const std::str
       continue;  // blank or comment
     }
     for (double& x : c) {
-      if (!(ls >> x)) throw FormatError(where + ":" + std::to_string(lineNo) + ": expected 'value r g b a'");
+      if (!(ls >> x))
+        throw FormatError(where + ":" + std::to_string(lineNo) + ": expected 'value r g b a'");
     }
     std::string extra;
-    if (ls >> extra) throw FormatError(where + ":" + std::to_string(lineNo) + ": unexpected '" + extra + "'");
-    if (!std::isfinite(p.value)) throw FormatError(where + ":" + std::to_string(lineNo) + ": value is not finite");
+    if (ls >> extra)
+      throw FormatError(where + ":" + std::to_string(lineNo) + ": unexpected '" + extra + "'");
+    if (!std::isfinite(p.value))
+      throw FormatError(where + ":" + std::to_string(lineNo) + ": value is not finite");
     for (double x : c) {
       if (!(x >= 0 && x <= 1)) {
-        throw FormatError(where + ":" + std::to_string(lineNo) + ": colour and opacity must lie in [0, 1]");
+        throw FormatError(where + ":" + std::to_string(lineNo) +
+                          ": colour and opacity must lie in [0, 1]");
       }
     }
     if (!pts.empty() && !(p.value > pts.back().value)) {
       throw FormatError(where + ":" + std::to_string(lineNo) + ": values must increase");
     }
-    p.color = {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]), static_cast<float>(c[3])};
+    p.color = {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]),
+               static_cast<float>(c[3])};
     pts.push_back(p);
   }
   if (pts.empty()) throw FormatError(where + ": no control points");
@@ -59,7 +64,9 @@ TransferFunction TransferFunction::load(const std::string& path) {
   return parse(s.str(), path);
 }
 
-bool TransferFunction::isPreset(const std::string& name) { return name == "density" || name == "contrast"; }
+bool TransferFunction::isPreset(const std::string& name) {
+  return name == "density" || name == "contrast";
+}
 
 TransferFunction TransferFunction::preset(const std::string& name, double lo, double hi) {
   if (!(hi > lo)) hi = lo + 1;
@@ -110,7 +117,8 @@ std::string TransferFunction::toText() const {
   std::ostringstream s;
   s.precision(9);
   for (const ControlPoint& p : points_) {
-    s << p.value << " " << p.color.r << " " << p.color.g << " " << p.color.b << " " << p.color.a << "\n";
+    s << p.value << " " << p.color.r << " " << p.color.g << " " << p.color.b << " " << p.color.a
+      << "\n";
   }
   return s.str();
 }

@@ -46,7 +46,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   if (!mv) {
     std::string known;
     for (const ManifestVariable& v : m.variables) known += (known.empty() ? "" : ", ") + v.name;
-    throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known + ")");
+    throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known +
+                     ")");
   }
   Volume vol;
   vol.domain = m.domain;
@@ -67,7 +68,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
       throw UsageError(folder + ": no uniform mesh of '" + variable + "' (convert with --uniform" +
                        std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
     }
-    vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->uniformQ8File, convert::Q8File::Verify::kStructure);
+    vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->uniformQ8File,
+                                                  convert::Q8File::Verify::kStructure);
     vol.quantizer = vol.cache->header().quantizer;
     VolumeBlock b;
     b.box = m.domain;
@@ -83,7 +85,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     if (o.ranks > 1) {
       // This rank's k-d subdomain: its cells and one ghost vertex layer above them.
       const Index3 lattice = b.verts;
-      const KdPartition kd = partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, m.domain, o.ranks);
+      const KdPartition kd =
+          partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, m.domain, o.ranks);
       const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
       b.box = kd.box[o.rank];
       b.verts = {hi.i - lo.i + 1, hi.j - lo.j + 1, hi.k - lo.k + 1};
@@ -95,7 +98,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
         std::uint8_t* dst = b.ownedQ8.data();
         for (std::int64_t k = 0; k < b.verts.k; ++k)
           for (std::int64_t j = 0; j < b.verts.j; ++j) {
-            std::memcpy(dst, src + ((lo.k + k) * lattice.j + lo.j + j) * lattice.i + lo.i, static_cast<std::size_t>(b.verts.i));
+            std::memcpy(dst, src + ((lo.k + k) * lattice.j + lo.j + j) * lattice.i + lo.i,
+                        static_cast<std::size_t>(b.verts.i));
             dst += b.verts.i;
           }
         b.q8 = b.ownedQ8.data();
@@ -123,7 +127,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     return vol;
   }
 
-  vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->q8File, convert::Q8File::Verify::kStructure);
+  vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->q8File,
+                                                convert::Q8File::Verify::kStructure);
   const convert::Q8File& q8 = *vol.cache;
   vol.quantizer = q8.header().quantizer;
   for (const convert::Q8Block& e : q8.blocks()) {
@@ -133,7 +138,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     b.leaf = e.leaf;
     h.blocks.push_back(b);
   }
-  if (!h.link().empty()) throw FormatError(folder + "/" + mv->q8File + ": duplicate blocks in the table");
+  if (!h.link().empty())
+    throw FormatError(folder + "/" + mv->q8File + ": duplicate blocks in the table");
   const std::array<Rgba, 256> table = tableFor(tf, vol.quantizer);
   std::unique_ptr<convert::VdbFile> vdb;
   if (o.data == DataKind::kFloat) {
@@ -170,8 +176,10 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
         for (int q = b.qmin; q <= b.qmax; ++q) shown = std::max(shown, table[q].a);
       } else {
         // Float values lie within half a step of the quantized range.
-        const double lo = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
-        const double hi = vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
+        const double lo =
+            vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
+        const double hi =
+            vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
         shown = tf.maxOpacity(lo, hi);
       }
       if (!(shown > 0)) {
@@ -188,7 +196,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   std::vector<int> owner(h.blocks.size(), 0);
   if (o.ranks > 1) {
     std::vector<BlockInfo> info(h.blocks.size());
-    for (std::size_t i = 0; i < h.blocks.size(); ++i) info[i] = {h.blocks[i].coord, h.blocks[i].level, vol.blocks[i].box};
+    for (std::size_t i = 0; i < h.blocks.size(); ++i)
+      info[i] = {h.blocks[i].coord, h.blocks[i].level, vol.blocks[i].box};
     owner = distributeBlocks(info, visible, o.ranks, o.distribution, camera, m.levels);
   }
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
@@ -218,7 +227,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
       }
     } else {
       b.values.resize(n);
-      const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j, hb.coord.k * h.blockCells.k};
+      const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j,
+                          hb.coord.k * h.blockCells.k};
       vdb->floatBox(variable + ".L" + std::to_string(hb.level), origin, verts, b.values.data());
       st.bytesRead += n * 4;
     }

@@ -31,9 +31,9 @@ struct VolumeBlock {
   bool upperClosed[3] = {false, false, false};  // the box's upper face is the domain's
   std::array<int, 8> children{-1, -1, -1, -1, -1, -1, -1, -1};
   std::uint8_t qmin = 0, qmax = 255;
-  const std::uint8_t* q8 = nullptr;  // into the mapped cache, or ownedQ8
+  const std::uint8_t* q8 = nullptr;   // into the mapped cache, or ownedQ8
   std::vector<std::uint8_t> ownedQ8;  // a copied sub-box (a rank's uniform subdomain)
-  std::vector<float> values;         // float data
+  std::vector<float> values;          // float data
 };
 
 struct Volume {
@@ -45,7 +45,7 @@ struct Volume {
   convert::Quantizer quantizer;
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
-  Index3 uniformCells;  // uniform form: cells of the whole lattice
+  Index3 uniformCells;                     // uniform form: cells of the whole lattice
   std::shared_ptr<convert::Q8File> cache;  // keeps the mapping alive
 };
 
@@ -61,8 +61,8 @@ struct LoadOptions {
 };
 
 struct LoadStats {
-  std::int64_t blocks = 0;         // in the dataset
-  std::int64_t candidates = 0;     // sampled at this level cap
+  std::int64_t blocks = 0;      // in the dataset
+  std::int64_t candidates = 0;  // sampled at this level cap
   std::int64_t loaded = 0;
   std::int64_t culledOpacity = 0;  // value range invisible under the transfer function
   std::int64_t culledView = 0;     // outside the view
@@ -76,7 +76,8 @@ struct LoadStats {
 // quantizer.dequantize(q).
 std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quantizer& q);
 
-Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& options,
-                  const TransferFunction& tf, const Camera& camera, LoadStats* stats);
+Volume loadVolume(const std::string& folder, const std::string& variable,
+                  const LoadOptions& options, const TransferFunction& tf, const Camera& camera,
+                  LoadStats* stats);
 
 }  // namespace amrcast::render

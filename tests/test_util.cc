@@ -34,8 +34,8 @@ hid_t openRW(const std::string& file) {
 
 std::string scratchDir(const std::string& name) {
   static std::atomic<int> counter{0};
-  std::string dir = ::testing::TempDir() + "amrcast-" + name + "-" + std::to_string(getpid()) + "-" +
-                    std::to_string(counter++);
+  std::string dir = ::testing::TempDir() + "amrcast-" + name + "-" + std::to_string(getpid()) +
+                    "-" + std::to_string(counter++);
   std::string cmd = "rm -rf '" + dir + "' && mkdir -p '" + dir + "'";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("test: cannot make " + dir);
   return dir;
@@ -56,8 +56,12 @@ CommandResult run(const std::string& commandLine) {
   return r;
 }
 
-std::string tool(const std::string& name) { return std::string(AMRCAST_BIN_DIR) + "/" + name; }
-std::string dataFile(const std::string& name) { return std::string(AMRCAST_TEST_DATA_DIR) + "/" + name; }
+std::string tool(const std::string& name) {
+  return std::string(AMRCAST_BIN_DIR) + "/" + name;
+}
+std::string dataFile(const std::string& name) {
+  return std::string(AMRCAST_TEST_DATA_DIR) + "/" + name;
+}
 
 void deleteDataset(const std::string& file, const std::string& dataset) {
   hid_t f = openRW(file);
@@ -66,8 +70,9 @@ void deleteDataset(const std::string& file, const std::string& dataset) {
 }
 
 namespace {
-void replace(const std::string& file, const std::string& dataset, const std::vector<unsigned long long>& shape,
-             hid_t fileType, hid_t memType, const void* data) {
+void replace(const std::string& file, const std::string& dataset,
+             const std::vector<unsigned long long>& shape, hid_t fileType, hid_t memType,
+             const void* data) {
   hid_t f = openRW(file);
   if (H5Lexists(f, dataset.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f, dataset.c_str(), H5P_DEFAULT);
   std::vector<hsize_t> dims(shape.begin(), shape.end());
@@ -88,7 +93,8 @@ void replaceInts(const std::string& file, const std::string& dataset,
 void replaceDoubles(const std::string& file, const std::string& dataset,
                     const std::vector<unsigned long long>& shape, const std::vector<double>& values,
                     bool float32) {
-  replace(file, dataset, shape, float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
+  replace(file, dataset, shape, float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+          values.data());
 }
 
 std::vector<unsigned long long> shapeOf(const std::string& file, const std::string& dataset) {

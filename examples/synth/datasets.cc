@@ -12,7 +12,9 @@ namespace {
 
 const Box3 kUnitDomain{{-1, -1, -1}, {1, 1, 1}};
 
-double smoothStep(double x) { return 0.5 * (1.0 + std::tanh(x)); }
+double smoothStep(double x) {
+  return 0.5 * (1.0 + std::tanh(x));
+}
 
 // Bow-shock geometry: wind flows along -x onto a sphere; the shock is the paraboloid
 // x = nose - r²/(2 Rc) (r the distance from the x axis), upstream on its +x side.
@@ -28,7 +30,8 @@ struct BowShock {
   // Signed distance-like function: > 0 upstream, < 0 downstream.
   double shock(Vec3 p) const {
     const double r2 = p.y * p.y + p.z * p.z;
-    const double wobble = ripple * std::sin(9.0 * std::atan2(p.z, p.y) + ripplePhase) * std::sqrt(r2);
+    const double wobble =
+        ripple * std::sin(9.0 * std::atan2(p.z, p.y) + ripplePhase) * std::sqrt(r2);
     return p.x - (nose - r2 / (2.0 * curvature)) - wobble;
   }
   // Downstream weight 0 (solar wind) → 1 (magnetosheath).
@@ -56,7 +59,8 @@ double shockPriority(const BowShock& s, const Hierarchy& h, int b) {
   for (int k = 0; k < kN; ++k)
     for (int j = 0; j < kN; ++j)
       for (int i = 0; i < kN; ++i) {
-        const Vec3 p{box.lo.x + e.x * i / (kN - 1), box.lo.y + e.y * j / (kN - 1), box.lo.z + e.z * k / (kN - 1)};
+        const Vec3 p{box.lo.x + e.x * i / (kN - 1), box.lo.y + e.y * j / (kN - 1),
+                     box.lo.z + e.z * k / (kN - 1)};
         const double f = s.shock(p);
         lo = std::min(lo, f);
         hi = std::max(hi, f);
@@ -94,17 +98,21 @@ Hierarchy bowShock(const BowShockOptions& o) {
     s.nose += 0.04 * (u(rng) - 0.5);
   }
   Hierarchy h = makeRoots(3, kUnitDomain, {1, 1, 1}, o.blockCells);
-  refineByPriority(h, [&](const Hierarchy& hh, int b) { return shockPriority(s, hh, b); }, o.levels, o.blocks);
+  refineByPriority(
+      h, [&](const Hierarchy& hh, int b) { return shockPriority(s, hh, b); }, o.levels, o.blocks);
   // Too few shock blocks for the budget: spend the rest nearest the shock, coarse first.
-  refineByPriority(h, [&](const Hierarchy& hh, int b) {
-    const Vec3 c = hh.blockBox(hh.blocks[b]).center();
-    return 1.0 / (1e-3 + std::fabs(s.shock(c))) / (1 + hh.blocks[b].level);
-  }, o.levels, o.blocks);
+  refineByPriority(
+      h,
+      [&](const Hierarchy& hh, int b) {
+        const Vec3 c = hh.blockBox(hh.blocks[b]).center();
+        return 1.0 / (1e-3 + std::fabs(s.shock(c))) / (1 + hh.blocks[b].level);
+      },
+      o.levels, o.blocks);
   if (static_cast<std::int64_t>(h.blocks.size()) != o.blocks || h.levelCount() != o.levels) {
     throw UsageError("cannot build a balanced bow shock of exactly " + std::to_string(o.blocks) +
                      " blocks in " + std::to_string(o.levels) + " levels (got " +
-                     std::to_string(h.blocks.size()) + " blocks in " + std::to_string(h.levelCount()) +
-                     "); change --blocks or --levels");
+                     std::to_string(h.blocks.size()) + " blocks in " +
+                     std::to_string(h.levelCount()) + "); change --blocks or --levels");
   }
   sortDepthFirst(h);
 
@@ -115,13 +123,15 @@ Hierarchy bowShock(const BowShockOptions& o) {
     const double r = std::sqrt(p.y * p.y + p.z * p.z) + 1e-9;
     const double up[3] = {-v0, 0, 0};
     const double turn = 0.25 * v0;
-    const double down[3] = {-turn * (1.0 - std::exp(-r / 0.3)), turn * p.y / r * std::exp(-std::fabs(p.x - s.nose) / 0.3),
+    const double down[3] = {-turn * (1.0 - std::exp(-r / 0.3)),
+                            turn * p.y / r * std::exp(-std::fabs(p.x - s.nose) / 0.3),
                             turn * p.z / r * std::exp(-std::fabs(p.x - s.nose) / 0.3)};
     const double inBody = smoothStep(s.bodyDistance(p) / 0.01);
     return ((1 - w) * up[a] + w * down[a]) * inBody;
   };
   addField(h, "dens", [&](Vec3 p) { return s.density(p); });
-  addField(h, "pres", [&](Vec3 p) { return p0 * (1.0 + 20.0 * s.sheath(p)) * (s.density(p) / 1.0); });
+  addField(h, "pres",
+           [&](Vec3 p) { return p0 * (1.0 + 20.0 * s.sheath(p)) * (s.density(p) / 1.0); });
   addField(h, "velx", [&](Vec3 p) { return flow(p, 0); });
   addField(h, "vely", [&](Vec3 p) { return flow(p, 1); });
   addField(h, "velz", [&](Vec3 p) { return flow(p, 2); });
@@ -148,27 +158,35 @@ Hierarchy sedov(const SedovOptions& o) {
   };
   const double rs = o.shellRadius, w = 0.02;
   Hierarchy h = makeRoots(o.dims, domain, {1, 1, 1}, o.blockCells);
-  refineByPriority(h, [&](const Hierarchy& hh, int b) {
-    const Box3 box = hh.blockBox(hh.blocks[b]);
-    double lo = 1e300, hi = 0;
-    for (int c = 0; c < 8; ++c) {
-      Vec3 p;
-      for (int a = 0; a < 3; ++a) p[a] = (c >> a) & 1 ? box.hi[a] : box.lo[a];
-      lo = std::min(lo, radius(p));
-      hi = std::max(hi, radius(p));
-    }
-    const Vec3 ctr = box.center();
-    bool containsCentre = true;
-    for (int a = 0; a < dims; ++a) containsCentre = containsCentre && box.lo[a] <= 0 && box.hi[a] >= 0;
-    if (containsCentre) lo = 0;
-    if (lo > rs + 2 * w || hi < rs - 2 * w) return -1.0;
-    return 1.0 / (1 + hh.blocks[b].level) + 1e-3 / (1e-3 + radius(ctr));
-  }, o.levels, o.maxBlocks);
+  refineByPriority(
+      h,
+      [&](const Hierarchy& hh, int b) {
+        const Box3 box = hh.blockBox(hh.blocks[b]);
+        double lo = 1e300, hi = 0;
+        for (int c = 0; c < 8; ++c) {
+          Vec3 p;
+          for (int a = 0; a < 3; ++a) p[a] = (c >> a) & 1 ? box.hi[a] : box.lo[a];
+          lo = std::min(lo, radius(p));
+          hi = std::max(hi, radius(p));
+        }
+        const Vec3 ctr = box.center();
+        bool containsCentre = true;
+        for (int a = 0; a < dims; ++a)
+          containsCentre = containsCentre && box.lo[a] <= 0 && box.hi[a] >= 0;
+        if (containsCentre) lo = 0;
+        if (lo > rs + 2 * w || hi < rs - 2 * w) return -1.0;
+        return 1.0 / (1 + hh.blocks[b].level) + 1e-3 / (1e-3 + radius(ctr));
+      },
+      o.levels, o.maxBlocks);
   sortDepthFirst(h);
   auto shell = [&](Vec3 p) { return std::exp(-std::pow((radius(p) - rs) / w, 2)); };
-  addField(h, "dens", [&](Vec3 p) { return (radius(p) < rs ? 0.2 + 0.8 * std::pow(radius(p) / rs, 4) : 1.0) + 3.0 * shell(p); });
-  addField(h, "pres", [&](Vec3 p) { return radius(p) < rs ? 2.0 + 3.0 * shell(p) : 1e-5 + 5.0 * shell(p); });
-  addField(h, "temp", [&](Vec3 p) { return radius(p) < rs ? 1e4 / (0.2 + radius(p)) : 1e2 + 1e3 * shell(p); });
+  addField(h, "dens", [&](Vec3 p) {
+    return (radius(p) < rs ? 0.2 + 0.8 * std::pow(radius(p) / rs, 4) : 1.0) + 3.0 * shell(p);
+  });
+  addField(h, "pres",
+           [&](Vec3 p) { return radius(p) < rs ? 2.0 + 3.0 * shell(p) : 1e-5 + 5.0 * shell(p); });
+  addField(h, "temp",
+           [&](Vec3 p) { return radius(p) < rs ? 1e4 / (0.2 + radius(p)) : 1e2 + 1e3 * shell(p); });
   return h;
 }
 
@@ -177,21 +195,25 @@ Hierarchy slab(const SlabOptions& o) {
   if (o.levels < 1 || o.levels > 25) throw UsageError("--levels must be between 1 and 25");
   auto in = [&](Vec3 p) { return o.slab.contains(p); };
   Hierarchy h = makeRoots(3, kUnitDomain, {1, 1, 1}, o.blockCells);
-  refineByPriority(h, [&](const Hierarchy& hh, int b) {
-    const Box3 box = hh.blockBox(hh.blocks[b]);
-    bool crosses = false;
-    for (int a = 0; a < 3; ++a) {
-      for (double f : {o.slab.lo[a], o.slab.hi[a]}) {
-        crosses = crosses || (box.lo[a] <= f && f <= box.hi[a]);
-      }
-    }
-    // Only blocks touching the slab's surface, coarse first.
-    Vec3 c = box.center();
-    bool near = true;
-    for (int a = 0; a < 3; ++a) near = near && box.hi[a] >= o.slab.lo[a] && box.lo[a] <= o.slab.hi[a];
-    (void)c;
-    return crosses && near ? 1.0 / (1 + hh.blocks[b].level) : -1.0;
-  }, o.levels, 1 << 20);
+  refineByPriority(
+      h,
+      [&](const Hierarchy& hh, int b) {
+        const Box3 box = hh.blockBox(hh.blocks[b]);
+        bool crosses = false;
+        for (int a = 0; a < 3; ++a) {
+          for (double f : {o.slab.lo[a], o.slab.hi[a]}) {
+            crosses = crosses || (box.lo[a] <= f && f <= box.hi[a]);
+          }
+        }
+        // Only blocks touching the slab's surface, coarse first.
+        Vec3 c = box.center();
+        bool near = true;
+        for (int a = 0; a < 3; ++a)
+          near = near && box.hi[a] >= o.slab.lo[a] && box.lo[a] <= o.slab.hi[a];
+        (void)c;
+        return crosses && near ? 1.0 / (1 + hh.blocks[b].level) : -1.0;
+      },
+      o.levels, 1 << 20);
   sortDepthFirst(h);
   addField(h, "dens", [&](Vec3 p) { return in(p) ? o.inside : o.outside; });
   return h;
@@ -213,19 +235,26 @@ Hierarchy randomTree(const RandomOptions& o) {
   Hierarchy h = makeRoots(o.dims, domain, roots, o.blockCells);
   // Random priorities, fixed per block, so that the tree is a pure function of the seed.
   std::vector<double> prio;
-  refineByPriority(h, [&](const Hierarchy& hh, int b) {
-    while (prio.size() < hh.blocks.size()) prio.push_back(u(rng));
-    return (prio[b] > 0.35 || hh.blocks[b].level == 0) ? prio[b] : -1.0;
-  }, o.levels, o.maxBlocks);
+  refineByPriority(
+      h,
+      [&](const Hierarchy& hh, int b) {
+        while (prio.size() < hh.blocks.size()) prio.push_back(u(rng));
+        return (prio[b] > 0.35 || hh.blocks[b].level == 0) ? prio[b] : -1.0;
+      },
+      o.levels, o.maxBlocks);
   sortDepthFirst(h);
   double k[2][3], ph[2][3];
-  for (auto& row : k) for (double& x : row) x = 1.0 + 4.0 * u(rng);
-  for (auto& row : ph) for (double& x : row) x = 6.283185307179586 * u(rng);
+  for (auto& row : k)
+    for (double& x : row) x = 1.0 + 4.0 * u(rng);
+  for (auto& row : ph)
+    for (double& x : row) x = 6.283185307179586 * u(rng);
   addField(h, "dens", [&](Vec3 p) {
-    return 2.0 + std::sin(k[0][0] * p.x + ph[0][0]) * std::cos(k[0][1] * p.y + ph[0][1]) * std::sin(k[0][2] * p.z + ph[0][2]);
+    return 2.0 + std::sin(k[0][0] * p.x + ph[0][0]) * std::cos(k[0][1] * p.y + ph[0][1]) *
+                     std::sin(k[0][2] * p.z + ph[0][2]);
   });
   addField(h, "pres", [&](Vec3 p) {
-    return 1.0 + 0.5 * std::cos(k[1][0] * p.x + ph[1][0] + k[1][1] * p.y + k[1][2] * p.z + ph[1][2]);
+    return 1.0 +
+           0.5 * std::cos(k[1][0] * p.x + ph[1][0] + k[1][1] * p.y + k[1][2] * p.z + ph[1][2]);
   });
   return h;
 }

@@ -13,7 +13,7 @@ struct BowShockOptions {
   int levels = 7;             // refinement levels, root included
   std::int64_t blocks = 361;  // exact block count, parents included (1 + 8 × refinements)
   Index3 blockCells{8, 8, 8};
-  std::uint64_t seed = 0;     // 0: the smooth reference shock; otherwise a rippled one
+  std::uint64_t seed = 0;  // 0: the smooth reference shock; otherwise a rippled one
 };
 // A solar-wind bow shock ahead of a blunt body: eight MHD variables
 // (dens pres velx vely velz magx magy magz), density jumping about 4× across the shock, refined

@@ -45,14 +45,19 @@ int run(int argc, char** argv) {
                  "refinement levels, root included (bowshock 7, sedov 5, slab 1, random 4)");
   app.add_option("--blocks", o.blocks,
                  "bowshock: exact block count, parents included (361); sedov/random: upper bound");
-  app.add_option("--block-size", o.blockSize, "cells per block edge: N or NXxNYxNZ")->capture_default_str();
-  app.add_option("--seed", o.seed, "random seed (bowshock: 0 = the smooth reference shock)")->capture_default_str();
-  app.add_option("--dims", o.dims, "dimensionality for sedov and random")->capture_default_str()->check(CLI::Range(1, 3));
+  app.add_option("--block-size", o.blockSize, "cells per block edge: N or NXxNYxNZ")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "random seed (bowshock: 0 = the smooth reference shock)")
+      ->capture_default_str();
+  app.add_option("--dims", o.dims, "dimensionality for sedov and random")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 3));
   app.add_option("--roots", o.roots, "random: root blocks, N or NXxNYxNZ")->capture_default_str();
   app.add_option("--precision", o.precision, "float32 (plot file) or float64 (checkpoint)")
       ->capture_default_str()
       ->check(CLI::IsMember({"float32", "float64"}));
-  app.add_option("--format-version", o.formatVersion, "FLASH file format version: 9, 8 or 7 (FLASH 2)")
+  app.add_option("--format-version", o.formatVersion,
+                 "FLASH file format version: 9, 8 or 7 (FLASH 2)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8, 9}));
   app.add_flag("--force", o.force, "replace an existing output file");
@@ -116,4 +121,6 @@ int run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return amrcast::cli::runTool("amrcast-synth", run, argc, argv); }
+int main(int argc, char** argv) {
+  return amrcast::cli::runTool("amrcast-synth", run, argc, argv);
+}

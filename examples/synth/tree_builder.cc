@@ -67,7 +67,8 @@ int refineBalanced(Hierarchy& h, int b) {
         const Index3 c = h.blocks[b].coord + Index3{dx, dy, dz};
         if ((dx == 0 && dy == 0 && dz == 0) || !inside(c, n)) continue;
         // After b splits, its children (level+1) need neighbours of level >= level.
-        for (int f = cover(h, level, c); f >= 0 && h.blocks[f].level < level; f = cover(h, level, c)) {
+        for (int f = cover(h, level, c); f >= 0 && h.blocks[f].level < level;
+             f = cover(h, level, c)) {
           splits += refineBalanced(h, f);
         }
       }
@@ -81,7 +82,8 @@ int refineCost(const Hierarchy& h, int b) {
   return refineBalanced(copy, b);
 }
 
-int refineByPriority(Hierarchy& h, const Priority& priority, int maxLevels, std::int64_t maxBlocks) {
+int refineByPriority(Hierarchy& h, const Priority& priority, int maxLevels,
+                     std::int64_t maxBlocks) {
   int total = 0;
   const std::int64_t perSplit = h.childCount();
   std::vector<bool> rejected;
@@ -159,7 +161,8 @@ void addField(Hierarchy& h, const std::string& name, const Field& f) {
     for (std::int64_t k = 0; k < h.blockCells.k; ++k)
       for (std::int64_t j = 0; j < h.blockCells.j; ++j)
         for (std::int64_t i = 0; i < h.blockCells.i; ++i) {
-          const Vec3 p{box.lo.x + (i + 0.5) * dx.x, box.lo.y + (j + 0.5) * dx.y, box.lo.z + (k + 0.5) * dx.z};
+          const Vec3 p{box.lo.x + (i + 0.5) * dx.x, box.lo.y + (j + 0.5) * dx.y,
+                       box.lo.z + (k + 0.5) * dx.z};
           out[(k * h.blockCells.j + j) * h.blockCells.i + i] = static_cast<float>(f(p));
         }
   }

@@ -53,7 +53,8 @@ void put(Bytes& b, const T& v) {
 template <typename T>
 T take(const Bytes& b, std::size_t* pos) {
   T v{};
-  if (*pos + sizeof(T) <= b.size()) std::copy(b.begin() + *pos, b.begin() + *pos + sizeof(T), reinterpret_cast<std::uint8_t*>(&v));
+  if (*pos + sizeof(T) <= b.size())
+    std::copy(b.begin() + *pos, b.begin() + *pos + sizeof(T), reinterpret_cast<std::uint8_t*>(&v));
   *pos += sizeof(T);
   return v;
 }
@@ -65,7 +66,8 @@ namespace amrcast::render {
 // A failure every rank agreed on; what() is the failing rank's message on rank 0.
 class AgreedFailure : public std::runtime_error {
  public:
-  AgreedFailure(const std::string& what, bool reporter) : std::runtime_error(what), reporter_(reporter) {}
+  AgreedFailure(const std::string& what, bool reporter)
+      : std::runtime_error(what), reporter_(reporter) {}
   bool reporter() const { return reporter_; }  // the rank that should print it (rank 0)
 
  private:

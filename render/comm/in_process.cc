@@ -104,7 +104,8 @@ class InProcess : public Communicator {
     std::unique_lock<std::mutex> l(b.m);
     int from = -1;
     b.cv.wait(l, [&] { return take(source, tag, data, &from) || w_.failed; });
-    stats.waitSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.waitSeconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (from < 0) throw Error("another rank failed");
     return from;
   }

@@ -27,7 +27,8 @@ class MpiCommunicator : public Communicator {
     stats.messagesSent++;
     pending_.push_back({std::move(data), MPI_REQUEST_NULL});
     Pending& p = pending_.back();
-    MPI_Isend(p.data.data(), static_cast<int>(p.data.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD, &p.request);
+    MPI_Isend(p.data.data(), static_cast<int>(p.data.size()), MPI_BYTE, dest, tag, MPI_COMM_WORLD,
+              &p.request);
     reap();
   }
 
@@ -35,7 +36,8 @@ class MpiCommunicator : public Communicator {
     const auto t0 = std::chrono::steady_clock::now();
     MPI_Status st;
     MPI_Probe(source == kAnySource ? MPI_ANY_SOURCE : source, tag, MPI_COMM_WORLD, &st);
-    stats.waitSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.waitSeconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return receive(st, data);
   }
 
@@ -56,7 +58,8 @@ class MpiCommunicator : public Communicator {
 
   std::vector<Bytes> gather(const Bytes& mine, int root) override {
     int n = static_cast<int>(mine.size());
-    std::vector<int> counts(static_cast<std::size_t>(size_)), displs(static_cast<std::size_t>(size_));
+    std::vector<int> counts(static_cast<std::size_t>(size_)),
+        displs(static_cast<std::size_t>(size_));
     MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, MPI_COMM_WORLD);
     Bytes all;
     if (rank_ == root) {
@@ -68,10 +71,12 @@ class MpiCommunicator : public Communicator {
       if (total > INT32_MAX) throw Error("MPI: a gather over 2 GiB");
       all.resize(static_cast<std::size_t>(total));
     }
-    MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, root, MPI_COMM_WORLD);
+    MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, root,
+                MPI_COMM_WORLD);
     std::vector<Bytes> out;
     if (rank_ == root) {
-      for (int r = 0; r < size_; ++r) out.emplace_back(all.begin() + displs[r], all.begin() + displs[r] + counts[r]);
+      for (int r = 0; r < size_; ++r)
+        out.emplace_back(all.begin() + displs[r], all.begin() + displs[r] + counts[r]);
     }
     return out;
   }
@@ -91,7 +96,8 @@ class MpiCommunicator : public Communicator {
     int count = 0;
     MPI_Get_count(&st, MPI_BYTE, &count);
     data->resize(static_cast<std::size_t>(count));
-    MPI_Recv(data->data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Recv(data->data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD,
+             MPI_STATUS_IGNORE);
     stats.bytesReceived += static_cast<std::uint64_t>(count);
     stats.messagesReceived++;
     return st.MPI_SOURCE;
@@ -122,7 +128,9 @@ MpiSession::~MpiSession() {
   MPI_Finalize();
 }
 
-Communicator& MpiSession::world() { return *world_; }
+Communicator& MpiSession::world() {
+  return *world_;
+}
 
 void MpiSession::abort(int code) {
   MPI_Abort(MPI_COMM_WORLD, code);

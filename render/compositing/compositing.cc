@@ -15,11 +15,15 @@ Compositor parseCompositor(const std::string& name) {
 }
 
 Image composite(Compositor c, Communicator& comm, CompositeInput& in) {
-  if (static_cast<int>(in.position.size()) != comm.size()) throw Error("visibility order does not cover every rank");
+  if (static_cast<int>(in.position.size()) != comm.size())
+    throw Error("visibility order does not cover every rank");
   switch (c) {
-    case Compositor::kBinarySwap: return compositing::binarySwap(comm, in);
-    case Compositor::kRadixK: return compositing::radixK(comm, in);
-    case Compositor::kDirectSend: return compositing::directSend(comm, in);
+    case Compositor::kBinarySwap:
+      return compositing::binarySwap(comm, in);
+    case Compositor::kRadixK:
+      return compositing::radixK(comm, in);
+    case Compositor::kDirectSend:
+      return compositing::directSend(comm, in);
   }
   return {};
 }
@@ -73,22 +77,27 @@ Bytes pack(const Image& img, const Rect& r) {
 Rect unpack(const Bytes& b, std::vector<float>* pixels) {
   std::size_t pos = 0;
   Rect r;
-  r.x0 = take<int>(b, &pos), r.y0 = take<int>(b, &pos), r.x1 = take<int>(b, &pos), r.y1 = take<int>(b, &pos);
+  r.x0 = take<int>(b, &pos), r.y0 = take<int>(b, &pos), r.x1 = take<int>(b, &pos),
+  r.y1 = take<int>(b, &pos);
   const std::size_t n = r.empty() ? 0 : static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * 4;
   if (b.size() != pos + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
   pixels->resize(n);
-  if (n) std::copy(b.begin() + static_cast<long>(pos), b.end(), reinterpret_cast<std::uint8_t*>(pixels->data()));
+  if (n)
+    std::copy(b.begin() + static_cast<long>(pos), b.end(),
+              reinterpret_cast<std::uint8_t*>(pixels->data()));
   return r;
 }
 
-void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<float>& piece, bool pieceInFront) {
+void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<float>& piece,
+               bool pieceInFront) {
   // Outside the piece's rectangle the piece is empty: dst stays as it is.
   const int x0 = std::max(r.x0, pr.x0), x1 = std::min(r.x1, pr.x1);
   const int y0 = std::max(r.y0, pr.y0), y1 = std::min(r.y1, pr.y1);
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       float* d = dst.pixel(x, y);
-      const float* s = &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (x - pr.x0)) * 4];
+      const float* s =
+          &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (x - pr.x0)) * 4];
       if (pieceInFront) {
         const float t = 1 - s[3];
         for (int c = 0; c < 4; ++c) d[c] = s[c] + t * d[c];
@@ -115,8 +124,8 @@ Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int 
   for (const Bytes& piece : all) {
     const Rect r = unpack(piece, &px);
     for (int y = r.y0; y < r.y1; ++y) {
-      std::copy_n(&px[static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0) * 4], static_cast<std::size_t>(r.x1 - r.x0) * 4,
-                  out.pixel(r.x0, y));
+      std::copy_n(&px[static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0) * 4],
+                  static_cast<std::size_t>(r.x1 - r.x0) * 4, out.pixel(r.x0, y));
     }
   }
   return out;

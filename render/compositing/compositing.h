@@ -20,10 +20,10 @@ struct Rect {
 };
 
 struct CompositeInput {
-  Image* image = nullptr;      // this rank's full-size partial image (premultiplied); overwritten
-  std::vector<int> position;   // position[rank] front to back, for every rank
-  std::vector<int> radices;    // radix-k factors (powers of two), product = the largest power of
-                               // two ≤ P; empty: all 4s then a 2
+  Image* image = nullptr;     // this rank's full-size partial image (premultiplied); overwritten
+  std::vector<int> position;  // position[rank] front to back, for every rank
+  std::vector<int> radices;   // radix-k factors (powers of two), product = the largest power of
+                              // two ≤ P; empty: all 4s then a 2
 };
 
 // Rank 0 receives the composited image; the other ranks an empty Image. Collective.
@@ -36,13 +36,14 @@ Image radixK(Communicator& comm, CompositeInput& in);
 Image directSend(Communicator& comm, CompositeInput& in);
 
 // Shared pieces.
-Rect split(const Rect& r, int k, int i);  // the i-th of k strips across the longer side
+Rect split(const Rect& r, int k, int i);         // the i-th of k strips across the longer side
 Rect nonEmpty(const Image& img, const Rect& r);  // bounding rectangle of alpha > 0 (trimming)
 Bytes pack(const Image& img, const Rect& r);     // the trimmed piece of r
 // Unpacks a piece; returns its rectangle and pixels (row-major RGBA).
 Rect unpack(const Bytes& b, std::vector<float>* pixels);
 // dst[r] = front over back, where the back piece is given as a packed rectangle.
-void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const std::vector<float>& piece, bool pieceInFront);
+void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const std::vector<float>& piece,
+               bool pieceInFront);
 // Assembles each rank's final region on rank 0.
 Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height);
 // Tag values of the strategies' messages.

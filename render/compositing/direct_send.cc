@@ -31,7 +31,8 @@ Image directSend(Communicator& comm, CompositeInput& in) {
     p.rect = unpack(b, &p.px);
     pieces.push_back(std::move(p));
   }
-  std::sort(pieces.begin(), pieces.end(), [](const Piece& a, const Piece& b) { return a.front < b.front; });
+  std::sort(pieces.begin(), pieces.end(),
+            [](const Piece& a, const Piece& b) { return a.front < b.front; });
   Image acc(W, H);
   for (const Piece& p : pieces) {
     if (p.own) {

@@ -38,12 +38,13 @@ Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices)
   }
   int product = 1;
   for (int k : radices) {
-    if (k < 2 || (k & (k - 1)) != 0) throw UsageError("--radix: every factor must be a power of two >= 2");
+    if (k < 2 || (k & (k - 1)) != 0)
+      throw UsageError("--radix: every factor must be a power of two >= 2");
     product *= k;
   }
   if (product != p2) {
-    throw UsageError("--radix: the factors multiply to " + std::to_string(product) + ", not " + std::to_string(p2) +
-                     " (the largest power of two <= the number of ranks)");
+    throw UsageError("--radix: the factors multiply to " + std::to_string(product) + ", not " +
+                     std::to_string(p2) + " (the largest power of two <= the number of ranks)");
   }
   Rect region{0, 0, W, H};
   int shift = 0;  // bits below `shift` are already merged
@@ -82,10 +83,12 @@ Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices)
       p.rect = unpack(b, &p.px);
       pieces.push_back(std::move(p));
     }
-    std::sort(pieces.begin(), pieces.end(), [](const Piece& a, const Piece& b) { return a.front < b.front; });
+    std::sort(pieces.begin(), pieces.end(),
+              [](const Piece& a, const Piece& b) { return a.front < b.front; });
     // Composite front to back into a scratch region, then copy back.
     Image acc(W, H);
-    for (int y = keep.y0; y < keep.y1; ++y) std::fill_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, 0.0f);
+    for (int y = keep.y0; y < keep.y1; ++y)
+      std::fill_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, 0.0f);
     for (const Piece& p : pieces) {
       if (p.own) {
         // Own pixels, behind what is accumulated.
@@ -100,7 +103,8 @@ Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices)
         overPiece(acc, keep, p.rect, p.px, false);
       }
     }
-    for (int y = keep.y0; y < keep.y1; ++y) std::copy_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, img.pixel(keep.x0, y));
+    for (int y = keep.y0; y < keep.y1; ++y)
+      std::copy_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, img.pixel(keep.x0, y));
     region = keep;
     shift += bits;
   }

@@ -79,7 +79,9 @@ TEST_F(BadInput, EmptyFile) {
   expectRejected(path, "not an HDF5 file");
 }
 
-TEST_F(BadInput, MissingFile) { expectRejected(dir_ + "/nowhere", "no such file"); }
+TEST_F(BadInput, MissingFile) {
+  expectRejected(dir_ + "/nowhere", "no such file");
+}
 
 TEST_F(BadInput, Hdf5ButNotFlash) {
   const std::string path = dir_ + "/other.h5";
@@ -127,7 +129,8 @@ TEST_F(BadInput, WrongShapeOfVariable) {
 TEST_F(BadInput, WrongDtype) {
   const std::string path = write("level_dtype");
   std::vector<int> level = test::readInts(path, "refine level");
-  test::replaceDoubles(path, "refine level", {level.size()}, std::vector<double>(level.begin(), level.end()), true);
+  test::replaceDoubles(path, "refine level", {level.size()},
+                       std::vector<double>(level.begin(), level.end()), true);
   expectRejected(path, "dataset 'refine level' has the wrong dtype: expected an integer type");
 }
 
@@ -187,7 +190,8 @@ TEST_F(BadInput, BoundingBoxInconsistentWithLevel) {
   const int b = firstLeaf();
   level[b] += 1;
   test::replaceInts(path, "refine level", {level.size()}, level);
-  expectRejected(path, "block " + std::to_string(b + 1) + " (refine level " + std::to_string(level[b]));
+  expectRejected(path,
+                 "block " + std::to_string(b + 1) + " (refine level " + std::to_string(level[b]));
   expectRejected(path, "does not match refine level");
 }
 
@@ -251,14 +255,16 @@ TEST_F(BadInput, TwoToOneViolation) {
   synth::addField(h, "dens", [](Vec3 p) { return p.x; });
   const std::string path = write("unbalanced", &h);
   expectRejected(path, "2:1 balance violated");
-  test::CommandResult ok = test::run(test::tool("amrcast-info") + " --check --allow-unbalanced " + path);
+  test::CommandResult ok =
+      test::run(test::tool("amrcast-info") + " --check --allow-unbalanced " + path);
   EXPECT_EQ(ok.exitCode, 0) << ok.err;
 }
 
 TEST_F(BadInput, NaNValues) {
   Hierarchy h = tree_;
   h.variables[0].data[17] = std::numeric_limits<float>::quiet_NaN();
-  expectRejected(write("nan", &h), "block 1 (refine level 1, at 0,0,0): variable 'dens' has 1 NaN value(s)");
+  expectRejected(write("nan", &h),
+                 "block 1 (refine level 1, at 0,0,0): variable 'dens' has 1 NaN value(s)");
 }
 
 TEST_F(BadInput, InfValues) {

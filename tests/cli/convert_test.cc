@@ -44,10 +44,13 @@ class ConvertCli : public ::testing::Test {
 };
 
 TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode, 0);
-  test::CommandResult r = test::run(test::tool("amrcast-convert") + " " + dir_ + "/bow -o " + dir_ + "/ds");
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode,
+            0);
+  test::CommandResult r =
+      test::run(test::tool("amrcast-convert") + " " + dir_ + "/bow -o " + dir_ + "/ds");
   ASSERT_EQ(r.exitCode, 0) << r.err;
-  EXPECT_NE(r.out.find("361 blocks (316 leaves) in 7 levels, 8 variable(s)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("361 blocks (316 leaves) in 7 levels, 8 variable(s)"), std::string::npos)
+      << r.out;
   for (const char* v : {"dens", "pres", "velx", "vely", "velz", "magx", "magy", "magz"}) {
     EXPECT_TRUE(fs::exists(dir_ + "/ds/" + v + std::string(".q8"))) << v;
     EXPECT_NO_THROW(convert::Q8File(dir_ + "/ds/" + v + std::string(".q8")));
@@ -63,14 +66,18 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
   EXPECT_EQ(m.storage.at("uniform_u8_bytes"), 513.0 * 513 * 513);
   EXPECT_EQ(m.storage.at("vertex_float_bytes"), 361.0 * 729 * 4);
   EXPECT_EQ(static_cast<double>(m.variable("dens")->q8Bytes), m.storage.at("q8_bytes"));
-  EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.q8")), m.variable("dens")->q8Bytes);
+  EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.q8")),
+            m.variable("dens")->q8Bytes);
   json j = json::parse(m.text);
   EXPECT_EQ(j["input"]["bytes"], fs::file_size(dir_ + "/bow"));
   EXPECT_EQ(j["options"]["vertex_mode"], "conforming");
 
-  test::CommandResult rep = test::run(test::tool("amrcast-report") + " storage " + dir_ + "/ds --csv " + dir_ + "/s.csv");
+  test::CommandResult rep =
+      test::run(test::tool("amrcast-report") + " storage " + dir_ + "/ds --csv " + dir_ + "/s.csv");
   ASSERT_EQ(rep.exitCode, 0) << rep.err;
-  EXPECT_NE(rep.out.find("| AMR blocks, uint8 vertices (.q8 cache) | 361 · 729 |"), std::string::npos) << rep.out;
+  EXPECT_NE(rep.out.find("| AMR blocks, uint8 vertices (.q8 cache) | 361 · 729 |"),
+            std::string::npos)
+      << rep.out;
   EXPECT_NE(rep.out.find("513×513×513"), std::string::npos);
   EXPECT_NE(slurp(dir_ + "/s.csv").find("uniform mesh, uint8 vertices"), std::string::npos);
   test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
@@ -79,7 +86,10 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
 }
 
 TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --levels 3 --block-size 4 -o " + dir_ + "/r").exitCode, 0);
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --levels 3 --block-size 4 -o " +
+                      dir_ + "/r")
+                .exitCode,
+            0);
   test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds --uniform-vdb --vars dens");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   convert::Q8File u(dir_ + "/ds/uniform-dens.q8");
@@ -95,17 +105,21 @@ TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
 }
 
 TEST_F(ConvertCli, RefusesTwoDimensionalData) {
-  test::CommandResult r = convert(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005") + " -o " + dir_ + "/ds");
+  test::CommandResult r =
+      convert(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005") + " -o " + dir_ + "/ds");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("needs a 3D dataset (this file is 2D)"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/ds"));
 }
 
 TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode, 0);
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode,
+            0);
   test::CommandResult r = convert(dir_ + "/bow -o " + dir_ + "/ds --uniform --max-memory 64M");
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.err.find("--max-memory: the uniform mesh of 513x513x513 vertices needs about"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--max-memory: the uniform mesh of 513x513x513 vertices needs about"),
+            std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/ds"));
   for (const auto& e : fs::directory_iterator(dir_)) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
@@ -116,7 +130,9 @@ TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
 }
 
 TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " slab -q --levels 2 -o " + dir_ + "/slab").exitCode, 0);
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-synth") + " slab -q --levels 2 -o " + dir_ + "/slab").exitCode,
+      0);
   ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds").exitCode, 0);
   const auto before = snapshot(dir_ + "/ds");
   test::CommandResult again = convert(dir_ + "/slab -o " + dir_ + "/ds --vertex-mode average");
@@ -137,7 +153,8 @@ TEST_F(ConvertCli, InvalidAndNonFiniteInput) {
   convert::writeFlash(dir_ + "/nan", h);
   test::CommandResult r = convert(dir_ + "/nan -o " + dir_ + "/ds");
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.err.find("block 1: variable 'dens' has 2 NaN/Inf value(s)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("block 1: variable 'dens' has 2 NaN/Inf value(s)"), std::string::npos)
+      << r.err;
   ASSERT_EQ(convert(dir_ + "/nan -o " + dir_ + "/ds --nonfinite zero").exitCode, 0);
   json j = json::parse(readManifest(dir_ + "/ds").text);
   EXPECT_EQ(j["variables"][0]["nonfinite_repaired"], 2);
@@ -154,13 +171,16 @@ TEST_F(ConvertCli, InvalidAndNonFiniteInput) {
 }
 
 TEST_F(ConvertCli, InvalidHierarchyNamesTheBlock) {
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --seed 4 -o " + dir_ + "/r").exitCode, 0);
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-synth") + " random -q --seed 4 -o " + dir_ + "/r").exitCode, 0);
   std::vector<int> type = test::readInts(dir_ + "/r", "node type");
   type[0] = 1;  // the root claims to be a leaf
   test::replaceInts(dir_ + "/r", "node type", {type.size()}, type);
   test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds");
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.err.find("block 1 (refine level 1, at 0,0,0): is marked as a leaf"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("block 1 (refine level 1, at 0,0,0): is marked as a leaf"),
+            std::string::npos)
+      << r.err;
 }
 
 }  // namespace

@@ -91,17 +91,22 @@ TEST(SynthCli, RefusesToOverwriteWithoutForceAndRejectsImpossibleTrees) {
   EXPECT_EQ(again.exitCode, 1);
   EXPECT_NE(again.err.find("exists (use --force"), std::string::npos) << again.err;
   EXPECT_EQ(test::run(test::tool("amrcast-synth") + " slab -q --force -o " + path).exitCode, 0);
-  test::CommandResult bad = test::run(test::tool("amrcast-synth") + " bowshock --blocks 9 -o " + path + "x");
+  test::CommandResult bad =
+      test::run(test::tool("amrcast-synth") + " bowshock --blocks 9 -o " + path + "x");
   EXPECT_EQ(bad.exitCode, 1);
-  EXPECT_NE(bad.err.find("cannot build a balanced bow shock of exactly 9 blocks"), std::string::npos) << bad.err;
-  test::CommandResult size = test::run(test::tool("amrcast-synth") + " random --block-size 7 -o " + path + "y");
+  EXPECT_NE(bad.err.find("cannot build a balanced bow shock of exactly 9 blocks"),
+            std::string::npos)
+      << bad.err;
+  test::CommandResult size =
+      test::run(test::tool("amrcast-synth") + " random --block-size 7 -o " + path + "y");
   EXPECT_EQ(size.exitCode, 1);
   EXPECT_NE(size.err.find("--block-size"), std::string::npos);
 }
 
 TEST(SynthCli, WritesNonCubicBlocksAndSeveralRoots) {
   const std::string path = test::scratchDir("synth") + "/r";
-  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --block-size 16x8x4 --roots 3x2x1 --levels 3 -o " + path)
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") +
+                      " random -q --block-size 16x8x4 --roots 3x2x1 --levels 3 -o " + path)
                 .exitCode,
             0);
   json j = infoJson(path);

@@ -18,9 +18,10 @@ class RenderCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(test::scratchDir("render-cli"));
-    ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + *dir_ + "/bow").exitCode, 0);
-    test::CommandResult c = test::run(test::tool("amrcast-convert") + " -q " + *dir_ + "/bow -o " + *dir_ +
-                                      "/ds --vars dens,pres --uniform --uniform-vars dens");
+    ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + *dir_ + "/bow").exitCode,
+              0);
+    test::CommandResult c = test::run(test::tool("amrcast-convert") + " -q " + *dir_ + "/bow -o " +
+                                      *dir_ + "/ds --vars dens,pres --uniform --uniform-vars dens");
     ASSERT_EQ(c.exitCode, 0) << c.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -33,8 +34,8 @@ std::string* RenderCli::dir_ = nullptr;
 
 TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
   const std::string d = *dir_;
-  test::CommandResult r = render("--size 64x48 --overlay blocks --shade -o " + d + "/a.exr --png " + d + "/a.png --timings " +
-                                 d + "/a.json -v");
+  test::CommandResult r = render("--size 64x48 --overlay blocks --shade -o " + d + "/a.exr --png " +
+                                 d + "/a.png --timings " + d + "/a.json -v");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_NE(r.err.find("blocks: 361 in the dataset"), std::string::npos) << r.err;
   std::map<std::string, std::string> attrs;
@@ -54,18 +55,22 @@ TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
 
 TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
   const std::string d = *dir_;
-  ASSERT_EQ(render("--size 48x48 --reference --step-factor 0.25 -o " + d + "/ref.exr --force").exitCode, 0);
-  for (const std::string c : {"--form uniform --sampling uniform", "--form adaptive --sampling uniform",
-                              "--form adaptive --sampling adaptive"}) {
+  ASSERT_EQ(
+      render("--size 48x48 --reference --step-factor 0.25 -o " + d + "/ref.exr --force").exitCode,
+      0);
+  for (const std::string c :
+       {"--form uniform --sampling uniform", "--form adaptive --sampling uniform",
+        "--form adaptive --sampling adaptive"}) {
     ASSERT_EQ(render("--size 48x48 " + c + " -o " + d + "/c.exr --force").exitCode, 0) << c;
-    test::CommandResult cmp = test::run(test::tool("amrcast-report") + " compare --json " + d + "/ref.exr " + d +
-                                        "/c.exr --diff " + d + "/diff.png");
+    test::CommandResult cmp = test::run(test::tool("amrcast-report") + " compare --json " + d +
+                                        "/ref.exr " + d + "/c.exr --diff " + d + "/diff.png");
     ASSERT_EQ(cmp.exitCode, 0) << cmp.err;
     json m = json::parse(cmp.out);
     EXPECT_GT(m["psnr"].get<double>(), 40.0) << c;
     EXPECT_GT(m["ssim"].get<double>(), 0.98) << c;
   }
-  test::CommandResult same = test::run(test::tool("amrcast-report") + " compare " + d + "/ref.exr " + d + "/ref.exr");
+  test::CommandResult same =
+      test::run(test::tool("amrcast-report") + " compare " + d + "/ref.exr " + d + "/ref.exr");
   EXPECT_NE(same.out.find("PSNR inf dB"), std::string::npos) << same.out;
 }
 
@@ -75,10 +80,14 @@ TEST_F(RenderCli, ClearErrors) {
     std::string args, message;
   } cases[] = {
       {"--var temp -o " + d + "/x.exr", "--var: " + d + "/ds has no variable 'temp'"},
-      {"--var pres --form uniform -o " + d + "/x.exr", "no uniform mesh of 'pres' (convert with --uniform)"},
-      {"--form uniform --data float -o " + d + "/x.exr", "no uniform mesh of 'dens' (convert with --uniform-vdb)"},
-      {"--tf /nonexistent.tf -o " + d + "/x.exr", "/nonexistent.tf: cannot read the transfer function"},
-      {"--tf rainbow -o " + d + "/x.exr", "--tf: 'rainbow' is neither a preset (density, contrast) nor a readable file"},
+      {"--var pres --form uniform -o " + d + "/x.exr",
+       "no uniform mesh of 'pres' (convert with --uniform)"},
+      {"--form uniform --data float -o " + d + "/x.exr",
+       "no uniform mesh of 'dens' (convert with --uniform-vdb)"},
+      {"--tf /nonexistent.tf -o " + d + "/x.exr",
+       "/nonexistent.tf: cannot read the transfer function"},
+      {"--tf rainbow -o " + d + "/x.exr",
+       "--tf: 'rainbow' is neither a preset (density, contrast) nor a readable file"},
       {"--size 0x5 -o " + d + "/x.exr", "--size"},
       {"--eye 1,2 -o " + d + "/x.exr", "--eye: '1,2' is not X,Y,Z"},
       {"--eye 0,0,0 --look-at 0,0,0 -o " + d + "/x.exr", "--eye and --look-at are the same point"},
@@ -96,9 +105,11 @@ TEST_F(RenderCli, ClearErrors) {
   test::CommandResult again = render("--size 8x8 -o " + d + "/once.exr");
   EXPECT_EQ(again.exitCode, 1);
   EXPECT_NE(again.err.find("exists (use --force to replace it)"), std::string::npos);
-  test::CommandResult nods = test::run(test::tool("amrcast-render") + " " + d + " -o " + d + "/y.exr");
+  test::CommandResult nods =
+      test::run(test::tool("amrcast-render") + " " + d + " -o " + d + "/y.exr");
   EXPECT_EQ(nods.exitCode, 1);
-  EXPECT_NE(nods.err.find("no manifest.json (not an amrcast dataset folder)"), std::string::npos) << nods.err;
+  EXPECT_NE(nods.err.find("no manifest.json (not an amrcast dataset folder)"), std::string::npos)
+      << nods.err;
 }
 
 }  // namespace

@@ -49,7 +49,8 @@ TEST(Hierarchy, LinksAreSymmetricAndMatchCoordinates) {
       if (blk.children[c] < 0) continue;
       EXPECT_EQ(h.blocks[blk.children[c]].parent, b);
       const Index3 off = childOffset(c);
-      for (int a = 0; a < 3; ++a) EXPECT_EQ(h.blocks[blk.children[c]].coord[a], 2 * blk.coord[a] + off[a]);
+      for (int a = 0; a < 3; ++a)
+        EXPECT_EQ(h.blocks[blk.children[c]].coord[a], 2 * blk.coord[a] + off[a]);
     }
   }
 }
@@ -59,9 +60,11 @@ TEST(Hierarchy, RandomTreesAreValidAndBalanced) {
     synth::RandomOptions o;
     o.seed = seed;
     o.levels = 3 + static_cast<int>(seed % 4);
-    o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 3), 1, 1 + static_cast<std::int64_t>(seed % 2)};
+    o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 3), 1,
+                    1 + static_cast<std::int64_t>(seed % 2)};
     Hierarchy h = synth::randomTree(o);
-    EXPECT_TRUE(validateStructure(h).empty()) << "seed " << seed << ": " << validateStructure(h)[0].toString();
+    EXPECT_TRUE(validateStructure(h).empty())
+        << "seed " << seed << ": " << validateStructure(h)[0].toString();
   }
 }
 
@@ -79,7 +82,8 @@ TEST(Hierarchy, DefaultBowShockIsThePapersDataset) {
   for (std::size_t b = 0; b < h.blocks.size(); ++b) {
     // Away from the body: leaves whose centre lies outside it.
     const Vec3 c = h.blockBox(h.blocks[b]).center();
-    if (!h.blocks[b].leaf || (c.x + 0.25) * (c.x + 0.25) + c.y * c.y + c.z * c.z < 0.3 * 0.3) continue;
+    if (!h.blocks[b].leaf || (c.x + 0.25) * (c.x + 0.25) + c.y * c.y + c.z * c.z < 0.3 * 0.3)
+      continue;
     for (int i = 0; i < 512; ++i) {
       lo = std::min(lo, dens->data[b * 512 + i]);
       hi = std::max(hi, dens->data[b * 512 + i]);
@@ -126,7 +130,8 @@ TEST(Hierarchy, EdgeOnlyImbalanceIsFound) {
   std::vector<Violation> v = validateStructure(h);
   ASSERT_TRUE(hasRule(v, "unbalanced")) << (v.empty() ? "none" : v[0].toString());
   bool corner = false;
-  for (const Violation& x : v) corner = corner || x.message.find("offset -1,-1,0") != std::string::npos;
+  for (const Violation& x : v)
+    corner = corner || x.message.find("offset -1,-1,0") != std::string::npos;
   EXPECT_TRUE(corner);
 }
 
@@ -154,7 +159,8 @@ TEST(Hierarchy, ParentsHoldTheAverageOfTheirChildren) {
   synth::refineBalanced(h, 0);
   synth::addField(h, "dens", [](Vec3 p) { return 1.0 + p.x + 10 * p.y * p.y + 100 * p.z * p.x; });
   const Variable& v = h.variables[0];
-  // Parent cell (1,2,3) covers fine cells (2..3, 0..1, 2..3) of child 1|2 (x low, y high, z high) = 6.
+  // Parent cell (1,2,3) covers fine cells (2..3, 0..1, 2..3) of child 1|2 (x low, y high, z high)
+  // = 6.
   const int child = h.blocks[0].children[6];
   double sum = 0;
   for (int k = 2; k < 4; ++k)
@@ -170,14 +176,17 @@ TEST(BlockTable, PlacesBlocksFromBoundingBoxesAndChecksGid) {
   // A root [0,1]^2 and its four children.
   t.refineLevel = {1, 2, 2, 2, 2};
   t.nodeType = {2, 1, 1, 1, 1};
-  t.bbox = {{{0, 0, 0}, {1, 1, 1}}, {{0, 0, 0}, {0.5, 0.5, 1}}, {{0.5, 0, 0}, {1, 0.5, 1}},
-            {{0, 0.5, 0}, {0.5, 1, 1}}, {{0.5, 0.5, 0}, {1, 1, 1}}};
+  t.bbox = {{{0, 0, 0}, {1, 1, 1}},
+            {{0, 0, 0}, {0.5, 0.5, 1}},
+            {{0.5, 0, 0}, {1, 0.5, 1}},
+            {{0, 0.5, 0}, {0.5, 1, 1}},
+            {{0.5, 0.5, 0}, {1, 1, 1}}};
   t.gidWidth = gidWidthFor(2);
-  t.gid = {-21, -21, -21, -21, -1, 2, 3, 4, 5,   //
-           -21, 3, -21, 4, 1, -1, -1, -1, -1,     //
-           2, -21, -21, 5, 1, -1, -1, -1, -1,     //
-           -21, 5, 2, -21, 1, -1, -1, -1, -1,     //
-           4, -21, 3, -21, 1, -1, -1, -1, -1};
+  t.gid = {-21, -21, -21, -21, -1, 2,  3,  4,  5,   //
+           -21, 3,   -21, 4,   1,  -1, -1, -1, -1,  //
+           2,   -21, -21, 5,   1,  -1, -1, -1, -1,  //
+           -21, 5,   2,   -21, 1,  -1, -1, -1, -1,  //
+           4,   -21, 3,   -21, 1,  -1, -1, -1, -1};
   BuildResult r = buildHierarchy(t);
   ASSERT_TRUE(r.usable);
   EXPECT_TRUE(r.violations.empty()) << r.violations[0].toString();

@@ -188,7 +188,8 @@ void checkLayout(const std::string& path, bool checkpoint) {
       EXPECT_EQ(g[child * 15 + 6], b + 1) << "child's parent link";
       for (int a = 0; a < 3; ++a) {
         const double half = 0.5 * (hi(b, a) - lo(b, a));
-        EXPECT_DOUBLE_EQ(lo(child, a), lo(b, a) + ((c >> a) & 1) * half) << "child order: x fastest";
+        EXPECT_DOUBLE_EQ(lo(child, a), lo(b, a) + ((c >> a) & 1) * half)
+            << "child order: x fastest";
       }
     }
     if (!leaf) {
@@ -238,15 +239,18 @@ TEST(FlashLayout, Flash2LayoutHasSimulationParameters) {
   Hierarchy h = synth::sedov(o);
   writeFlash(path, h, w);
   // FLASH 2: geometry arrays follow the dimensionality.
-  EXPECT_EQ(test::shapeOf(path, "bounding box"), (std::vector<unsigned long long>{h.blocks.size(), 2, 2}));
-  EXPECT_EQ(test::shapeOf(path, "coordinates"), (std::vector<unsigned long long>{h.blocks.size(), 2}));
+  EXPECT_EQ(test::shapeOf(path, "bounding box"),
+            (std::vector<unsigned long long>{h.blocks.size(), 2, 2}));
+  EXPECT_EQ(test::shapeOf(path, "coordinates"),
+            (std::vector<unsigned long long>{h.blocks.size(), 2}));
   EXPECT_EQ(test::shapeOf(path, "gid"), (std::vector<unsigned long long>{h.blocks.size(), 9}));
   EXPECT_EQ(test::readInts(path, "file format version"), std::vector<int>{7});
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   hid_t sp = H5Dopen2(f, "simulation parameters", H5P_DEFAULT);
   ASSERT_GE(sp, 0);
   hid_t t = H5Dget_type(sp);
-  for (const char* m : {"total blocks", "time", "timestep", "number of steps", "nxb", "nyb", "nzb"}) {
+  for (const char* m :
+       {"total blocks", "time", "timestep", "number of steps", "nxb", "nyb", "nzb"}) {
     EXPECT_GE(H5Tget_member_index(t, m), 0) << m;
   }
   H5Tclose(t);

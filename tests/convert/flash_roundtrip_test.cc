@@ -25,7 +25,9 @@ void expectRoundTrip(const Hierarchy& h, const std::string& name, const WriteOpt
   EXPECT_EQ(d.info.dims, h.dims);
 }
 
-TEST(FlashRoundTrip, BowShock) { expectRoundTrip(synth::bowShock({}), "bowshock"); }
+TEST(FlashRoundTrip, BowShock) {
+  expectRoundTrip(synth::bowShock({}), "bowshock");
+}
 
 TEST(FlashRoundTrip, BowShockCheckpoint) {
   WriteOptions w;
@@ -54,7 +56,8 @@ TEST(FlashRoundTrip, TwentyRandomTrees) {
     o.seed = seed;
     o.dims = 1 + static_cast<int>(seed % 3);
     o.levels = 2 + static_cast<int>(seed % 5);
-    o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 3), 1 + static_cast<std::int64_t>(seed % 2), 2};
+    o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 3),
+                    1 + static_cast<std::int64_t>(seed % 2), 2};
     const std::int64_t n[3][3] = {{8, 8, 8}, {4, 6, 2}, {16, 8, 4}};
     o.blockCells = {n[seed % 3][0], n[seed % 3][1], n[seed % 3][2]};
     for (int a = o.dims; a < 3; ++a) o.blockCells[a] = 1;

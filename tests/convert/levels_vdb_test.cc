@@ -43,7 +43,8 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
           unique[blk.level].insert({v.i, v.j, v.k});
         }
     bool active = false;
-    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level), blk.coord, &active), blk.leaf ? 1 : 2);
+    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level), blk.coord, &active),
+              blk.leaf ? 1 : 2);
     EXPECT_TRUE(active);
   }
   for (int l = 0; l < L; ++l) {

@@ -18,7 +18,8 @@ namespace amrcast::convert {
 namespace {
 
 // Quantizes a vertex field and writes it as the converter does.
-std::string writeField(const std::string& path, const Hierarchy& h, const VertexField& f, const Quantizer& q) {
+std::string writeField(const std::string& path, const Hierarchy& h, const VertexField& f,
+                       const Quantizer& q) {
   std::vector<std::uint8_t> bytes(f.data.size());
   for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(f.data[i]);
   Q8Header head;
@@ -46,7 +47,8 @@ std::string readAll(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 void writeAll(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 TEST(Q8Cache, LinearRoundTripIsWithinHalfAStep) {
@@ -109,7 +111,8 @@ TEST(Q8Cache, LogModeSpansSixtyDecades) {
     for (std::int64_t i = 0; i < f.perBlock(); ++i) {
       const double got = file.header().quantizer.dequantize(file.brick(b)[i]);
       ASSERT_TRUE(std::isfinite(got) && got > 0);
-      worst = std::max(worst, std::fabs(std::log10(got) - std::log10(f.brick(static_cast<int>(b))[i])));
+      worst =
+          std::max(worst, std::fabs(std::log10(got) - std::log10(f.brick(static_cast<int>(b))[i])));
     }
   }
   EXPECT_LE(worst, 0.5 * q.step() + 1e-6) << "decades";
@@ -120,7 +123,8 @@ TEST(Q8Cache, EveryCorruptedByteIsRejected) {
   synth::addField(h, "d", [](Vec3 p) { return p.x + 2 * p.y; });
   VertexField f = computeVertexField(h, h.variables[0]);
   const std::string dir = test::scratchDir("q8corrupt");
-  const std::string good = readAll(writeField(dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0)));
+  const std::string good =
+      readAll(writeField(dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0)));
   ASSERT_GT(good.size(), 300u);
   EXPECT_NO_THROW(Q8File(dir + "/d.q8"));
   const std::string bad = dir + "/bad.q8";

@@ -20,7 +20,8 @@ synth::RandomOptions randomOptions(std::uint64_t seed) {
   o.seed = seed;
   o.levels = 3 + static_cast<int>(seed % 3);
   o.maxBlocks = 400;
-  o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 2), 1, 1 + static_cast<std::int64_t>((seed / 2) % 2)};
+  o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 2), 1,
+                  1 + static_cast<std::int64_t>((seed / 2) % 2)};
   const std::int64_t n[3][3] = {{4, 4, 4}, {8, 8, 8}, {6, 4, 2}};
   o.blockCells = {n[seed % 3][0], n[seed % 3][1], n[seed % 3][2]};
   return o;
@@ -110,8 +111,10 @@ TEST(VertexField, ConformingIsContinuousAcrossLevelJumpsAverageIsNot) {
     worstAverage = std::max(worstAverage, ja);
     cracked += ja > 1e-4 ? 1 : 0;
   }
-  std::printf("largest relative jump across level changes: conforming %.3g, average %.3g (%d of 50 trees > 1e-4)\n",
-              worstConforming, worstAverage, cracked);
+  std::printf(
+      "largest relative jump across level changes: conforming %.3g, average %.3g (%d of 50 trees > "
+      "1e-4)\n",
+      worstConforming, worstAverage, cracked);
   // The measurement is real: plain averaging leaves cracks on most trees.
   EXPECT_GT(cracked, 25);
   RecordProperty("conforming_jump", std::to_string(worstConforming));

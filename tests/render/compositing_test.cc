@@ -17,8 +17,10 @@ Image partial(int rank, int w, int h) {
   Image img(w, h);
   // A random rectangle of colour (premultiplied), the rest blank; some ranks entirely blank.
   if (rank % 5 == 3) return img;
-  const int x0 = static_cast<int>(u(rng) * w), x1 = std::min(w, x0 + 1 + static_cast<int>(u(rng) * w));
-  const int y0 = static_cast<int>(u(rng) * h), y1 = std::min(h, y0 + 1 + static_cast<int>(u(rng) * h));
+  const int x0 = static_cast<int>(u(rng) * w),
+            x1 = std::min(w, x0 + 1 + static_cast<int>(u(rng) * w));
+  const int y0 = static_cast<int>(u(rng) * h),
+            y1 = std::min(h, y0 + 1 + static_cast<int>(u(rng) * h));
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
       float* p = img.pixel(x, y);
@@ -63,7 +65,8 @@ void check(Compositor c, int P, std::vector<int> radices = {}) {
   });
   ASSERT_EQ(result.width, w);
   double worst = 0;
-  for (std::size_t i = 0; i < result.rgba.size(); ++i) worst = std::max(worst, double(std::fabs(result.rgba[i] - expected.rgba[i])));
+  for (std::size_t i = 0; i < result.rgba.size(); ++i)
+    worst = std::max(worst, double(std::fabs(result.rgba[i] - expected.rgba[i])));
   EXPECT_LT(worst, 1e-6) << "compositor " << int(c) << " P " << P;
 }
 
@@ -97,7 +100,8 @@ TEST(Partition, EqualCellCountsAndATiling) {
       hi = std::max(hi, n);
     }
     EXPECT_EQ(total, 64 * 48 * 40) << P;
-    EXPECT_LT(static_cast<double>(hi) / lo, 1.2) << "P " << P;  // whole cell planes on a small lattice
+    EXPECT_LT(static_cast<double>(hi) / lo, 1.2)
+        << "P " << P;  // whole cell planes on a small lattice
     const std::vector<int> pos = kd.visibility(Camera{});
     std::vector<int> seen(P, 0);
     for (int p : pos) seen.at(p)++;
@@ -120,11 +124,13 @@ TEST(Partition, NearlyEqualOnThePapersLattice) {
 }
 
 TEST(InProcess, FailureOnOneRankEndsEveryRank) {
-  EXPECT_THROW(runInProcess(4, [](Communicator& comm) {
-                 if (comm.rank() == 2) throw std::runtime_error("rank 2 cannot read its data");
-                 Bytes b;
-                 comm.recv(2, 7, &b);  // would wait forever
-               }),
+  EXPECT_THROW(runInProcess(4,
+                            [](Communicator& comm) {
+                              if (comm.rank() == 2)
+                                throw std::runtime_error("rank 2 cannot read its data");
+                              Bytes b;
+                              comm.recv(2, 7, &b);  // would wait forever
+                            }),
                std::runtime_error);
 }
 

@@ -28,7 +28,9 @@ const std::string& smallTree() {
   return ds;
 }
 Form gForm = Form::kAdaptive;
-const std::string& dataset() { return gForm == Form::kUniform ? smallTree() : bowShock(); }
+const std::string& dataset() {
+  return gForm == Form::kUniform ? smallTree() : bowShock();
+}
 
 Camera camera() {
   return gForm == Form::kUniform ? Camera::frame({{-1, -0.5, -0.5}, {1, 0.5, 0.5}}, 40, 32)
@@ -37,7 +39,8 @@ Camera camera() {
 
 const TransferFunction& tf() {
   static const TransferFunction bow = TransferFunction::preset("density", 0.225, 4.37);
-  static const TransferFunction small({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}}, {2.0, {0.3f, 0.9f, 0.4f, 0.03f}},
+  static const TransferFunction small({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}},
+                                       {2.0, {0.3f, 0.9f, 0.4f, 0.03f}},
                                        {3.0, {1.0f, 0.3f, 0.1f, 0.1f}}});
   return gForm == Form::kUniform ? small : bow;
 }
@@ -63,7 +66,8 @@ struct RunResult {
   std::vector<RankTimings> timings;
 };
 
-RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& po, Distribution d = Distribution::kRoundRobin) {
+RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& po,
+                   Distribution d = Distribution::kRoundRobin) {
   gForm = form;
   RunResult run;
   run.timings.resize(static_cast<std::size_t>(P));
@@ -74,7 +78,8 @@ RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& p
     RenderOptions ro;
     ro.sampling = sampling;
     ro.threads = 1;
-    Image img = renderParallel(comm, dataset(), "dens", lo, tf(), camera(), ro, po, &run.timings[comm.rank()]);
+    Image img = renderParallel(comm, dataset(), "dens", lo, tf(), camera(), ro, po,
+                               &run.timings[comm.rank()]);
     if (comm.rank() == 0) run.image = std::move(img);
   });
   return run;
@@ -98,14 +103,16 @@ TEST(ParallelRender, AdaptiveFormEveryDistributionAndPartitionEqualsSerial) {
     const Image serial = serialImage(Form::kAdaptive, s);
     ASSERT_GT(alphaSum(serial), 20.0);
     for (Distribution d : {Distribution::kRoundRobin, Distribution::kMorton, Distribution::kCost}) {
-      for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+      for (ImagePartition ip :
+           {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
         for (int P : {1, 2, 3, 5, 8}) {
           ParallelOptions po;
           po.partition = ip;
           po.segmentBuffer = P == 3 ? 0 : 4096;
           RunResult r = parallel(P, Form::kAdaptive, s, po, d);
           EXPECT_LT(test::maxAbsDiff(r.image, serial), 1e-5)
-              << "sampling " << int(s) << " distribution " << int(d) << " partition " << int(ip) << " P " << P;
+              << "sampling " << int(s) << " distribution " << int(d) << " partition " << int(ip)
+              << " P " << P;
         }
       }
     }
@@ -123,10 +130,12 @@ TEST(ParallelRender, EachRankReadsAboutItsShare) {
       most = std::max(most, t.bytesRead);
     }
     const RunResult one = parallel(1, form, Sampling::kUniform, po);
-    // The shares add up to about the whole (ghost layers for subdomains), and none is far above 1/P.
+    // The shares add up to about the whole (ghost layers for subdomains), and none is far above
+    // 1/P.
     EXPECT_LT(static_cast<double>(total), 1.05 * one.timings[0].bytesRead);
     EXPECT_GT(static_cast<double>(total), 0.99 * one.timings[0].bytesRead);
-    EXPECT_LT(static_cast<double>(most), 1.15 * one.timings[0].bytesRead / P) << "form " << int(form);
+    EXPECT_LT(static_cast<double>(most), 1.15 * one.timings[0].bytesRead / P)
+        << "form " << int(form);
   }
 }
 

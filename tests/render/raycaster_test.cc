@@ -17,7 +17,8 @@ namespace {
 using test::Scene;
 
 TransferFunction constantOpacity(double a) {
-  return TransferFunction({{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
+  return TransferFunction(
+      {{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
 }
 
 Camera orthoAlongZ(const Box3& d, int n) {
@@ -57,7 +58,8 @@ TEST(Raycaster, AnalyticSlabAtEveryStepFactorBothSamplingsSingleBlockAndDeepTree
         // Pixels whose rays stay in the slab's constant interior (|x|, |y| < 0.25).
         double worst = 0;
         for (int y = 6; y < 10; ++y)
-          for (int x = 6; x < 10; ++x) worst = std::max(worst, std::fabs(img.pixel(x, y)[3] - expected));
+          for (int x = 6; x < 10; ++x)
+            worst = std::max(worst, std::fabs(img.pixel(x, y)[3] - expected));
         EXPECT_LT(worst, 1e-4) << ds << " sampling " << int(s) << " factor " << f;
         // Outside the slab the density is 0: transparent.
         EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
@@ -127,7 +129,9 @@ TEST(Raycaster, UniformSamplingGivesTheSameImageOnBothForms) {
   o.levels = 4;
   o.blockCells = {4, 4, 4};
   const std::string ds = test::makeDataset(synth::randomTree(o), "forms", true);
-  const TransferFunction tf({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}}, {2.0, {0.9f, 0.8f, 0.1f, 0.05f}}, {3.0, {1, 0.2f, 0.1f, 0.3f}}});
+  const TransferFunction tf({{1.0, {0.2f, 0.3f, 0.9f, 0.0f}},
+                             {2.0, {0.9f, 0.8f, 0.1f, 0.05f}},
+                             {3.0, {1, 0.2f, 0.1f, 0.3f}}});
   Camera cam = Camera::frame({{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}}, 48, 40);
   Scene adaptive, uniform;
   adaptive.load.data = uniform.load.data = DataKind::kFloat;
@@ -146,7 +150,10 @@ TEST(Raycaster, CullingIsExactAndCountsDrop) {
   const std::string ds = test::makeDataset(synth::bowShock({}), "cull");
   const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 64, 64);
   // Hides the low densities (the solar wind), shows the sheath.
-  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {2.0, {0, 0, 0, 0}}, {3.0, {0.2f, 0.8f, 0.4f, 0.01f}}, {4.5, {1, 0.3f, 0.1f, 0.05f}}});
+  const TransferFunction tf({{0.0, {0, 0, 0, 0}},
+                             {2.0, {0, 0, 0, 0}},
+                             {3.0, {0.2f, 0.8f, 0.4f, 0.01f}},
+                             {4.5, {1, 0.3f, 0.1f, 0.05f}}});
   for (DataKind d : {DataKind::kQ8, DataKind::kFloat}) {
     Scene on, off;
     on.load.data = off.load.data = d;
@@ -199,7 +206,8 @@ TEST(Raycaster, Extremes) {
     test::renderDataset(ds, "dens", cam, tf, tiny);
     ADD_FAILURE() << "a 1e-6 step over 64 pixels should be refused";
   } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find("--step-factor 1e-06 would need"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--step-factor 1e-06 would need"), std::string::npos)
+        << e.what();
   }
   Camera one = cam;
   one.width = one.height = 1;
@@ -250,10 +258,13 @@ void expectConstantChain(int levels, double scale, const std::string& name) {
   Image img = test::renderDataset(ds, "dens", cam, tf, s);
   ASSERT_TRUE(test::allFinite(img));
   const double expected = 1 - std::pow(0.95, 2 * scale / (scale / 4));
-  for (int i = 3; i < static_cast<int>(img.rgba.size()); i += 4) ASSERT_NEAR(img.rgba[i], expected, 1e-4) << name;
+  for (int i = 3; i < static_cast<int>(img.rgba.size()); i += 4)
+    ASSERT_NEAR(img.rgba[i], expected, 1e-4) << name;
 }
 
-TEST(Raycaster, LevelTwentyFiveBlocks) { expectConstantChain(26, 1.0, "level25"); }
+TEST(Raycaster, LevelTwentyFiveBlocks) {
+  expectConstantChain(26, 1.0, "level25");
+}
 TEST(Raycaster, TinyAndHugeDomains) {
   expectConstantChain(4, 1e-12, "tiny");
   expectConstantChain(4, 1e12, "huge");

@@ -32,7 +32,8 @@ Image renderDataset(const std::string& folder, const std::string& var, const ren
 
 double maxAbsDiff(const Image& a, const Image& b) {
   double m = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::fabs(double(a.rgba[i]) - b.rgba[i]));
+  for (std::size_t i = 0; i < a.rgba.size(); ++i)
+    m = std::max(m, std::fabs(double(a.rgba[i]) - b.rgba[i]));
   return m;
 }
 

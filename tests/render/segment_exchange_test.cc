@@ -36,13 +36,15 @@ Image serial(int P) {
   }
   Image img(kW, kH);
   for (auto& [p, v] : per) {
-    std::sort(v.begin(), v.end(), [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
+    std::sort(v.begin(), v.end(),
+              [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
     double acc[4] = {0, 0, 0, 0};
     for (const RaySegment& s : v) {
       const double t = 1 - acc[3];
       for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
     }
-    for (int c = 0; c < 4; ++c) img.rgba[static_cast<std::size_t>(p) * 4 + c] = static_cast<float>(acc[c]);
+    for (int c = 0; c < 4; ++c)
+      img.rgba[static_cast<std::size_t>(p) * 4 + c] = static_cast<float>(acc[c]);
   }
   return img;
 }
@@ -50,7 +52,8 @@ Image serial(int P) {
 TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
   for (int P : {1, 2, 3, 4, 5, 7, 8, 13, 16, 31, 37, 64}) {
     const Image expected = serial(P);
-    for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+    for (ImagePartition ip :
+         {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
       for (std::size_t buffer : {std::size_t(0), std::size_t(100), std::size_t(65536)}) {
         Image got;
         std::uint64_t messages = 0;
@@ -69,7 +72,8 @@ TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
           if (comm.rank() == 0) got = std::move(img);
         });
         double worst = 0;
-        for (std::size_t k = 0; k < got.rgba.size(); ++k) worst = std::max(worst, double(std::fabs(got.rgba[k] - expected.rgba[k])));
+        for (std::size_t k = 0; k < got.rgba.size(); ++k)
+          worst = std::max(worst, double(std::fabs(got.rgba[k] - expected.rgba[k])));
         EXPECT_LT(worst, 1e-6) << "P " << P << " partition " << int(ip) << " buffer " << buffer;
       }
     }
@@ -78,7 +82,8 @@ TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
 
 TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
   for (int P : {1, 3, 8, 17}) {
-    for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+    for (ImagePartition ip :
+         {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
       std::vector<int> count(static_cast<std::size_t>(P), 0);
       for (int p = 0; p < kW * kH; ++p) {
         const int o = pixelOwner(ip, p, kW, kH, P);

@@ -12,8 +12,8 @@ namespace amrcast::render {
 namespace {
 
 TEST(TransferFunction, ParsesEvaluatesAndHoldsItsEnds) {
-  TransferFunction tf = TransferFunction::parse(
-      "# value r g b a\n0.5 0 0 1 0.1\n\n1.5 1 0 0 0.3  # red\n", "tf.txt");
+  TransferFunction tf =
+      TransferFunction::parse("# value r g b a\n0.5 0 0 1 0.1\n\n1.5 1 0 0 0.3  # red\n", "tf.txt");
   ASSERT_EQ(tf.points().size(), 2u);
   EXPECT_FLOAT_EQ(tf.evaluate(1.0).a, 0.2f);
   EXPECT_FLOAT_EQ(tf.evaluate(1.0).r, 0.5f);
@@ -54,7 +54,8 @@ TEST(TransferFunction, PresetsSpanTheRange) {
 
 TEST(Camera, FileAndRays) {
   Camera base;
-  Camera c = Camera::parse("eye 0 0 10\nlook_at 0 0 0\nup 0 1 0\northo 4\nsize 8x4\n", "cam.txt", base);
+  Camera c =
+      Camera::parse("eye 0 0 10\nlook_at 0 0 0\nup 0 1 0\northo 4\nsize 8x4\n", "cam.txt", base);
   EXPECT_TRUE(c.ortho);
   EXPECT_EQ(c.width, 8);
   EXPECT_EQ(c.height, 4);
@@ -76,9 +77,12 @@ TEST(Camera, FileAndRays) {
     return std::string("accepted");
   };
   EXPECT_EQ(message("eye 1 2\n"), "cam.txt:1: 'eye' needs three numbers");
-  EXPECT_EQ(message("zoom 3\n"), "cam.txt:1: unknown key 'zoom' (eye, look_at, up, fov, ortho, size)");
-  EXPECT_EQ(message("eye 0 0 0\nlook_at 0 0 0\n"), "cam.txt: camera: --eye and --look-at are the same point");
-  EXPECT_EQ(message("eye 0 5 0\nup 0 1 0\n"), "cam.txt: camera: --up is parallel to the view direction");
+  EXPECT_EQ(message("zoom 3\n"),
+            "cam.txt:1: unknown key 'zoom' (eye, look_at, up, fov, ortho, size)");
+  EXPECT_EQ(message("eye 0 0 0\nlook_at 0 0 0\n"),
+            "cam.txt: camera: --eye and --look-at are the same point");
+  EXPECT_EQ(message("eye 0 5 0\nup 0 1 0\n"),
+            "cam.txt: camera: --up is parallel to the view direction");
   EXPECT_EQ(message("size 0x4\n"), "cam.txt: --size: the image needs at least 1x1 pixels");
 }
 
