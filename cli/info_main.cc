@@ -10,6 +10,7 @@
 #include "cli/cli_util.h"
 #include "common/error.h"
 #include "common/manifest.h"
+#include "common/progress.h"
 #include "convert/flash_file.h"
 #include "convert/q8_cache.h"
 
@@ -32,15 +33,19 @@ struct Stats {
 };
 
 std::string bytes(double b) {
-  const char* unit[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
-  int u = 0;
-  while (b >= 1024 && u < 5) {
-    b /= 1024;
-    ++u;
+  return amrcast::formatBytes(b);
+}
+
+// Blocks and leaves at one level.
+std::pair<std::int64_t, std::int64_t> levelCounts(const Hierarchy& h, int level) {
+  std::int64_t nb = 0, nl = 0;
+  for (const amrcast::Block& b : h.blocks) {
+    if (b.level == level) {
+      ++nb;
+      nl += b.leaf ? 1 : 0;
+    }
   }
-  char s[64];
-  std::snprintf(s, sizeof s, u ? "%.1f %s" : "%.0f %s", b, unit[u]);
-  return s;
+  return {nb, nl};
 }
 
 // A dataset folder: its manifest, and with --check every .q8 file fully validated.
@@ -184,13 +189,7 @@ int run(int argc, char** argv) {
     if (d.usable) {
       json levels = json::array();
       for (int l = 0; l < nLevels; ++l) {
-        std::int64_t nb = 0, nl = 0;
-        for (const amrcast::Block& b : h.blocks) {
-          if (b.level == l) {
-            ++nb;
-            nl += b.leaf ? 1 : 0;
-          }
-        }
+        const auto [nb, nl] = levelCounts(h, l);
         const amrcast::Vec3 dx = h.cellSize(l);
         levels.push_back(
             {{"level", l + 1}, {"blocks", nb}, {"leaves", nl}, {"cell_size", {dx.x, dx.y, dx.z}}});
@@ -244,13 +243,7 @@ int run(int argc, char** argv) {
                   static_cast<long long>(h.leafCount()), nLevels);
       std::printf("  %-6s %8s %8s  %s\n", "level", "blocks", "leaves", "cell size");
       for (int l = 0; l < nLevels; ++l) {
-        std::int64_t nb = 0, nl = 0;
-        for (const amrcast::Block& b : h.blocks) {
-          if (b.level == l) {
-            ++nb;
-            nl += b.leaf ? 1 : 0;
-          }
-        }
+        const auto [nb, nl] = levelCounts(h, l);
         std::printf("  %-6d %8lld %8lld  %g\n", l + 1, static_cast<long long>(nb),
                     static_cast<long long>(nl), h.cellSize(l).x);
       }

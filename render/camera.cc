@@ -1,6 +1,7 @@
 // Cameras; see camera.h.
 #include "render/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -89,6 +90,21 @@ bool Camera::project(Vec3 p, double* px, double* py) const {
   *px = (nx + 1) / 2 * width;
   *py = (1 - ny) / 2 * height;
   return true;
+}
+
+int Camera::screenBounds(const Box3& b, double* x0, double* y0, double* x1, double* y1) const {
+  *x0 = *y0 = 1e300;
+  *x1 = *y1 = -1e300;
+  int front = 0;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z};
+    double px, py;
+    if (!project(p, &px, &py)) continue;
+    ++front;
+    *x0 = std::min(*x0, px), *x1 = std::max(*x1, px), *y0 = std::min(*y0, py),
+    *y1 = std::max(*y1, py);
+  }
+  return front;
 }
 
 Camera Camera::frame(const Box3& domain, int width, int height) {

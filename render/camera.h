@@ -22,6 +22,9 @@ struct Camera {
   // Screen position (pixels) of a world point; false if it is behind the camera.
   bool project(Vec3 p, double* px, double* py) const;
   Vec3 forward() const;
+  // Screen bounding rectangle (pixels) of a box's corners in front of the camera; returns how
+  // many of the 8 corners are in front.
+  int screenBounds(const Box3& b, double* x0, double* y0, double* x1, double* y1) const;
 
   // A default view that frames the whole domain: looking at its centre from a 3/4 view.
   static Camera frame(const Box3& domain, int width, int height);

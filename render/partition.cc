@@ -165,14 +165,8 @@ std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks,
     // Projected area (pixels) × samples per ray through the block (its size in cells).
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const Box3& b = blocks[static_cast<std::size_t>(ids[k])].box;
-      double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-      for (int c = 0; c < 8; ++c) {
-        const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y,
-                     (c & 4) ? b.hi.z : b.lo.z};
-        double px, py;
-        if (!camera.project(p, &px, &py)) continue;
-        x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
-      }
+      double x0, x1, y0, y1;
+      camera.screenBounds(b, &x0, &y0, &x1, &y1);
       x0 = std::max(x0, 0.0), y0 = std::max(y0, 0.0);
       x1 = std::min(x1, static_cast<double>(camera.width)),
       y1 = std::min(y1, static_cast<double>(camera.height));

@@ -377,17 +377,8 @@ class Tracer {
 
 // Conservative screen rectangle of a box; the whole image when it straddles the eye plane.
 void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int* y1) {
-  double fx0 = 1e300, fy0 = 1e300, fx1 = -1e300, fy1 = -1e300;
-  int front = 0;
-  for (int c = 0; c < 8; ++c) {
-    const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z};
-    double px, py;
-    if (!cam.project(p, &px, &py)) continue;
-    ++front;
-    fx0 = std::min(fx0, px), fx1 = std::max(fx1, px), fy0 = std::min(fy0, py),
-    fy1 = std::max(fy1, py);
-  }
-  if (front < 8) {
+  double fx0, fy0, fx1, fy1;
+  if (cam.screenBounds(b, &fx0, &fy0, &fx1, &fy1) < 8) {
     *x0 = 0, *y0 = 0, *x1 = cam.width, *y1 = cam.height;
     return;
   }

@@ -15,15 +15,8 @@ namespace {
 
 // Conservative: false only when no ray of the image can meet the box.
 bool inView(const Camera& c, const Box3& b) {
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  int front = 0;
-  for (int k = 0; k < 8; ++k) {
-    const Vec3 p{(k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y, (k & 4) ? b.hi.z : b.lo.z};
-    double px, py;
-    if (!c.project(p, &px, &py)) continue;
-    ++front;
-    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
-  }
+  double x0, y0, x1, y1;
+  const int front = c.screenBounds(b, &x0, &y0, &x1, &y1);
   if (front == 0) return false;
   if (front < 8) return true;  // straddles the eye plane: keep
   return !(x1 < -1 || y1 < -1 || x0 > c.width + 1 || y0 > c.height + 1);

@@ -109,6 +109,29 @@ void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<floa
   }
 }
 
+void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces) {
+  std::sort(pieces.begin(), pieces.end(),
+            [](const Piece& a, const Piece& b) { return a.front < b.front; });
+  Image acc(img.width, img.height);
+  for (const Piece& p : pieces) {
+    if (p.own) {
+      // Own pixels, behind what is accumulated.
+      for (int y = region.y0; y < region.y1; ++y)
+        for (int x = region.x0; x < region.x1; ++x) {
+          float* d = acc.pixel(x, y);
+          const float* s = img.pixel(x, y);
+          const float t = 1 - d[3];
+          for (int c = 0; c < 4; ++c) d[c] += t * s[c];
+        }
+    } else {
+      overPiece(acc, region, p.rect, p.px, false);
+    }
+  }
+  for (int y = region.y0; y < region.y1; ++y) {
+    std::copy_n(acc.pixel(region.x0, y), (region.x1 - region.x0) * 4, img.pixel(region.x0, y));
+  }
+}
+
 Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height) {
   Bytes b;
   const int hdr[4] = {mine.x0, mine.y0, mine.x1, mine.y1};

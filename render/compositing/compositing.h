@@ -44,6 +44,15 @@ Rect unpack(const Bytes& b, std::vector<float>* pixels);
 // dst[r] = front over back, where the back piece is given as a packed rectangle.
 void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const std::vector<float>& piece,
                bool pieceInFront);
+// One contribution to a region: this rank's own pixels, or a received piece.
+struct Piece {
+  int front = 0;  // visibility position of its subtree (smaller is nearer)
+  Rect rect;
+  std::vector<float> px;
+  bool own = false;
+};
+// Composites the pieces front to back over `region` into `img` (own pixels read from img).
+void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces);
 // Assembles each rank's final region on rank 0.
 Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height);
 // Tag values of the strategies' messages.

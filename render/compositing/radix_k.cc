@@ -67,44 +67,18 @@ Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices)
       comm.send(base | (m << shift), kTagStage, pack(img, split(region, k, m)));
     }
     const Rect keep = split(region, k, digit);
-    struct Piece {
-      int front;
-      Rect rect;
-      std::vector<float> px;
-      bool own;
-    };
     std::vector<Piece> pieces;
     pieces.push_back({front(digit), keep, {}, true});
     for (int m = 0; m < k; ++m) {
       if (m == digit) continue;
       Bytes b;
       comm.recv(base | (m << shift), kTagStage, &b);
-      Piece p{front(m), {}, {}, false};
+      Piece p;
+      p.front = front(m);
       p.rect = unpack(b, &p.px);
       pieces.push_back(std::move(p));
     }
-    std::sort(pieces.begin(), pieces.end(),
-              [](const Piece& a, const Piece& b) { return a.front < b.front; });
-    // Composite front to back into a scratch region, then copy back.
-    Image acc(W, H);
-    for (int y = keep.y0; y < keep.y1; ++y)
-      std::fill_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, 0.0f);
-    for (const Piece& p : pieces) {
-      if (p.own) {
-        // Own pixels, behind what is accumulated.
-        for (int y = keep.y0; y < keep.y1; ++y)
-          for (int x = keep.x0; x < keep.x1; ++x) {
-            float* d = acc.pixel(x, y);
-            const float* s = img.pixel(x, y);
-            const float t = 1 - d[3];
-            for (int c = 0; c < 4; ++c) d[c] += t * s[c];
-          }
-      } else {
-        overPiece(acc, keep, p.rect, p.px, false);
-      }
-    }
-    for (int y = keep.y0; y < keep.y1; ++y)
-      std::copy_n(acc.pixel(keep.x0, y), (keep.x1 - keep.x0) * 4, img.pixel(keep.x0, y));
+    compositeInOrder(img, keep, pieces);
     region = keep;
     shift += bits;
   }
