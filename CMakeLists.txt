@@ -13,6 +13,7 @@ endif()
 option(AMRCAST_WERROR "Treat compiler warnings as errors" OFF)
 option(AMRCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(AMRCAST_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+option(AMRCAST_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/progress.h"
 
 namespace amrcast::cli {
 
@@ -31,6 +32,7 @@ Index3 parseTriple(const std::string& text, const std::string& option) {
 }
 
 int runTool(const char* tool, int (*fn)(int, char**), int argc, char** argv) {
+  ignoreFileSizeSignal();
   try {
     return fn(argc, argv);
   } catch (const std::bad_alloc&) {

@@ -56,6 +56,11 @@ void Progress::end() {
 void installInterruptHandlers() {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  ignoreFileSizeSignal();
+}
+
+void ignoreFileSizeSignal() {
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 bool interruptRequested() {
   return gSignal.load() != 0;

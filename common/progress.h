@@ -28,6 +28,9 @@ class Progress {
 // Installs SIGINT/SIGTERM handlers that only request interruption; work checks it at safe
 // points (Progress::update, checkInterrupted) and unwinds, so temporary outputs are removed.
 void installInterruptHandlers();
+// Past a file-size limit, writes then fail with EFBIG (and are cleaned up) instead of SIGXFSZ
+// killing the process with a half-written file. Every tool calls it (runTool does).
+void ignoreFileSizeSignal();
 bool interruptRequested();
 void checkInterrupted();  // throws Error("interrupted by signal N")
 

@@ -1,11 +1,13 @@
 // OpenVDB output of the per-level vertex grids; see levels_vdb.h.
 #include "convert/levels_vdb.h"
 
+#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <mutex>
 
@@ -41,12 +43,24 @@ openvdb::math::Transform::Ptr transform(Vec3 voxel, Vec3 origin) {
 void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
   const std::string tmp = path + ".tmp-" + std::to_string(getpid());
   try {
-    openvdb::io::File file(tmp);
-    file.write(grids);
-    file.close();
+    // io::Stream through our own ofstream, so that a full disk or a file-size limit is seen
+    // (io::File does not check its stream); the format is the same .vdb file any tool reads.
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot create the file");
+    openvdb::io::Stream(out).write(grids);
+    out.flush();
+    if (!out) throw Error("write failed");
+    out.close();
+    if (out.fail()) throw Error("write failed");
   } catch (const std::exception& e) {
     std::remove(tmp.c_str());
-    throw Error(path + ": cannot write OpenVDB file (" + e.what() + ")");
+    // Keep the message one short printable line: a damaged file can make OpenVDB quote garbage.
+    std::string why;
+    for (const char* c = e.what(); *c && why.size() < 100; ++c) {
+      if (*c >= 32 && *c < 127) why += *c;
+    }
+    while (!why.empty() && why.back() == ' ') why.pop_back();
+    throw Error(path + ": cannot write OpenVDB file (disk full or file too large?): " + why);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());

@@ -29,7 +29,8 @@ amrcast_test(cli_tests
   cli/info_test.cc
   cli/bad_input_test.cc
   cli/convert_test.cc
-  cli/render_test.cc)
+  cli/render_test.cc
+  cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
 amrcast_test(render_tests
@@ -55,3 +56,4 @@ foreach(P 1 2 3 4 5 8)
 endforeach()
 add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
 set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)
+add_subdirectory(fuzz)

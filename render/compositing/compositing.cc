@@ -146,6 +146,7 @@ Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int 
   std::vector<float> px;
   for (const Bytes& piece : all) {
     const Rect r = unpack(piece, &px);
+    if (r.empty()) continue;  // a strip of no pixels (more ranks than rows)
     for (int y = r.y0; y < r.y1; ++y) {
       std::copy_n(&px[static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0) * 4],
                   static_cast<std::size_t>(r.x1 - r.x0) * 4, out.pixel(r.x0, y));

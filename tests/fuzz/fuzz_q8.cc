@@ -1,0 +1,6 @@
+// libFuzzer entry point for amrcast::fuzz::q8Reader (built by scripts/fuzz.sh with clang).
+#include "tests/fuzz/fuzz_targets.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, unsigned long size) {
+  return amrcast::fuzz::q8Reader(data, size);
+}
