@@ -35,6 +35,10 @@ if(AMRCAST_SANITIZE)
   target_link_options(amrcast_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
 add_library(amrcast::sanitizers ALIAS amrcast_sanitizers)
+if(AMRCAST_FUZZ)
+  # Coverage feedback for libFuzzer in every library the targets reach.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 CONFIG REQUIRED)

@@ -8,16 +8,6 @@
 namespace amrcast {
 namespace {
 
-// Packs (level, coord) into one key; coordinates stay below 2^18 per root block edge at level
-// kMaxLevel... so use a mixing hash of the full values instead of a bit-packed key.
-std::uint64_t key(int level, Index3 c) {
-  std::uint64_t h = static_cast<std::uint64_t>(level) * 0x9E3779B97F4A7C15ULL;
-  for (int a = 0; a < 3; ++a) {
-    h ^= static_cast<std::uint64_t>(c[a]) + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
-  }
-  return h;
-}
-
 Violation makeViolation(const Hierarchy& h, int b, std::string rule, std::string message) {
   Violation v;
   v.block = b;
@@ -38,6 +28,20 @@ bool insideLattice(Index3 c, Index3 n) {
 }
 
 }  // namespace
+
+std::size_t Hierarchy::KeyHash::operator()(const Key& k) const {
+  // splitmix64 over the four values.
+  std::uint64_t h = static_cast<std::uint64_t>(k.level);
+  for (int a = 0; a < 3; ++a) {
+    h ^= static_cast<std::uint64_t>(k.c[a]) + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
+    h ^= h >> 30;
+    h *= 0xBF58476D1CE4E5B9ULL;
+    h ^= h >> 27;
+    h *= 0x94D049BB133111EBULL;
+    h ^= h >> 31;
+  }
+  return static_cast<std::size_t>(h);
+}
 
 std::string Violation::toString() const {
   std::ostringstream s;
@@ -93,10 +97,8 @@ std::int64_t Hierarchy::leafCount() const {
 }
 
 int Hierarchy::find(int level, Index3 coord) const {
-  auto it = index_.find(key(level, coord));
-  if (it == index_.end()) return -1;
-  const Block& b = blocks[it->second];
-  return (b.level == level && b.coord == coord) ? it->second : -1;
+  auto it = index_.find(Key{level, coord});
+  return it == index_.end() ? -1 : it->second;
 }
 
 std::vector<Violation> Hierarchy::link() {
@@ -108,16 +110,11 @@ std::vector<Violation> Hierarchy::link() {
     blk.parent = -1;
     blk.children.fill(-1);
     blk.neighbors.fill(-1);
-    auto [it, inserted] = index_.emplace(key(blk.level, blk.coord), b);
+    auto [it, inserted] = index_.emplace(Key{blk.level, blk.coord}, b);
     if (!inserted) {
-      const Block& other = blocks[it->second];
-      if (other.level == blk.level && other.coord == blk.coord) {
-        out.push_back(makeViolation(*this, b, "overlap",
-                                    "occupies the same place as block " +
-                                        std::to_string(it->second + 1) + " (overlapping blocks)"));
-      } else {
-        assert(false && "hash collision between distinct blocks");
-      }
+      out.push_back(makeViolation(*this, b, "overlap",
+                                  "occupies the same place as block " +
+                                      std::to_string(it->second + 1) + " (overlapping blocks)"));
     }
   }
   for (int b = 0; b < static_cast<int>(blocks.size()); ++b) {
@@ -143,6 +140,34 @@ std::vector<Violation> Hierarchy::link() {
     }
   }
   return out;
+}
+
+void Hierarchy::split(int b) {
+  assert(blocks[b].leaf);
+  blocks[b].leaf = false;
+  const int level = blocks[b].level + 1;
+  const Index3 base = blocks[b].coord;
+  for (int c = 0; c < childCount(); ++c) {
+    Block child;
+    child.level = level;
+    const Index3 off = childOffset(c);
+    for (int a = 0; a < 3; ++a) child.coord[a] = a < dims ? 2 * base[a] + off[a] : 0;
+    child.parent = b;
+    const int id = static_cast<int>(blocks.size());
+    blocks.push_back(child);
+    index_.emplace(Key{level, child.coord}, id);
+    blocks[b].children[c] = id;
+  }
+  for (int c = 0; c < childCount(); ++c) {
+    const int id = blocks[b].children[c];
+    for (int f = 0; f < 2 * dims; ++f) {
+      Index3 n = blocks[id].coord;
+      n[f / 2] += (f % 2) ? 1 : -1;
+      const int other = find(level, n);
+      blocks[id].neighbors[f] = other;
+      if (other >= 0) blocks[other].neighbors[f ^ 1] = id;
+    }
+  }
 }
 
 const Variable* Hierarchy::variable(const std::string& name) const {

@@ -66,12 +66,25 @@ struct Hierarchy {
   // Rebuilds the lookup and every parent/child/neighbour link from levels and coordinates.
   // Duplicate (level, coord) pairs are reported as violations and the later block is not indexed.
   std::vector<Violation> link();
+  // Splits leaf b into its 2^dims children (appended, leaves), keeping every link and the lookup
+  // up to date without relinking the whole hierarchy. Requires a linked hierarchy.
+  void split(int b);
 
   const Variable* variable(const std::string& name) const;
   Variable* variable(const std::string& name);
 
  private:
-  std::unordered_map<std::uint64_t, int> index_;
+  // (level, coordinates) → block; keyed by the exact values, so that distinct blocks never
+  // collide (a hash collision only shares a bucket).
+  struct Key {
+    int level;
+    Index3 c;
+    bool operator==(const Key& o) const { return level == o.level && c == o.c; }
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const;
+  };
+  std::unordered_map<Key, int, KeyHash> index_;
 };
 
 // Structural rules of DESIGN §2 on a linked hierarchy: levels contiguous from 0, every

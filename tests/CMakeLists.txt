@@ -57,3 +57,8 @@ endforeach()
 add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
 set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)
 add_subdirectory(fuzz)
+
+amrcast_test(pipeline_tests
+  render/render_test_util.cc
+  pipeline/extremes_test.cc)
+target_link_libraries(pipeline_tests PRIVATE amrcast::render)

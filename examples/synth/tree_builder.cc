@@ -23,18 +23,7 @@ int cover(const Hierarchy& h, int level, Index3 c) {
 }
 
 void split(Hierarchy& h, int b) {
-  assert(h.blocks[b].leaf);
-  const Block parent = h.blocks[b];
-  h.blocks[b].leaf = false;
-  for (int c = 0; c < h.childCount(); ++c) {
-    Block child;
-    child.level = parent.level + 1;
-    const Index3 off = childOffset(c);
-    for (int a = 0; a < 3; ++a) child.coord[a] = a < h.dims ? 2 * parent.coord[a] + off[a] : 0;
-    child.leaf = true;
-    h.blocks.push_back(child);
-  }
-  h.link();
+  h.split(b);
 }
 
 }  // namespace
@@ -77,8 +66,7 @@ int refineBalanced(Hierarchy& h, int b) {
 }
 
 int refineCost(const Hierarchy& h, int b) {
-  Hierarchy copy = h;
-  copy.link();
+  Hierarchy copy = h;  // the lookup is copied with it
   return refineBalanced(copy, b);
 }
 
@@ -87,6 +75,7 @@ int refineByPriority(Hierarchy& h, const Priority& priority, int maxLevels,
   int total = 0;
   const std::int64_t perSplit = h.childCount();
   std::vector<bool> rejected;
+  int consecutiveRejections = 0;
   while (true) {
     rejected.resize(h.blocks.size(), false);
     int best = -1;
@@ -101,11 +90,17 @@ int refineByPriority(Hierarchy& h, const Priority& priority, int maxLevels,
       }
     }
     if (best < 0) break;
+    // Near the budget every candidate costs a trial split: stop when not even one split fits,
+    // or after many candidates in a row did not fit, so that large trees stay cheap to build.
+    const std::int64_t room = maxBlocks - static_cast<std::int64_t>(h.blocks.size());
+    if (room < perSplit || consecutiveRejections > 64) break;
     const std::int64_t cost = refineCost(h, best);
-    if (static_cast<std::int64_t>(h.blocks.size()) + cost * perSplit > maxBlocks) {
+    if (cost * perSplit > room) {
       rejected[best] = true;
+      ++consecutiveRejections;
       continue;
     }
+    consecutiveRejections = 0;
     total += refineBalanced(h, best);
   }
   return total;

@@ -1,0 +1,168 @@
+// Extremes through the whole pipeline (DESIGN §7): FLASH file → amrcast conversion → rendering,
+// each checked against an analytic answer or for finite, sensible results.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "common/manifest.h"
+#include "convert/dataset.h"
+#include "convert/flash_file.h"
+#include "convert/q8_cache.h"
+#include "examples/synth/datasets.h"
+#include "examples/synth/tree_builder.h"
+#include "tests/render/render_test_util.h"
+#include "tests/test_util.h"
+
+namespace amrcast {
+namespace {
+
+using render::Camera;
+using render::TransferFunction;
+
+TransferFunction constantOpacity(double a) {
+  return TransferFunction(
+      {{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
+}
+
+Camera alongZ(const Box3& d, int n) {
+  Camera c;
+  c.ortho = true;
+  c.orthoWidth = d.extent().x;
+  c.width = c.height = n;
+  c.lookAt = d.center();
+  c.eye = d.center() + Vec3{0, 0, 3 * d.extent().z};
+  return c;
+}
+
+// A constant field renders 1 − (1 − a)^(L/ref) through the domain along z at every pixel whose
+// ray stays inside it.
+void expectConstantOpacity(const Hierarchy& shape, const std::string& name) {
+  Hierarchy h = shape;
+  h.variables.clear();
+  synth::addField(h, "dens", [](Vec3) { return 0.75; });
+  const std::string ds = test::makeDataset(h, name);
+  const Box3 d = h.domain;
+  Camera cam = alongZ(d, 8);
+  cam.orthoWidth = std::min(d.extent().x, d.extent().y * cam.width / cam.height) * 0.99;
+  test::Scene s;
+  s.render.referenceLength = d.extent().z / 16;
+  const Image img = test::renderDataset(ds, "dens", cam, constantOpacity(0.05), s);
+  const double expected = 1 - std::pow(0.95, 16.0);
+  for (std::size_t i = 3; i < img.rgba.size(); i += 4)
+    ASSERT_NEAR(img.rgba[i], expected, 1e-4) << name;
+}
+
+TEST(Pipeline, NonCubicBlocks) {
+  synth::RandomOptions o;
+  o.seed = 3;
+  o.levels = 4;
+  o.blockCells = {16, 8, 4};
+  expectConstantOpacity(synth::randomTree(o), "noncubic");
+}
+
+TEST(Pipeline, SeveralRootBlocks) {
+  synth::RandomOptions o;
+  o.seed = 4;
+  o.levels = 3;
+  o.rootBlocks = {3, 2, 2};
+  expectConstantOpacity(synth::randomTree(o), "roots");
+}
+
+TEST(Pipeline, OneBlockOnly) {
+  expectConstantOpacity(synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8}),
+                        "one-block");
+}
+
+TEST(Pipeline, TenThousandBlocks) {
+  synth::RandomOptions o;
+  o.seed = 10;
+  o.levels = 7;
+  o.maxBlocks = 10001;
+  o.blockCells = {4, 4, 4};
+  o.rootBlocks = {2, 2, 2};
+  Hierarchy h = synth::randomTree(o);
+  ASSERT_GT(h.blocks.size(), 9000u);
+  expectConstantOpacity(h, "10k");
+}
+
+TEST(Pipeline, ValuesSpanningSixtyDecadesWithLogQuantization) {
+  Hierarchy h = synth::makeRoots(3, {{-1, -1, -1}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8});
+  synth::refineBalanced(h, 0);
+  synth::addField(h, "wide", [](Vec3 p) { return std::pow(10.0, -30.0 + 30.0 * (p.x + 1)); });
+  const std::string dir = test::scratchDir("wide");
+  convert::WriteOptions w;
+  w.precision = convert::Precision::kFloat64;
+  convert::writeFlash(dir + "/in", h, w);
+  convert::ConvertOptions o;
+  o.input = dir + "/in";
+  o.output = dir + "/ds";
+  o.progress = false;
+  o.quantize = convert::Mapping::kLog;
+  convert::convertDataset(o);
+  const Manifest m = readManifest(dir + "/ds");
+  EXPECT_GT(m.variable("wide")->vertexMin, 0);
+  EXPECT_LT(m.variable("wide")->vertexMin, 1e-27);
+  EXPECT_GT(m.variable("wide")->vertexMax, 1e27);
+  convert::Q8File q(dir + "/ds/wide.q8");
+  EXPECT_EQ(q.header().quantizer.mapping, convert::Mapping::kLog);
+  // Opacity rises with the decade: visible where the values are large.
+  const TransferFunction tf(
+      {{1e-30, {0, 0, 1, 0}}, {1e20, {0, 1, 0, 0.0f}}, {1e30, {1, 0, 0, 0.2f}}});
+  test::Scene s;
+  const Image img =
+      test::renderDataset(dir + "/ds", "wide", Camera::frame(h.domain, 16, 16), tf, s);
+  EXPECT_TRUE(test::allFinite(img));
+  double alpha = 0;
+  for (std::size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
+  EXPECT_GT(alpha, 0.1);
+}
+
+TEST(Pipeline, DenormalValues) {
+  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8});
+  synth::refineBalanced(h, 0);
+  synth::addField(h, "tiny", [](Vec3 p) { return 1e-41 * (1 + p.x); });  // float denormals
+  const std::string ds = test::makeDataset(h, "denormal");
+  const Manifest m = readManifest(ds);
+  EXPECT_GT(m.variable("tiny")->vertexMax, m.variable("tiny")->vertexMin);
+  const TransferFunction tf({{0, {1, 1, 1, 0}}, {2.1e-41, {1, 1, 1, 0.3f}}});
+  test::Scene s;
+  const Image img = test::renderDataset(ds, "tiny", alongZ(h.domain, 8), tf, s);
+  EXPECT_TRUE(test::allFinite(img));
+  EXPECT_GT(img.pixel(7, 4)[3], img.pixel(0, 4)[3]) << "opacity follows the value";
+}
+
+TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
+  Hierarchy h = synth::slab({});
+  h.variables[0].data[10] = std::numeric_limits<float>::quiet_NaN();
+  h.variables[0].data[20] = std::numeric_limits<float>::infinity();
+  h.variables[0].data[30] = -std::numeric_limits<float>::infinity();
+  const std::string dir = test::scratchDir("nonfinite");
+  convert::writeFlash(dir + "/in", h);
+  for (convert::NonFinitePolicy p :
+       {convert::NonFinitePolicy::kError, convert::NonFinitePolicy::kZero,
+        convert::NonFinitePolicy::kClamp}) {
+    convert::ConvertOptions o;
+    o.input = dir + "/in";
+    o.output = dir + "/ds" + std::to_string(static_cast<int>(p));
+    o.progress = false;
+    o.nonFinite = p;
+    if (p == convert::NonFinitePolicy::kError) {
+      EXPECT_THROW(convert::convertDataset(o), ValidationError);
+      continue;
+    }
+    convert::convertDataset(o);
+    const Manifest m = readManifest(o.output);
+    EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMin));
+    EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMax));
+    EXPECT_LE(m.variable("dens")->vertexMax, 1.0);
+    test::Scene s;
+    const Image img =
+        test::renderDataset(o.output, "dens", alongZ(h.domain, 8), constantOpacity(0.01), s);
+    EXPECT_TRUE(test::allFinite(img));
+  }
+}
+
+}  // namespace
+}  // namespace amrcast
