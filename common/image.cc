@@ -82,24 +82,11 @@ Image readExr(const std::string& path, std::map<std::string, std::string>* attri
   }
 }
 
-void writePng(const std::string& path, const Image& image, const float background[3]) {
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".png";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw Error(path + ": cannot create PNG");
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  std::vector<unsigned char> row(static_cast<std::size_t>(image.width) * 3);
-  if (!png || !info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(f);
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write PNG");
-  }
-  png_init_io(png, f);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
-               static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
+namespace {
+
+// The sRGB-encoded rows of the image over `background`, computed before libpng is involved.
+std::vector<unsigned char> pngRows(const Image& image, const float background[3]) {
+  std::vector<unsigned char> rows(static_cast<std::size_t>(image.width) * image.height * 3);
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {
       const float* p = image.pixel(x, y);
@@ -107,14 +94,49 @@ void writePng(const std::string& path, const Image& image, const float backgroun
         double v = p[c] + (1.0 - p[3]) * background[c];
         v = std::min(1.0, std::max(0.0, v));
         v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;  // sRGB
-        row[static_cast<std::size_t>(x) * 3 + c] = static_cast<unsigned char>(std::lround(v * 255));
+        rows[(static_cast<std::size_t>(y) * image.width + x) * 3 + c] =
+            static_cast<unsigned char>(std::lround(v * 255));
       }
     }
-    png_write_row(png, row.data());
+  }
+  return rows;
+}
+
+// libpng reports errors by longjmp: nothing in this function changes after setjmp, so that
+// nothing can be clobbered.
+bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  if (!png) return false;
+  png_infop info = png_create_info_struct(png);
+  if (!info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_init_io(png, f);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
+               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < height; ++y) {
+    png_write_row(png, rows + static_cast<std::size_t>(y) * width * 3);
   }
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
-  std::fclose(f);
+  return true;
+}
+
+}  // namespace
+
+void writePng(const std::string& path, const Image& image, const float background[3]) {
+  const std::vector<unsigned char> rows = pngRows(image, background);
+  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".png";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error(path + ": cannot create PNG");
+  const bool ok = writePngFile(f, image.width, image.height, rows.data());
+  if (std::fclose(f) != 0 || !ok) {
+    std::remove(tmp.c_str());
+    throw Error(path + ": cannot write PNG");
+  }
   commit(tmp, path);
 }
 
