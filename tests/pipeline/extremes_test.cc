@@ -21,20 +21,8 @@ namespace {
 using render::Camera;
 using render::TransferFunction;
 
-TransferFunction constantOpacity(double a) {
-  return TransferFunction(
-      {{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
-}
-
-Camera alongZ(const Box3& d, int n) {
-  Camera c;
-  c.ortho = true;
-  c.orthoWidth = d.extent().x;
-  c.width = c.height = n;
-  c.lookAt = d.center();
-  c.eye = d.center() + Vec3{0, 0, 3 * d.extent().z};
-  return c;
-}
+using test::constantOpacity;
+using test::orthoAlongZ;
 
 // A constant field renders 1 − (1 − a)^(L/ref) through the domain along z at every pixel whose
 // ray stays inside it.
@@ -44,7 +32,7 @@ void expectConstantOpacity(const Hierarchy& shape, const std::string& name) {
   synth::addField(h, "dens", [](Vec3) { return 0.75; });
   const std::string ds = test::makeDataset(h, name);
   const Box3 d = h.domain;
-  Camera cam = alongZ(d, 8);
+  Camera cam = orthoAlongZ(d, 8);
   cam.orthoWidth = std::min(d.extent().x, d.extent().y * cam.width / cam.height) * 0.99;
   test::Scene s;
   s.render.referenceLength = d.extent().z / 16;
@@ -128,7 +116,7 @@ TEST(Pipeline, DenormalValues) {
   EXPECT_GT(m.variable("tiny")->vertexMax, m.variable("tiny")->vertexMin);
   const TransferFunction tf({{0, {1, 1, 1, 0}}, {2.1e-41, {1, 1, 1, 0.3f}}});
   test::Scene s;
-  const Image img = test::renderDataset(ds, "tiny", alongZ(h.domain, 8), tf, s);
+  const Image img = test::renderDataset(ds, "tiny", orthoAlongZ(h.domain, 8), tf, s);
   EXPECT_TRUE(test::allFinite(img));
   EXPECT_GT(img.pixel(7, 4)[3], img.pixel(0, 4)[3]) << "opacity follows the value";
 }
@@ -159,7 +147,7 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
     EXPECT_LE(m.variable("dens")->vertexMax, 1.0);
     test::Scene s;
     const Image img =
-        test::renderDataset(o.output, "dens", alongZ(h.domain, 8), constantOpacity(0.01), s);
+        test::renderDataset(o.output, "dens", orthoAlongZ(h.domain, 8), constantOpacity(0.01), s);
     EXPECT_TRUE(test::allFinite(img));
   }
 }

@@ -16,21 +16,8 @@ namespace {
 
 using test::Scene;
 
-TransferFunction constantOpacity(double a) {
-  return TransferFunction(
-      {{-1e30, {1, 1, 1, static_cast<float>(a)}}, {1e30, {1, 1, 1, static_cast<float>(a)}}});
-}
-
-Camera orthoAlongZ(const Box3& d, int n) {
-  Camera c;
-  c.ortho = true;
-  c.orthoWidth = d.extent().x;
-  c.width = c.height = n;
-  c.lookAt = d.center();
-  c.eye = d.center() + Vec3{0, 0, 3 * d.extent().z};
-  c.up = {0, 1, 0};
-  return c;
-}
+using test::constantOpacity;
+using test::orthoAlongZ;
 
 // A slab of density 1 spanning the whole domain in z and [-0.5, 0.5] in x and y.
 Hierarchy zSlab(int levels) {

@@ -30,6 +30,22 @@ Image renderDataset(const std::string& folder, const std::string& var, const ren
   return render::renderVolume(v, cam, tf, s.render, &s.renderStats);
 }
 
+render::TransferFunction constantOpacity(double a) {
+  const float f = static_cast<float>(a);
+  return render::TransferFunction({{-1e30, {1, 1, 1, f}}, {1e30, {1, 1, 1, f}}});
+}
+
+render::Camera orthoAlongZ(const Box3& d, int n) {
+  render::Camera c;
+  c.ortho = true;
+  c.orthoWidth = d.extent().x;
+  c.width = c.height = n;
+  c.lookAt = d.center();
+  c.eye = d.center() + Vec3{0, 0, 3 * d.extent().z};
+  c.up = {0, 1, 0};
+  return c;
+}
+
 double maxAbsDiff(const Image& a, const Image& b) {
   double m = 0;
   for (std::size_t i = 0; i < a.rgba.size(); ++i)

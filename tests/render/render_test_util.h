@@ -22,6 +22,11 @@ struct Scene {
 Image renderDataset(const std::string& folder, const std::string& var, const render::Camera& cam,
                     const render::TransferFunction& tf, Scene& scene);
 
+// The same opacity for every value.
+render::TransferFunction constantOpacity(double a);
+// Orthographic, looking down −z through the whole box, n × n pixels.
+render::Camera orthoAlongZ(const Box3& d, int n);
+
 double maxAbsDiff(const Image& a, const Image& b);
 bool allFinite(const Image& a);
 
