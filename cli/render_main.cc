@@ -37,6 +37,7 @@ struct Options {
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
   std::size_t segmentBuffer = 64 * 1024;
+  std::string maxMemory;
 };
 
 void addOptions(CLI::App& app, Options& o) {
@@ -81,6 +82,8 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")
       ->capture_default_str();
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
+  app.add_option("--max-memory", o.maxMemory,
+                 "refuse a render needing more memory per rank (e.g. 4G; default: half of RAM)");
   app.add_option("--threads", o.threads,
                  "worker threads (default: all cores; 1 per rank under mpirun)");
   app.add_flag("--force", o.force, "replace existing outputs");
@@ -195,6 +198,24 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
       }
       s.parallel.radices.push_back(std::stoi(k));
     }
+  }
+  // Memory, refused before anything is allocated: images (the final one, a partial one per
+  // rank), segment buffers, and the bricks this rank may load.
+  const std::uint64_t limit =
+      o.maxMemory.empty() ? physicalMemory() / 2 : parseSize(o.maxMemory, "--max-memory");
+  const double pixels = static_cast<double>(cam.width) * cam.height;
+  double need = pixels * 16 * (ranks > 1 ? 2 : 1) + static_cast<double>(o.segmentBuffer) * ranks;
+  const double brick =
+      static_cast<double>((m.blockSize.i + 1) * (m.blockSize.j + 1) * (m.blockSize.k + 1));
+  const double lattice =
+      static_cast<double>(m.uniformLattice.i) * m.uniformLattice.j * m.uniformLattice.k;
+  const double perValue = o.data == "float" ? 4.0 : 1.0;
+  need += (o.form == "uniform" ? lattice / ranks : brick * static_cast<double>(m.blocks) / ranks) *
+          perValue * (o.data == "float" ? 2.0 : 1.0);
+  if (limit && need > static_cast<double>(limit)) {
+    throw UsageError("--max-memory: this render needs about " + formatBytes(need) + " per rank (" +
+                     std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                     " image), more than the limit of " + formatBytes(static_cast<double>(limit)));
   }
   s.command = "amrcast-render";
   for (int i = 1; i < argc; ++i) s.command += std::string(" ") + argv[i];
