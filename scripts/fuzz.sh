@@ -22,9 +22,7 @@ for t in "${targets[@]}"; do
   cp "$root/tests/fuzz/corpus/$t/"* "$work/"
   if "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
        -artifact_prefix="$root/fuzz-artifacts/$t-" "$work" >"$root/fuzz-artifacts/$t.log" 2>&1; then
-    echo "fuzz_$t: ${seconds}s, $(grep -o 'stat::number_of_executed_units: [0-9]*' "$root/fuzz-artifacts/$t.log" | awk '{print $2}') runs, no finding" \
-      || echo "fuzz_$t: ${seconds}s, no finding"
-    grep -E "^#[0-9]+.*DONE" "$root/fuzz-artifacts/$t.log" | tail -1 || true
+    echo "fuzz_$t: ${seconds}s, no finding: $(grep -E '^#[0-9]+.*DONE' "$root/fuzz-artifacts/$t.log" | tail -1)"
   else
     echo "fuzz_$t: FINDING — see fuzz-artifacts/$t.log"
     status=1
