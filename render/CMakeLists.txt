@@ -2,6 +2,7 @@ add_library(amrcast_render
   camera.cc
   comm/agree.cc
   comm/in_process.cc
+  compositing/binary_swap.cc
   compositing/compositing.cc
   compositing/direct_send.cc
   compositing/radix_k.cc

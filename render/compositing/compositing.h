@@ -34,6 +34,8 @@ namespace compositing {
 Image binarySwap(Communicator& comm, CompositeInput& in);
 Image radixK(Communicator& comm, CompositeInput& in);
 Image directSend(Communicator& comm, CompositeInput& in);
+// The exchange radix-k and binary-swap share, for the given factors.
+Image radixExchange(Communicator& comm, CompositeInput& in, std::vector<int> radices);
 
 // Shared pieces.
 Rect split(const Rect& r, int k, int i);         // the i-th of k strips across the longer side

@@ -1,4 +1,4 @@
-// Radix-k compositing (Peterka et al. 2009), and binary-swap (Ma et al. 1994) as its k = 2 case.
+// Radix-k compositing (Peterka et al. 2009); binary_swap.cc is its k = 2 case.
 // Ranks p2..P−1 (p2 the largest power of two ≤ P) first fold their image into their k-d sibling
 // i − p2; then in each round, groups of k ranks that differ only in that round's digit — k-d
 // subtrees, so contiguous in the visibility order — split their current region into k strips,
@@ -10,9 +10,8 @@
 #include "render/compositing/compositing.h"
 
 namespace amrcast::render::compositing {
-namespace {
 
-Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices) {
+Image radixExchange(Communicator& comm, CompositeInput& in, std::vector<int> radices) {
   const int P = comm.size(), r = comm.rank();
   Image& img = *in.image;
   const int W = img.width, H = img.height;
@@ -85,8 +84,6 @@ Image exchange(Communicator& comm, CompositeInput& in, std::vector<int> radices)
   return gatherRegions(comm, img, region, W, H);
 }
 
-}  // namespace
-
 Image radixK(Communicator& comm, CompositeInput& in) {
   int p2 = 1;
   while (p2 * 2 <= comm.size()) p2 *= 2;
@@ -98,15 +95,7 @@ Image radixK(Communicator& comm, CompositeInput& in) {
       left /= k;
     }
   }
-  return exchange(comm, in, radices);
-}
-
-Image binarySwap(Communicator& comm, CompositeInput& in) {
-  int p2 = 1;
-  while (p2 * 2 <= comm.size()) p2 *= 2;
-  std::vector<int> radices;
-  for (int left = p2; left > 1; left /= 2) radices.push_back(2);
-  return exchange(comm, in, radices);
+  return radixExchange(comm, in, radices);
 }
 
 }  // namespace amrcast::render::compositing
