@@ -32,10 +32,6 @@ struct Stats {
   double min = std::numeric_limits<double>::quiet_NaN(), max = min;
 };
 
-std::string bytes(double b) {
-  return amrcast::formatBytes(b);
-}
-
 // Blocks and leaves at one level.
 std::pair<std::int64_t, std::int64_t> levelCounts(const Hierarchy& h, int level) {
   std::int64_t nb = 0, nl = 0;
@@ -86,7 +82,7 @@ int describeDataset(const Options& o) {
     for (const amrcast::ManifestVariable& v : m.variables) {
       std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
                   v.mapping.c_str(), v.q8File.c_str(),
-                  bytes(static_cast<double>(v.q8Bytes)).c_str(),
+                  amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
                   v.uniformQ8File.empty() ? "" : ("  " + v.uniformQ8File).c_str());
     }
     std::printf(
@@ -260,8 +256,8 @@ int run(int argc, char** argv) {
           "uniform mesh:  %lld x %lld x %lld cells at the finest level: %s as float32, %s as "
           "uint8\n",
           static_cast<long long>(uniform.i), static_cast<long long>(uniform.j),
-          static_cast<long long>(uniform.k), bytes(uniformCells * 4).c_str(),
-          bytes(uniformCells).c_str());
+          static_cast<long long>(uniform.k), amrcast::formatBytes(uniformCells * 4).c_str(),
+          amrcast::formatBytes(uniformCells).c_str());
     }
     if (valid) {
       std::printf("valid:         yes\n");

@@ -115,28 +115,28 @@ std::vector<unsigned long long> shapeOf(const std::string& file, const std::stri
   return out;
 }
 
-std::vector<int> readInts(const std::string& file, const std::string& dataset) {
+namespace {
+// A whole dataset, converted by HDF5 to the memory type.
+template <typename T>
+std::vector<T> readAll(const std::string& file, const std::string& dataset, hid_t memType) {
   std::size_t n = 1;
   for (auto s : shapeOf(file, dataset)) n *= s;
-  std::vector<int> v(n);
+  std::vector<T> v(n);
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
-  H5Dread(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dread(ds, memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
   H5Dclose(ds);
   H5Fclose(f);
   return v;
 }
+}  // namespace
+
+std::vector<int> readInts(const std::string& file, const std::string& dataset) {
+  return readAll<int>(file, dataset, H5T_NATIVE_INT);
+}
 
 std::vector<double> readDoubles(const std::string& file, const std::string& dataset) {
-  std::size_t n = 1;
-  for (auto s : shapeOf(file, dataset)) n *= s;
-  std::vector<double> v(n);
-  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
-  H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Dclose(ds);
-  H5Fclose(f);
-  return v;
+  return readAll<double>(file, dataset, H5T_NATIVE_DOUBLE);
 }
 
 std::string compareHierarchies(const Hierarchy& a, const Hierarchy& b) {

@@ -94,7 +94,8 @@ TEST_F(RenderCli, ClearErrors) {
       {"--max-level 9 -o " + d + "/x.exr", "--max-level must lie between 1 and 7"},
       {"--step-factor 0 -o " + d + "/x.exr", "--step-factor must be a positive number"},
       {"--step-factor 1e-7 -o " + d + "/x.exr", "--step-factor 1e-07 would need"},
-      {"--size 4096x4096 --max-memory 64M -o " + d + "/x.exr", "--max-memory: this render needs about"},
+      {"--size 4096x4096 --max-memory 64M -o " + d + "/x.exr",
+       "--max-memory: this render needs about"},
       {"--max-memory lots -o " + d + "/x.exr", "--max-memory: 'lots' is not a size"},
   };
   for (const Case& c : cases) {

@@ -79,28 +79,18 @@ TEST(Pipeline, ValuesSpanningSixtyDecadesWithLogQuantization) {
   Hierarchy h = synth::makeRoots(3, {{-1, -1, -1}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8});
   synth::refineBalanced(h, 0);
   synth::addField(h, "wide", [](Vec3 p) { return std::pow(10.0, -30.0 + 30.0 * (p.x + 1)); });
-  const std::string dir = test::scratchDir("wide");
-  convert::WriteOptions w;
-  w.precision = convert::Precision::kFloat64;
-  convert::writeFlash(dir + "/in", h, w);
-  convert::ConvertOptions o;
-  o.input = dir + "/in";
-  o.output = dir + "/ds";
-  o.progress = false;
-  o.quantize = convert::Mapping::kLog;
-  convert::convertDataset(o);
-  const Manifest m = readManifest(dir + "/ds");
+  const std::string ds = test::makeDataset(h, "wide", false, convert::Mapping::kLog);
+  const Manifest m = readManifest(ds);
   EXPECT_GT(m.variable("wide")->vertexMin, 0);
   EXPECT_LT(m.variable("wide")->vertexMin, 1e-27);
   EXPECT_GT(m.variable("wide")->vertexMax, 1e27);
-  convert::Q8File q(dir + "/ds/wide.q8");
+  convert::Q8File q(ds + "/wide.q8");
   EXPECT_EQ(q.header().quantizer.mapping, convert::Mapping::kLog);
   // Opacity rises with the decade: visible where the values are large.
   const TransferFunction tf(
       {{1e-30, {0, 0, 1, 0}}, {1e20, {0, 1, 0, 0.0f}}, {1e30, {1, 0, 0, 0.2f}}});
   test::Scene s;
-  const Image img =
-      test::renderDataset(dir + "/ds", "wide", Camera::frame(h.domain, 16, 16), tf, s);
+  const Image img = test::renderDataset(ds, "wide", Camera::frame(h.domain, 16, 16), tf, s);
   EXPECT_TRUE(test::allFinite(img));
   double alpha = 0;
   for (std::size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];

@@ -9,7 +9,8 @@
 
 namespace amrcast::test {
 
-std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform) {
+std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform,
+                        convert::Mapping quantize) {
   const std::string dir = scratchDir("render-" + name);
   convert::WriteOptions w;
   w.precision = convert::Precision::kFloat64;
@@ -20,6 +21,7 @@ std::string makeDataset(const Hierarchy& h, const std::string& name, bool unifor
   o.progress = false;
   o.uniform = uniform;
   o.uniformVdb = uniform;
+  o.quantize = quantize;
   convert::convertDataset(o);
   return dir + "/ds";
 }

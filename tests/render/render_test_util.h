@@ -5,13 +5,16 @@
 
 #include "common/hierarchy.h"
 #include "common/image.h"
+#include "convert/q8_cache.h"
 #include "render/raycaster.h"
 #include "render/volume.h"
 
 namespace amrcast::test {
 
-// Writes h as a FLASH file and converts it (optionally with the uniform mesh, float too).
-std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform = false);
+// Writes h as a float64 FLASH file and converts it (optionally with the uniform mesh, float
+// too), returning the dataset folder.
+std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform = false,
+                        convert::Mapping quantize = convert::Mapping::kLinear);
 
 struct Scene {
   render::LoadOptions load;
