@@ -31,7 +31,7 @@ struct Options {
   std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
                                            background = "0,0,0";
   double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
-  int maxLevel = 0, threads = 0;
+  int maxLevel = 0, threads = 0, orbit = 0;
   bool shade = false, reference = false, noCull = false, force = false, verbose = false,
        stepGiven = false;
   // Parallel.
@@ -54,7 +54,12 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--data", o.data, "q8 (8-bit cache) | float (levels.vdb)")
       ->capture_default_str()
       ->check(CLI::IsMember({"q8", "float"}));
-  app.add_option("--camera", o.cameraFile, "camera file: eye/look_at/up/fov|ortho/size lines");
+  app.add_option("--camera", o.cameraFile,
+                 "camera file: eye/look_at/up/fov|ortho/size lines; 'view' lines start each of "
+                 "several views (batch: rendered in one run, data read once)");
+  app.add_option("--orbit", o.orbit,
+                 "batch: N views on the circle the eye sweeps about --up through --look-at; "
+                 "outputs are numbered NAME-0000.exr ...");
   app.add_option("--eye", o.eye, "eye position X,Y,Z (default: a 3/4 view framing the domain)");
   app.add_option("--look-at", o.lookAt, "point looked at X,Y,Z");
   app.add_option("--up", o.up, "up vector X,Y,Z");
@@ -116,9 +121,21 @@ Vec3 parseVec(const std::string& s, const std::string& option) {
   return v;
 }
 
+// NAME.ext → NAME-0007.ext for view 7 of a batch; unchanged for a single view.
+std::string numbered(const std::string& path, std::size_t view, std::size_t views) {
+  if (path.empty() || views == 1) return path;
+  char n[32];
+  std::snprintf(n, sizeof n, "-%04zu", view);
+  const std::size_t slash = path.rfind('/');
+  const std::size_t dot = path.rfind('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + n;
+  return path.substr(0, dot) + n + path.substr(dot);
+}
+
 struct Scene {
   Manifest manifest;
-  render::Camera camera;
+  std::vector<render::Camera> views;
+  render::Camera camera;  // the first view
   render::TransferFunction tf;
   render::LoadOptions load;
   render::RenderOptions render;
@@ -134,10 +151,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
     o.earlyTermination = 1.0;
     if (!o.stepGiven) o.stepFactor = 0.1;
   }
-  for (const std::string& out : {o.output, o.png, o.timings}) {
-    if (!out.empty() && !o.force && access(out.c_str(), F_OK) == 0)
-      throw UsageError(out + ": exists (use --force to replace it)");
-  }
+  if (!o.timings.empty() && !o.force && access(o.timings.c_str(), F_OK) == 0)
+    throw UsageError(o.timings + ": exists (use --force to replace it)");
   if (!(o.earlyTermination > 0)) throw UsageError("--early-termination must be positive");
   Scene s;
   s.manifest = readManifest(o.dataset);
@@ -149,13 +164,36 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
     throw UsageError("--size: '" + o.size + "' must be WxH with 1..100000");
   cam.width = static_cast<int>(sz.i);
   cam.height = static_cast<int>(sz.j);
-  if (!o.cameraFile.empty()) cam = render::Camera::load(o.cameraFile, cam);
-  if (!o.eye.empty()) cam.eye = parseVec(o.eye, "--eye");
-  if (!o.lookAt.empty()) cam.lookAt = parseVec(o.lookAt, "--look-at");
-  if (!o.up.empty()) cam.up = parseVec(o.up, "--up");
-  if (o.fov > 0) cam.fovDeg = o.fov, cam.ortho = false;
-  if (o.ortho > 0) cam.orthoWidth = o.ortho, cam.ortho = true;
-  cam.validate();
+  std::vector<render::Camera> views{cam};
+  if (!o.cameraFile.empty()) views = render::Camera::loadViews(o.cameraFile, cam);
+  for (render::Camera& c : views) {
+    if (!o.eye.empty()) c.eye = parseVec(o.eye, "--eye");
+    if (!o.lookAt.empty()) c.lookAt = parseVec(o.lookAt, "--look-at");
+    if (!o.up.empty()) c.up = parseVec(o.up, "--up");
+    if (o.fov > 0) c.fovDeg = o.fov, c.ortho = false;
+    if (o.ortho > 0) c.orthoWidth = o.ortho, c.ortho = true;
+    c.validate();
+  }
+  if (o.orbit != 0) {
+    if (o.orbit < 1 || o.orbit > 100000) throw UsageError("--orbit must lie between 1 and 100000");
+    if (views.size() > 1)
+      throw UsageError("--orbit: " + o.cameraFile + " already holds several views");
+    views = render::Camera::orbit(views.front(), o.orbit);
+    for (const render::Camera& c : views) c.validate();
+  }
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    if (views[v].width != views[0].width || views[v].height != views[0].height)
+      throw UsageError("--camera: " + o.cameraFile + ": every view must have the same size");
+  }
+  for (const std::string& out : {o.output, o.png}) {
+    for (std::size_t v = 0; v < views.size() && !out.empty(); ++v) {
+      const std::string name = numbered(out, v, views.size());
+      if (!o.force && access(name.c_str(), F_OK) == 0)
+        throw UsageError(name + ": exists (use --force to replace it)");
+    }
+  }
+  cam = views.front();
+  s.views = views;
   s.camera = cam;
   const ManifestVariable* mv = m.variable(o.var);
   if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
@@ -238,62 +276,129 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
                 {"distribution", o.distribution},
                 {"image_partition", o.partition},
                 {"segment_buffer", o.segmentBuffer},
-                {"radix", o.radix}};
+                {"radix", o.radix},
+                {"vertex_mode", m.vertexMode},
+                {"views", views.size()}};
   return s;
 }
 
 json rankJson(const render::RankTimings& t) {
-  return {{"rank", t.rank},
-          {"load_s", t.loadSeconds},
-          {"render_s", t.renderSeconds},
-          {"composite_s", t.compositeSeconds},
-          {"wait_s", t.waitSeconds},
-          {"total_s", t.totalSeconds},
-          {"cpu_s", t.cpuSeconds},
-          {"bytes_read", t.bytesRead},
-          {"bytes_sent", t.comm.bytesSent},
-          {"bytes_received", t.comm.bytesReceived},
-          {"messages_sent", t.comm.messagesSent},
-          {"messages_received", t.comm.messagesReceived},
-          {"segments", t.segments},
-          {"samples", t.samples},
-          {"blocks_held", t.blocksHeld}};
+  json j = {{"rank", t.rank},
+            {"load_s", t.loadSeconds},
+            {"render_s", t.renderSeconds},
+            {"composite_s", t.compositeSeconds},
+            {"wait_s", t.waitSeconds},
+            {"total_s", t.totalSeconds},
+            {"cpu_s", t.cpuSeconds},
+            {"bytes_read", t.bytesRead},
+            {"bytes_sent", t.comm.bytesSent},
+            {"bytes_received", t.comm.bytesReceived},
+            {"messages_sent", t.comm.messagesSent},
+            {"messages_received", t.comm.messagesReceived},
+            {"segments", t.segments},
+            {"samples", t.samples},
+            {"blocks_held", t.blocksHeld}};
+  if (!t.blockCosts.empty()) {
+    // [block index, seconds, samples, segments] for each block this rank cast.
+    json c = json::array();
+    for (const render::BlockCost& b : t.blockCosts)
+      c.push_back({b.block, b.seconds, b.samples, b.segments});
+    j["blocks_cast"] = c;
+  }
+  return j;
 }
 
-void writeOutputs(const Options& o, const Scene& s, const Image& img, const json& ranks,
-                  const render::LoadStats& ls) {
-  json blocks = {{"total", ls.blocks},           {"candidates", ls.candidates},
-                 {"loaded", ls.loaded},          {"culled_opacity", ls.culledOpacity},
-                 {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
-  writeExr(o.output, img,
+// One view's record in timings.json: its outputs, camera and per-rank timings, with the
+// slowest rank's times (paper Fig. 7: render + composite, read excluded).
+json viewJson(const Options& o, const Scene& s, std::size_t v, const json& ranks) {
+  double render = 0, composite = 0, total = 0;
+  std::uint64_t samples = 0, segments = 0;
+  for (const json& r : ranks) {
+    render = std::max(render, r["render_s"].get<double>());
+    composite = std::max(composite, r["composite_s"].get<double>());
+    total = std::max(total, r["total_s"].get<double>());
+    samples += r["samples"].get<std::uint64_t>();
+    segments += r["segments"].get<std::uint64_t>();
+  }
+  const render::Camera& c = s.views[v];
+  return {{"view", v},
+          {"output", numbered(o.output, v, s.views.size())},
+          {"png", numbered(o.png, v, s.views.size())},
+          {"camera", c.describe()},
+          {"camera_text", c.toText()},
+          {"ranks", ranks},
+          {"render_s", render},
+          {"composite_s", composite},
+          {"total_s", total},
+          {"samples", samples},
+          {"segments", segments}};
+}
+
+void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& img) {
+  writeExr(numbered(o.output, v, s.views.size()), img,
            {{"amrcast:command", s.command},
             {"amrcast:settings", s.settings.dump()},
+            {"amrcast:camera", s.views[v].describe()},
             {"amrcast:transfer_function", s.tf.toText()}});
   if (!o.png.empty()) {
     const Vec3 bg = parseVec(o.background, "--background");
     const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y),
                         static_cast<float>(bg.z)};
-    writePng(o.png, img, b);
+    writePng(numbered(o.png, v, s.views.size()), img, b);
   }
-  if (!o.timings.empty()) {
-    double render = 0, total = 0;
-    std::uint64_t samples = 0, segments = 0, bytes = 0;
-    for (const json& r : ranks) {
-      render = std::max(render, r["render_s"].get<double>());
-      total = std::max(total, r["total_s"].get<double>());
-      samples += r["samples"].get<std::uint64_t>();
-      segments += r["segments"].get<std::uint64_t>();
-      bytes += r["bytes_read"].get<std::uint64_t>();
+}
+
+// timings.json: the run (command, settings, dataset geometry, the visible blocks the scaling
+// model redistributes), then one record per view; a single view's record is also merged at the
+// top level.
+void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
+                  const render::LoadStats& ls, std::uint64_t bytesRead, const json& views) {
+  if (o.timings.empty()) return;
+  const Manifest& m = s.manifest;
+  json blocks = {{"total", ls.blocks},           {"candidates", ls.candidates},
+                 {"loaded", ls.loaded},          {"culled_opacity", ls.culledOpacity},
+                 {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
+  // Cells of the uniform mesh (the manifest counts its vertices).
+  const Index3 lattice =
+      vol.form == render::Form::kUniform
+          ? vol.uniformCells
+          : Index3{m.uniformLattice.i - 1, m.uniformLattice.j - 1, m.uniformLattice.k - 1};
+  json visible = json::array();  // [index, level, i, j, k, lo x y z, hi x y z]
+  if (vol.form == render::Form::kAdaptive) {
+    for (std::size_t i = 0; i < vol.blocks.size(); ++i) {
+      const render::VolumeBlock& b = vol.blocks[i];
+      if (!b.visible) continue;
+      visible.push_back({i, b.level, b.coord.i, b.coord.j, b.coord.k, b.box.lo.x, b.box.lo.y,
+                         b.box.lo.z, b.box.hi.x, b.box.hi.y, b.box.hi.z});
     }
-    json t = {{"command", s.command}, {"settings", s.settings}, {"ranks", ranks},
-              {"blocks", blocks},     {"bytes_read", bytes},    {"samples", samples},
-              {"segments", segments}, {"render_s", render},     {"total_s", total},
-              {"load_s", ls.seconds}};
-    std::ofstream f(o.timings + ".tmp");
-    f << t.dump(2) << "\n";
-    f.close();
-    if (!f || std::rename((o.timings + ".tmp").c_str(), o.timings.c_str()) != 0)
-      throw Error(o.timings + ": cannot write");
+  }
+  json t = {{"command", s.command},
+            {"settings", s.settings},
+            {"blocks", blocks},
+            {"bytes_read", bytesRead},
+            {"load_s", ls.seconds},
+            {"dataset",
+             {{"domain",
+               {m.domain.lo.x, m.domain.lo.y, m.domain.lo.z, m.domain.hi.x, m.domain.hi.y,
+                m.domain.hi.z}},
+              {"levels", m.levels},
+              {"blocks", m.blocks},
+              {"block_size", {m.blockSize.i, m.blockSize.j, m.blockSize.k}},
+              {"uniform_cells", {lattice.i, lattice.j, lattice.k}},
+              {"finest_cell", vol.finestCell},
+              {"vertex_mode", m.vertexMode}}},
+            {"visible_blocks", visible},
+            {"views", views}};
+  if (views.size() == 1) {
+    for (const auto& [k, v] : views[0].items()) t[k] = v;
+  }
+  const std::string tmp = o.timings + ".tmp";
+  std::ofstream f(tmp);
+  f << t.dump(1) << "\n";
+  f.close();
+  if (!f || std::rename(tmp.c_str(), o.timings.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error(o.timings + ": cannot write");
   }
 }
 
@@ -319,38 +424,66 @@ int serialMain(int argc, char** argv) {
   o.stepGiven = app.count("--step-factor") > 0;
   Scene s = prepare(o, argc, argv, 1);
   render::LoadStats ls;
-  render::Volume vol = render::loadVolume(o.dataset, o.var, s.load, s.tf, s.camera, &ls);
-  render::RenderStats rs;
-  const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
-  Image img = render::renderVolume(vol, s.camera, s.tf, s.render, &rs);
-  render::RankTimings t;
-  t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
-  t.loadSeconds = ls.seconds;
-  t.renderSeconds = rs.seconds;
-  t.totalSeconds = rs.seconds;
-  t.samples = rs.samples;
-  t.segments = rs.segments;
-  t.bytesRead = ls.bytesRead;
-  t.blocksHeld = ls.loaded;
-  writeOutputs(o, s, img, json::array({rankJson(t)}), ls);
+  render::Volume vol = render::loadVolume(o.dataset, o.var, s.load, s.tf, s.views, &ls);
+  json views = json::array();
+  Progress progress(s.views.size() > 1);
+  progress.begin("rendering views", s.views.size());
+  for (std::size_t v = 0; v < s.views.size(); ++v) {
+    render::RenderStats rs;
+    const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+    Image img = render::renderVolume(vol, s.views[v], s.tf, s.render, &rs);
+    render::RankTimings t;
+    t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
+    t.loadSeconds = ls.seconds;
+    t.renderSeconds = rs.seconds;
+    t.totalSeconds = rs.seconds;
+    t.samples = rs.samples;
+    t.segments = rs.segments;
+    t.bytesRead = ls.bytesRead;
+    t.blocksHeld = ls.loaded;
+    writeImages(o, s, v, img);
+    views.push_back(viewJson(o, s, v, json::array({rankJson(t)})));
+    if (o.verbose) {
+      std::fprintf(stderr, "view %zu: %llu samples, %llu segments, render %.3f s\n", v,
+                   static_cast<unsigned long long>(rs.samples),
+                   static_cast<unsigned long long>(rs.segments), rs.seconds);
+    }
+    progress.update(v + 1);
+  }
+  progress.end();
+  writeTimings(o, s, vol, ls, ls.bytesRead, views);
   if (o.verbose) {
     std::fprintf(stderr, "settings: %s\n", s.settings.dump().c_str());
     std::fprintf(stderr,
                  "blocks: %lld in the dataset, %lld at this level cap, %lld loaded, %lld culled by "
-                 "opacity, %lld culled by "
-                 "view; %s read; %llu samples, %llu segments; load %.3f s, render %.3f s\n",
+                 "opacity, %lld culled by view; %s read; load %.3f s; %zu view(s)\n",
                  static_cast<long long>(ls.blocks), static_cast<long long>(ls.candidates),
                  static_cast<long long>(ls.loaded), static_cast<long long>(ls.culledOpacity),
                  static_cast<long long>(ls.culledView),
-                 formatBytes(static_cast<double>(ls.bytesRead)).c_str(),
-                 static_cast<unsigned long long>(rs.samples),
-                 static_cast<unsigned long long>(rs.segments), ls.seconds, rs.seconds);
+                 formatBytes(static_cast<double>(ls.bytesRead)).c_str(), ls.seconds,
+                 s.views.size());
   }
   return 0;
 }
 
+void printRankTable(const json& ranks) {
+  std::printf(
+      "| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | "
+      "recv MB | msgs recv | segments | blocks |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const json& r : ranks) {
+    std::printf(
+        "| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld |\n",
+        r["rank"].get<int>(), r["load_s"].get<double>(), r["render_s"].get<double>(),
+        r["composite_s"].get<double>(), r["wait_s"].get<double>(), r["cpu_s"].get<double>(),
+        r["bytes_sent"].get<double>() / 1e6, r["messages_sent"].get<unsigned long long>(),
+        r["bytes_received"].get<double>() / 1e6, r["messages_received"].get<unsigned long long>(),
+        r["segments"].get<unsigned long long>(), r["blocks_held"].get<long long>());
+  }
+}
+
 // Under mpirun: every rank parses and prepares; failures are agreed on so that all ranks exit
-// with one message from rank 0 and code 1, never a hang.
+// with one message from rank 0 and code 1, never a hang. The data is read once for all views.
 int parallelMain(render::Communicator& comm, int argc, char** argv) {
   const bool root = comm.rank() == 0;
   Options o;
@@ -371,40 +504,42 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
       error = e.what();
     }
     render::agree(comm, error);
-    render::RankTimings mine;
-    Image img = render::renderParallel(comm, o.dataset, o.var, s.load, s.tf, s.camera, s.render,
-                                       s.parallel, &mine);
-    const std::string js = rankJson(mine).dump();
-    std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
-    error.clear();
-    if (root) {
-      json ranks = json::array();
-      for (const render::Bytes& b : all)
-        ranks.push_back(json::parse(std::string(b.begin(), b.end())));
-      try {
-        writeOutputs(o, s, img, ranks, mine.load);
-      } catch (const std::exception& e) {
-        error = e.what();
-      }
-      if (o.verbose || error.empty()) {
-        std::printf(
-            "| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | "
-            "recv MB | msgs recv | segments | blocks |\n");
-        std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-        for (const json& r : ranks) {
-          std::printf(
-              "| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld "
-              "|\n",
-              r["rank"].get<int>(), r["load_s"].get<double>(), r["render_s"].get<double>(),
-              r["composite_s"].get<double>(), r["wait_s"].get<double>(), r["cpu_s"].get<double>(),
-              r["bytes_sent"].get<double>() / 1e6, r["messages_sent"].get<unsigned long long>(),
-              r["bytes_received"].get<double>() / 1e6,
-              r["messages_received"].get<unsigned long long>(),
-              r["segments"].get<unsigned long long>(), r["blocks_held"].get<long long>());
-        }
-      }
+    render::RankTimings loaded;
+    const render::Volume vol =
+        render::loadShare(comm, o.dataset, o.var, s.load, s.tf, s.views, &loaded);
+    std::uint64_t bytesRead = 0;
+    {
+      const std::string mine = std::to_string(loaded.bytesRead);
+      for (const render::Bytes& b : comm.gather(render::Bytes(mine.begin(), mine.end()), 0))
+        bytesRead += std::stoull(std::string(b.begin(), b.end()));
     }
-    render::agree(comm, error);
+    json views = json::array();
+    Progress progress(root && s.views.size() > 1);
+    progress.begin("rendering views", s.views.size());
+    for (std::size_t v = 0; v < s.views.size(); ++v) {
+      render::RankTimings mine = loaded;
+      const Image img =
+          render::renderShare(comm, vol, s.tf, s.views[v], s.render, s.parallel, &mine);
+      const std::string js = rankJson(mine).dump();
+      std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
+      error.clear();
+      if (root) {
+        json ranks = json::array();
+        for (const render::Bytes& b : all)
+          ranks.push_back(json::parse(std::string(b.begin(), b.end())));
+        try {
+          writeImages(o, s, v, img);
+          views.push_back(viewJson(o, s, v, ranks));
+          if (v + 1 == s.views.size()) writeTimings(o, s, vol, loaded.load, bytesRead, views);
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+        if (error.empty() && (o.verbose || s.views.size() == 1)) printRankTable(ranks);
+        progress.update(v + 1);
+      }
+      render::agree(comm, error);
+    }
+    progress.end();
   } catch (const render::AgreedFailure& f) {
     if (f.reporter()) std::fprintf(stderr, "amrcast-render: %s\n", f.what());
     return 1;
@@ -427,10 +562,12 @@ bool launchedByMpi() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Without mpirun this is the one-process renderer and MPI is never initialized.
+  // Without mpirun this is the one-process (multithreaded) renderer and MPI is never
+  // initialized.
   if (!launchedByMpi()) return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
   amrcast::render::MpiSession mpi(&argc, &argv);
   amrcast::render::Communicator& comm = mpi.world();
-  if (comm.size() == 1) return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
+  // P = 1 under mpirun takes the parallel path too (blocks cast one by one, per-block costs in
+  // timings.json), so that a scaling study starts from the same algorithm it scales.
   return parallelMain(comm, argc, argv);
 }

@@ -181,6 +181,77 @@ Camera Camera::load(const std::string& path, Camera base) {
   return parse(s.str(), path, base);
 }
 
+std::vector<Camera> Camera::parseViews(const std::string& text, const std::string& where,
+                                       Camera base) {
+  // Split into the lines before the first "view" (shared by every view) and one chunk per view;
+  // each chunk is parsed with the other lines blanked, so that errors keep their line numbers.
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::vector<int> chunk(lines.size(), 0);
+  int views = 0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    std::string code = lines[i].substr(0, lines[i].find('#'));
+    std::istringstream ls(code);
+    std::string key, extra;
+    if (ls >> key && key == "view") {
+      if (ls >> extra)
+        throw FormatError(where + ":" + std::to_string(i + 1) + ": 'view' takes nothing after it");
+      ++views;
+      lines[i].clear();
+    }
+    chunk[i] = views;
+  }
+  auto only = [&](int k) {
+    std::string t;
+    for (std::size_t i = 0; i < lines.size(); ++i) t += (chunk[i] == k ? lines[i] : "") + "\n";
+    return t;
+  };
+  const Camera shared = parse(only(0), where, base);
+  if (views == 0) return {shared};
+  std::vector<Camera> out;
+  for (int k = 1; k <= views; ++k) out.push_back(parse(only(k), where, shared));
+  return out;
+}
+
+std::vector<Camera> Camera::loadViews(const std::string& path, Camera base) {
+  std::ifstream in(path);
+  if (!in) throw FormatError(path + ": cannot read the camera file");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parseViews(s.str(), path, base);
+}
+
+std::vector<Camera> Camera::orbit(const Camera& start, int n) {
+  if (n < 1) throw UsageError("--orbit: the number of views must be at least 1");
+  // Rotate the eye about the axis through look_at along up (Rodrigues), keeping its distance.
+  const Vec3 k = normalize(start.up);
+  const Vec3 v = start.eye - start.lookAt;
+  std::vector<Camera> out;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    const double c = std::cos(a), s = std::sin(a);
+    const Vec3 r = v * c + cross(k, v) * s + k * (dot(k, v) * (1 - c));
+    Camera cam = start;
+    cam.eye = start.lookAt + r;
+    out.push_back(cam);
+  }
+  return out;
+}
+
+std::string Camera::toText() const {
+  std::ostringstream s;
+  s.precision(17);
+  s << "eye " << eye.x << " " << eye.y << " " << eye.z << "\nlook_at " << lookAt.x << " "
+    << lookAt.y << " " << lookAt.z << "\nup " << up.x << " " << up.y << " " << up.z << "\n";
+  if (ortho)
+    s << "ortho " << orthoWidth << "\n";
+  else
+    s << "fov " << fovDeg << "\n";
+  s << "size " << width << "x" << height << "\n";
+  return s.str();
+}
+
 std::string Camera::describe() const {
   std::ostringstream s;
   s.precision(10);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/geometry.h"
 
@@ -31,6 +32,15 @@ struct Camera {
   // "eye x y z", "look_at x y z", "up x y z", "fov DEG" or "ortho WIDTH", "size WxH"; '#' comments.
   static Camera parse(const std::string& text, const std::string& where, Camera base);
   static Camera load(const std::string& path, Camera base);
+  // Several views (batch rendering): lines before the first "view" line apply to every view;
+  // each "view" line starts one, which changes what it names. Without "view" lines, one view.
+  static std::vector<Camera> parseViews(const std::string& text, const std::string& where,
+                                        Camera base);
+  static std::vector<Camera> loadViews(const std::string& path, Camera base);
+  // n views evenly spaced on the circle the eye sweeps about the up axis through look_at,
+  // starting at `start`.
+  static std::vector<Camera> orbit(const Camera& start, int n);
+  std::string toText() const;    // the camera-file form, full precision
   std::string describe() const;  // as command-line options
   // Throws UsageError when the camera cannot form an image.
   void validate() const;

@@ -19,19 +19,18 @@ double cpuNow() {
 
 }  // namespace
 
-Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
-                     LoadOptions load, const TransferFunction& tf, const Camera& camera,
-                     RenderOptions render, const ParallelOptions& parallel, RankTimings* t) {
+Volume loadShare(Communicator& comm, const std::string& folder, const std::string& variable,
+                 LoadOptions load, const TransferFunction& tf, const std::vector<Camera>& views,
+                 RankTimings* t) {
   RankTimings local;
   RankTimings& tm = t ? *t : local;
   tm.rank = comm.rank();
   load.rank = comm.rank();
   load.ranks = comm.size();
-  const CommStats before = comm.stats;
   Volume vol;
   std::string error;
   try {
-    vol = loadVolume(folder, variable, load, tf, camera, &tm.load);
+    vol = loadVolume(folder, variable, load, tf, views, &tm.load);
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -39,10 +38,20 @@ Image renderParallel(Communicator& comm, const std::string& folder, const std::s
   tm.loadSeconds = tm.load.seconds;
   tm.bytesRead = tm.load.bytesRead;
   tm.blocksHeld = tm.load.loaded;
+  return vol;
+}
+
+Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction& tf,
+                  const Camera& camera, const RenderOptions& render,
+                  const ParallelOptions& parallel, RankTimings* t) {
+  RankTimings local;
+  RankTimings& tm = t ? *t : local;
+  tm.rank = comm.rank();
+  const CommStats before = comm.stats;
   const auto t0 = Clock::now();
   const double c0 = cpuNow();
   Image out;
-  if (load.form == Form::kUniform) {
+  if (vol.form == Form::kUniform) {
     RenderStats rs;
     Image mine = renderVolume(vol, camera, tf, render, &rs);
     tm.renderSeconds = rs.seconds;
@@ -68,6 +77,7 @@ Image renderParallel(Communicator& comm, const std::string& folder, const std::s
         [&] { ex.poll(); }, &rs);
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
+    tm.blockCosts = std::move(rs.blocks);
     const auto tc = Clock::now();
     ex.finish();
     out = ex.composite();
@@ -84,6 +94,15 @@ Image renderParallel(Communicator& comm, const std::string& folder, const std::s
   tm.comm.waitSeconds = comm.stats.waitSeconds - before.waitSeconds;
   tm.waitSeconds = tm.comm.waitSeconds;
   return out;
+}
+
+Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
+                     LoadOptions load, const TransferFunction& tf, const Camera& camera,
+                     RenderOptions render, const ParallelOptions& parallel, RankTimings* t) {
+  RankTimings local;
+  RankTimings& tm = t ? *t : local;
+  const Volume vol = loadShare(comm, folder, variable, load, tf, {camera}, &tm);
+  return renderShare(comm, vol, tf, camera, render, parallel, &tm);
 }
 
 }  // namespace amrcast::render

@@ -33,8 +33,19 @@ struct RankTimings {
   std::uint64_t segments = 0, samples = 0, bytesRead = 0;
   std::int64_t blocksHeld = 0;
   LoadStats load;
+  std::vector<BlockCost> blockCosts;  // adaptive form: each block this rank cast
 };
 
+// Reads this rank's share for the given views (collective: a failure on any rank is agreed on,
+// AgreedFailure everywhere). Fills the load fields of `timings`.
+Volume loadShare(Communicator& comm, const std::string& folder, const std::string& variable,
+                 LoadOptions load, const TransferFunction& tf, const std::vector<Camera>& views,
+                 RankTimings* timings);
+// Renders one view of a loaded share and composites it (collective). Fills the render fields.
+Image renderShare(Communicator& comm, const Volume& volume, const TransferFunction& tf,
+                  const Camera& camera, const RenderOptions& render,
+                  const ParallelOptions& parallel, RankTimings* timings);
+// loadShare then renderShare for one view.
 Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
                      LoadOptions load, const TransferFunction& tf, const Camera& camera,
                      RenderOptions render, const ParallelOptions& parallel, RankTimings* timings);

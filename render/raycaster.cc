@@ -398,9 +398,12 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   Tracer tr(volume, camera, tf, options);
   std::uint64_t samples = 0, segs = 0, produced = 0;
   RaySegment out[2];
+  std::vector<BlockCost> costs;
   for (int id : blocks) {
     const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
     if (!b.loaded) continue;
+    const auto tb = std::chrono::steady_clock::now();
+    const std::uint64_t samples0 = samples, produced0 = produced;
     int x0, y0, x1, y1;
     footprint(camera, b.box, &x0, &y0, &x1, &y1);
     for (int y = y0; y < y1; ++y) {
@@ -411,8 +414,12 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
       }
       if (poll) poll();
     }
+    costs.push_back({id,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count(),
+                     samples - samples0, produced - produced0});
   }
   if (stats) {
+    stats->blocks = std::move(costs);
     stats->samples = samples;
     stats->segments = produced;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

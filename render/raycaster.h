@@ -30,10 +30,18 @@ struct RenderOptions {
   int threads = 0;                // 0: all cores
 };
 
+// What casting one block cost (castBlocks): the scaling model's per-block calibration.
+struct BlockCost {
+  int block = 0;  // index into Volume::blocks
+  double seconds = 0;
+  std::uint64_t samples = 0, segments = 0;
+};
+
 struct RenderStats {
   std::uint64_t samples = 0;
   std::uint64_t segments = 0;
   double seconds = 0;
+  std::vector<BlockCost> blocks;  // castBlocks only, in the order cast
 };
 
 // Throws UsageError (before any work) when the step would need more than maxSamples.

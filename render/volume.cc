@@ -1,6 +1,7 @@
 // Loading what a scene requires; see volume.h.
 #include "render/volume.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -32,6 +33,13 @@ std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quanti
 
 Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
                   const TransferFunction& tf, const Camera& camera, LoadStats* stats) {
+  return loadVolume(folder, variable, o, tf, std::vector<Camera>{camera}, stats);
+}
+
+Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
+                  const TransferFunction& tf, const std::vector<Camera>& views, LoadStats* stats) {
+  if (views.empty()) throw Error("loadVolume: no view");
+  const Camera& camera = views.front();
   const auto t0 = std::chrono::steady_clock::now();
   LoadStats st;
   const Manifest m = readManifest(folder);
@@ -69,7 +77,7 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     b.cell = finest;
     b.verts = vol.cache->header().brickVerts;
     b.level = m.levels - 1;
-    b.sampled = b.loaded = true;
+    b.sampled = b.visible = b.loaded = true;
     b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
     b.qmin = vol.cache->blocks()[0].qmin;
     b.qmax = vol.cache->blocks()[0].qmax;
@@ -179,7 +187,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
         ++st.culledOpacity;
         continue;
       }
-      if (!inView(camera, b.box)) {
+      if (std::none_of(views.begin(), views.end(),
+                       [&](const Camera& c) { return inView(c, b.box); })) {
         ++st.culledView;
         continue;
       }
@@ -195,6 +204,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   }
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
     if (!visible[i]) continue;
+    vol.blocks[i].visible = true;
+    vol.blocks[i].coord = h.blocks[i].coord;
     if (owner[i] != o.rank) {
       ++st.otherRanks;
       continue;

@@ -25,9 +25,11 @@ struct VolumeBlock {
   Box3 box;
   Vec3 cell;     // cell size
   Index3 verts;  // brick vertices per axis
+  Index3 coord;  // block coordinates at its level
   int level = 0;
   bool sampled = false;  // a leaf, or a parent at the level cap: rays sample it
-  bool loaded = false;   // its brick is here; a sampled block that is not was culled (invisible)
+  bool visible = false;  // sampled and not culled: some rank holds it
+  bool loaded = false;   // its brick is here (this rank holds it)
   bool upperClosed[3] = {false, false, false};  // the box's upper face is the domain's
   std::array<int, 8> children{-1, -1, -1, -1, -1, -1, -1, -1};
   std::uint8_t qmin = 0, qmax = 255;
@@ -79,5 +81,10 @@ std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quanti
 Volume loadVolume(const std::string& folder, const std::string& variable,
                   const LoadOptions& options, const TransferFunction& tf, const Camera& camera,
                   LoadStats* stats);
+// For several views (batch rendering): a block is culled by view only when no view sees it;
+// the cost distribution uses the first view.
+Volume loadVolume(const std::string& folder, const std::string& variable,
+                  const LoadOptions& options, const TransferFunction& tf,
+                  const std::vector<Camera>& views, LoadStats* stats);
 
 }  // namespace amrcast::render

@@ -35,6 +35,7 @@ add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
 amrcast_test(render_tests
   render/render_test_util.cc
+  render/camera_test.cc
   render/raycaster_test.cc
   render/transfer_function_test.cc
   render/compositing_test.cc

@@ -74,6 +74,50 @@ TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
   EXPECT_NE(same.out.find("PSNR inf dB"), std::string::npos) << same.out;
 }
 
+TEST_F(RenderCli, BatchRendersEveryViewOfAnOrbitOrACameraFileFromOneRead) {
+  const std::string d = *dir_;
+  test::CommandResult r = render("--size 40x30 --orbit 3 -o " + d + "/orbit.exr --png " + d +
+                                 "/orbit.png --timings " + d + "/orbit.json");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  std::ifstream in(d + "/orbit.json");
+  const json t = json::parse(in);
+  ASSERT_EQ(t["views"].size(), 3u);
+  EXPECT_EQ(t["settings"]["views"], 3);
+  for (int v = 0; v < 3; ++v) {
+    const std::string exr = d + "/orbit-000" + std::to_string(v) + ".exr";
+    EXPECT_EQ(t["views"][v]["output"], exr);
+    EXPECT_TRUE(fs::exists(d + "/orbit-000" + std::to_string(v) + ".png"));
+    // Each view equals a render of that camera alone.
+    std::ofstream cam(d + "/one.cam");
+    cam << t["views"][v]["camera_text"].get<std::string>();
+    cam.close();
+    ASSERT_EQ(render("--camera " + d + "/one.cam -o " + d + "/one.exr --force").exitCode, 0);
+    const ImageMetrics m = compareImages(readExr(exr), readExr(d + "/one.exr"));
+    EXPECT_EQ(m.maxError, 0) << "view " << v;
+  }
+  // The views differ: the orbit turns.
+  EXPECT_GT(compareImages(readExr(d + "/orbit-0000.exr"), readExr(d + "/orbit-0001.exr")).maxError,
+            0.01);
+  // A camera file with two views; the blocks any view sees are loaded once.
+  std::ofstream views(d + "/two.cam");
+  views << "size 24x24\nview\neye 0 0 6\nview\neye 6 0 0\n";
+  views.close();
+  r = render("--camera " + d + "/two.cam -o " + d + "/two.exr --timings " + d + "/two.json");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_TRUE(fs::exists(d + "/two-0000.exr"));
+  EXPECT_TRUE(fs::exists(d + "/two-0001.exr"));
+  EXPECT_FALSE(fs::exists(d + "/two.exr"));
+  // Outputs of every view are checked before anything is rendered.
+  r = render("--camera " + d + "/two.cam -o " + d + "/two.exr");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find(d + "/two-0000.exr: exists (use --force to replace it)"), std::string::npos)
+      << r.err;
+  r = render("--camera " + d + "/two.cam --orbit 4 -o " + d + "/x.exr");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("--orbit: " + d + "/two.cam already holds several views"), std::string::npos)
+      << r.err;
+}
+
 TEST_F(RenderCli, ClearErrors) {
   const std::string d = *dir_;
   struct Case {
