@@ -54,6 +54,7 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 add_subdirectory(common)
 add_subdirectory(convert)
 add_subdirectory(render)
+add_subdirectory(report)
 add_subdirectory(cli)
 add_subdirectory(examples)
 

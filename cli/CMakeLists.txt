@@ -9,11 +9,8 @@ set_target_properties(amrcast-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 add_executable(amrcast-convert convert_main.cc)
 target_link_libraries(amrcast-convert PRIVATE amrcast_cli_util amrcast::convert CLI11::CLI11 amrcast::warnings)
 
-add_library(amrcast_report STATIC storage_report.cc)
-target_link_libraries(amrcast_report PUBLIC amrcast::common PRIVATE amrcast::warnings)
-
 add_executable(amrcast-report report_main.cc)
-target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast_report CLI11::CLI11 amrcast::warnings)
+target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast::report CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
 add_dependencies(amrcast-report amrcast-render)
 
 set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

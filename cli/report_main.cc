@@ -1,4 +1,5 @@
-// amrcast-report: reports from what the tools wrote (manifests now; timings as they land).
+// amrcast-report: reports from what the tools wrote — manifests (storage), EXR images (compare),
+// timings.json files (scaling, wait, tradeoff) — as Markdown, CSV and plots.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -6,7 +7,8 @@
 #include <fstream>
 
 #include "cli/cli_util.h"
-#include "cli/storage_report.h"
+#include "report/reports.h"
+#include "report/storage_report.h"
 #include "common/error.h"
 #include "common/image.h"
 
@@ -48,13 +50,107 @@ int run(int argc, char** argv) {
   compare->add_option("--gain", gain, "difference image gain")->capture_default_str();
   bool json = false;
   compare->add_flag("--json", json, "print the metrics as JSON");
+
+  // The timing reports share their inputs and outputs.
+  std::vector<std::string> timings, calibration, predictFiles;
+  std::string plot, machineFile, reference;
+  bool model = false;
+  int maxRanks = 4096, modelRanks = 256;
+  auto outputs = [&](CLI::App* c) {
+    c->add_option("timings", timings, "timings.json files written by amrcast-render --timings")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("-o,--markdown", markdown, "also write the Markdown to this file");
+    c->add_option("--csv", csv, "also write the table as CSV to this file");
+    c->add_option("--plot", plot,
+                  "draw the figure into this PNG (its numbers go to NAME.plot.json beside it)");
+  };
+  auto modelOptions = [&](CLI::App* c) {
+    c->add_flag("--model", model, "add the scaling model's predictions (needs --machine)");
+    c->add_option("--machine", machineFile,
+                  "the measured machine: JSON with latency_s, bandwidth_Bps, blend_s_per_pixel, "
+                  "cores (bench/machine_probe writes it)");
+  };
+  CLI::App* scaling = app.add_subcommand(
+      "scaling",
+      "the paper's Fig. 7: total time (render + composite) against P for each case, speedup and "
+      "efficiency; with --model, predictions calibrated on each case's P = 1 run (mpiexec -np 1)");
+  outputs(scaling);
+  modelOptions(scaling);
+  scaling->add_option("--predict", predictFiles,
+                      "machine files to predict (e.g. bench/machines/t3e.json)");
+  scaling->add_option("--max-ranks", maxRanks, "predict for P = 1, 2, 4 ... up to this")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
+  CLI::App* wait = app.add_subcommand(
+      "wait",
+      "the paper's Fig. 8: wait time per rank of each run (e.g. the k-d partition against "
+      "round-robin blocks); with --model, predicted at --ranks on the --predict machine");
+  outputs(wait);
+  modelOptions(wait);
+  wait->add_option("--predict", predictFiles, "the machine to predict on (one file)");
+  wait->add_option("--ranks", modelRanks, "P of the prediction")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
+  wait->add_option("--calibration", calibration, "P = 1 timings.json files of the cases to model")
+      ->check(CLI::ExistingFile);
+  CLI::App* tradeoff = app.add_subcommand(
+      "tradeoff",
+      "speed against accuracy: each run's time against its image's PSNR, SSIM and max error "
+      "with respect to the reference, with the Pareto front marked");
+  outputs(tradeoff);
+  tradeoff->add_option("--reference", reference, "the reference renderer's EXR")
+      ->required()
+      ->check(CLI::ExistingFile);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  auto readAll = [](const std::vector<std::string>& files) {
+    std::vector<report::RunRecord> runs;
+    for (const std::string& f : files) {
+      for (report::RunRecord& r : report::readTimings(f)) runs.push_back(std::move(r));
+    }
+    return runs;
+  };
+  auto emit = [&](const report::Report& r) {
+    std::fputs(r.markdown.c_str(), stdout);
+    if (!markdown.empty()) writeText(markdown, r.markdown);
+    if (!csv.empty()) writeText(csv, r.csv);
+    if (!plot.empty()) report::drawPlot(r.plot, plot);
+  };
+  report::Machine measured;
+  if (model) {
+    if (machineFile.empty()) throw UsageError("--model needs --machine FILE (the measured machine)");
+    measured = report::readMachine(machineFile);
+  }
+  if (scaling->parsed()) {
+    report::ScalingOptions so;
+    so.model = model;
+    so.measured = measured;
+    for (const std::string& f : predictFiles) so.machines.push_back(report::readMachine(f));
+    if (!so.machines.empty() && !model) throw UsageError("--predict needs --model");
+    so.maxRanks = maxRanks;
+    emit(report::scalingReport(readAll(timings), so));
+  }
+  if (wait->parsed()) {
+    report::WaitOptions wo;
+    wo.model = model;
+    wo.measured = measured;
+    if (model) {
+      if (predictFiles.size() != 1) throw UsageError("wait --model needs one --predict FILE");
+      wo.machine = report::readMachine(predictFiles[0]);
+      wo.calibrationRuns = readAll(calibration);
+      if (wo.calibrationRuns.empty())
+        throw UsageError("wait --model needs --calibration P=1 timings files");
+    }
+    wo.modelRanks = modelRanks;
+    emit(report::waitReport(readAll(timings), wo));
+  }
+  if (tradeoff->parsed()) emit(report::tradeoffReport(readAll(timings), reference));
   if (storage->parsed()) {
-    cli::StorageReport r = cli::storageReport(readManifest(folder));
+    report::StorageReport r = report::storageReport(readManifest(folder));
     std::fputs(r.markdown.c_str(), stdout);
     if (!markdown.empty()) writeText(markdown, r.markdown);
     if (!csv.empty()) writeText(csv, r.csv);

@@ -42,6 +42,13 @@ amrcast_test(render_tests
   render/parallel_render_test.cc
   render/segment_exchange_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)
+amrcast_test(report_tests
+  report/report_test_util.cc
+  report/timings_test.cc
+  report/scaling_model_test.cc
+  report/reports_test.cc)
+target_link_libraries(report_tests PRIVATE amrcast::report)
+add_dependencies(report_tests amrcast-report)
 
 # MPI: the real thing under mpiexec, on a dataset made once (a CTest fixture).
 set(AMRCAST_MPI_DATA ${CMAKE_CURRENT_BINARY_DIR}/mpi-data)

@@ -5,7 +5,7 @@
 
 #include "common/manifest.h"
 
-namespace amrcast::cli {
+namespace amrcast::report {
 
 struct StorageReport {
   std::string markdown;
@@ -13,4 +13,4 @@ struct StorageReport {
 };
 StorageReport storageReport(const Manifest& m);
 
-}  // namespace amrcast::cli
+}  // namespace amrcast::report

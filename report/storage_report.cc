@@ -1,5 +1,5 @@
 // amrcast-report storage; see storage_report.h.
-#include "cli/storage_report.h"
+#include "report/storage_report.h"
 
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 
-namespace amrcast::cli {
+namespace amrcast::report {
 
 StorageReport storageReport(const Manifest& m) {
   auto get = [&](const char* k) {
@@ -86,4 +86,4 @@ StorageReport storageReport(const Manifest& m) {
   return {md.str(), csv.str()};
 }
 
-}  // namespace amrcast::cli
+}  // namespace amrcast::report

@@ -1,0 +1,70 @@
+// Reading the timings.json files amrcast-render writes (one record per rendered view), with
+// every field a report uses checked before it is trusted.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+#include "render/camera.h"
+
+namespace amrcast::report {
+
+struct RankRecord {
+  int rank = 0;
+  double renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0, totalSeconds = 0,
+         cpuSeconds = 0;
+  double bytesSent = 0, messagesSent = 0;
+  std::uint64_t samples = 0, segments = 0;
+  std::int64_t blocksHeld = 0;
+  struct Cast {
+    int block = 0;
+    double seconds = 0;
+    std::uint64_t samples = 0, segments = 0;
+  };
+  std::vector<Cast> blocksCast;  // adaptive form under mpirun
+};
+
+// A visible block (sampled, not culled) as the renderer saw it.
+struct VisibleBlock {
+  int index = 0, level = 0;
+  Index3 coord;
+  Box3 box;
+};
+
+// One rendered view of one run.
+struct RunRecord {
+  std::string file;  // the timings.json it came from
+  std::string command;
+  // Settings.
+  std::string form, sampling, data, distribution, compositor, imagePartition, vertexMode;
+  double stepFactor = 1, earlyTermination = 1;
+  bool reference = false;
+  int ranks = 1;
+  double segmentBuffer = 0;
+  // Dataset.
+  Box3 domain;
+  int levels = 1;
+  Index3 uniformCells;
+  double finestCell = 0;
+  std::vector<VisibleBlock> visible;
+  // The view.
+  int view = 0, views = 1;
+  std::string output;  // its EXR, resolved against the timings file's folder when relative
+  render::Camera camera;
+  double renderSeconds = 0, compositeSeconds = 0, totalSeconds = 0;  // slowest rank
+  std::uint64_t samples = 0, segments = 0;
+  std::vector<RankRecord> rankRecords;
+
+  // "uniform form, uniform sampling" — the paper's case names.
+  std::string caseName() const;
+  // Every setting that changes the image or its cost, for naming a point of a sweep.
+  std::string settingName() const;
+};
+
+// All views of one timings.json. Throws FormatError naming the file and the field.
+std::vector<RunRecord> readTimings(const std::string& path);
+std::vector<RunRecord> parseTimings(const std::string& text, const std::string& where);
+
+}  // namespace amrcast::report
