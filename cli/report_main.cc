@@ -7,10 +7,10 @@
 #include <fstream>
 
 #include "cli/cli_util.h"
-#include "report/reports.h"
-#include "report/storage_report.h"
 #include "common/error.h"
 #include "common/image.h"
+#include "report/reports.h"
+#include "report/storage_report.h"
 
 namespace {
 
@@ -122,7 +122,8 @@ int run(int argc, char** argv) {
   };
   report::Machine measured;
   if (model) {
-    if (machineFile.empty()) throw UsageError("--model needs --machine FILE (the measured machine)");
+    if (machineFile.empty())
+      throw UsageError("--model needs --machine FILE (the measured machine)");
     measured = report::readMachine(machineFile);
   }
   if (scaling->parsed()) {

@@ -31,31 +31,21 @@ json finite(const std::vector<double>& v) {
   return a;
 }
 
-void writeAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp);
-  out << text;
-  out.close();
-  if (!out || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write");
-  }
-}
-
 }  // namespace
 
 std::string Plot::toJson() const {
   json j = {{"title", title}, {"panels", json::array()}};
   for (const Panel& p : panels) {
-    json pj = {{"title", p.title}, {"xlabel", p.xlabel}, {"ylabel", p.ylabel},
-               {"xlog", p.xlog},   {"ylog", p.ylog},     {"series", json::array()},
+    json pj = {{"title", p.title},       {"xlabel", p.xlabel}, {"ylabel", p.ylabel},
+               {"xlog", p.xlog},         {"ylog", p.ylog},     {"series", json::array()},
                {"vlines", json::array()}};
     for (const Series& s : p.series) {
       pj["series"].push_back({{"label", s.label},
                               {"x", finite(s.x)},
                               {"y", finite(s.y)},
                               {"style", s.style},
-                              {"annotations", s.annotations}});
+                              {"annotations", s.annotations},
+                              {"color", s.color}});
     }
     for (const auto& [x, label] : p.vlines) pj["vlines"].push_back({{"x", x}, {"label", label}});
     j["panels"].push_back(pj);
@@ -67,24 +57,33 @@ void drawPlot(const Plot& plot, const std::string& png) {
   if (png.size() < 5 || png.substr(png.size() - 4) != ".png")
     throw UsageError(png + ": the picture must be a .png file");
   const std::string spec = png.substr(0, png.size() - 4) + ".plot.json";
-  writeAtomically(spec, plot.toJson());
+  const std::string specTmp = spec + ".tmp";
+  {
+    std::ofstream out(specTmp);
+    out << plot.toJson();
+    if (!out) {
+      std::remove(specTmp.c_str());
+      throw Error(spec + ": cannot write");
+    }
+  }
   const char* py = std::getenv("AMRCAST_PYTHON");
   const char* script = std::getenv("AMRCAST_PLOT_SCRIPT");
   const std::string python = py && *py ? py : "/usr/bin/python3";
   const std::string plotPy = script && *script ? script : AMRCAST_PLOT_SCRIPT;
   const std::string tmp = png.substr(0, png.size() - 4) + ".tmp.png";
-  std::vector<std::string> args{python, plotPy, spec, tmp};
+  std::vector<std::string> args{python, plotPy, specTmp, tmp};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid;
-  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw Error(png + ": cannot run " + python + " to draw the plot");
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
-      std::rename(tmp.c_str(), png.c_str()) != 0) {
+  int status = -1;
+  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) == 0)
+    waitpid(pid, &status, 0);
+  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
+      std::rename(tmp.c_str(), png.c_str()) != 0 ||
+      std::rename(specTmp.c_str(), spec.c_str()) != 0) {
     std::remove(tmp.c_str());
+    std::remove(specTmp.c_str());
     throw Error(png + ": drawing failed (" + python + " " + plotPy +
                 " needs matplotlib; scripts/install-deps.sh installs it)");
   }

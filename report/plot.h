@@ -14,6 +14,7 @@ struct Series {
   std::vector<double> x, y;
   std::string style = "o-";              // matplotlib format: "o" points, "-" line, "--" dashed
   std::vector<std::string> annotations;  // per point, or empty
+  std::string color;                     // matplotlib colour ("C0"); empty: the next one
 };
 
 struct Panel {

@@ -30,6 +30,18 @@ int caseOrder(const std::string& name) {
   return 3;
 }
 
+// Every P = 1 run of a case (repeats), for calibration.
+std::vector<const RunRecord*> onesOf(const std::vector<RunRecord>& runs, const std::string& name,
+                                     const std::string& distribution = "") {
+  std::vector<const RunRecord*> out;
+  for (const RunRecord& r : runs) {
+    if (!r.reference && r.ranks == 1 && r.caseName() == name &&
+        (distribution.empty() || r.distribution == distribution))
+      out.push_back(&r);
+  }
+  return out;
+}
+
 // The fastest run of each (case, P).
 std::map<std::string, std::map<int, const RunRecord*>> bestByCase(
     const std::vector<RunRecord>& runs) {
@@ -70,34 +82,42 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
   std::map<std::string, Calibration> cal;
   if (o.model) {
     for (const std::string& c : cases) {
-      auto it = best.at(c).find(1);
-      if (it == best.at(c).end())
+      if (!best.at(c).count(1))
         throw UsageError("scaling --model: no P = 1 run of '" + c + "' to calibrate from");
-      cal[c] = calibrate(*it->second, o.measured);
+      cal[c] = calibrate(onesOf(runs, c), o.measured);
     }
   }
   std::ostringstream md, csv;
   md << "## Total rendering time against P (paper Fig. 7)\n\n"
      << "Local render + compositing of the slowest rank, read excluded; the fastest of repeated "
         "runs.";
-  if (o.model) md << " Model: calibrated on each case's P = 1 run, on " << o.measured.name << ".";
+  if (o.model) {
+    md << " Model: calibrated on each case's P = 1 runs (each block's fastest cast over the "
+          "repeats), on "
+       << o.measured.name << ".";
+  }
   md << "\n\n| case | P | total s | render s | composite s | speedup | efficiency |"
      << (o.model ? " model s | model error |" : "") << " from |\n"
      << "|---|---:|---:|---:|---:|---:|---:|" << (o.model ? "---:|---:|" : "") << "---|\n";
   csv << "case,ranks,total_s,render_s,composite_s,speedup,efficiency,model_s,model_error,file\n";
   Plot plot;
   plot.title = "Total rendering time (local render + compositing)";
-  Panel measured{"measured" + std::string(o.model ? " (points) and model (lines), " +
-                                                        o.measured.name
-                                                  : ""),
-                 "processors P", "seconds", true, true, {}, {}};
+  Panel measured{
+      "measured" + std::string(o.model ? " (points) and model (lines), " + o.measured.name : ""),
+      "processors P",
+      "seconds",
+      true,
+      true,
+      {},
+      {}};
   double worstError = 0;
   int style = 0;
   for (const std::string& c : cases) {
     const auto& byP = best.at(c);
     const RunRecord* one = byP.count(1) ? byP.at(1) : nullptr;
-    Series pts{c, {}, {}, std::string(kPointStyles[style % 4]), {}};
-    Series line{"model, " + c, {}, {}, std::string(kLineStyles[style % 4]), {}};
+    const std::string colour = "C" + std::to_string(style);
+    Series pts{c, {}, {}, std::string(kPointStyles[style % 4]), {}, colour};
+    Series line{"model, " + c, {}, {}, std::string(kLineStyles[style % 4]), {}, colour};
     for (const auto& [P, r] : byP) {
       const double speedup = one ? one->totalSeconds / r->totalSeconds : NAN;
       const double eff = speedup / P;
@@ -160,7 +180,9 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
       int fewBlocks = 0;
       style = 0;
       for (const std::string& c : cases) {
-        Series s{c, {}, {}, std::string(kLineStyles[style++ % 4]) + "o", {}};
+        Series s{
+            c, {}, {}, std::string(kLineStyles[style % 4]) + "o", {}, "C" + std::to_string(style)};
+        ++style;
         for (int P : powersOfTwo(o.maxRanks)) {
           const Prediction p = predict(cal.at(c), P, m);
           s.x.push_back(P);
@@ -223,11 +245,12 @@ Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
   int style = 0;
   for (const RunRecord& r : runs) {
     const std::string label =
-        r.caseName() + (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution +
-                                                                      " blocks");
+        r.caseName() +
+        (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution + " blocks");
     double mx = 0, mn = 1e300, sum = 0, rmax = 0, rsum = 0;
     Series s{label + " (P = " + std::to_string(r.ranks) + ")", {}, {},
-             std::string(kPointStyles[style++ % 4]) + "-", {}};
+             std::string(kPointStyles[style % 4]) + "-",       {}, "C" + std::to_string(style)};
+    ++style;
     for (const RankRecord& k : r.rankRecords) {
       mx = std::max(mx, k.waitSeconds), mn = std::min(mn, k.waitSeconds), sum += k.waitSeconds;
       rmax = std::max(rmax, k.renderSeconds), rsum += k.renderSeconds;
@@ -246,20 +269,29 @@ Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
   if (o.model) {
     md << "\n### Predicted at P = " << o.modelRanks << " on " << o.machine.name << "\n\n"
        << "The wait of each rank is the slowest rank's render phase minus its own.\n\n"
-       << "| case | distribution | max wait s | mean wait s | ranks waiting > half the max |\n"
-       << "|---|---|---:|---:|---:|\n";
-    Panel pred{"predicted, P = " + std::to_string(o.modelRanks) + ", " + o.machine.name, "rank",
-               "wait (s)", false, false, {}, {}};
+       << "| case | distribution | max wait s | mean wait s | ranks waiting > half the max | ranks "
+          "with no work |\n"
+       << "|---|---|---:|---:|---:|---:|\n";
+    Panel pred{"predicted, P = " + std::to_string(o.modelRanks) + ", " + o.machine.name,
+               "rank",
+               "wait (s)",
+               false,
+               false,
+               {},
+               {}};
     std::set<std::string> done;
     style = 0;
     for (const RunRecord& r : o.calibrationRuns) {
       if (r.ranks != 1 || r.reference) continue;
       const std::string key = r.caseName() + "/" + r.distribution;
       if (!done.insert(key).second) continue;
-      const Prediction p = predict(calibrate(r, o.measured), o.modelRanks, o.machine);
+      const Prediction p =
+          predict(calibrate(onesOf(o.calibrationRuns, r.caseName(), r.distribution), o.measured),
+                  o.modelRanks, o.machine);
       const std::string label =
           r.caseName() + (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution);
-      Series s{label, {}, {}, std::string(kLineStyles[style++ % 4]), {}};
+      Series s{label, {}, {}, std::string(kLineStyles[style % 4]), {}, "C" + std::to_string(style)};
+      ++style;
       double mx = 0, sum = 0;
       for (std::size_t k = 0; k < p.wait.size(); ++k) {
         mx = std::max(mx, p.wait[k]), sum += p.wait[k];
@@ -268,11 +300,13 @@ Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
         csv << '"' << label << "\"," << o.modelRanks << "," << k << "," << p.wait[k] << ","
             << p.rankRender[k] << ",predicted " << o.machine.name << "\n";
       }
-      int waiting = 0;
+      int waiting = 0, idle = 0;
       for (double w : p.wait) waiting += w > 0.5 * mx ? 1 : 0;
+      for (double t : p.rankRender) idle += t > 0 ? 0 : 1;
       md << "| " << r.caseName() << " | "
          << (r.form == "uniform" ? "k-d partition" : r.distribution) << " | " << fmt(mx) << " | "
-         << fmt(sum / static_cast<double>(p.wait.size())) << " | " << waiting << " |\n";
+         << fmt(sum / static_cast<double>(p.wait.size())) << " | " << waiting << " | " << idle
+         << " |\n";
       pred.series.push_back(s);
     }
     plot.panels.push_back(pred);
@@ -298,8 +332,8 @@ Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& ref
     const Image img = readExr(r.output);
     if (img.width != ref.width || img.height != ref.height) {
       throw UsageError(r.output + ": " + std::to_string(img.width) + "x" +
-                       std::to_string(img.height) + ", but the reference " + referenceExr +
-                       " is " + std::to_string(ref.width) + "x" + std::to_string(ref.height));
+                       std::to_string(img.height) + ", but the reference " + referenceExr + " is " +
+                       std::to_string(ref.width) + "x" + std::to_string(ref.height));
     }
     const ImageMetrics m = compareImages(ref, img);
     pts.push_back({r.settingName(), r.totalSeconds, m.psnr, m.ssim, m.maxError, r.samples});
@@ -315,19 +349,27 @@ Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& ref
      << "Each setting's render time (slowest rank, read excluded) against its error with "
         "respect to the reference `"
      << referenceExr
-     << "`. ★ marks the Pareto front: no other setting is both as fast and as accurate.\n\n"
+     << "`. ★ marks the Pareto front: no other setting is both as fast and as accurate (numbered "
+        "as in the figure).\n\n"
      << "| setting (form/sampling, step factor, data, vertices) | time s | samples | PSNR dB | "
         "SSIM | max error | front | from |\n"
      << "|---|---:|---:|---:|---:|---:|:---:|---|\n";
   csv << "setting,seconds,samples,psnr_db,ssim,max_error,front,file\n";
   Panel panel{"time against error (" + std::to_string(pts.size()) + " settings)",
-              "render time (s)", "PSNR against the reference (dB)", true, false, {}, {}};
-  Series all{"all settings", {}, {}, "o", {}}, front{"Pareto front", {}, {}, "s-", {}};
+              "render time (s)",
+              "PSNR against the reference (dB)",
+              true,
+              false,
+              {},
+              {}};
+  Series all{"all settings", {}, {}, "o", {}, "C7"}, front{"Pareto front", {}, {}, "s-", {}, "C3"};
+  int onFront = 0;
   for (std::size_t i : order) {
     const TradeoffPoint& p = pts[i];
+    const std::string mark = p.front ? "★ " + std::to_string(++onFront) : "";
     md << "| " << p.setting << " | " << fmt(p.seconds) << " | " << p.samples << " | "
        << fmt(p.psnr, "%.1f") << " | " << fmt(p.ssim, "%.4f") << " | " << fmt(p.maxError) << " | "
-       << (p.front ? "★" : "") << " | `" << from[i]->file << "` |\n";
+       << mark << " | `" << from[i]->file << "` |\n";
     csv << '"' << p.setting << "\"," << p.seconds << "," << p.samples << "," << p.psnr << ","
         << p.ssim << "," << p.maxError << "," << (p.front ? 1 : 0) << ",\"" << from[i]->file
         << "\"\n";
@@ -337,7 +379,7 @@ Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& ref
     if (p.front) {
       front.x.push_back(p.seconds);
       front.y.push_back(y);
-      front.annotations.push_back(p.setting);
+      front.annotations.push_back(std::to_string(onFront));
     }
   }
   panel.series = {all, front};

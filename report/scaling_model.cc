@@ -261,6 +261,25 @@ Calibration calibrate(const RunRecord& run, const Machine& measured) {
   return c;
 }
 
+Calibration calibrate(const std::vector<const RunRecord*>& repeats, const Machine& measured) {
+  if (repeats.empty()) throw UsageError("scaling model: no P = 1 run to calibrate from");
+  const RunRecord* fastest = repeats.front();
+  for (const RunRecord* r : repeats) {
+    if (r->totalSeconds < fastest->totalSeconds) fastest = r;
+  }
+  Calibration c = calibrate(*fastest, measured);
+  for (const RunRecord* r : repeats) {
+    const Calibration other = calibrate(*r, measured);
+    if (other.blockSeconds.size() != c.blockSeconds.size()) {
+      throw FormatError(r->file + ": not a repeat of " + fastest->file +
+                        " (a different number of visible blocks)");
+    }
+    for (std::size_t i = 0; i < c.blockSeconds.size(); ++i)
+      c.blockSeconds[i] = std::min(c.blockSeconds[i], other.blockSeconds[i]);
+  }
+  return c;
+}
+
 Prediction predict(const Calibration& c, int P, const Machine& m) {
   if (P < 1) throw UsageError("scaling model: the number of ranks must be at least 1");
   const RunRecord& run = c.run;
@@ -272,10 +291,9 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
   if (run.form == "adaptive") {
     std::vector<render::BlockInfo> info;
     for (const VisibleBlock& v : run.visible) info.push_back({v.coord, v.level, v.box});
-    const std::vector<int> owner =
-        render::distributeBlocks(info, std::vector<bool>(info.size(), true), P,
-                                 render::parseDistribution(run.distribution), run.camera,
-                                 run.levels);
+    const std::vector<int> owner = render::distributeBlocks(
+        info, std::vector<bool>(info.size(), true), P, render::parseDistribution(run.distribution),
+        run.camera, run.levels);
     std::vector<double> segs(static_cast<std::size_t>(P), 0.0);
     double total = 0;
     for (std::size_t i = 0; i < info.size(); ++i) {
@@ -287,14 +305,14 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
       double msgs = 0, bytesOut = 0;
       if (P > 1) {
         const double perDest = segs[r] * kSegmentBytes / P;
-        const double perDestMsgs = run.segmentBuffer > 0 ? std::ceil(perDest / run.segmentBuffer)
-                                                         : segs[r] / P;
+        const double perDestMsgs =
+            run.segmentBuffer > 0 ? std::ceil(perDest / run.segmentBuffer) : segs[r] / P;
         msgs = (P - 1) * (perDestMsgs + 1);  // + "done"
         bytesOut = perDest * (P - 1);
       }
       const double bytesIn = total * kSegmentBytes / P * (P - 1) / P;
-      phaseOne[r] = std::max(p.rankRender[r] + msgs * m.latency,
-                             std::max(bytesOut, bytesIn) / m.bandwidth);
+      phaseOne[r] =
+          std::max(p.rankRender[r] + msgs * m.latency, std::max(bytesOut, bytesIn) / m.bandwidth);
     }
     p.blocksPerRank = static_cast<double>(info.size()) / P;
     p.render = phase(phaseOne, m);

@@ -47,6 +47,10 @@ struct Calibration {
 };
 // Throws FormatError naming the run when it cannot calibrate (P ≠ 1, no per-block costs).
 Calibration calibrate(const RunRecord& p1, const Machine& measured);
+// From repeats of the same P = 1 run: each block's cost is its fastest cast over the repeats
+// (a block's few milliseconds are easily stretched by the scheduler), the per-sample and
+// per-segment costs those of the fastest run.
+Calibration calibrate(const std::vector<const RunRecord*>& repeats, const Machine& measured);
 
 struct Prediction {
   int ranks = 1;
@@ -54,7 +58,7 @@ struct Prediction {
   double composite = 0;  // compositing after the last render: rounds or segment blending
   double gather = 0;     // final image to rank 0
   double total = 0;
-  double blocksPerRank = 0;  // adaptive form: visible blocks / P
+  double blocksPerRank = 0;        // adaptive form: visible blocks / P
   std::vector<double> rankRender;  // per rank
   std::vector<double> wait;        // per rank: time spent waiting for the slowest
 };
@@ -70,7 +74,7 @@ std::vector<double> subdomainSamples(const render::Camera& camera, const std::ve
 struct ScheduleCost {
   double seconds = 0;        // the rounds (fold, exchanges)
   double gatherSeconds = 0;  // the final regions to rank 0
-  double bytes = 0;  // sent by all ranks
+  double bytes = 0;          // sent by all ranks
   int rounds = 0;
 };
 ScheduleCost compositeSchedule(const std::string& compositor, int width, int height,

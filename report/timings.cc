@@ -131,7 +131,8 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
   base.levels = static_cast<int>(r.number(d, "levels", "dataset", 1));
   const std::vector<double> cells = r.numbers(d, "uniform_cells", "dataset", 3);
   for (double c : cells) {
-    if (c < 1 || c > 1e9 || c != std::floor(c)) throw r.bad("dataset.uniform_cells", "out of range");
+    if (c < 1 || c > 1e9 || c != std::floor(c))
+      throw r.bad("dataset.uniform_cells", "out of range");
   }
   base.uniformCells = {static_cast<std::int64_t>(cells[0]), static_cast<std::int64_t>(cells[1]),
                        static_cast<std::int64_t>(cells[2])};
@@ -197,8 +198,8 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
             throw r.bad(Reader::item(q + ".blocks_cast", k),
                         "needs [block, seconds, samples, segments]");
           }
-          rr.blocksCast.push_back({e[0].get<int>(), e[1].get<double>(),
-                                   e[2].get<std::uint64_t>(), e[3].get<std::uint64_t>()});
+          rr.blocksCast.push_back({e[0].get<int>(), e[1].get<double>(), e[2].get<std::uint64_t>(),
+                                   e[3].get<std::uint64_t>()});
         }
       }
       run.renderSeconds = std::max(run.renderSeconds, rr.renderSeconds);

@@ -13,8 +13,7 @@ namespace amrcast::report {
 
 struct RankRecord {
   int rank = 0;
-  double renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0, totalSeconds = 0,
-         cpuSeconds = 0;
+  double renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0, totalSeconds = 0, cpuSeconds = 0;
   double bytesSent = 0, messagesSent = 0;
   std::uint64_t samples = 0, segments = 0;
   std::int64_t blocksHeld = 0;

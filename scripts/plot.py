@@ -24,7 +24,8 @@ def main(spec_path, out_path):
             if not pts:
                 continue
             xs, ys = zip(*pts)
-            ax.plot(xs, ys, s["style"], label=s["label"] or None, markersize=5)
+            ax.plot(xs, ys, s["style"], label=s["label"] or None, markersize=5,
+                    color=s.get("color") or None)
             for (x, y), text in zip(pts, s.get("annotations") or []):
                 if text:
                     ax.annotate(text, (x, y), textcoords="offset points", xytext=(4, 4),

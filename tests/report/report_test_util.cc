@@ -36,12 +36,9 @@ nlohmann::json fakeTimings(const FakeRun& f) {
     visible.push_back({b, 0, b, 0, 0, 0.25 * b, 0, 0, 0.25 * (b + 1), 1, 1});
   const std::string cam = "eye 0.5 0.5 5\nlook_at 0.5 0.5 0\nup 0 1 0\northo 1\nsize " +
                           std::to_string(f.width) + "x" + std::to_string(f.height) + "\n";
-  json view = {{"view", 0},
-               {"output", f.output},
-               {"png", ""},
-               {"camera", "--eye 0.5,0.5,5"},
-               {"camera_text", cam},
-               {"ranks", ranks}};
+  json view = {{"view", 0},          {"output", f.output},
+               {"png", ""},          {"camera", "--eye 0.5,0.5,5"},
+               {"camera_text", cam}, {"ranks", ranks}};
   return {{"command", "amrcast-render fake"},
           {"settings",
            {{"form", f.form},

@@ -33,8 +33,8 @@ bool contains(const std::string& text, const std::string& part) {
 }
 
 TEST(Reports, ParetoFrontKeepsOnlyUndominatedSettings) {
-  std::vector<TradeoffPoint> p = {
-      {"a", 1, 30}, {"b", 2, 40}, {"c", 3, 35}, {"d", 0.5, 20}, {"e", 2, 40}, {"f", 3, 40}};
+  std::vector<TradeoffPoint> p = {{"a", 1, 30},   {"b", 2, 40}, {"c", 3, 35},
+                                  {"d", 0.5, 20}, {"e", 2, 40}, {"f", 3, 40}};
   markParetoFront(p);
   EXPECT_TRUE(p[0].front);
   EXPECT_TRUE(p[1].front);
@@ -117,7 +117,7 @@ TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
   EXPECT_LT(r.markdown.find("step 4"), r.markdown.find("step 1 "));
   EXPECT_TRUE(contains(r.markdown, "| adaptive/adaptive step 4 q8 conforming | 1 | 1000 | 30.1 |"))
       << r.markdown;
-  EXPECT_TRUE(contains(r.markdown, "| inf | 1.0000 | 0 | ★ |")) << r.markdown;
+  EXPECT_TRUE(contains(r.markdown, "| inf | 1.0000 | 0 | ★ 2 |")) << r.markdown;
   // Image sizes must match.
   Image small(4, 4);
   writeExr(d + "/small.exr", small, {});
@@ -128,11 +128,8 @@ TEST(ReportCli, ScalingTablesCsvAndADrawnFigure) {
   const std::string d = amrcast::test::scratchDir("report-cli");
   std::vector<std::string> files;
   int n = 0;
-  for (const auto& [form, render] :
-       std::vector<std::pair<std::string, std::vector<double>>>{{"uniform", {8}},
-                                                                {"uniform", {4, 4.5}},
-                                                                {"adaptive", {1}},
-                                                                {"adaptive", {0.6, 0.5}}}) {
+  for (const auto& [form, render] : std::vector<std::pair<std::string, std::vector<double>>>{
+           {"uniform", {8}}, {"uniform", {4, 4.5}}, {"adaptive", {1}}, {"adaptive", {0.6, 0.5}}}) {
     test::FakeRun f;
     f.form = f.sampling = form;
     f.render = render;
@@ -164,11 +161,12 @@ TEST(ReportCli, ScalingTablesCsvAndADrawnFigure) {
   EXPECT_TRUE(contains(r.err, "--model needs --machine FILE")) << r.err;
   // Without matplotlib's interpreter the figure fails clearly.
   r = amrcast::test::run("AMRCAST_PYTHON=/nonexistent/python " +
-                         amrcast::test::tool("amrcast-report") + " scaling" + all + " --plot " +
-                         d + "/n.png");
+                         amrcast::test::tool("amrcast-report") + " scaling" + all + " --plot " + d +
+                         "/n.png");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_TRUE(contains(r.err, d + "/n.png: ")) << r.err;
   EXPECT_FALSE(fs::exists(d + "/n.png"));
+  EXPECT_FALSE(fs::exists(d + "/n.plot.json"));
 }
 
 }  // namespace

@@ -63,6 +63,23 @@ TEST(ScalingModel, AdaptiveFormByHand) {
   EXPECT_NEAR(predict(c, 1, slow).total, 3 * 10.4, 1e-12);
 }
 
+TEST(ScalingModel, RepeatsCalibrateEachBlockByItsFastestCast) {
+  test::FakeRun a, b;
+  a.blocks = {{1, 10}, {5, 10}};
+  a.render = {6};
+  b.blocks = {{3, 10}, {2, 10}};
+  b.render = {5};
+  const RunRecord ra = parseTimings(test::fakeTimings(a).dump(), "a.json").at(0);
+  const RunRecord rb = parseTimings(test::fakeTimings(b).dump(), "b.json").at(0);
+  const Calibration c = calibrate({&ra, &rb}, machine(0, 1e30));
+  EXPECT_EQ(c.blockSeconds, (std::vector<double>{1, 2}));
+  EXPECT_EQ(c.run.file, "b.json");  // the fastest repeat
+  test::FakeRun other = a;
+  other.blocks = {{1, 10}};
+  const RunRecord ro = parseTimings(test::fakeTimings(other).dump(), "o.json").at(0);
+  EXPECT_THROW(calibrate({&ra, &ro}, machine(0, 1e30)), FormatError);
+}
+
 TEST(ScalingModel, UniformFormSamplesAndSubdomains) {
   // An orthographic 10×10 view straight through the unit cube: every ray is 1 long, 10 samples
   // at step 0.1, 1000 in all; the k-d halves take 500 each.
@@ -127,8 +144,7 @@ TEST(ScalingModel, CalibrationAndMachineErrors) {
     calibrate(two, machine(0, 1));
     FAIL();
   } catch (const FormatError& e) {
-    EXPECT_STREQ(e.what(),
-                 "t.json: calibration needs a run on one rank (mpiexec -np 1), not 2");
+    EXPECT_STREQ(e.what(), "t.json: calibration needs a run on one rank (mpiexec -np 1), not 2");
   }
   test::FakeRun noCosts;
   noCosts.blocks = {{1, 1}};

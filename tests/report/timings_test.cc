@@ -82,8 +82,9 @@ TEST(Timings, ErrorsNameTheFileAndTheField) {
   EXPECT_EQ(message(j), "t.json: visible_blocks[0]: needs 11 numbers");
   j = good;
   j["views"][0]["ranks"][0]["blocks_cast"] = {{1, -2.0, 0, 0}};
-  EXPECT_EQ(message(j), "t.json: views[0].ranks[0].blocks_cast[0]: needs [block, seconds, "
-                        "samples, segments]");
+  EXPECT_EQ(message(j),
+            "t.json: views[0].ranks[0].blocks_cast[0]: needs [block, seconds, "
+            "samples, segments]");
   j = good;
   j["views"] = nlohmann::json::array();
   EXPECT_EQ(message(j), "t.json: views: empty");
