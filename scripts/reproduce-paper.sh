@@ -5,7 +5,8 @@
 # vdb_render on the same uniform mesh -> a batch orbit. Every table and figure in
 # docs/results.md is written by this run; the raw runs (timings.json, EXR) stay in out/paper/.
 # Environment: AMRCAST_OUT (default out/), AMRCAST_SIZE (512x512), AMRCAST_REPEATS (3; the
-# fastest repeat of each scaling run is reported), AMRCAST_MAX_P (8).
+# fastest repeat of each scaling run is reported), AMRCAST_MAX_P (8), AMRCAST_RESULTS (the folder
+# that gets results.md and results/; default docs), AMRCAST_SKIP_BUILD=1 (use the build as is).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${AMRCAST_BUILD:-$root/build}"
@@ -15,7 +16,8 @@ out="${AMRCAST_OUT:-out}/paper"
 size="${AMRCAST_SIZE:-512x512}"
 repeats="${AMRCAST_REPEATS:-3}"
 maxp="${AMRCAST_MAX_P:-8}"
-res="docs/results"
+docs="${AMRCAST_RESULTS:-docs}"
+res="$docs/results"
 bin="$build/bin"
 bench="bench/machines"
 py=/usr/bin/python3
@@ -23,7 +25,7 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 say() { echo "reproduce-paper: $*" >&2; }
 seconds() { date +%s.%N; }
 
-"$root/scripts/build.sh" >/dev/null
+[[ "${AMRCAST_SKIP_BUILD:-0}" == 1 ]] || "$root/scripts/build.sh" >/dev/null
 rm -rf "$out"
 mkdir -p "$out/fig7" "$out/tradeoff" "$out/orbit" "$res"
 view=(--size "$size" --eye 2.2,2.0,4.2 --look-at -0.1,0,0 --force)
@@ -161,7 +163,7 @@ print("%d views at 256×256 in one run: %.2f s wall, %.3f s of rendering (%.3f s
          j["load_s"], j["blocks"]["loaded"], j["bytes_read"], sys.argv[1]))
 PY
 
-say "docs/results.md"
+say "$docs/results.md"
 commit=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
 cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
 {
@@ -220,6 +222,6 @@ $(cat "$res/orbit.md")
 
 ![An orbit of 8 views](results/orbit.png)
 EOF
-} >"$root/docs/results.md.tmp"
-mv "$root/docs/results.md.tmp" "$root/docs/results.md"
-say "done: $root/docs/results.md"
+} >"$docs/results.md.tmp"
+mv "$docs/results.md.tmp" "$docs/results.md"
+say "done: $docs/results.md"

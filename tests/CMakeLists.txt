@@ -64,6 +64,12 @@ foreach(P 1 2 3 4 5 8)
 endforeach()
 add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
 set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)
+# The whole study, small: scripts/reproduce-paper.sh at 64x64 and P <= 2.
+if(AMRCAST_BUILD_BENCH)  # it needs bench/machine_probe
+  add_test(NAME mpi_reproduce_paper_smoke
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/reproduce_smoke.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reproduce-smoke)
+  set_tests_properties(mpi_reproduce_paper_smoke PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
+endif()
 add_subdirectory(fuzz)
 
 amrcast_test(pipeline_tests
