@@ -326,9 +326,16 @@ void markParetoFront(std::vector<TradeoffPoint>& pts) {
 Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& referenceExr) {
   if (runs.empty()) throw UsageError("tradeoff: no runs given");
   const Image ref = readExr(referenceExr);
+  // Repeats of a setting: the fastest one (its image is the same).
+  std::map<std::string, const RunRecord*> fastest;
+  for (const RunRecord& r : runs) {
+    const RunRecord*& slot = fastest[r.settingName()];
+    if (!slot || r.totalSeconds < slot->totalSeconds) slot = &r;
+  }
   std::vector<TradeoffPoint> pts;
   std::vector<const RunRecord*> from;
-  for (const RunRecord& r : runs) {
+  for (const auto& [name, rp] : fastest) {
+    const RunRecord& r = *rp;
     const Image img = readExr(r.output);
     if (img.width != ref.width || img.height != ref.height) {
       throw UsageError(r.output + ": " + std::to_string(img.width) + "x" +
@@ -346,8 +353,8 @@ Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& ref
                    [&](std::size_t a, std::size_t b) { return pts[a].seconds < pts[b].seconds; });
   std::ostringstream md, csv;
   md << "## Speed against accuracy\n\n"
-     << "Each setting's render time (slowest rank, read excluded) against its error with "
-        "respect to the reference `"
+     << "Each setting's render time (slowest rank, read excluded; the fastest of its repeats) "
+        "against its error with respect to the reference `"
      << referenceExr
      << "`. ★ marks the Pareto front: no other setting is both as fast and as accurate (numbered "
         "as in the figure).\n\n"

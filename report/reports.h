@@ -39,7 +39,8 @@ struct WaitOptions {
 };
 Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& options);
 
-// The sweep: each run's image against the reference (PSNR, SSIM, max error) beside its time;
+// The sweep: each setting's image against the reference (PSNR, SSIM, max error) beside its
+// time (the fastest of repeated runs of a setting);
 // the Pareto front (no other setting both as fast and as accurate) is marked and named.
 struct TradeoffPoint {
   std::string setting;

@@ -32,8 +32,8 @@ def main(spec_path, out_path):
                                 fontsize=7)
         for v in p.get("vlines", []):
             ax.axvline(v["x"], color="grey", linestyle=":", linewidth=1)
-            ax.annotate(v["label"], (v["x"], 1), xycoords=("data", "axes fraction"),
-                        xytext=(3, -12), textcoords="offset points", fontsize=7, color="grey")
+            ax.annotate(v["label"], (v["x"], 0), xycoords=("data", "axes fraction"),
+                        xytext=(3, 4), textcoords="offset points", fontsize=7, color="grey")
         if p.get("xlog"):
             ax.set_xscale("log", base=2)
         if p.get("ylog"):

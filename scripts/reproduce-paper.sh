@@ -73,11 +73,13 @@ say "reference renderer (float data, step 0.1 of the finest cell, no early termi
   --png "$res/reference.png" --timings "$out/reference.json"
 
 say "speed against accuracy: the sweep (one process, one thread)"
-sweep() {  # dataset name args...
-  local ds=$1 name=$2
+sweep() {  # dataset name args...: $repeats runs (the report keeps the fastest)
+  local ds=$1 name=$2 r
   shift 2
-  "$bin/amrcast-render" "$ds" --threads 1 "${view[@]}" "$@" -o "$out/tradeoff/$name.exr" \
-    --timings "$out/tradeoff/$name.json"
+  for ((r = 1; r <= repeats; r++)); do
+    "$bin/amrcast-render" "$ds" --threads 1 "${view[@]}" "$@" -o "$out/tradeoff/$name-r$r.exr" \
+      --timings "$out/tradeoff/$name-r$r.json"
+  done
 }
 for sampling in uniform adaptive; do
   for f in 0.5 1 2 4; do

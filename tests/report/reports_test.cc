@@ -109,9 +109,13 @@ TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
   fast.output = d + "/off.exr";
   fast.render = {1};
   fast.stepFactor = 4;
-  const std::vector<RunRecord> runs = {parseTimings(test::fakeTimings(slow).dump(), "s.json")[0],
-                                       parseTimings(test::fakeTimings(fast).dump(), "f.json")[0]};
+  test::FakeRun fastRepeat = fast;
+  fastRepeat.render = {3};
+  std::vector<RunRecord> runs = {parseTimings(test::fakeTimings(slow).dump(), "s.json")[0],
+                                 parseTimings(test::fakeTimings(fast).dump(), "f.json")[0]};
+  runs.push_back(parseTimings(test::fakeTimings(fastRepeat).dump(), "f2.json")[0]);
   const Report r = tradeoffReport(runs, d + "/ref.exr");
+  EXPECT_FALSE(contains(r.markdown, "f2.json")) << "a slower repeat of a setting is left out";
   // Sorted by time; both on the front (one faster, one exact). One pixel off by 0.25 in four
   // channels: max error 0.25, RMSE 0.25 / 8, PSNR 20 log10(32) = 30.1 dB.
   EXPECT_LT(r.markdown.find("step 4"), r.markdown.find("step 1 "));
