@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -392,14 +391,7 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
   if (views.size() == 1) {
     for (const auto& [k, v] : views[0].items()) t[k] = v;
   }
-  const std::string tmp = o.timings + ".tmp";
-  std::ofstream f(tmp);
-  f << t.dump(1) << "\n";
-  f.close();
-  if (!f || std::rename(tmp.c_str(), o.timings.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(o.timings + ": cannot write");
-  }
+  cli::writeTextFile(o.timings, t.dump(1) + "\n");
 }
 
 const char* kAbout =

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 
 #include "cli/cli_util.h"
 #include "common/error.h"
@@ -15,17 +14,6 @@
 namespace {
 
 using namespace amrcast;
-
-void writeText(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp);
-  out << text;
-  out.close();
-  if (!out || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write");
-  }
-}
 
 int run(int argc, char** argv) {
   CLI::App app{"Reports built from the files amrcast tools write; every number comes from them.",
@@ -116,8 +104,8 @@ int run(int argc, char** argv) {
   };
   auto emit = [&](const report::Report& r) {
     std::fputs(r.markdown.c_str(), stdout);
-    if (!markdown.empty()) writeText(markdown, r.markdown);
-    if (!csv.empty()) writeText(csv, r.csv);
+    if (!markdown.empty()) cli::writeTextFile(markdown, r.markdown);
+    if (!csv.empty()) cli::writeTextFile(csv, r.csv);
     if (!plot.empty()) report::drawPlot(r.plot, plot);
   };
   report::Machine measured;
@@ -151,10 +139,8 @@ int run(int argc, char** argv) {
   }
   if (tradeoff->parsed()) emit(report::tradeoffReport(readAll(timings), reference));
   if (storage->parsed()) {
-    report::StorageReport r = report::storageReport(readManifest(folder));
-    std::fputs(r.markdown.c_str(), stdout);
-    if (!markdown.empty()) writeText(markdown, r.markdown);
-    if (!csv.empty()) writeText(csv, r.csv);
+    const report::StorageReport r = report::storageReport(readManifest(folder));
+    emit({r.markdown, r.csv, {}});
   }
   if (compare->parsed()) {
     const Image a = readExr(imageA), b = readExr(imageB);

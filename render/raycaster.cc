@@ -31,9 +31,9 @@ struct Accum {
   }
 };
 
-// Half-open intersection [t0, t1) of a ray with a box: a ray lying in a face plane belongs to the
-// block above it, except on the domain's upper faces, so neighbours never both claim it.
-bool intersect(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
+}  // namespace
+
+bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
   double lo = -std::numeric_limits<double>::infinity(),
          hi = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
@@ -51,6 +51,8 @@ bool intersect(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, doubl
   *t1 = hi;
   return hi > lo;
 }
+
+namespace {
 
 class Tracer {
  public:
@@ -78,7 +80,7 @@ class Tracer {
     segments_ = segments;
     stop_ = false;
     const bool closed[3] = {true, true, true};
-    if (!intersect(v_.domain, closed, o, d, &T0_, &T1_)) return false;
+    if (!clipRay(v_.domain, closed, o, d, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
     if (!(T1_ > T0_)) return false;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
@@ -104,7 +106,7 @@ class Tracer {
     if (!setup(x, y, samples, segs)) return 0;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
-    if (!intersect(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) return 0;
+    if (!clipRay(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) return 0;
     t0 = std::max(t0, T0_);
     t1 = std::min(t1, T1_);
     if (!(t1 > t0)) return 0;
@@ -148,7 +150,7 @@ class Tracer {
       if (id < 0) continue;
       const VolumeBlock& b = v_.blocks[id];
       double t0, t1;
-      if (!intersect(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) continue;
+      if (!clipRay(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) continue;
       t0 = std::max(t0, T0_);
       t1 = std::min(t1, T1_);
       if (!(t1 > t0)) continue;
@@ -375,7 +377,8 @@ class Tracer {
   std::uint64_t* segments_ = nullptr;
 };
 
-// Conservative screen rectangle of a box; the whole image when it straddles the eye plane.
+}  // namespace
+
 void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int* y1) {
   double fx0, fy0, fx1, fy1;
   if (cam.screenBounds(b, &fx0, &fy0, &fx1, &fy1) < 8) {
@@ -387,8 +390,6 @@ void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int*
   *x1 = std::min(cam.width, static_cast<int>(std::ceil(fx1)) + 1);
   *y1 = std::min(cam.height, static_cast<int>(std::ceil(fy1)) + 1);
 }
-
-}  // namespace
 
 void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,

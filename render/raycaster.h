@@ -62,6 +62,15 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
                 const std::function<void()>& poll, RenderStats* stats = nullptr);
 
+// Half-open intersection [t0, t1) of a ray with a box: a ray lying in a face plane belongs to the
+// block above it, except on faces marked upperClosed (the domain's upper faces), so neighbours
+// never both claim it. t0 may be negative (the box reaches behind the origin).
+bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1);
+
+// The pixels [x0, x1) × [y0, y1) whose rays may meet a box (one pixel of margin); the whole
+// image when the box straddles the eye plane. castBlocks casts exactly these.
+void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int* y1);
+
 // Opacity of a segment of length w for opacity a per reference length: 1 − (1 − a)^(w/ref),
 // computed stably; 0 for w ≤ 0, 1 for a ≥ 1.
 double correctOpacity(double a, double w, double ref);

@@ -31,9 +31,9 @@ class SegmentExchange {
   Image composite();
   std::uint64_t produced() const { return produced_; }
   double compositeSeconds() const { return compositeSeconds_; }
+  static constexpr std::size_t kRecord = 4 + 8 + 16;  // bytes per segment: pixel, depth, RGBA
 
  private:
-  static constexpr std::size_t kRecord = 4 + 8 + 16;
   void append(int pixel, const RaySegment& s);
   void sendBuffer(int dest);
   void receive(const Bytes& b);

@@ -164,6 +164,11 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
     if (o.measured.cores > 0)
       md << ", " << o.measured.cores << " cores: runs with more ranks share them";
     md << ").\n";
+    // Visible blocks of the adaptive form (the last adaptive case's, as in its column).
+    std::size_t adaptiveBlocks = 0;
+    for (const std::string& c : cases) {
+      if (cal.at(c).run.form == "adaptive") adaptiveBlocks = cal.at(c).run.visible.size();
+    }
     for (const Machine& m : o.machines) {
       md << "\n### Predicted on " << m.name << "\n\n"
          << "Compute × " << fmt(m.cpuScale) << " of the measured machine, latency "
@@ -176,7 +181,6 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
       md << "---:|\n";
       Panel panel{"predicted, " + m.name, "processors P", "seconds", true, true, {}, {}};
       std::map<std::string, std::vector<double>> totals;
-      double blocksPerRank = 0;
       int fewBlocks = 0;
       style = 0;
       for (const std::string& c : cases) {
@@ -199,11 +203,7 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
       for (std::size_t i = 0; i < ps.size(); ++i) {
         md << "| " << ps[i] << " |";
         for (const std::string& c : cases) md << " " << fmt(totals[c][i]) << " |";
-        for (const std::string& c : cases) {
-          if (cal.at(c).run.form == "adaptive")
-            blocksPerRank = static_cast<double>(cal.at(c).run.visible.size()) / ps[i];
-        }
-        md << " " << fmt(blocksPerRank, "%.1f") << " |\n";
+        md << " " << fmt(static_cast<double>(adaptiveBlocks) / ps[i], "%.1f") << " |\n";
       }
       if (fewBlocks > 0) {
         panel.vlines.push_back({fewBlocks, "< 2 blocks per rank"});

@@ -11,6 +11,8 @@
 #include "common/error.h"
 #include "render/compositing/compositing.h"
 #include "render/partition.h"
+#include "render/raycaster.h"
+#include "render/segment_exchange.h"
 
 namespace amrcast::report {
 namespace {
@@ -18,9 +20,10 @@ namespace {
 using nlohmann::json;
 using render::Rect;
 
-constexpr double kSegmentBytes = 4 + 8 + 16;  // SegmentExchange's record: pixel, depth, RGBA
-constexpr double kPixelBytes = 16;            // float RGBA
-constexpr double kPieceHeader = 16;           // a packed rectangle
+constexpr double kSegmentBytes = render::SegmentExchange::kRecord;  // pixel, depth, RGBA
+constexpr double kPixelBytes = 16;                                  // float RGBA
+constexpr double kPieceHeader = 16;                                 // a packed rectangle
+constexpr bool kOpen[3] = {false, false, false};
 
 Rect intersect(const Rect& a, const Rect& b) {
   return {std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
@@ -32,17 +35,6 @@ Rect unite(const Rect& a, const Rect& b) {
 }
 double area(const Rect& r) {
   return r.empty() ? 0.0 : static_cast<double>(r.x1 - r.x0) * (r.y1 - r.y0);
-}
-
-// The pixels a box can cover, as the renderer bounds them (one pixel of margin).
-std::array<int, 4> footprintOf(const render::Camera& cam, const Box3& b) {
-  double fx0, fy0, fx1, fy1;
-  if (cam.screenBounds(b, &fx0, &fy0, &fx1, &fy1) < 8) return {0, 0, cam.width, cam.height};
-  const auto clampTo = [](double v, int hi) {
-    return static_cast<int>(std::min<double>(hi, std::max(0.0, v)));
-  };
-  return {clampTo(std::floor(fx0) - 1, cam.width), clampTo(std::floor(fy0) - 1, cam.height),
-          clampTo(std::ceil(fx1) + 1, cam.width), clampTo(std::ceil(fy1) + 1, cam.height)};
 }
 
 // A phase in which every rank works at once: the slowest rank, or the summed work over the
@@ -113,17 +105,9 @@ std::vector<double> subdomainSamples(const render::Camera& cam, const std::vecto
       Vec3 o, d;
       cam.ray(px, py, &o, &d, fx - px, fy - py);
       for (std::size_t b = 0; b < boxes.size(); ++b) {
-        double t0 = 0, t1 = 1e300;
-        for (int a = 0; a < 3 && t0 < t1; ++a) {
-          if (d[a] == 0) {
-            if (o[a] < boxes[b].lo[a] || o[a] >= boxes[b].hi[a]) t1 = -1;
-            continue;
-          }
-          double ta = (boxes[b].lo[a] - o[a]) / d[a], tb = (boxes[b].hi[a] - o[a]) / d[a];
-          if (ta > tb) std::swap(ta, tb);
-          t0 = std::max(t0, ta), t1 = std::min(t1, tb);
-        }
-        if (t1 > t0) samples[b] += (t1 - t0) * weight;
+        double t0, t1;
+        if (render::clipRay(boxes[b], kOpen, o, d, &t0, &t1) && t1 > 0)
+          samples[b] += (t1 - std::max(t0, 0.0)) * weight;
       }
     }
   }
@@ -328,7 +312,9 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
     for (int r = 0; r < P; ++r) {
       p.rankRender[r] = n[r] * c.secondsPerSample * m.cpuScale;
       phaseOne[r] = p.rankRender[r];
-      fps.push_back(footprintOf(run.camera, kd.box[r]));
+      std::array<int, 4> fp;
+      render::footprint(run.camera, kd.box[r], &fp[0], &fp[1], &fp[2], &fp[3]);
+      fps.push_back(fp);
     }
     p.render = phase(phaseOne, m);
     const ScheduleCost sc = compositeSchedule(run.compositor, W, H, fps, c.blendPerPixel, m);

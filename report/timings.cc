@@ -66,7 +66,6 @@ class Reader {
   static std::string item(const std::string& path, std::size_t i) {
     return path + "[" + std::to_string(i) + "]";
   }
-  const std::string& where() const { return where_; }
 
  private:
   std::string where_;
