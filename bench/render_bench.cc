@@ -19,7 +19,8 @@ namespace {
 
 using namespace amrcast;
 
-// state.range(0): samples per cell edge along the ray (the step is 1/range of a cell).
+// state.range(0): samples per cell edge along the ray (the step is 1/range of a cell);
+// state.range(1): 1 for the AVX2 kernel (where the CPU has it), 0 for the portable one.
 void BM_InnerLoopQ8(benchmark::State& state) {
   render::Volume v;
   v.domain = {{0, 0, 0}, {1, 1, 1}};
@@ -48,6 +49,7 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   o.sampling = render::Sampling::kUniform;
   o.stepFactor = 1.0 / static_cast<double>(state.range(0));
   o.threads = 1;
+  o.simd = state.range(1) != 0;
   std::uint64_t samples = 0;
   for (auto _ : state) {
     render::RenderStats s;
@@ -58,7 +60,11 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_InnerLoopQ8)->Arg(4)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_InnerLoopQ8)
+    ->ArgsProduct({{4, 32}, {1, 0}})
+    ->ArgNames({"per_cell", "simd"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 bool gDatasetMade = false;
 

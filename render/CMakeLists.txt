@@ -7,6 +7,7 @@ add_library(amrcast_render
   compositing/direct_send.cc
   compositing/radix_k.cc
   partition.cc
+  q8_kernel.cc
   raycaster.cc
   parallel_render.cc
   segment_exchange.cc

@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "render/q8_kernel.h"
 
 namespace amrcast::render {
 
@@ -59,6 +60,10 @@ class Tracer {
   Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o)
       : v_(v), cam_(c), tf_(tf), o_(o), table_(tableFor(tf, v.quantizer)) {
     ref_ = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
+    for (int i = 0; i < 256; ++i) {
+      const double a = table_[i].a;
+      depth_[i] = a >= 1 ? std::numeric_limits<double>::max() : -std::log1p(-a) / ref_;
+    }
     uniformStep_ = v.finestCell * o.stepFactor;
   }
 
@@ -85,7 +90,8 @@ class Tracer {
     if (!(T1_ > T0_)) return false;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
     kFirst_ = std::ceil(T0_ / uniformStep_);
-    if (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
+    while (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
+    while (kFirst_ > 0 && (kFirst_ - 1) * uniformStep_ >= T0_) kFirst_ -= 1;
     kLast_ = std::ceil(T1_ / uniformStep_) - 1;
     if (!(kLast_ * uniformStep_ < T1_)) kLast_ -= 1;
     while ((kLast_ + 1) * uniformStep_ < T1_) kLast_ += 1;
@@ -223,12 +229,11 @@ class Tracer {
             p.a + f * (n.a - p.a)};
   }
 
-  void addSample(const VolumeBlock& b, double t, double w, Accum& seg) {
+  void addSample(const VolumeBlock& b, double t, double w, SegmentAccum& seg) {
     Vec3 grad;
     const Vec3 p = o_ray_ + d_ * t;
     const double value = sample(b, p, o_.shade ? &grad : nullptr);
     const Rgba c = classify(b, value);
-    ++*samples_;
     const double a = correctOpacity(c.a, w, ref_);
     if (a <= 0) return;
     double shade = 1;
@@ -237,110 +242,103 @@ class Tracer {
       if (g > 0)
         shade = 0.25 + 0.75 * std::fabs((grad.x * d_.x + grad.y * d_.y + grad.z * d_.z) / g);
     }
-    seg.over(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
+    seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
 
-  // Calls f(t, w) for every sample of the block's chord [t0, t1) with the length w it stands
-  // for; f returns true to stop (early termination).
-  template <typename F>
-  [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step, F&& f) {
-    if (o_.sampling == Sampling::kUniform) {
-      if (midpointOnly_) {
-        const double tm = 0.5 * (T0_ + T1_);
-        if (tm >= t0 && tm < t1) f(tm, T1_ - T0_);
-        return;
-      }
-      // The first and last samples of the domain chord stand for its ends too, so that the
-      // samples' intervals tile [T0, T1) whatever its length.
-      for (double k = std::ceil(t0 / step);; k += 1) {
-        const double t = k * step;
-        if (t < t0) continue;
-        if (t >= t1) break;
-        // Interior samples stand for exactly one step.
-        double w = step;
-        if (k == kFirst_ || k == kLast_) {
-          const double lo = k == kFirst_ ? T0_ : t - 0.5 * step;
-          const double hi = k == kLast_ ? T1_ : t + 0.5 * step;
-          w = hi - lo;
-        }
-        if (f(t, w)) break;
-      }
+  // Calls single(t, w) and run(k0, k1) for the samples of the block's chord [t0, t1): single
+  // for a sample at t standing for length w, run for the samples t_k = k·step, k0 ≤ k < k1,
+  // each standing for exactly one step. Both return true to stop (early termination).
+  template <typename Single, typename Run>
+  [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step,
+                                                   Single&& single, Run&& run) {
+    const bool uniform = o_.sampling == Sampling::kUniform;
+    if (uniform && midpointOnly_) {
+      const double tm = 0.5 * (T0_ + T1_);
+      if (tm >= t0 && tm < t1) single(tm, T1_ - T0_);
       return;
     }
-    // The first t_k = k·Δ at or after t0, decided with the same products the loop uses.
-    double k = std::ceil(t0 / step);
-    while (k * step < t0) k += 1;
-    while (k > 0 && (k - 1) * step >= t0) k -= 1;
-    const double kFirst = k;
-    if (!(k * step < t1)) {
-      f(0.5 * (t0 + t1), t1 - t0);
+    // [kBegin, kEnd): the t_k in [t0, t1), decided with the same products as the positions.
+    double kBegin = std::ceil(t0 / step);
+    while (kBegin * step < t0) kBegin += 1;
+    while (kBegin > 0 && (kBegin - 1) * step >= t0) kBegin -= 1;
+    double kEnd = std::max(kBegin, std::ceil(t1 / step));
+    while (kEnd * step < t1) kEnd += 1;
+    while (kEnd > kBegin && (kEnd - 1) * step >= t1) kEnd -= 1;
+    if (!(kEnd > kBegin)) {
+      // Adaptive sampling: a chord holding no t_k is sampled once, at its midpoint.
+      if (!uniform) single(0.5 * (t0 + t1), t1 - t0);
       return;
     }
-    for (;; k += 1) {
+    // The first and last samples of the chord (the domain's under uniform sampling, so that
+    // a block edge changes nothing; the block's under adaptive sampling) also stand for the
+    // chord's ends, so that the samples' intervals tile it whatever its length.
+    const double firstK = uniform ? kFirst_ : kBegin, lastK = uniform ? kLast_ : kEnd - 1;
+    const double lo = uniform ? T0_ : t0, hi = uniform ? T1_ : t1;
+    auto length = [&](double k) {
       const double t = k * step;
-      const bool first = k == kFirst, last = !((k + 1) * step < t1);
-      double w = step;
-      if (first || last) {
-        const double lo = first ? t0 : t - 0.5 * step;
-        const double hi = last ? t1 : t + 0.5 * step;
-        w = hi - lo;
-      }
-      if (f(t, w) || last) break;
+      if (k != firstK && k != lastK) return step;
+      return (k == lastK ? hi : t + 0.5 * step) - (k == firstK ? lo : t - 0.5 * step);
+    };
+    if (kEnd - kBegin == 1) {
+      single(kBegin * step, length(kBegin));
+      return;
     }
+    const double wFirst = length(kBegin), wLast = length(kEnd - 1);
+    if (wFirst != step) {
+      if (single(kBegin * step, wFirst)) return;
+      kBegin += 1;
+    }
+    const bool tail = wLast != step;
+    if (tail) kEnd -= 1;
+    if (kEnd > kBegin && run(kBegin, kEnd)) return;
+    if (tail) single(kEnd * step, wLast);
   }
 
   void block(const VolumeBlock& b, double t0, double t1) {
     if (o_.overlay && !noOverlay_ && t0 > T0_) overlay(b, t0);
     if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
-    Accum seg;
+    SegmentAccum seg;
     const double step = stepFor(b);
+    // Early termination: the pixel's opacity so far and the segment's together reach et.
     const double et = o_.earlyTermination;
-    auto done = [&]() { return et < 1 && acc_.a + (1 - acc_.a) * seg.a >= et; };
-    const float* corr = b.q8 && !o_.shade ? correctedTable(step) : nullptr;
-    if (corr) {
-      // The inner loop for 8-bit bricks: block-local cell coordinates in float, the transfer
-      // function table, and opacities pre-corrected for the regular step.
-      const double ox = (o_ray_.x - b.box.lo.x) / b.cell.x, dx = d_.x / b.cell.x;
-      const double oy = (o_ray_.y - b.box.lo.y) / b.cell.y, dy = d_.y / b.cell.y;
-      const double oz = (o_ray_.z - b.box.lo.z) / b.cell.z, dz = d_.z / b.cell.z;
-      const int nx = static_cast<int>(b.verts.i), ny = static_cast<int>(b.verts.j);
-      const float mx = static_cast<float>(b.verts.i - 1), my = static_cast<float>(b.verts.j - 1),
-                  mz = static_cast<float>(b.verts.k - 1);
-      const std::int64_t sy = nx, sz = static_cast<std::int64_t>(nx) * ny;
-      const std::uint8_t* q8 = b.q8;
+    const double stopT = et < 1 ? (1 - et) / (1 - acc_.a) : -1;
+    const StepEntry* table = b.q8 && !o_.shade ? stepTable(step) : nullptr;
+    if (table) {
+      Q8Ray r;
+      r.brick = b.q8;
+      r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
+      r.nz = static_cast<int>(b.verts.k);
+      r.ox = (o_ray_.x - b.box.lo.x) / b.cell.x, r.dx = d_.x / b.cell.x;
+      r.oy = (o_ray_.y - b.box.lo.y) / b.cell.y, r.dy = d_.y / b.cell.y;
+      r.oz = (o_ray_.z - b.box.lo.z) / b.cell.z, r.dz = d_.z / b.cell.z;
+      r.step = step;
+      r.table = table;
+      r.depth = depth_.data();
+      r.stopT = stopT;
       std::uint64_t count = 0;
       forEachSample(
-          t0, t1, step, [&](double t, double w) __attribute__((always_inline)) {
-            float u = std::min(std::max(static_cast<float>(ox + t * dx), 0.0f), mx);
-            float v = std::min(std::max(static_cast<float>(oy + t * dy), 0.0f), my);
-            float z = std::min(std::max(static_cast<float>(oz + t * dz), 0.0f), mz);
-            const int i = std::min(static_cast<int>(u), nx - 2),
-                      j = std::min(static_cast<int>(v), ny - 2),
-                      k = std::min(static_cast<int>(z), static_cast<int>(mz) - 1);
-            u -= static_cast<float>(i), v -= static_cast<float>(j), z -= static_cast<float>(k);
-            const std::uint8_t* c = q8 + (k * sz + j * sy + i);
-            const float x0 = c[0] + (c[1] - c[0]) * u, x1 = c[sy] + (c[sy + 1] - c[sy]) * u;
-            const float x2 = c[sz] + (c[sz + 1] - c[sz]) * u,
-                        x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * u;
-            const float y0 = x0 + (x1 - x0) * v, y1 = x2 + (x3 - x2) * v;
-            const float q = y0 + (y1 - y0) * z;
-            const int ti = std::min(static_cast<int>(q), 254);
-            const float f = q - static_cast<float>(ti);
+          t0, t1, step,
+          [&](double t, double w) {
+            sampleQ8(r, t, w, &seg);
             ++count;
-            const Rgba& p0 = table_[ti];
-            const Rgba& p1 = table_[ti + 1];
-            const double a = w == step ? corr[ti] + f * (corr[ti + 1] - corr[ti])
-                                       : correctOpacity(p0.a + f * (p1.a - p0.a), w, ref_);
-            if (!(a > 0)) return done();
-            seg.over(a * (p0.r + f * (p1.r - p0.r)), a * (p0.g + f * (p1.g - p0.g)),
-                     a * (p0.b + f * (p1.b - p0.b)), a);
-            return done();
+            return seg.t <= stopT;
+          },
+          [&](double k0, double k1) {
+            count += static_cast<std::uint64_t>(castQ8(r, k0, k1, &seg, o_.simd));
+            return seg.t <= stopT;
           });
       *samples_ += count;
     } else {
-      forEachSample(t0, t1, step, [&](double t, double w) {
+      auto single = [&](double t, double w) {
         addSample(b, t, w, seg);
-        return done();
+        ++*samples_;
+        return seg.t <= stopT;
+      };
+      forEachSample(t0, t1, step, single, [&](double k0, double k1) {
+        for (double k = k0; k < k1; k += 1) {
+          if (single(k * step, step)) return true;
+        }
+        return false;
       });
     }
     if (seg.a > 0) {
@@ -350,16 +348,19 @@ class Tracer {
     if (et < 1 && acc_.a >= et) stop_ = true;
   }
 
-  // Opacities of the table entries corrected for a sample standing for exactly `step`.
-  const float* correctedTable(double step) {
-    for (auto& [s, t] : corrected_) {
+  // The transfer function table with opacities corrected for a sample standing for exactly
+  // `step` (one per step: adaptive sampling has one per level).
+  const StepEntry* stepTable(double step) {
+    for (auto& [s, t] : stepTables_) {
       if (s == step) return t.data();
     }
-    std::array<float, 256> t;
-    for (int i = 0; i < 256; ++i)
-      t[i] = static_cast<float>(correctOpacity(table_[i].a, step, ref_));
-    corrected_.emplace_back(step, t);
-    return corrected_.back().second.data();
+    std::array<StepEntry, 256> t;
+    for (int i = 0; i < 256; ++i) {
+      const Rgba& c = table_[i];
+      t[i] = {c.r, c.g, c.b, static_cast<float>(correctOpacity(c.a, step, ref_))};
+    }
+    stepTables_.emplace_back(step, t);
+    return stepTables_.back().second.data();
   }
 
   const Volume& v_;
@@ -367,7 +368,8 @@ class Tracer {
   const TransferFunction& tf_;
   const RenderOptions& o_;
   std::array<Rgba, 256> table_;
-  std::vector<std::pair<double, std::array<float, 256>>> corrected_;
+  std::array<double, 256> depth_;  // optical depth per unit length of each table entry
+  std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
   Vec3 o_ray_, d_;
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;

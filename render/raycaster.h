@@ -28,6 +28,7 @@ struct RenderOptions {
   bool overlay = false;           // block edges, depth-correct
   double maxSamples = 2e11;       // refuse renders that would take more samples
   int threads = 0;                // 0: all cores
+  bool simd = true;               // the AVX2 inner loop for 8-bit bricks, where the CPU has it
 };
 
 // What casting one block cost (castBlocks): the scaling model's per-block calibration.

@@ -1,0 +1,214 @@
+// The 8-bit inner loop; see q8_kernel.h. Both versions take the samples in packets of eight:
+// positions, corner fetches, trilinear weights and table indices for the whole packet first
+// (the part that vectorizes), then the table lookups and the front-to-back compositing one
+// sample at a time (a dependent chain), with early termination checked after every sample.
+#include "render/q8_kernel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define AMRCAST_HAVE_AVX2_KERNEL 1
+#endif
+
+namespace amrcast::render {
+
+namespace {
+
+constexpr int kPacket = 8;
+
+// Block-local positions of the packet's lanes: the packet's first position in double, the
+// lanes' offsets from it in float (|offset| ≤ 7 steps, so the float error stays ~1e-7 cells).
+struct PacketStart {
+  float u, v, w, du, dv, dw;
+};
+
+PacketStart packetStart(const Q8Ray& r, double k) {
+  const double t = k * r.step;
+  return {static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
+          static_cast<float>(r.oz + t * r.dz), static_cast<float>(r.step * r.dx),
+          static_cast<float>(r.step * r.dy),   static_cast<float>(r.step * r.dz)};
+}
+
+// Composites lanes [0, n) of a packet (table index and fraction per lane); returns how many
+// were taken before early termination.
+[[gnu::always_inline]] inline int compositePacket(const Q8Ray& r, const int* ti, const float* tf,
+                                                  int n, SegmentAccum* seg) {
+  for (int l = 0; l < n; ++l) {
+    const StepEntry& p = r.table[ti[l]];
+    const StepEntry& q = r.table[ti[l] + 1];
+    const float f = tf[l];
+    const double a = p.a + f * (q.a - p.a);
+    seg->add(a * (p.r + f * (q.r - p.r)), a * (p.g + f * (q.g - p.g)), a * (p.b + f * (q.b - p.b)),
+             a);
+    if (seg->t <= r.stopT) return l + 1;
+  }
+  return n;
+}
+
+// The cell and fractions of block-local position (u, v, w), clamped into the brick.
+struct Cell {
+  const std::uint8_t* c;
+  float u, v, w;
+};
+
+[[gnu::always_inline]] inline Cell cellAt(const Q8Ray& r, float u, float v, float w) {
+  u = std::min(std::max(u, 0.0f), static_cast<float>(r.nx - 1));
+  v = std::min(std::max(v, 0.0f), static_cast<float>(r.ny - 1));
+  w = std::min(std::max(w, 0.0f), static_cast<float>(r.nz - 1));
+  const int i = std::min(static_cast<int>(u), r.nx - 2),
+            j = std::min(static_cast<int>(v), r.ny - 2),
+            k = std::min(static_cast<int>(w), r.nz - 2);
+  const std::int64_t sy = r.nx, sz = static_cast<std::int64_t>(r.nx) * r.ny;
+  return {r.brick + (k * sz + j * sy + i), u - static_cast<float>(i), v - static_cast<float>(j),
+          w - static_cast<float>(k)};
+}
+
+// The trilinear value (quantized units, 0–255) at a cell.
+[[gnu::always_inline]] inline float trilinear(const Q8Ray& r, const Cell& p) {
+  const std::int64_t sy = r.nx, sz = static_cast<std::int64_t>(r.nx) * r.ny;
+  const std::uint8_t* c = p.c;
+  const float x0 = c[0] + (c[1] - c[0]) * p.u, x1 = c[sy] + (c[sy + 1] - c[sy]) * p.u;
+  const float x2 = c[sz] + (c[sz + 1] - c[sz]) * p.u,
+              x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * p.u;
+  const float y0 = x0 + (x1 - x0) * p.v, y1 = x2 + (x3 - x2) * p.v;
+  return y0 + (y1 - y0) * p.w;
+}
+
+std::int64_t castPortable(const Q8Ray& r, double k0, double k1, SegmentAccum* seg) {
+  std::int64_t count = 0;
+  int ti[kPacket];
+  float tf[kPacket];
+  for (double k = k0; k < k1; k += kPacket) {
+    const PacketStart s = packetStart(r, k);
+    const int n = static_cast<int>(std::min<double>(kPacket, k1 - k));
+    for (int l = 0; l < n; ++l) {
+      const float fl = static_cast<float>(l);
+      const float q = trilinear(r, cellAt(r, s.u + fl * s.du, s.v + fl * s.dv, s.w + fl * s.dw));
+      ti[l] = std::min(static_cast<int>(q), 254);
+      tf[l] = q - static_cast<float>(ti[l]);
+    }
+    const int taken = compositePacket(r, ti, tf, n, seg);
+    count += taken;
+    if (taken < n || seg->t <= r.stopT) break;
+  }
+  return count;
+}
+
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+
+// Eight lanes of (x, y, z) → cell index and fraction along one axis.
+__attribute__((target("avx2,fma"))) inline __m256 cellOf(__m256 x, __m256 hi, __m256i maxCell,
+                                                         __m256i* cell) {
+  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), hi);
+  *cell = _mm256_min_epi32(_mm256_cvttps_epi32(x), maxCell);
+  return _mm256_sub_ps(x, _mm256_cvtepi32_ps(*cell));
+}
+
+// Byte n of each lane's word, as a float.
+template <int n>
+__attribute__((target("avx2,fma"))) inline __m256 byteOf(__m256i g) {
+  const __m256i b = n == 0 ? g : _mm256_srli_epi32(g, 8 * n);
+  return _mm256_cvtepi32_ps(n == 3 ? b : _mm256_and_si256(b, _mm256_set1_epi32(0xff)));
+}
+
+__attribute__((target("avx2,fma"))) inline __m256 lerp(__m256 a, __m256 b, __m256 t) {
+  return _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a);
+}
+
+__attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double k0, double k1,
+                                                          SegmentAccum* seg) {
+  const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256 mx = _mm256_set1_ps(static_cast<float>(r.nx - 1)),
+               my = _mm256_set1_ps(static_cast<float>(r.ny - 1)),
+               mz = _mm256_set1_ps(static_cast<float>(r.nz - 1));
+  const __m256i ci = _mm256_set1_epi32(r.nx - 2), cj = _mm256_set1_epi32(r.ny - 2),
+                ck = _mm256_set1_epi32(r.nz - 2);
+  const int sy = r.nx, sz = r.nx * r.ny;
+  const __m256i vsy = _mm256_set1_epi32(sy), vsz = _mm256_set1_epi32(sz);
+  // Each gather reads four bytes; the pair a cell needs from the last row sits in the upper
+  // half of a word read two bytes early, so that no read passes the brick's last vertex.
+  const int* row00 = reinterpret_cast<const int*>(r.brick);
+  const int* row01 = reinterpret_cast<const int*>(r.brick + sy);
+  const int* row10 = reinterpret_cast<const int*>(r.brick + sz);
+  const int* row11 = reinterpret_cast<const int*>(r.brick + sz + sy - 2);
+  alignas(32) int ti[kPacket];
+  alignas(32) float tf[kPacket];
+  std::int64_t count = 0;
+  for (double k = k0; k < k1; k += kPacket) {
+    const PacketStart s = packetStart(r, k);
+    __m256i i, j, kk;
+    const __m256 fu =
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)), mx, ci, &i);
+    const __m256 fv =
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)), my, cj, &j);
+    const __m256 fw =
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)), mz, ck, &kk);
+    const __m256i at = _mm256_add_epi32(
+        _mm256_add_epi32(_mm256_mullo_epi32(kk, vsz), _mm256_mullo_epi32(j, vsy)), i);
+    const __m256i g00 = _mm256_i32gather_epi32(row00, at, 1);
+    const __m256i g01 = _mm256_i32gather_epi32(row01, at, 1);
+    const __m256i g10 = _mm256_i32gather_epi32(row10, at, 1);
+    const __m256i g11 = _mm256_i32gather_epi32(row11, at, 1);
+    const __m256 x0 = lerp(byteOf<0>(g00), byteOf<1>(g00), fu);
+    const __m256 x1 = lerp(byteOf<0>(g01), byteOf<1>(g01), fu);
+    const __m256 x2 = lerp(byteOf<0>(g10), byteOf<1>(g10), fu);
+    const __m256 x3 = lerp(byteOf<2>(g11), byteOf<3>(g11), fu);
+    const __m256 q = lerp(lerp(x0, x1, fv), lerp(x2, x3, fv), fw);
+    const __m256i qi = _mm256_min_epi32(_mm256_cvttps_epi32(q), _mm256_set1_epi32(254));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ti), qi);
+    _mm256_store_ps(tf, _mm256_sub_ps(q, _mm256_cvtepi32_ps(qi)));
+    const int n = static_cast<int>(std::min<double>(kPacket, k1 - k));
+    const int taken = compositePacket(r, ti, tf, n, seg);
+    count += taken;
+    if (taken < n || seg->t <= r.stopT) break;
+  }
+  return count;
+}
+
+#endif
+
+// The gathers index with 32-bit offsets.
+bool fitsInt32(const Q8Ray& r) {
+  return static_cast<double>(r.nx) * r.ny * r.nz < std::numeric_limits<std::int32_t>::max() / 2;
+}
+
+}  // namespace
+
+void sampleQ8(const Q8Ray& r, double t, double w, SegmentAccum* seg) {
+  const float q = trilinear(
+      r, cellAt(r, static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
+                static_cast<float>(r.oz + t * r.dz)));
+  const int i = std::min(static_cast<int>(q), 254);
+  const float f = q - static_cast<float>(i);
+  const double d0 = r.depth[i], d1 = r.depth[i + 1];
+  const double depth = f == 0 ? d0 : d0 + f * (d1 - d0);
+  // 1 − exp(−x) loses relative precision for tiny x, but its absolute error stays ~1e-16.
+  const double a = w > 0 && depth > 0 ? 1 - std::exp(-depth * w) : 0;
+  if (!(a > 0)) return;
+  const StepEntry &p = r.table[i], &n = r.table[i + 1];
+  seg->add(a * (p.r + f * (n.r - p.r)), a * (p.g + f * (n.g - p.g)), a * (p.b + f * (n.b - p.b)),
+           a);
+}
+
+bool q8KernelSimd() {
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+  static const bool have = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return have;
+#else
+  return false;
+#endif
+}
+
+std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd) {
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+  if (simd && q8KernelSimd() && fitsInt32(ray)) return castAvx2(ray, k0, k1, seg);
+#else
+  (void)simd;
+#endif
+  return castPortable(ray, k0, k1, seg);
+}
+
+}  // namespace amrcast::render

@@ -1,0 +1,51 @@
+// The ray caster's inner loop for 8-bit bricks: trilinear samples of a (n+1)³ vertex brick,
+// classified through a transfer-function table pre-corrected for one step, composited front to
+// back. One AVX2 version, eight samples at a time, and a portable one that computes the same
+// numbers; the AVX2 one is used where the CPU has it (q8KernelSimd()).
+#pragma once
+
+#include <cstdint>
+
+namespace amrcast::render {
+
+// Transfer function table entry q (0–255): colour at quantized value q, and the opacity of a
+// sample standing for exactly one step. Values between entries interpolate linearly.
+struct StepEntry {
+  float r, g, b, a;
+};
+
+// A ray segment composited front to back: premultiplied colour and opacity, and the
+// transmittance left. The transmittance is kept as its own product (not 1 − a) so that a long
+// run of faint samples keeps its relative precision.
+struct SegmentAccum {
+  double r = 0, g = 0, b = 0, a = 0, t = 1;
+  void add(double sr, double sg, double sb, double sa) {  // sample behind, premultiplied
+    r += t * sr, g += t * sg, b += t * sb, a += t * sa;
+    t -= t * sa;
+  }
+};
+
+// One ray through one brick.
+struct Q8Ray {
+  const std::uint8_t* brick = nullptr;  // x fastest; nx·ny·nz vertices, each n ≥ 2
+  int nx = 0, ny = 0, nz = 0;
+  double ox = 0, oy = 0, oz = 0;  // the ray in the brick's cell coordinates: p(t) = o + t·d
+  double dx = 0, dy = 0, dz = 0;
+  double step = 0;
+  const StepEntry* table = nullptr;  // 256 entries, for this step
+  const double* depth = nullptr;     // 256 entries: optical depth per unit length, ≤ DBL_MAX
+  double stopT = -1;                 // early termination: stop once transmittance ≤ stopT
+};
+
+// Samples t = k·step for k = k0, k0 + 1, … below k1, each standing for exactly one step,
+// into seg; stops after the sample that leaves seg->t ≤ ray.stopT. Returns the samples taken.
+std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd);
+
+// One sample at t standing for length w (a chord's first or last, w ≠ step), with opacity
+// 1 − exp(−depth·w) from the optical depth table.
+void sampleQ8(const Q8Ray& ray, double t, double w, SegmentAccum* seg);
+
+// Whether castQ8(…, simd = true) runs the AVX2 kernel on this CPU.
+bool q8KernelSimd();
+
+}  // namespace amrcast::render
