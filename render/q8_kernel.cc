@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -118,40 +119,67 @@ __attribute__((target("avx2,fma"))) inline __m256 lerp(__m256 a, __m256 b, __m25
   return _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a);
 }
 
-__attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double k0, double k1,
-                                                          SegmentAccum* seg) {
-  const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256 mx = _mm256_set1_ps(static_cast<float>(r.nx - 1)),
-               my = _mm256_set1_ps(static_cast<float>(r.ny - 1)),
-               mz = _mm256_set1_ps(static_cast<float>(r.nz - 1));
-  const __m256i ci = _mm256_set1_epi32(r.nx - 2), cj = _mm256_set1_epi32(r.ny - 2),
-                ck = _mm256_set1_epi32(r.nz - 2);
-  const int sy = r.nx, sz = r.nx * r.ny;
-  const __m256i vsy = _mm256_set1_epi32(sy), vsz = _mm256_set1_epi32(sz);
-  // Each gather reads four bytes; the pair a cell needs from the last row sits in the upper
-  // half of a word read two bytes early, so that no read passes the brick's last vertex.
-  const int* row00 = reinterpret_cast<const int*>(r.brick);
-  const int* row01 = reinterpret_cast<const int*>(r.brick + sy);
-  const int* row10 = reinterpret_cast<const int*>(r.brick + sz);
-  const int* row11 = reinterpret_cast<const int*>(r.brick + sz + sy - 2);
-  alignas(32) int ti[kPacket];
-  alignas(32) float tf[kPacket];
-  std::int64_t count = 0;
-  for (double k = k0; k < k1; k += kPacket) {
-    const PacketStart s = packetStart(r, k);
+// compositePacket with the four channels in one register: entries q and q + 1 in one load.
+__attribute__((target("avx2,fma"))) inline int compositePacketAvx2(const Q8Ray& r, const int* ti,
+                                                                   const float* tf, int n,
+                                                                   SegmentAccum* seg) {
+  static_assert(sizeof(StepEntry) == 4 * sizeof(float), "entries are four packed floats");
+  static_assert(offsetof(SegmentAccum, a) == 3 * sizeof(double), "r, g, b, a are packed");
+  const __m256d one = _mm256_set1_pd(1);
+  __m256d acc = _mm256_loadu_pd(&seg->r);
+  double t = seg->t;
+  int l = 0;
+  while (l < n) {
+    const __m256 pq = _mm256_loadu_ps(&r.table[ti[l]].r);
+    const __m128 p = _mm256_castps256_ps128(pq);
+    const __m128 c =
+        _mm_fmadd_ps(_mm_set1_ps(tf[l]), _mm_sub_ps(_mm256_extractf128_ps(pq, 1), p), p);
+    const __m256d cd = _mm256_cvtps_pd(c);  // r g b a
+    const __m256d a = _mm256_permute4x64_pd(cd, 0xff);
+    acc = _mm256_fmadd_pd(_mm256_set1_pd(t), _mm256_mul_pd(_mm256_blend_pd(cd, one, 8), a), acc);
+    t -= t * _mm256_cvtsd_f64(a);
+    ++l;
+    if (t <= r.stopT) break;
+  }
+  _mm256_storeu_pd(&seg->r, acc);
+  seg->t = t;
+  return l;
+}
+
+// The first half of the packet for eight lanes: positions, gathered corners, trilinear value,
+// table index and fraction.
+class Avx2Classifier {
+ public:
+  __attribute__((target("avx2,fma"))) explicit Avx2Classifier(const Q8Ray& r) : r_(r) {
+    const int sy = r.nx, sz = r.nx * r.ny;
+    sy_ = _mm256_set1_epi32(sy), sz_ = _mm256_set1_epi32(sz);
+    // Each gather reads four bytes; the pair a cell needs from the last row sits in the upper
+    // half of a word read two bytes early, so that no read passes the brick's last vertex.
+    row00_ = reinterpret_cast<const int*>(r.brick);
+    row01_ = reinterpret_cast<const int*>(r.brick + sy);
+    row10_ = reinterpret_cast<const int*>(r.brick + sz);
+    row11_ = reinterpret_cast<const int*>(r.brick + sz + sy - 2);
+  }
+
+  __attribute__((target("avx2,fma"))) void operator()(double k, int* ti, float* tf) const {
+    const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
+    const PacketStart s = packetStart(r_, k);
     __m256i i, j, kk;
     const __m256 fu =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)), mx, ci, &i);
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)),
+               _mm256_set1_ps(static_cast<float>(r_.nx - 1)), _mm256_set1_epi32(r_.nx - 2), &i);
     const __m256 fv =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)), my, cj, &j);
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)),
+               _mm256_set1_ps(static_cast<float>(r_.ny - 1)), _mm256_set1_epi32(r_.ny - 2), &j);
     const __m256 fw =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)), mz, ck, &kk);
+        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)),
+               _mm256_set1_ps(static_cast<float>(r_.nz - 1)), _mm256_set1_epi32(r_.nz - 2), &kk);
     const __m256i at = _mm256_add_epi32(
-        _mm256_add_epi32(_mm256_mullo_epi32(kk, vsz), _mm256_mullo_epi32(j, vsy)), i);
-    const __m256i g00 = _mm256_i32gather_epi32(row00, at, 1);
-    const __m256i g01 = _mm256_i32gather_epi32(row01, at, 1);
-    const __m256i g10 = _mm256_i32gather_epi32(row10, at, 1);
-    const __m256i g11 = _mm256_i32gather_epi32(row11, at, 1);
+        _mm256_add_epi32(_mm256_mullo_epi32(kk, sz_), _mm256_mullo_epi32(j, sy_)), i);
+    const __m256i g00 = _mm256_i32gather_epi32(row00_, at, 1);
+    const __m256i g01 = _mm256_i32gather_epi32(row01_, at, 1);
+    const __m256i g10 = _mm256_i32gather_epi32(row10_, at, 1);
+    const __m256i g11 = _mm256_i32gather_epi32(row11_, at, 1);
     const __m256 x0 = lerp(byteOf<0>(g00), byteOf<1>(g00), fu);
     const __m256 x1 = lerp(byteOf<0>(g01), byteOf<1>(g01), fu);
     const __m256 x2 = lerp(byteOf<0>(g10), byteOf<1>(g10), fu);
@@ -160,8 +188,29 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
     const __m256i qi = _mm256_min_epi32(_mm256_cvttps_epi32(q), _mm256_set1_epi32(254));
     _mm256_store_si256(reinterpret_cast<__m256i*>(ti), qi);
     _mm256_store_ps(tf, _mm256_sub_ps(q, _mm256_cvtepi32_ps(qi)));
+  }
+
+ private:
+  const Q8Ray& r_;
+  __m256i sy_, sz_;
+  const int *row00_, *row01_, *row10_, *row11_;
+};
+
+// Software-pipelined: packet p + 1 is classified before packet p is composited, so that the
+// compositing chain does not wait on the gathers' latency.
+__attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double k0, double k1,
+                                                          SegmentAccum* seg) {
+  if (!(k0 < k1)) return 0;
+  const Avx2Classifier classify(r);
+  alignas(32) int ti[2][kPacket];
+  alignas(32) float tf[2][kPacket];
+  classify(k0, ti[0], tf[0]);
+  std::int64_t count = 0;
+  int cur = 0;
+  for (double k = k0; k < k1; k += kPacket, cur ^= 1) {
+    if (k + kPacket < k1) classify(k + kPacket, ti[cur ^ 1], tf[cur ^ 1]);
     const int n = static_cast<int>(std::min<double>(kPacket, k1 - k));
-    const int taken = compositePacket(r, ti, tf, n, seg);
+    const int taken = compositePacketAvx2(r, ti[cur], tf[cur], n, seg);
     count += taken;
     if (taken < n || seg->t <= r.stopT) break;
   }
