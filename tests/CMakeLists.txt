@@ -37,6 +37,7 @@ amrcast_test(render_tests
   render/render_test_util.cc
   render/camera_test.cc
   render/raycaster_test.cc
+  render/q8_kernel_test.cc
   render/transfer_function_test.cc
   render/compositing_test.cc
   render/parallel_render_test.cc
