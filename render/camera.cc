@@ -46,22 +46,34 @@ void Camera::validate() const {
   }
 }
 
-void Camera::ray(int x, int y, Vec3* o, Vec3* d, double sx, double sy) const {
-  const Vec3 f = forward();
-  const Vec3 r = normalize(cross(f, up));
-  const Vec3 u = cross(r, f);
-  const double nx = ((x + sx) / width) * 2 - 1;   // -1 … 1 left to right
-  const double ny = 1 - ((y + sy) / height) * 2;  // -1 … 1 bottom to top
-  const double aspect = static_cast<double>(width) / height;
-  if (ortho) {
-    const double hw = orthoWidth / 2, hh = hw / aspect;
-    *o = eye + r * (nx * hw) + u * (ny * hh);
-    *d = f;
+RayGenerator::RayGenerator(const Camera& c)
+    : eye_(c.eye),
+      f_(c.forward()),
+      r_(normalize(cross(f_, c.up))),
+      u_(cross(r_, f_)),
+      width_(c.width),
+      height_(c.height),
+      aspect_(static_cast<double>(c.width) / c.height),
+      ortho_(c.ortho),
+      halfWidth_(c.orthoWidth / 2),
+      tanHalfFov_(std::tan(c.fovDeg * kPi / 360.0)) {}
+
+void RayGenerator::ray(int x, int y, Vec3* o, Vec3* d, double sx, double sy) const {
+  const double nx = ((x + sx) / width_) * 2 - 1;   // -1 … 1 left to right
+  const double ny = 1 - ((y + sy) / height_) * 2;  // -1 … 1 bottom to top
+  if (ortho_) {
+    const double hh = halfWidth_ / aspect_;
+    *o = eye_ + r_ * (nx * halfWidth_) + u_ * (ny * hh);
+    *d = f_;
   } else {
-    const double th = std::tan(fovDeg * kPi / 360.0);
-    *o = eye;
-    *d = normalize(f + r * (nx * th * aspect) + u * (ny * th));
+    const double th = tanHalfFov_;
+    *o = eye_;
+    *d = normalize(f_ + r_ * (nx * th * aspect_) + u_ * (ny * th));
   }
+}
+
+void Camera::ray(int x, int y, Vec3* o, Vec3* d, double sx, double sy) const {
+  RayGenerator(*this).ray(x, y, o, d, sx, sy);
 }
 
 double Camera::pixelWidth(double t) const {

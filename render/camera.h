@@ -46,4 +46,18 @@ struct Camera {
   void validate() const;
 };
 
+// Camera::ray with the camera's frame worked out once, for casting many rays (same numbers).
+class RayGenerator {
+ public:
+  explicit RayGenerator(const Camera& camera);
+  void ray(int x, int y, Vec3* origin, Vec3* direction, double sx = 0.5, double sy = 0.5) const;
+
+ private:
+  Vec3 eye_, f_, r_, u_;  // forward, right, up: orthonormal
+  int width_, height_;
+  double aspect_;
+  bool ortho_;
+  double halfWidth_, tanHalfFov_;
+};
+
 }  // namespace amrcast::render

@@ -34,16 +34,21 @@ struct Accum {
 
 }  // namespace
 
-bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
+ClipRay::ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
+  // A component so small that its reciprocal overflows is taken as parallel, like 0.
+  for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0 && std::isfinite(1 / d[a]) ? 1 / d[a] : 0;
+}
+
+bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& r, double* t0, double* t1) {
   double lo = -std::numeric_limits<double>::infinity(),
          hi = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0) {
-      if (o[a] < box.lo[a] || o[a] > box.hi[a] || (o[a] == box.hi[a] && !upperClosed[a]))
+    if (r.inv[a] == 0) {
+      if (r.o[a] < box.lo[a] || r.o[a] > box.hi[a] || (r.o[a] == box.hi[a] && !upperClosed[a]))
         return false;
       continue;
     }
-    double ta = (box.lo[a] - o[a]) / d[a], tb = (box.hi[a] - o[a]) / d[a];
+    double ta = (box.lo[a] - r.o[a]) * r.inv[a], tb = (box.hi[a] - r.o[a]) * r.inv[a];
     if (ta > tb) std::swap(ta, tb);
     lo = std::max(lo, ta);
     hi = std::min(hi, tb);
@@ -53,12 +58,16 @@ bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double*
   return hi > lo;
 }
 
+bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
+  return clipRay(box, upperClosed, ClipRay(o, d), t0, t1);
+}
+
 namespace {
 
 class Tracer {
  public:
   Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o)
-      : v_(v), cam_(c), tf_(tf), o_(o), table_(tableFor(tf, v.quantizer)) {
+      : v_(v), cam_(c), rays_(c), tf_(tf), o_(o), table_(tableFor(tf, v.quantizer)) {
     ref_ = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
     for (int i = 0; i < 256; ++i) {
       const double a = table_[i].a;
@@ -77,15 +86,16 @@ class Tracer {
   // Sets up the ray through pixel (x, y) and its domain chord; false if it misses the domain.
   bool setup(int x, int y, std::uint64_t* samples, std::uint64_t* segments) {
     Vec3 o, d;
-    cam_.ray(x, y, &o, &d);
+    rays_.ray(x, y, &o, &d);
     o_ray_ = o;
     d_ = d;
+    clip_ = ClipRay(o, d);
     acc_ = Accum();
     samples_ = samples;
     segments_ = segments;
     stop_ = false;
     const bool closed[3] = {true, true, true};
-    if (!clipRay(v_.domain, closed, o, d, &T0_, &T1_)) return false;
+    if (!clipRay(v_.domain, closed, clip_, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
     if (!(T1_ > T0_)) return false;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
@@ -112,7 +122,7 @@ class Tracer {
     if (!setup(x, y, samples, segs)) return 0;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
-    if (!clipRay(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) return 0;
+    if (!clipRay(b.box, b.upperClosed, clip_, &t0, &t1)) return 0;
     t0 = std::max(t0, T0_);
     t1 = std::min(t1, T1_);
     if (!(t1 > t0)) return 0;
@@ -156,7 +166,7 @@ class Tracer {
       if (id < 0) continue;
       const VolumeBlock& b = v_.blocks[id];
       double t0, t1;
-      if (!clipRay(b.box, b.upperClosed, o_ray_, d_, &t0, &t1)) continue;
+      if (!clipRay(b.box, b.upperClosed, clip_, &t0, &t1)) continue;
       t0 = std::max(t0, T0_);
       t1 = std::min(t1, T1_);
       if (!(t1 > t0)) continue;
@@ -365,6 +375,7 @@ class Tracer {
 
   const Volume& v_;
   const Camera& cam_;
+  RayGenerator rays_;
   const TransferFunction& tf_;
   const RenderOptions& o_;
   std::array<Rgba, 256> table_;
@@ -372,6 +383,7 @@ class Tracer {
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
   Vec3 o_ray_, d_;
+  ClipRay clip_;
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
   bool midpointOnly_ = false, stop_ = false, noOverlay_ = false;
   Accum acc_;
