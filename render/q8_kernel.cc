@@ -33,11 +33,44 @@ PacketStart packetStart(const Q8Ray& r, double k) {
           static_cast<float>(r.step * r.dy),   static_cast<float>(r.step * r.dz)};
 }
 
+// A sample at table position (i, f) standing for length w ≠ step: opacity 1 − exp(−depth·w).
+[[gnu::always_inline]] inline void addEnd(const Q8Ray& r, int i, float f, double w,
+                                          SegmentAccum* seg) {
+  const double d0 = r.depth[i], d1 = r.depth[i + 1];
+  const double depth = f == 0 ? d0 : d0 + f * (d1 - d0);
+  // 1 − exp(−x) loses relative precision for tiny x, but its absolute error stays ~1e-16.
+  const double a = w > 0 && depth > 0 ? 1 - std::exp(-depth * w) : 0;
+  if (!(a > 0)) return;
+  const StepEntry &p = r.table[i], &n = r.table[i + 1];
+  seg->add(a * (p.r + f * (n.r - p.r)), a * (p.g + f * (n.g - p.g)), a * (p.b + f * (n.b - p.b)),
+           a);
+}
+
+// The lanes of a packet that are the run's first or last sample standing for a length other
+// than one step (−1: none), and that length.
+struct Ends {
+  int first = -1, last = -1;
+  double wFirst = 0, wLast = 0;
+};
+
+Ends endsOf(double k, int n, double k0, double k1, double step, double wFirst, double wLast) {
+  Ends e;
+  if (k == k0 && wFirst != step) e.first = 0, e.wFirst = wFirst;
+  if (k + n == k1 && wLast != step && !(k1 - k0 == 1 && e.first == 0))
+    e.last = n - 1, e.wLast = wLast;
+  return e;
+}
+
 // Composites lanes [0, n) of a packet (table index and fraction per lane); returns how many
 // were taken before early termination.
 [[gnu::always_inline]] inline int compositePacket(const Q8Ray& r, const int* ti, const float* tf,
-                                                  int n, SegmentAccum* seg) {
+                                                  int n, const Ends& e, SegmentAccum* seg) {
   for (int l = 0; l < n; ++l) {
+    if (l == e.first || l == e.last) {
+      addEnd(r, ti[l], tf[l], l == e.first ? e.wFirst : e.wLast, seg);
+      if (seg->t <= r.stopT) return l + 1;
+      continue;
+    }
     const StepEntry& p = r.table[ti[l]];
     const StepEntry& q = r.table[ti[l] + 1];
     const float f = tf[l];
@@ -78,7 +111,8 @@ struct Cell {
   return y0 + (y1 - y0) * p.w;
 }
 
-std::int64_t castPortable(const Q8Ray& r, double k0, double k1, SegmentAccum* seg) {
+std::int64_t castPortable(const Q8Ray& r, double k0, double k1, double wFirst, double wLast,
+                          SegmentAccum* seg) {
   std::int64_t count = 0;
   int ti[kPacket];
   float tf[kPacket];
@@ -91,7 +125,8 @@ std::int64_t castPortable(const Q8Ray& r, double k0, double k1, SegmentAccum* se
       ti[l] = std::min(static_cast<int>(q), 254);
       tf[l] = q - static_cast<float>(ti[l]);
     }
-    const int taken = compositePacket(r, ti, tf, n, seg);
+    const int taken =
+        compositePacket(r, ti, tf, n, endsOf(k, n, k0, k1, r.step, wFirst, wLast), seg);
     count += taken;
     if (taken < n || seg->t <= r.stopT) break;
   }
@@ -122,6 +157,7 @@ __attribute__((target("avx2,fma"))) inline __m256 lerp(__m256 a, __m256 b, __m25
 // compositePacket with the four channels in one register: entries q and q + 1 in one load.
 __attribute__((target("avx2,fma"))) inline int compositePacketAvx2(const Q8Ray& r, const int* ti,
                                                                    const float* tf, int n,
+                                                                   const Ends& e,
                                                                    SegmentAccum* seg) {
   static_assert(sizeof(StepEntry) == 4 * sizeof(float), "entries are four packed floats");
   static_assert(offsetof(SegmentAccum, a) == 3 * sizeof(double), "r, g, b, a are packed");
@@ -130,6 +166,16 @@ __attribute__((target("avx2,fma"))) inline int compositePacketAvx2(const Q8Ray& 
   double t = seg->t;
   int l = 0;
   while (l < n) {
+    if (l == e.first || l == e.last) [[unlikely]] {
+      _mm256_storeu_pd(&seg->r, acc);
+      seg->t = t;
+      addEnd(r, ti[l], tf[l], l == e.first ? e.wFirst : e.wLast, seg);
+      acc = _mm256_loadu_pd(&seg->r);
+      t = seg->t;
+      ++l;
+      if (t <= r.stopT) break;
+      continue;
+    }
     const __m256 pq = _mm256_loadu_ps(&r.table[ti[l]].r);
     const __m128 p = _mm256_castps256_ps128(pq);
     const __m128 c =
@@ -199,6 +245,7 @@ class Avx2Classifier {
 // Software-pipelined: packet p + 1 is classified before packet p is composited, so that the
 // compositing chain does not wait on the gathers' latency.
 __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double k0, double k1,
+                                                          double wFirst, double wLast,
                                                           SegmentAccum* seg) {
   if (!(k0 < k1)) return 0;
   const Avx2Classifier classify(r);
@@ -210,7 +257,8 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
   for (double k = k0; k < k1; k += kPacket, cur ^= 1) {
     if (k + kPacket < k1) classify(k + kPacket, ti[cur ^ 1], tf[cur ^ 1]);
     const int n = static_cast<int>(std::min<double>(kPacket, k1 - k));
-    const int taken = compositePacketAvx2(r, ti[cur], tf[cur], n, seg);
+    const int taken = compositePacketAvx2(r, ti[cur], tf[cur], n,
+                                          endsOf(k, n, k0, k1, r.step, wFirst, wLast), seg);
     count += taken;
     if (taken < n || seg->t <= r.stopT) break;
   }
@@ -231,15 +279,7 @@ void sampleQ8(const Q8Ray& r, double t, double w, SegmentAccum* seg) {
       r, cellAt(r, static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
                 static_cast<float>(r.oz + t * r.dz)));
   const int i = std::min(static_cast<int>(q), 254);
-  const float f = q - static_cast<float>(i);
-  const double d0 = r.depth[i], d1 = r.depth[i + 1];
-  const double depth = f == 0 ? d0 : d0 + f * (d1 - d0);
-  // 1 − exp(−x) loses relative precision for tiny x, but its absolute error stays ~1e-16.
-  const double a = w > 0 && depth > 0 ? 1 - std::exp(-depth * w) : 0;
-  if (!(a > 0)) return;
-  const StepEntry &p = r.table[i], &n = r.table[i + 1];
-  seg->add(a * (p.r + f * (n.r - p.r)), a * (p.g + f * (n.g - p.g)), a * (p.b + f * (n.b - p.b)),
-           a);
+  addEnd(r, i, q - static_cast<float>(i), w, seg);
 }
 
 bool q8KernelSimd() {
@@ -251,13 +291,18 @@ bool q8KernelSimd() {
 #endif
 }
 
-std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd) {
+std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
+                    SegmentAccum* seg, bool simd) {
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
-  if (simd && q8KernelSimd() && fitsInt32(ray)) return castAvx2(ray, k0, k1, seg);
+  if (simd && q8KernelSimd() && fitsInt32(ray)) return castAvx2(ray, k0, k1, wFirst, wLast, seg);
 #else
   (void)simd;
 #endif
-  return castPortable(ray, k0, k1, seg);
+  return castPortable(ray, k0, k1, wFirst, wLast, seg);
+}
+
+std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd) {
+  return castQ8(ray, k0, k1, ray.step, ray.step, seg, simd);
 }
 
 }  // namespace amrcast::render

@@ -40,6 +40,10 @@ struct Q8Ray {
 // Samples t = k·step for k = k0, k0 + 1, … below k1, each standing for exactly one step,
 // into seg; stops after the sample that leaves seg->t ≤ ray.stopT. Returns the samples taken.
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd);
+// The same, but the run's first sample stands for wFirst and its last for wLast (a chord's
+// ends; with one sample, wFirst), with opacity from the optical depth as in sampleQ8.
+std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
+                    SegmentAccum* seg, bool simd);
 
 // One sample at t standing for length w (a chord's first or last, w ≠ step), with opacity
 // 1 − exp(−depth·w) from the optical depth table.

@@ -39,7 +39,10 @@ ClipRay::ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
   for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0 && std::isfinite(1 / d[a]) ? 1 / d[a] : 0;
 }
 
-bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& r, double* t0, double* t1) {
+namespace {
+
+[[gnu::always_inline]] inline bool clip(const Box3& box, const bool upperClosed[3],
+                                        const ClipRay& r, double* t0, double* t1) {
   double lo = -std::numeric_limits<double>::infinity(),
          hi = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
@@ -56,6 +59,12 @@ bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& r, doubl
   *t0 = lo;
   *t1 = hi;
   return hi > lo;
+}
+
+}  // namespace
+
+bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& r, double* t0, double* t1) {
+  return clip(box, upperClosed, r, t0, t1);
 }
 
 bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
@@ -95,7 +104,7 @@ class Tracer {
     segments_ = segments;
     stop_ = false;
     const bool closed[3] = {true, true, true};
-    if (!clipRay(v_.domain, closed, clip_, &T0_, &T1_)) return false;
+    if (!clip(v_.domain, closed, clip_, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
     if (!(T1_ > T0_)) return false;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
@@ -122,7 +131,7 @@ class Tracer {
     if (!setup(x, y, samples, segs)) return 0;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
-    if (!clipRay(b.box, b.upperClosed, clip_, &t0, &t1)) return 0;
+    if (!clip(b.box, b.upperClosed, clip_, &t0, &t1)) return 0;
     t0 = std::max(t0, T0_);
     t1 = std::min(t1, T1_);
     if (!(t1 > t0)) return 0;
@@ -166,7 +175,7 @@ class Tracer {
       if (id < 0) continue;
       const VolumeBlock& b = v_.blocks[id];
       double t0, t1;
-      if (!clipRay(b.box, b.upperClosed, clip_, &t0, &t1)) continue;
+      if (!clip(b.box, b.upperClosed, clip_, &t0, &t1)) continue;
       t0 = std::max(t0, T0_);
       t1 = std::min(t1, T1_);
       if (!(t1 > t0)) continue;
@@ -255,9 +264,10 @@ class Tracer {
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
 
-  // Calls single(t, w) and run(k0, k1) for the samples of the block's chord [t0, t1): single
-  // for a sample at t standing for length w, run for the samples t_k = k·step, k0 ≤ k < k1,
-  // each standing for exactly one step. Both return true to stop (early termination).
+  // Calls single(t, w) or run(k0, k1, wFirst, wLast) for the samples of the block's chord
+  // [t0, t1): single for one sample at t standing for length w; run for the samples
+  // t_k = k·step, k0 ≤ k < k1, each standing for one step except the first (wFirst) and the
+  // last (wLast). Both return true to stop (early termination).
   template <typename Single, typename Run>
   [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step,
                                                    Single&& single, Run&& run) {
@@ -289,19 +299,8 @@ class Tracer {
       if (k != firstK && k != lastK) return step;
       return (k == lastK ? hi : t + 0.5 * step) - (k == firstK ? lo : t - 0.5 * step);
     };
-    if (kEnd - kBegin == 1) {
-      single(kBegin * step, length(kBegin));
-      return;
-    }
-    const double wFirst = length(kBegin), wLast = length(kEnd - 1);
-    if (wFirst != step) {
-      if (single(kBegin * step, wFirst)) return;
-      kBegin += 1;
-    }
-    const bool tail = wLast != step;
-    if (tail) kEnd -= 1;
-    if (kEnd > kBegin && run(kBegin, kEnd)) return;
-    if (tail) single(kEnd * step, wLast);
+    const double wFirst = length(kBegin);
+    run(kBegin, kEnd, wFirst, kEnd - kBegin == 1 ? wFirst : length(kEnd - 1));
   }
 
   void block(const VolumeBlock& b, double t0, double t1) {
@@ -333,8 +332,8 @@ class Tracer {
             ++count;
             return seg.t <= stopT;
           },
-          [&](double k0, double k1) {
-            count += static_cast<std::uint64_t>(castQ8(r, k0, k1, &seg, o_.simd));
+          [&](double k0, double k1, double wFirst, double wLast) {
+            count += static_cast<std::uint64_t>(castQ8(r, k0, k1, wFirst, wLast, &seg, o_.simd));
             return seg.t <= stopT;
           });
       *samples_ += count;
@@ -344,9 +343,9 @@ class Tracer {
         ++*samples_;
         return seg.t <= stopT;
       };
-      forEachSample(t0, t1, step, single, [&](double k0, double k1) {
+      forEachSample(t0, t1, step, single, [&](double k0, double k1, double wFirst, double wLast) {
         for (double k = k0; k < k1; k += 1) {
-          if (single(k * step, step)) return true;
+          if (single(k * step, k == k0 ? wFirst : k + 1 < k1 ? step : wLast)) return true;
         }
         return false;
       });

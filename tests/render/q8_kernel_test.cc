@@ -34,7 +34,10 @@ Tables randomTables(std::mt19937& rng, double maxAlpha) {
 }
 
 // The samples castQ8 takes, one at a time in double precision; returns the count.
-std::int64_t reference(const Q8Ray& r, double k0, double k1, SegmentAccum* seg) {
+std::int64_t reference(const Q8Ray& r, double k0, double k1, SegmentAccum* seg, double wFirst = 0,
+                       double wLast = 0) {
+  if (wFirst == 0) wFirst = r.step;
+  if (wLast == 0) wLast = r.step;
   std::int64_t n = 0;
   for (double k = k0; k < k1; k += 1) {
     const double t = k * r.step;
@@ -60,7 +63,11 @@ std::int64_t reference(const Q8Ray& r, double k0, double k1, SegmentAccum* seg) 
     const int i = std::min(static_cast<int>(v), 254);
     const double w = v - i;
     const StepEntry &e0 = r.table[i], &e1 = r.table[i + 1];
-    const double a = e0.a + w * (e1.a - e0.a);
+    // The run's ends stand for their own lengths: opacity from the optical depth.
+    const double len = k == k0 ? wFirst : k + 1 >= k1 ? wLast : r.step;
+    const double a = len == r.step
+                         ? e0.a + w * (e1.a - e0.a)
+                         : -std::expm1(-(r.depth[i] + w * (r.depth[i + 1] - r.depth[i])) * len);
     seg->add(a * (e0.r + w * (e1.r - e0.r)), a * (e0.g + w * (e1.g - e0.g)),
              a * (e0.b + w * (e1.b - e0.b)), a);
     ++n;
@@ -105,10 +112,14 @@ TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
       // brick: positions are clamped to it).
       const double k0 = std::floor(std::uniform_real_distribution<double>(-20, 20)(rng));
       const double k1 = k0 + trial % 37;
+      // Every third run has ends of their own length (a chord's first and last samples).
+      const bool ends = trial % 3 == 0;
+      const double wFirst = ends ? r.step * (0.5 + (trial % 7) / 7.0) : r.step;
+      const double wLast = k1 - k0 == 1 ? wFirst : ends ? r.step * 0.3 : r.step;
       SegmentAccum ref, simd, portable;
-      const std::int64_t nRef = reference(r, k0, k1, &ref);
-      EXPECT_EQ(castQ8(r, k0, k1, &simd, true), nRef);
-      EXPECT_EQ(castQ8(r, k0, k1, &portable, false), nRef);
+      const std::int64_t nRef = reference(r, k0, k1, &ref, wFirst, wLast);
+      EXPECT_EQ(castQ8(r, k0, k1, wFirst, wLast, &simd, true), nRef);
+      EXPECT_EQ(castQ8(r, k0, k1, wFirst, wLast, &portable, false), nRef);
       expectNear(simd, ref, 2e-5, "simd vs double");
       expectNear(portable, ref, 2e-5, "portable vs double");
       // They differ by float rounding of positions (fused multiply-adds in one), which the
