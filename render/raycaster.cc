@@ -41,21 +41,25 @@ ClipRay::ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
 
 namespace {
 
+// One axis of the slab test; false if the ray runs parallel to it outside the box.
+[[gnu::always_inline]] inline bool clipAxis(double o, double inv, double lo, double hi,
+                                            bool upperClosed, double* t0, double* t1) {
+  if (inv == 0) return !(o < lo || o > hi || (o == hi && !upperClosed));
+  const double ta = (lo - o) * inv, tb = (hi - o) * inv;
+  *t0 = std::max(*t0, std::min(ta, tb));
+  *t1 = std::min(*t1, std::max(ta, tb));
+  return true;
+}
+
+// The axes written out (Vec3's operator[] branches), for the tree walk's inner loop.
 [[gnu::always_inline]] inline bool clip(const Box3& box, const bool upperClosed[3],
                                         const ClipRay& r, double* t0, double* t1) {
   double lo = -std::numeric_limits<double>::infinity(),
          hi = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (r.inv[a] == 0) {
-      if (r.o[a] < box.lo[a] || r.o[a] > box.hi[a] || (r.o[a] == box.hi[a] && !upperClosed[a]))
-        return false;
-      continue;
-    }
-    double ta = (box.lo[a] - r.o[a]) * r.inv[a], tb = (box.hi[a] - r.o[a]) * r.inv[a];
-    if (ta > tb) std::swap(ta, tb);
-    lo = std::max(lo, ta);
-    hi = std::min(hi, tb);
-  }
+  if (!clipAxis(r.o.x, r.inv.x, box.lo.x, box.hi.x, upperClosed[0], &lo, &hi) ||
+      !clipAxis(r.o.y, r.inv.y, box.lo.y, box.hi.y, upperClosed[1], &lo, &hi) ||
+      !clipAxis(r.o.z, r.inv.z, box.lo.z, box.hi.z, upperClosed[2], &lo, &hi))
+    return false;
   *t0 = lo;
   *t1 = hi;
   return hi > lo;
@@ -107,6 +111,8 @@ class Tracer {
     if (!clip(v_.domain, closed, clip_, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
     if (!(T1_ > T0_)) return false;
+    midpointOnly_ = false;
+    if (o_.sampling != Sampling::kUniform) return true;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
     kFirst_ = std::ceil(T0_ / uniformStep_);
     while (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
@@ -114,7 +120,7 @@ class Tracer {
     kLast_ = std::ceil(T1_ / uniformStep_) - 1;
     if (!(kLast_ * uniformStep_ < T1_)) kLast_ -= 1;
     while ((kLast_ + 1) * uniformStep_ < T1_) kLast_ += 1;
-    midpointOnly_ = o_.sampling == Sampling::kUniform && !(kFirst_ * uniformStep_ < T1_);
+    midpointOnly_ = !(kFirst_ * uniformStep_ < T1_);
     return true;
   }
 
