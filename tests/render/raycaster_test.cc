@@ -224,6 +224,26 @@ TEST(Raycaster, Extremes) {
   EXPECT_NEAR(ih.pixel(2048, 2048)[3], expected, 1e-4);
 }
 
+// A direction component so small that its reciprocal overflows (a look-at point off the axis by
+// a subnormal distance) is taken as parallel: the image of the exactly axis-aligned view.
+TEST(Raycaster, SubnormalDirectionComponentsActAsZero) {
+  const std::string ds = test::makeDataset(zSlab(3), "subnormal");
+  const Camera axis = orthoAlongZ({{-1, -1, -1}, {1, 1, 1}}, 16);
+  Camera off = axis;
+  off.lookAt.x = 1e-310;
+  off.lookAt.y = -1e-310;
+  TransferFunction tf({{0, {1, 1, 1, 0}}, {1, {1, 1, 1, 0.1f}}});
+  for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
+    Scene a, b;
+    a.render.sampling = b.render.sampling = s;
+    const Image ia = test::renderDataset(ds, "dens", axis, tf, a);
+    const Image ib = test::renderDataset(ds, "dens", off, tf, b);
+    ASSERT_TRUE(test::allFinite(ib));
+    EXPECT_LT(test::maxAbsDiff(ia, ib), 1e-6) << int(s);
+    EXPECT_GT(ia.pixel(8, 8)[3], 0.5f);
+  }
+}
+
 // A constant field on blocks refined toward one corner down to `levels`, in a domain of size
 // `scale`: the orthographic opacity through it is 1 − (1 − a)^(L/ref).
 void expectConstantChain(int levels, double scale, const std::string& name) {
