@@ -166,7 +166,7 @@ __attribute__((target("avx2,fma"))) inline int compositePacketAvx2(const Q8Ray& 
   double t = seg->t;
   int l = 0;
   while (l < n) {
-    if (l == e.first || l == e.last) [[unlikely]] {
+    if (__builtin_expect(l == e.first || l == e.last, 0)) {
       _mm256_storeu_pd(&seg->r, acc);
       seg->t = t;
       addEnd(r, ti[l], tf[l], l == e.first ? e.wFirst : e.wLast, seg);
