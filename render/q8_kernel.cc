@@ -56,8 +56,7 @@ struct Ends {
 Ends endsOf(double k, int n, double k0, double k1, double step, double wFirst, double wLast) {
   Ends e;
   if (k == k0 && wFirst != step) e.first = 0, e.wFirst = wFirst;
-  if (k + n == k1 && wLast != step && !(k1 - k0 == 1 && e.first == 0))
-    e.last = n - 1, e.wLast = wLast;
+  if (k + n == k1 && wLast != step) e.last = n - 1, e.wLast = wLast;
   return e;
 }
 
@@ -299,10 +298,6 @@ std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, doubl
   (void)simd;
 #endif
   return castPortable(ray, k0, k1, wFirst, wLast, seg);
-}
-
-std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd) {
-  return castQ8(ray, k0, k1, ray.step, ray.step, seg, simd);
 }
 
 }  // namespace amrcast::render

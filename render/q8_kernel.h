@@ -37,11 +37,10 @@ struct Q8Ray {
   double stopT = -1;                 // early termination: stop once transmittance ≤ stopT
 };
 
-// Samples t = k·step for k = k0, k0 + 1, … below k1, each standing for exactly one step,
-// into seg; stops after the sample that leaves seg->t ≤ ray.stopT. Returns the samples taken.
-std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, SegmentAccum* seg, bool simd);
-// The same, but the run's first sample stands for wFirst and its last for wLast (a chord's
-// ends; with one sample, wFirst), with opacity from the optical depth as in sampleQ8.
+// Samples t = k·step for k = k0, k0 + 1, … below k1 into seg; stops after the sample that
+// leaves seg->t ≤ ray.stopT. Returns the samples taken. Each stands for one step, except the
+// run's first (wFirst) and last (wLast): a chord's ends, with one sample wFirst; those take
+// their opacity from the optical depth as in sampleQ8.
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
                     SegmentAccum* seg, bool simd);
 

@@ -34,12 +34,17 @@ struct Accum {
 
 }  // namespace
 
-ClipRay::ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
-  // A component so small that its reciprocal overflows is taken as parallel, like 0.
-  for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0 && std::isfinite(1 / d[a]) ? 1 / d[a] : 0;
-}
-
 namespace {
+
+// A ray with its direction's reciprocals worked out once, for clipping it against many boxes.
+struct ClipRay {
+  ClipRay() = default;
+  ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
+    // A component so small that its reciprocal overflows is taken as parallel, like 0.
+    for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0 && std::isfinite(1 / d[a]) ? 1 / d[a] : 0;
+  }
+  Vec3 o, d, inv;  // inv[a] = 1 / d[a]; 0 where the ray runs parallel to axis a
+};
 
 // One axis of the slab test; false if the ray runs parallel to it outside the box.
 [[gnu::always_inline]] inline bool clipAxis(double o, double inv, double lo, double hi,
@@ -67,12 +72,8 @@ namespace {
 
 }  // namespace
 
-bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& r, double* t0, double* t1) {
-  return clip(box, upperClosed, r, t0, t1);
-}
-
 bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1) {
-  return clipRay(box, upperClosed, ClipRay(o, d), t0, t1);
+  return clip(box, upperClosed, ClipRay(o, d), t0, t1);
 }
 
 namespace {
@@ -100,15 +101,13 @@ class Tracer {
   bool setup(int x, int y, std::uint64_t* samples, std::uint64_t* segments) {
     Vec3 o, d;
     rays_.ray(x, y, &o, &d);
-    o_ray_ = o;
-    d_ = d;
-    clip_ = ClipRay(o, d);
+    ray_ = ClipRay(o, d);
     acc_ = Accum();
     samples_ = samples;
     segments_ = segments;
     stop_ = false;
     const bool closed[3] = {true, true, true};
-    if (!clip(v_.domain, closed, clip_, &T0_, &T1_)) return false;
+    if (!clip(v_.domain, closed, ray_, &T0_, &T1_)) return false;
     T0_ = std::max(T0_, 0.0);
     if (!(T1_ > T0_)) return false;
     midpointOnly_ = false;
@@ -137,7 +136,7 @@ class Tracer {
     if (!setup(x, y, samples, segs)) return 0;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
-    if (!clip(b.box, b.upperClosed, clip_, &t0, &t1)) return 0;
+    if (!clip(b.box, b.upperClosed, ray_, &t0, &t1)) return 0;
     t0 = std::max(t0, T0_);
     t1 = std::min(t1, T1_);
     if (!(t1 > t0)) return 0;
@@ -181,7 +180,7 @@ class Tracer {
       if (id < 0) continue;
       const VolumeBlock& b = v_.blocks[id];
       double t0, t1;
-      if (!clip(b.box, b.upperClosed, clip_, &t0, &t1)) continue;
+      if (!clip(b.box, b.upperClosed, ray_, &t0, &t1)) continue;
       t0 = std::max(t0, T0_);
       t1 = std::min(t1, T1_);
       if (!(t1 > t0)) continue;
@@ -199,7 +198,7 @@ class Tracer {
   }
 
   void overlay(const VolumeBlock& b, double t) {
-    const Vec3 p = o_ray_ + d_ * t;
+    const Vec3 p = ray_.o + ray_.d * t;
     const double w = 0.75 * cam_.pixelWidth(t);
     int near = 0;
     for (int a = 0; a < 3; ++a)
@@ -256,7 +255,7 @@ class Tracer {
 
   void addSample(const VolumeBlock& b, double t, double w, SegmentAccum& seg) {
     Vec3 grad;
-    const Vec3 p = o_ray_ + d_ * t;
+    const Vec3 p = ray_.o + ray_.d * t;
     const double value = sample(b, p, o_.shade ? &grad : nullptr);
     const Rgba c = classify(b, value);
     const double a = correctOpacity(c.a, w, ref_);
@@ -265,7 +264,8 @@ class Tracer {
     if (o_.shade) {
       const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
       if (g > 0)
-        shade = 0.25 + 0.75 * std::fabs((grad.x * d_.x + grad.y * d_.y + grad.z * d_.z) / g);
+        shade = 0.25 +
+                0.75 * std::fabs((grad.x * ray_.d.x + grad.y * ray_.d.y + grad.z * ray_.d.z) / g);
     }
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
@@ -323,9 +323,9 @@ class Tracer {
       r.brick = b.q8;
       r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
       r.nz = static_cast<int>(b.verts.k);
-      r.ox = (o_ray_.x - b.box.lo.x) / b.cell.x, r.dx = d_.x / b.cell.x;
-      r.oy = (o_ray_.y - b.box.lo.y) / b.cell.y, r.dy = d_.y / b.cell.y;
-      r.oz = (o_ray_.z - b.box.lo.z) / b.cell.z, r.dz = d_.z / b.cell.z;
+      r.ox = (ray_.o.x - b.box.lo.x) / b.cell.x, r.dx = ray_.d.x / b.cell.x;
+      r.oy = (ray_.o.y - b.box.lo.y) / b.cell.y, r.dy = ray_.d.y / b.cell.y;
+      r.oz = (ray_.o.z - b.box.lo.z) / b.cell.z, r.dz = ray_.d.z / b.cell.z;
       r.step = step;
       r.table = table;
       r.depth = depth_.data();
@@ -387,8 +387,7 @@ class Tracer {
   std::array<double, 256> depth_;  // optical depth per unit length of each table entry
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
-  Vec3 o_ray_, d_;
-  ClipRay clip_;
+  ClipRay ray_;  // the current ray
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
   bool midpointOnly_ = false, stop_ = false, noOverlay_ = false;
   Accum acc_;

@@ -67,14 +67,6 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
 // block above it, except on faces marked upperClosed (the domain's upper faces), so neighbours
 // never both claim it. t0 may be negative (the box reaches behind the origin).
 bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double* t0, double* t1);
-// The same with the direction's reciprocals worked out once, for clipping one ray many times.
-struct ClipRay {
-  ClipRay() = default;
-  ClipRay(Vec3 origin, Vec3 direction);
-  Vec3 o, d, inv;  // inv[a] = 1 / d[a]; 0 where d[a] is 0 or 1 / d[a] overflows (parallel)
-};
-bool clipRay(const Box3& box, const bool upperClosed[3], const ClipRay& ray, double* t0,
-             double* t1);
 
 // The pixels [x0, x1) × [y0, y1) whose rays may meet a box (one pixel of margin); the whole
 // image when the box straddles the eye plane. castBlocks casts exactly these.

@@ -142,8 +142,8 @@ TEST(Q8Kernel, EarlyTerminationStopsAtTheSameSample) {
     SegmentAccum ref, simd, portable;
     const std::int64_t nRef = reference(r, 0, 64, &ref);
     stoppedEarly += nRef < 64 ? 1 : 0;
-    ASSERT_EQ(castQ8(r, 0, 64, &simd, true), nRef) << trial;
-    ASSERT_EQ(castQ8(r, 0, 64, &portable, false), nRef) << trial;
+    ASSERT_EQ(castQ8(r, 0, 64, r.step, r.step, &simd, true), nRef) << trial;
+    ASSERT_EQ(castQ8(r, 0, 64, r.step, r.step, &portable, false), nRef) << trial;
     expectNear(simd, ref, 2e-5, "simd");
     if (nRef < 64) {
       EXPECT_LE(simd.t, r.stopT);
@@ -198,8 +198,8 @@ TEST(Q8Kernel, ReadsStayInsideTheBrickAtItsFirstAndLastVertex) {
           SegmentAccum simd, portable, ref;
           const double k0 = -8, k1 = 4.0 * n + 8;
           const std::int64_t nRef = reference(r, k0, k1, &ref);
-          EXPECT_EQ(castQ8(r, k0, k1, &simd, true), nRef);
-          EXPECT_EQ(castQ8(r, k0, k1, &portable, false), nRef);
+          EXPECT_EQ(castQ8(r, k0, k1, r.step, r.step, &simd, true), nRef);
+          EXPECT_EQ(castQ8(r, k0, k1, r.step, r.step, &portable, false), nRef);
           expectNear(simd, ref, 2e-5, "guarded");
           sampleQ8(r, 0.3, 0.1, &portable);  // the chord-end sample too
           EXPECT_TRUE(std::isfinite(portable.a));
