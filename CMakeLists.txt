@@ -40,6 +40,9 @@ if(AMRCAST_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
+# Shared libraries (FindOpenVDB also sets this): the renderer loads amrcast_dataset_vdb, and
+# with it OpenVDB, only when it reads float data.
+set(BUILD_SHARED_LIBS ON)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -51,10 +54,14 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 
+# The libraries, in dependency order (docs/architecture.md): each links only those above it.
 add_subdirectory(common)
+add_subdirectory(flash)
+add_subdirectory(dataset)
 add_subdirectory(convert)
 add_subdirectory(render)
 add_subdirectory(report)
+add_subdirectory(synth)
 add_subdirectory(cli)
 add_subdirectory(examples)
 

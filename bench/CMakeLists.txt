@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark); run them by hand, never as tests: build/bin/bench_*.
 function(amrcast_bench name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE amrcast::convert amrcast::synth benchmark::benchmark amrcast::warnings)
+  target_link_libraries(${name} PRIVATE amrcast::flash amrcast::convert amrcast::synth benchmark::benchmark amrcast::warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endfunction()
 

@@ -6,9 +6,9 @@
 #include <filesystem>
 
 #include "common/progress.h"
-#include "convert/dataset.h"
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "convert/conversion.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 
 namespace {
 
@@ -16,9 +16,9 @@ const std::string& scratch() {
   static const std::string dir = [] {
     std::string d = "/tmp/amrcast-bench-convert-" + std::to_string(getpid());
     std::filesystem::create_directories(d);
-    amrcast::convert::WriteOptions w;
+    amrcast::flash::WriteOptions w;
     w.overwrite = true;
-    amrcast::convert::writeFlash(d + "/bow", amrcast::synth::bowShock({}), w);
+    amrcast::flash::writeFlash(d + "/bow", amrcast::synth::bowShock({}), w);
     return d;
   }();
   return dir;

@@ -2,17 +2,17 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 
 namespace {
 
 const std::string& bowShockFile() {
   static const std::string path = [] {
     std::string p = "/tmp/amrcast-bench-bowshock-" + std::to_string(getpid()) + ".h5";
-    amrcast::convert::WriteOptions w;
+    amrcast::flash::WriteOptions w;
     w.overwrite = true;
-    amrcast::convert::writeFlash(p, amrcast::synth::bowShock({}), w);
+    amrcast::flash::writeFlash(p, amrcast::synth::bowShock({}), w);
     return p;
   }();
   return path;
@@ -21,7 +21,7 @@ const std::string& bowShockFile() {
 void BM_ReadAndValidateBowShock(benchmark::State& state) {
   const std::string& path = bowShockFile();
   for (auto _ : state) {
-    amrcast::convert::FlashData d = amrcast::convert::readFlash(path);
+    amrcast::flash::FlashData d = amrcast::flash::readFlash(path);
     if (!d.violations.empty()) state.SkipWithError("bow shock is invalid");
     benchmark::DoNotOptimize(d.hierarchy.blocks.data());
   }
@@ -31,10 +31,10 @@ BENCHMARK(BM_ReadAndValidateBowShock)->Unit(benchmark::kMillisecond);
 
 void BM_ReadStructureOnly(benchmark::State& state) {
   const std::string& path = bowShockFile();
-  amrcast::convert::ReadOptions o;
+  amrcast::flash::ReadOptions o;
   o.loadFields = false;
   for (auto _ : state) {
-    amrcast::convert::FlashData d = amrcast::convert::readFlash(path, o);
+    amrcast::flash::FlashData d = amrcast::flash::readFlash(path, o);
     benchmark::DoNotOptimize(d.hierarchy.blocks.data());
   }
 }
@@ -42,10 +42,10 @@ BENCHMARK(BM_ReadStructureOnly)->Unit(benchmark::kMillisecond);
 
 void BM_ReadOneVariable(benchmark::State& state) {
   const std::string& path = bowShockFile();
-  amrcast::convert::ReadOptions o;
+  amrcast::flash::ReadOptions o;
   o.variables = {"dens"};
   for (auto _ : state) {
-    amrcast::convert::FlashData d = amrcast::convert::readFlash(path, o);
+    amrcast::flash::FlashData d = amrcast::flash::readFlash(path, o);
     benchmark::DoNotOptimize(d.hierarchy.variables.data());
   }
 }

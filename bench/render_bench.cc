@@ -9,9 +9,9 @@
 #include <random>
 
 #include "common/image.h"
-#include "convert/dataset.h"
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "convert/conversion.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 #include "render/raycaster.h"
 #include "render/volume.h"
 
@@ -25,7 +25,7 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   render::Volume v;
   v.domain = {{0, 0, 0}, {1, 1, 1}};
   v.finestCell = 1.0 / 8;
-  v.quantizer = convert::Quantizer::make(convert::Mapping::kLinear, 0, 1, 0);
+  v.quantizer = dataset::Quantizer::make(dataset::Mapping::kLinear, 0, 1, 0);
   render::VolumeBlock b;
   b.box = v.domain;
   b.cell = {1.0 / 8, 1.0 / 8, 1.0 / 8};
@@ -68,14 +68,14 @@ BENCHMARK(BM_InnerLoopQ8)
 
 bool gDatasetMade = false;
 
-const std::string& dataset() {
+const std::string& bowShockDataset() {
   static const std::string ds = [] {
     gDatasetMade = true;
     const std::string dir = "/tmp/amrcast-bench-render-" + std::to_string(getpid());
     std::filesystem::create_directories(dir);
-    convert::WriteOptions w;
+    flash::WriteOptions w;
     w.overwrite = true;
-    convert::writeFlash(dir + "/bow", synth::bowShock({}), w);
+    flash::writeFlash(dir + "/bow", synth::bowShock({}), w);
     convert::ConvertOptions o;
     o.input = dir + "/bow";
     o.output = dir + "/ds";
@@ -106,7 +106,7 @@ const Image& reference() {
   static const Image ref = [] {
     render::LoadOptions lo;
     lo.data = render::DataKind::kFloat;
-    render::Volume v = render::loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+    render::Volume v = render::loadVolume(bowShockDataset(), "dens", lo, tf(), camera(), nullptr);
     render::RenderOptions o;
     o.sampling = render::Sampling::kUniform;
     o.stepFactor = 0.25;
@@ -118,7 +118,7 @@ const Image& reference() {
 void paperCase(benchmark::State& state, render::Form form, render::Sampling sampling) {
   render::LoadOptions lo;
   lo.form = form;
-  render::Volume v = render::loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+  render::Volume v = render::loadVolume(bowShockDataset(), "dens", lo, tf(), camera(), nullptr);
   render::RenderOptions o;
   o.sampling = sampling;
   o.threads = 1;
@@ -165,6 +165,6 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  if (gDatasetMade) std::filesystem::remove_all(std::filesystem::path(dataset()).parent_path());
+  if (gDatasetMade) std::filesystem::remove_all(std::filesystem::path(bowShockDataset()).parent_path());
   return 0;
 }

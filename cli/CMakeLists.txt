@@ -2,7 +2,7 @@ add_library(amrcast_cli_util STATIC cli_util.cc)
 target_link_libraries(amrcast_cli_util PUBLIC amrcast::common PRIVATE amrcast::warnings)
 
 add_executable(amrcast-info info_main.cc)
-target_link_libraries(amrcast-info PRIVATE amrcast_cli_util amrcast::convert CLI11::CLI11
+target_link_libraries(amrcast-info PRIVATE amrcast_cli_util amrcast::flash amrcast::dataset amrcast::convert CLI11::CLI11
   nlohmann_json::nlohmann_json amrcast::warnings)
 set_target_properties(amrcast-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
@@ -18,3 +18,7 @@ set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_D
 add_executable(amrcast-render render_main.cc)
 target_link_libraries(amrcast-render PRIVATE amrcast_cli_util amrcast::render amrcast::render_mpi CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
 set_target_properties(amrcast-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(amrcast-synth synth_main.cc)
+target_link_libraries(amrcast-synth PRIVATE amrcast_cli_util amrcast::synth amrcast::flash CLI11::CLI11 amrcast::warnings)
+set_target_properties(amrcast-synth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -32,17 +32,6 @@ Index3 parseTriple(const std::string& text, const std::string& option) {
   return out;
 }
 
-void writeTextFile(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp);
-  out << text;
-  out.close();
-  if (!out || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write");
-  }
-}
-
 int runTool(const char* tool, int (*fn)(int, char**), int argc, char** argv) {
   ignoreFileSizeSignal();
   try {

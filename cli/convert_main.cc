@@ -5,9 +5,9 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
-#include "common/manifest.h"
+#include "dataset/manifest.h"
 #include "common/progress.h"
-#include "convert/dataset.h"
+#include "convert/conversion.h"
 
 namespace {
 
@@ -68,10 +68,10 @@ int run(int argc, char** argv) {
   if (o.uniformVdb) o.uniform = true;
   o.vertexMode =
       vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;
-  o.quantize = quantize == "log" ? convert::Mapping::kLog : convert::Mapping::kLinear;
-  o.nonFinite = nonfinite == "zero"    ? convert::NonFinitePolicy::kZero
-                : nonfinite == "clamp" ? convert::NonFinitePolicy::kClamp
-                                       : convert::NonFinitePolicy::kError;
+  o.quantize = quantize == "log" ? dataset::Mapping::kLog : dataset::Mapping::kLinear;
+  o.nonFinite = nonfinite == "zero"    ? dataset::NonFinitePolicy::kZero
+                : nonfinite == "clamp" ? dataset::NonFinitePolicy::kClamp
+                                       : dataset::NonFinitePolicy::kError;
   if (!maxMemory.empty()) o.maxMemory = parseSize(maxMemory, "--max-memory");
   if (o.logFloor < 0) throw UsageError("--log-floor must be positive");
   o.progress = !quiet;
@@ -82,11 +82,11 @@ int run(int argc, char** argv) {
   installInterruptHandlers();
   convert::ConvertResult r = convert::convertDataset(o);
   if (!quiet) {
-    Manifest m = parseManifest(r.manifestJson, o.output);
+    dataset::Manifest m = dataset::parseManifest(r.manifestJson, o.output);
     std::printf("%s: %lld blocks (%lld leaves) in %d levels, %zu variable(s)\n", o.output.c_str(),
                 static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
                 m.variables.size());
-    for (const ManifestVariable& v : m.variables) {
+    for (const dataset::ManifestVariable& v : m.variables) {
       std::printf("  %-6s [%g, %g]  %s (%s)%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
                   v.q8File.c_str(), formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
                   v.uniformQ8File.empty()
@@ -96,7 +96,7 @@ int run(int argc, char** argv) {
                             .c_str());
     }
     std::printf("  8-bit cache vs. 8-bit uniform mesh: %.1fx smaller (amrcast-report storage %s)\n",
-                m.storage["ratio_uniform_u8_to_q8"], o.output.c_str());
+                m.storage.ratioUniformU8ToQ8, o.output.c_str());
   }
   return 0;
 }

@@ -9,10 +9,11 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
-#include "common/manifest.h"
+#include "dataset/manifest.h"
+#include "dataset/names.h"
 #include "common/progress.h"
-#include "convert/flash_file.h"
-#include "convert/q8_cache.h"
+#include "flash/flash_file.h"
+#include "dataset/q8_cache.h"
 
 namespace {
 
@@ -46,14 +47,14 @@ std::pair<std::int64_t, std::int64_t> levelCounts(const Hierarchy& h, int level)
 
 // A dataset folder: its manifest, and with --check every .q8 file fully validated.
 int describeDataset(const Options& o) {
-  const amrcast::Manifest m = amrcast::readManifest(o.input);
+  const amrcast::dataset::Manifest m = amrcast::dataset::readManifest(o.input);
   std::vector<std::string> problems;
   if (o.check) {
-    for (const amrcast::ManifestVariable& v : m.variables) {
+    for (const amrcast::dataset::ManifestVariable& v : m.variables) {
       for (const std::string& f : {v.q8File, v.uniformQ8File}) {
         if (f.empty()) continue;
         try {
-          amrcast::convert::Q8File q(o.input + "/" + f);
+          amrcast::dataset::Q8File q(o.input + "/" + f);
           if (q.header().variable != v.name)
             problems.push_back(o.input + "/" + f + ": holds variable '" + q.header().variable +
                                "'");
@@ -63,7 +64,7 @@ int describeDataset(const Options& o) {
       }
     }
     struct stat vs {};
-    if (stat((o.input + "/levels.vdb").c_str(), &vs) != 0)
+    if (stat(amrcast::dataset::inFolder(o.input, amrcast::dataset::kLevelsVdbFile).c_str(), &vs) != 0)
       problems.push_back(o.input + ": levels.vdb is missing");
   }
   if (o.json) {
@@ -79,7 +80,7 @@ int describeDataset(const Options& o) {
     std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", m.domain.lo.x, m.domain.hi.x,
                 m.domain.lo.y, m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
     std::printf("variables:     %zu\n", m.variables.size());
-    for (const amrcast::ManifestVariable& v : m.variables) {
+    for (const amrcast::dataset::ManifestVariable& v : m.variables) {
       std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
                   v.mapping.c_str(), v.q8File.c_str(),
                   amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
@@ -87,7 +88,7 @@ int describeDataset(const Options& o) {
     }
     std::printf(
         "storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
-        100.0 / m.storage.at("ratio_uniform_u8_to_q8"));
+        100.0 / m.storage.ratioUniformU8ToQ8);
   }
   for (const std::string& p : problems) std::fprintf(stderr, "amrcast-info: %s\n", p.c_str());
   return problems.empty() ? 0 : 1;
@@ -120,11 +121,11 @@ int run(int argc, char** argv) {
   struct stat st {};
   if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return describeDataset(o);
 
-  amrcast::convert::ReadOptions ro;
+  amrcast::flash::ReadOptions ro;
   ro.variables = o.vars;
   ro.validate.allowUnbalanced = o.allowUnbalanced;
-  amrcast::convert::FlashData d = amrcast::convert::readFlash(o.input, ro);
-  const amrcast::convert::FlashInfo& info = d.info;
+  amrcast::flash::FlashData d = amrcast::flash::readFlash(o.input, ro);
+  const amrcast::flash::FlashInfo& info = d.info;
   const Hierarchy& h = d.hierarchy;
 
   std::vector<Stats> stats;
@@ -171,8 +172,8 @@ int run(int argc, char** argv) {
     j["flash_version"] = info.flashVersion;
     j["setup_call"] = info.setupCall;
     j["dimensionality"] = info.dims;
-    j["precision"] = amrcast::convert::toString(info.precision);
-    j["geometry_precision"] = amrcast::convert::toString(info.geometryPrecision);
+    j["precision"] = amrcast::flash::toString(info.precision);
+    j["geometry_precision"] = amrcast::flash::toString(info.geometryPrecision);
     j["blocks"] = info.blockCount;
     j["leaves"] = d.usable ? h.leafCount() : 0;
     j["levels"] = nLevels;
@@ -224,7 +225,7 @@ int run(int argc, char** argv) {
     std::printf("format:        FLASH %s file, format version %d%s%s, %s\n",
                 info.fileType().c_str(), info.formatVersion,
                 info.flashVersion.empty() ? "" : ", written by ", info.flashVersion.c_str(),
-                amrcast::convert::toString(info.precision));
+                amrcast::flash::toString(info.precision));
     std::printf("dimensions:    %dD%s\n", info.dims,
                 info.dims == 3 ? "" : " (conversion and rendering need a 3D dataset)");
     std::printf(

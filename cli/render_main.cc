@@ -10,9 +10,10 @@
 #include <sstream>
 
 #include "cli/cli_util.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/image.h"
-#include "common/manifest.h"
+#include "dataset/manifest.h"
 #include "common/progress.h"
 #include "render/comm/mpi_communicator.h"
 #include "render/parallel_render.h"
@@ -132,7 +133,7 @@ std::string numbered(const std::string& path, std::size_t view, std::size_t view
 }
 
 struct Scene {
-  Manifest manifest;
+  dataset::Manifest manifest;
   std::vector<render::Camera> views;
   render::Camera camera;  // the first view
   render::TransferFunction tf;
@@ -154,8 +155,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
     throw UsageError(o.timings + ": exists (use --force to replace it)");
   if (!(o.earlyTermination > 0)) throw UsageError("--early-termination must be positive");
   Scene s;
-  s.manifest = readManifest(o.dataset);
-  const Manifest& m = s.manifest;
+  s.manifest = dataset::readManifest(o.dataset);
+  const dataset::Manifest& m = s.manifest;
   render::Camera cam = render::Camera::frame(m.domain, 512, 512);
   Index3 sz = cli::parseTriple(o.size, "--size");
   if (o.size.find('x') == o.size.rfind('x')) sz.k = 1;
@@ -194,7 +195,7 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   cam = views.front();
   s.views = views;
   s.camera = cam;
-  const ManifestVariable* mv = m.variable(o.var);
+  const dataset::ManifestVariable* mv = m.variable(o.var);
   if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
   if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 &&
       o.tf.find('/') == std::string::npos && o.tf.find('.') == std::string::npos) {
@@ -236,6 +237,9 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
       s.parallel.radices.push_back(std::stoi(k));
     }
   }
+  // A bad --radix is refused here, before any collective (agreed on by every rank).
+  if (s.parallel.compositor == render::Compositor::kRadixK)
+    render::compositing::radixKSchedule(ranks, s.parallel.radices);
   // Memory, refused before anything is allocated: images (the final one, a partial one per
   // rank), segment buffers, and the bricks this rank may load.
   const std::uint64_t limit =
@@ -353,7 +357,7 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
 void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
                   const render::LoadStats& ls, std::uint64_t bytesRead, const json& views) {
   if (o.timings.empty()) return;
-  const Manifest& m = s.manifest;
+  const dataset::Manifest& m = s.manifest;
   json blocks = {{"total", ls.blocks},           {"candidates", ls.candidates},
                  {"loaded", ls.loaded},          {"culled_opacity", ls.culledOpacity},
                  {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
@@ -391,7 +395,7 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
   if (views.size() == 1) {
     for (const auto& [k, v] : views[0].items()) t[k] = v;
   }
-  cli::writeTextFile(o.timings, t.dump(1) + "\n");
+  writeTextFile(o.timings, t.dump(1) + "\n");
 }
 
 const char* kAbout =

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "cli/cli_util.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/image.h"
 #include "report/reports.h"
@@ -104,8 +105,8 @@ int run(int argc, char** argv) {
   };
   auto emit = [&](const report::Report& r) {
     std::fputs(r.markdown.c_str(), stdout);
-    if (!markdown.empty()) cli::writeTextFile(markdown, r.markdown);
-    if (!csv.empty()) cli::writeTextFile(csv, r.csv);
+    if (!markdown.empty()) writeTextFile(markdown, r.markdown);
+    if (!csv.empty()) writeTextFile(csv, r.csv);
     if (!plot.empty()) report::drawPlot(r.plot, plot);
   };
   report::Machine measured;
@@ -139,7 +140,7 @@ int run(int argc, char** argv) {
   }
   if (tradeoff->parsed()) emit(report::tradeoffReport(readAll(timings), reference));
   if (storage->parsed()) {
-    const report::StorageReport r = report::storageReport(readManifest(folder));
+    const report::StorageReport r = report::storageReport(dataset::readManifest(folder));
     emit({r.markdown, r.csv, {}});
   }
   if (compare->parsed()) {

@@ -14,24 +14,16 @@
 #include <cstdio>
 #include <limits>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace amrcast {
-namespace {
-
-void commit(const std::string& tmp, const std::string& path) {
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot rename the finished image into place");
-  }
-}
-
-}  // namespace
 
 void writeExr(const std::string& path, const Image& image,
               const std::map<std::string, std::string>& attributes) {
   if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".exr";
+  AtomicFile out(path, ".exr");
+  const std::string& tmp = out.temp();
   try {
     Imf::Header header(image.width, image.height);
     for (const char* c : {"R", "G", "B", "A"})
@@ -47,10 +39,9 @@ void writeExr(const std::string& path, const Image& image,
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     throw Error(path + ": cannot write EXR (" + e.what() + ")");
   }
-  commit(tmp, path);
+  out.commit();
 }
 
 Image readExr(const std::string& path, std::map<std::string, std::string>* attributes) {
@@ -129,15 +120,12 @@ bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
 
 void writePng(const std::string& path, const Image& image, const float background[3]) {
   const std::vector<unsigned char> rows = pngRows(image, background);
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid()) + ".png";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
+  AtomicFile out(path, ".png");
+  FILE* f = std::fopen(out.temp().c_str(), "wb");
   if (!f) throw Error(path + ": cannot create PNG");
   const bool ok = writePngFile(f, image.width, image.height, rows.data());
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write PNG");
-  }
-  commit(tmp, path);
+  if (std::fclose(f) != 0 || !ok) throw Error(path + ": cannot write PNG");
+  out.commit();
 }
 
 ImageMetrics compareImages(const Image& a, const Image& b) {

@@ -6,6 +6,7 @@ add_library(amrcast_render
   compositing/compositing.cc
   compositing/direct_send.cc
   compositing/radix_k.cc
+  compositing/schedule.cc
   partition.cc
   q8_kernel.cc
   raycaster.cc
@@ -16,7 +17,7 @@ add_library(amrcast_render
 )
 add_library(amrcast::render ALIAS amrcast_render)
 target_include_directories(amrcast_render PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amrcast_render PUBLIC amrcast::common amrcast::convert PRIVATE TBB::tbb amrcast::warnings)
+target_link_libraries(amrcast_render PUBLIC amrcast::common amrcast::dataset PRIVATE TBB::tbb amrcast::warnings)
 
 # MPI stays in one small library behind the Communicator interface.
 add_library(amrcast_render_mpi comm/mpi_communicator.cc)

@@ -8,8 +8,9 @@
 
 #include "common/error.h"
 #include "common/hierarchy.h"
-#include "common/manifest.h"
-#include "convert/levels_vdb.h"
+#include "dataset/manifest.h"
+#include "dataset/float_grids.h"
+#include "dataset/names.h"
 
 namespace amrcast::render {
 namespace {
@@ -25,7 +26,7 @@ bool inView(const Camera& c, const Box3& b) {
 
 }  // namespace
 
-std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quantizer& q) {
+std::array<Rgba, 256> tableFor(const TransferFunction& tf, const dataset::Quantizer& q) {
   std::array<Rgba, 256> t;
   for (int i = 0; i < 256; ++i) t[i] = tf.evaluate(q.dequantize(static_cast<std::uint8_t>(i)));
   return t;
@@ -42,11 +43,11 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   const Camera& camera = views.front();
   const auto t0 = std::chrono::steady_clock::now();
   LoadStats st;
-  const Manifest m = readManifest(folder);
-  const ManifestVariable* mv = m.variable(variable);
+  const dataset::Manifest m = dataset::readManifest(folder);
+  const dataset::ManifestVariable* mv = m.variable(variable);
   if (!mv) {
     std::string known;
-    for (const ManifestVariable& v : m.variables) known += (known.empty() ? "" : ", ") + v.name;
+    for (const dataset::ManifestVariable& v : m.variables) known += (known.empty() ? "" : ", ") + v.name;
     throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known +
                      ")");
   }
@@ -69,8 +70,8 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
       throw UsageError(folder + ": no uniform mesh of '" + variable + "' (convert with --uniform" +
                        std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
     }
-    vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->uniformQ8File,
-                                                  convert::Q8File::Verify::kStructure);
+    vol.cache = std::make_shared<dataset::Q8File>(folder + "/" + mv->uniformQ8File,
+                                                  dataset::Q8File::Verify::kStructure);
     vol.quantizer = vol.cache->header().quantizer;
     VolumeBlock b;
     b.box = m.domain;
@@ -106,18 +107,18 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
         b.q8 = b.ownedQ8.data();
         st.bytesRead = sub;
       } else {
-        convert::VdbFile vdb(folder + "/" + mv->uniformVdbFile, {variable});
+        const auto vdb = dataset::openFloatGrids(folder + "/" + mv->uniformVdbFile, {variable});
         b.values.resize(sub);
-        vdb.floatBox(variable, lo, b.verts, b.values.data());
+        vdb->floatBox(variable, lo, b.verts, b.values.data());
         st.bytesRead = sub * 4;
       }
     } else if (o.data == DataKind::kQ8) {
       b.q8 = vol.cache->brick(0);
       st.bytesRead = n;
     } else {
-      convert::VdbFile vdb(folder + "/" + mv->uniformVdbFile, {variable});
+      const auto vdb = dataset::openFloatGrids(folder + "/" + mv->uniformVdbFile, {variable});
       b.values.resize(n);
-      vdb.floatBox(variable, {0, 0, 0}, b.verts, b.values.data());
+      vdb->floatBox(variable, {0, 0, 0}, b.verts, b.values.data());
       st.bytesRead = n * 4;
     }
     vol.blocks.push_back(std::move(b));
@@ -128,11 +129,11 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     return vol;
   }
 
-  vol.cache = std::make_shared<convert::Q8File>(folder + "/" + mv->q8File,
-                                                convert::Q8File::Verify::kStructure);
-  const convert::Q8File& q8 = *vol.cache;
+  vol.cache = std::make_shared<dataset::Q8File>(folder + "/" + mv->q8File,
+                                                dataset::Q8File::Verify::kStructure);
+  const dataset::Q8File& q8 = *vol.cache;
   vol.quantizer = q8.header().quantizer;
-  for (const convert::Q8Block& e : q8.blocks()) {
+  for (const dataset::Q8Block& e : q8.blocks()) {
     Block b;
     b.level = e.level;
     b.coord = e.coord;
@@ -142,11 +143,11 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   if (!h.link().empty())
     throw FormatError(folder + "/" + mv->q8File + ": duplicate blocks in the table");
   const std::array<Rgba, 256> table = tableFor(tf, vol.quantizer);
-  std::unique_ptr<convert::VdbFile> vdb;
+  std::unique_ptr<dataset::FloatGrids> vdb;
   if (o.data == DataKind::kFloat) {
     std::vector<std::string> grids;
-    for (int l = 0; l <= cap; ++l) grids.push_back(variable + ".L" + std::to_string(l));
-    vdb = std::make_unique<convert::VdbFile>(folder + "/levels.vdb", grids);
+    for (int l = 0; l <= cap; ++l) grids.push_back(dataset::levelGridName(variable, l));
+    vdb = dataset::openFloatGrids(dataset::inFolder(folder, dataset::kLevelsVdbFile), grids);
   }
   st.blocks = static_cast<std::int64_t>(h.blocks.size());
   vol.blocks.resize(h.blocks.size());
@@ -233,7 +234,7 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
       b.values.resize(n);
       const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j,
                           hb.coord.k * h.blockCells.k};
-      vdb->floatBox(variable + ".L" + std::to_string(hb.level), origin, verts, b.values.data());
+      vdb->floatBox(dataset::levelGridName(variable, hb.level), origin, verts, b.values.data());
       st.bytesRead += n * 4;
     }
   }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "common/geometry.h"
-#include "convert/q8_cache.h"
+#include "dataset/q8_cache.h"
 #include "render/camera.h"
 #include "render/partition.h"
 #include "render/transfer_function.h"
@@ -44,11 +44,11 @@ struct Volume {
   int levels = 1;
   DataKind data = DataKind::kQ8;
   Form form = Form::kAdaptive;
-  convert::Quantizer quantizer;
+  dataset::Quantizer quantizer;
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
   Index3 uniformCells;                     // uniform form: cells of the whole lattice
-  std::shared_ptr<convert::Q8File> cache;  // keeps the mapping alive
+  std::shared_ptr<dataset::Q8File> cache;  // keeps the mapping alive
 };
 
 struct LoadOptions {
@@ -76,7 +76,7 @@ struct LoadStats {
 
 // The transfer function as the renderer samples q8 data: 256 entries, entry q at
 // quantizer.dequantize(q).
-std::array<Rgba, 256> tableFor(const TransferFunction& tf, const convert::Quantizer& q);
+std::array<Rgba, 256> tableFor(const TransferFunction& tf, const dataset::Quantizer& q);
 
 Volume loadVolume(const std::string& folder, const std::string& variable,
                   const LoadOptions& options, const TransferFunction& tf, const Camera& camera,

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 extern char** environ;
@@ -57,21 +58,19 @@ void drawPlot(const Plot& plot, const std::string& png) {
   if (png.size() < 5 || png.substr(png.size() - 4) != ".png")
     throw UsageError(png + ": the picture must be a .png file");
   const std::string spec = png.substr(0, png.size() - 4) + ".plot.json";
-  const std::string specTmp = spec + ".tmp";
+  AtomicFile specFile(spec);
+  const std::string& specTmp = specFile.temp();
   {
     std::ofstream out(specTmp);
     out << plot.toJson();
-    if (!out) {
-      std::remove(specTmp.c_str());
-      throw Error(spec + ": cannot write");
-    }
+    if (!out) throw Error(spec + ": cannot write");
   }
   const char* py = std::getenv("AMRCAST_PYTHON");
   const char* script = std::getenv("AMRCAST_PLOT_SCRIPT");
   const std::string python = py && *py ? py : "/usr/bin/python3";
   const std::string plotPy = script && *script ? script : AMRCAST_PLOT_SCRIPT;
-  const std::string tmp = png.substr(0, png.size() - 4) + ".tmp.png";
-  std::vector<std::string> args{python, plotPy, specTmp, tmp};
+  AtomicFile pngFile(png, ".png");
+  std::vector<std::string> args{python, plotPy, specTmp, pngFile.temp()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -79,14 +78,12 @@ void drawPlot(const Plot& plot, const std::string& png) {
   int status = -1;
   if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) == 0)
     waitpid(pid, &status, 0);
-  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
-      std::rename(tmp.c_str(), png.c_str()) != 0 ||
-      std::rename(specTmp.c_str(), spec.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    std::remove(specTmp.c_str());
+  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw Error(png + ": drawing failed (" + python + " " + plotPy +
                 " needs matplotlib; scripts/install-deps.sh installs it)");
   }
+  pngFile.commit();
+  specFile.commit();
 }
 
 }  // namespace amrcast::report

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/json_fields.h"
 #include "render/compositing/compositing.h"
 #include "render/partition.h"
 #include "render/raycaster.h"
@@ -54,41 +55,23 @@ double gatherSeconds(double bytes, int ranks, const Machine& m) {
 }  // namespace
 
 Machine parseMachine(const std::string& text, const std::string& where) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw FormatError(where + ": not JSON (" + std::string(e.what()) + ")");
-  }
-  if (!j.is_object()) throw FormatError(where + ": not a JSON object");
-  auto num = [&](const char* key, bool required, double fallback, double lo) {
-    if (!j.contains(key)) {
-      if (required) throw FormatError(where + ": " + key + ": missing");
-      return fallback;
-    }
-    if (!j[key].is_number()) throw FormatError(where + ": " + key + ": not a number");
-    const double v = j[key].get<double>();
-    if (!std::isfinite(v) || v < lo) throw FormatError(where + ": " + key + ": out of range");
-    return v;
+  const JsonFields f(where);
+  const nlohmann::json j = f.parseObject(text);
+  auto optional = [&](const char* key, double fallback, double lo) {
+    return f.has(j, key) ? f.number(j, key, "", lo) : fallback;
   };
   Machine m;
-  if (!j.contains("name") || !j["name"].is_string())
-    throw FormatError(where + ": name: missing or not a string");
-  m.name = j["name"].get<std::string>();
-  m.cpuScale = num("cpu_scale", true, 1, 1e-6);
-  m.latency = num("latency_s", true, 0, 0);
-  m.bandwidth = num("bandwidth_Bps", true, 1e9, 1);
-  m.blendPerPixel = num("blend_s_per_pixel", false, 0, 0);
-  m.cores = static_cast<int>(num("cores", false, 0, 0));
+  m.name = f.text(j, "name", "");
+  m.cpuScale = f.number(j, "cpu_scale", "", 1e-6);
+  m.latency = f.number(j, "latency_s", "", 0);
+  m.bandwidth = f.number(j, "bandwidth_Bps", "", 1);
+  m.blendPerPixel = optional("blend_s_per_pixel", 0, 0);
+  m.cores = static_cast<int>(optional("cores", 0, 0));
   return m;
 }
 
 Machine readMachine(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FormatError(path + ": cannot read the machine file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parseMachine(s.str(), path);
+  return parseMachine(readTextFile(path, "cannot read the machine file"), path);
 }
 
 std::vector<double> subdomainSamples(const render::Camera& cam, const std::vector<Box3>& boxes,
@@ -114,9 +97,9 @@ std::vector<double> subdomainSamples(const render::Camera& cam, const std::vecto
   return samples;
 }
 
-ScheduleCost compositeSchedule(const std::string& compositor, int W, int H,
+ScheduleCost compositeSchedule(render::Compositor compositor, int W, int H,
                                const std::vector<std::array<int, 4>>& fps, double blend,
-                               const Machine& m) {
+                               const Machine& m, const std::vector<int>& radices) {
   const int P = static_cast<int>(fps.size());
   ScheduleCost cost;
   if (P <= 1) return cost;
@@ -141,7 +124,7 @@ ScheduleCost compositeSchedule(const std::string& compositor, int W, int H,
     ++cost.rounds;
   };
   std::vector<Rect> region(static_cast<std::size_t>(P), full);
-  if (compositor == "direct-send") {
+  if (compositor == render::Compositor::kDirectSend) {
     std::vector<double> msgs(P, P - 1.0), out(P, 0), in(P, 0), px(P, 0);
     for (int t = 0; t < P; ++t) {
       const Rect strip = render::compositing::split(full, P, t);
@@ -156,39 +139,33 @@ ScheduleCost compositeSchedule(const std::string& compositor, int W, int H,
     }
     round(msgs, out, in, px);
   } else {
-    int p2 = 1;
-    while (p2 * 2 <= P) p2 *= 2;
-    std::vector<int> radices;
-    for (int left = p2; left > 1;) {
-      const int k = compositor == "radix-k" && left % 4 == 0 ? 4 : 2;
-      radices.push_back(k);
-      left /= k;
-    }
+    const render::compositing::Schedule sched =
+        compositor == render::Compositor::kRadixK ? render::compositing::radixKSchedule(P, radices)
+                                                  : render::compositing::binarySwapSchedule(P);
+    const int p2 = sched.p2;
     std::vector<Rect> covered(fp.begin(), fp.begin() + p2);  // non-empty pixels, bounded
     if (P > p2) {
       std::vector<double> msgs(P, 0), out(P, 0), in(P, 0), px(P, 0);
       for (int r = p2; r < P; ++r) {
-        msgs[r] = msgs[r - p2] = 1;
-        out[r] = in[r - p2] = piece(fp[r]);
-        px[r - p2] = area(fp[r]);
-        covered[r - p2] = unite(covered[r - p2], fp[r]);
+        const int t = sched.foldTarget(r);
+        msgs[r] = msgs[t] = 1;
+        out[r] = in[t] = piece(fp[r]);
+        px[t] = area(fp[r]);
+        covered[t] = unite(covered[t], fp[r]);
         region[r] = {0, 0, 0, 0};
       }
       round(msgs, out, in, px);
     }
-    int shift = 0;
-    for (int k : radices) {
-      int bits = 0;
-      while ((1 << bits) < k) ++bits;
+    for (int rd = 0; rd < sched.rounds(); ++rd) {
+      const int k = sched.radices[rd];
       std::vector<double> msgs(p2, k - 1.0), out(p2, 0), in(p2, 0), px(p2, 0);
       std::vector<Rect> nextRegion(region.begin(), region.begin() + p2), nextCovered(covered);
       for (int r = 0; r < p2; ++r) {
-        const int digit = (r >> shift) & (k - 1);
-        const int base = r & ~((k - 1) << shift);
+        const int digit = sched.digit(r, rd);
         const Rect keep = render::compositing::split(region[r], k, digit);
         Rect merged = covered[r];
         for (int mbr = 0; mbr < k; ++mbr) {
-          const int other = base | (mbr << shift);
+          const int other = sched.member(r, rd, mbr);
           if (mbr == digit) continue;
           out[r] += piece(intersect(render::compositing::split(region[r], k, mbr), covered[r]));
           const Rect got = intersect(keep, covered[other]);
@@ -202,7 +179,6 @@ ScheduleCost compositeSchedule(const std::string& compositor, int W, int H,
       round(msgs, out, in, px);
       std::copy(nextRegion.begin(), nextRegion.end(), region.begin());
       covered = nextCovered;
-      shift += bits;
     }
   }
   double gathered = 0;
@@ -317,7 +293,7 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
       fps.push_back(fp);
     }
     p.render = phase(phaseOne, m);
-    const ScheduleCost sc = compositeSchedule(run.compositor, W, H, fps, c.blendPerPixel, m);
+    const ScheduleCost sc = compositeSchedule(render::parseCompositor(run.compositor), W, H, fps, c.blendPerPixel, m);
     p.composite = sc.seconds;
     p.gather = sc.gatherSeconds;
   }

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "render/compositing/compositing.h"
 #include "report/timings.h"
 
 namespace amrcast::report {
@@ -70,15 +71,18 @@ std::vector<double> subdomainSamples(const render::Camera& camera, const std::ve
                                      double step, int raysPerAxis = 96);
 
 // The compositing schedule's cost on a machine: pixel footprints per rank (screen rectangles
-// their partial images cover), replayed round by round. Exposed for tests.
+// their partial images cover), replayed round by round from the schedule the exchange runs
+// (render/compositing/schedule.h; `radices` as --radix, empty for the default). Exposed for
+// tests.
 struct ScheduleCost {
   double seconds = 0;        // the rounds (fold, exchanges)
   double gatherSeconds = 0;  // the final regions to rank 0
   double bytes = 0;          // sent by all ranks
   int rounds = 0;
 };
-ScheduleCost compositeSchedule(const std::string& compositor, int width, int height,
+ScheduleCost compositeSchedule(render::Compositor compositor, int width, int height,
                                const std::vector<std::array<int, 4>>& footprints,
-                               double blendPerPixel, const Machine& m);
+                               double blendPerPixel, const Machine& m,
+                               const std::vector<int>& radices = {});
 
 }  // namespace amrcast::report

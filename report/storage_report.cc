@@ -10,14 +10,9 @@
 
 namespace amrcast::report {
 
-StorageReport storageReport(const Manifest& m) {
-  auto get = [&](const char* k) {
-    auto it = m.storage.find(k);
-    if (it == m.storage.end())
-      throw FormatError(m.folder + ": manifest.json: storage table lacks '" + std::string(k) + "'");
-    return it->second;
-  };
-  const double uniformU8 = get("uniform_u8_bytes");
+StorageReport storageReport(const dataset::Manifest& m) {
+  const dataset::StorageTable& t = m.storage;
+  const double uniformU8 = t.uniformU8Bytes;
   const Index3 n = m.blockSize;
   const Index3 u = m.uniformLattice;
   char nb[64], cellsF[64], vertsF[64], latticeF[96];
@@ -32,20 +27,18 @@ StorageReport storageReport(const Manifest& m) {
     double formulaBytes;
     double measured;  // < 0: not written
   };
-  const double measuredUniformQ8 =
-      m.storage.count("uniform_q8_bytes") ? m.storage.at("uniform_q8_bytes") : -1;
-  const double measuredUniformVdb =
-      m.storage.count("uniform_vdb_bytes") ? m.storage.at("uniform_vdb_bytes") : -1;
+  const double measuredUniformQ8 = t.uniformQ8Bytes.value_or(-1);
+  const double measuredUniformVdb = t.uniformVdbBytes.value_or(-1);
   std::vector<Row> rows = {
-      {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", get("uniform_float_bytes"),
+      {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", t.uniformFloatBytes,
        measuredUniformVdb},
       {"uniform mesh, uint8 vertices", latticeF, uniformU8, measuredUniformQ8},
       {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4",
-       get("cell_float_bytes"), -1},
+       t.cellFloatBytes, -1},
       {"AMR blocks, float32 vertices", std::string(nb) + " · " + vertsF + " · 4",
-       get("vertex_float_bytes"), get("vdb_bytes")},
+       t.vertexFloatBytes, t.vdbBytes},
       {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF,
-       get("vertex_u8_bytes"), get("q8_bytes")},
+       t.vertexU8Bytes, t.q8Bytes},
   };
   std::ostringstream md, csv;
   md << "# Storage: " << m.folder << "\n\n"
@@ -74,14 +67,14 @@ StorageReport storageReport(const Manifest& m) {
                   uniformU8 / base);
     csv << line;
   }
-  const double q8 = get("q8_bytes");
+  const double q8 = t.q8Bytes;
   char summary[512];
   std::snprintf(
       summary, sizeof summary,
       "\nThe 8-bit brick cache is %.3f%% of the 8-bit uniform mesh: storage reduced %.0f× "
       "(paper: about 800× for its 361-block, 7-level bow shock). In cells, the uniform mesh holds "
       "%.0f× as many as the AMR blocks.\n",
-      100.0 * q8 / uniformU8, uniformU8 / q8, get("ratio_uniform_cells_to_amr_cells"));
+      100.0 * q8 / uniformU8, uniformU8 / q8, t.ratioUniformCellsToAmrCells);
   md << summary;
   return {md.str(), csv.str()};
 }

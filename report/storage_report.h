@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "common/manifest.h"
+#include "dataset/manifest.h"
 
 namespace amrcast::report {
 
@@ -11,6 +11,6 @@ struct StorageReport {
   std::string markdown;
   std::string csv;
 };
-StorageReport storageReport(const Manifest& m);
+StorageReport storageReport(const dataset::Manifest& m);
 
 }  // namespace amrcast::report

@@ -8,68 +8,14 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/json_fields.h"
 
 namespace amrcast::report {
 namespace {
 
 using nlohmann::json;
 
-// Field access that names what is wrong: "t.json: views[1].ranks[0].render_s: not a number".
-class Reader {
- public:
-  explicit Reader(std::string where) : where_(std::move(where)) {}
-  FormatError bad(const std::string& path, const std::string& what) const {
-    return FormatError(where_ + ": " + path + ": " + what);
-  }
-  const json& at(const json& j, const std::string& key, const std::string& path) const {
-    if (!j.is_object()) {
-      if (path.empty()) throw FormatError(where_ + ": not a JSON object");
-      throw bad(path, "not an object");
-    }
-    auto it = j.find(key);
-    if (it == j.end()) throw bad(join(path, key), "missing");
-    return *it;
-  }
-  double number(const json& j, const std::string& key, const std::string& path,
-                double lo = 0) const {
-    const json& v = at(j, key, path);
-    if (!v.is_number()) throw bad(join(path, key), "not a number");
-    const double d = v.get<double>();
-    if (!std::isfinite(d) || d < lo) throw bad(join(path, key), "out of range");
-    return d;
-  }
-  std::string text(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = at(j, key, path);
-    if (!v.is_string()) throw bad(join(path, key), "not a string");
-    return v.get<std::string>();
-  }
-  const json& array(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = at(j, key, path);
-    if (!v.is_array()) throw bad(join(path, key), "not an array");
-    return v;
-  }
-  std::vector<double> numbers(const json& j, const std::string& key, const std::string& path,
-                              std::size_t n) const {
-    const json& a = array(j, key, path);
-    if (a.size() != n) throw bad(join(path, key), "needs " + std::to_string(n) + " numbers");
-    std::vector<double> out;
-    for (const json& v : a) {
-      if (!v.is_number() || !std::isfinite(v.get<double>()))
-        throw bad(join(path, key), "not a number");
-      out.push_back(v.get<double>());
-    }
-    return out;
-  }
-  static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-  static std::string item(const std::string& path, std::size_t i) {
-    return path + "[" + std::to_string(i) + "]";
-  }
-
- private:
-  std::string where_;
-};
+using Reader = JsonFields;
 
 std::string folderOf(const std::string& path) {
   const std::size_t slash = path.rfind('/');
@@ -89,13 +35,8 @@ std::string RunRecord::settingName() const {
 }
 
 std::vector<RunRecord> parseTimings(const std::string& text, const std::string& where) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    throw FormatError(where + ": not JSON (" + std::string(e.what()) + ")");
-  }
   const Reader r(where);
+  const json j = r.parseObject(text);
   RunRecord base;
   base.file = where;
   base.command = r.text(j, "command", "");
@@ -111,9 +52,9 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
   base.compositor = r.text(s, "compositor", "settings");
   base.imagePartition = r.text(s, "image_partition", "settings");
   base.vertexMode = r.text(s, "vertex_mode", "settings");
-  base.stepFactor = r.number(s, "step_factor", "settings");
-  base.earlyTermination = r.number(s, "early_termination", "settings");
-  base.segmentBuffer = r.number(s, "segment_buffer", "settings");
+  base.stepFactor = r.number(s, "step_factor", "settings", 0);
+  base.earlyTermination = r.number(s, "early_termination", "settings", 0);
+  base.segmentBuffer = r.number(s, "segment_buffer", "settings", 0);
   const json& ref = r.at(s, "reference", "settings");
   if (!ref.is_boolean()) throw r.bad("settings.reference", "not true or false");
   base.reference = ref.get<bool>();
@@ -135,7 +76,7 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
   }
   base.uniformCells = {static_cast<std::int64_t>(cells[0]), static_cast<std::int64_t>(cells[1]),
                        static_cast<std::int64_t>(cells[2])};
-  base.finestCell = r.number(d, "finest_cell", "dataset");
+  base.finestCell = r.number(d, "finest_cell", "dataset", 0);
   const json& vis = r.array(j, "visible_blocks", "");
   for (std::size_t i = 0; i < vis.size(); ++i) {
     const std::string p = Reader::item("visible_blocks", i);
@@ -176,17 +117,17 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
     for (std::size_t i = 0; i < rk.size(); ++i) {
       const std::string q = Reader::item(p + ".ranks", i);
       RankRecord rr;
-      rr.rank = static_cast<int>(r.number(rk[i], "rank", q));
-      rr.renderSeconds = r.number(rk[i], "render_s", q);
-      rr.compositeSeconds = r.number(rk[i], "composite_s", q);
-      rr.waitSeconds = r.number(rk[i], "wait_s", q);
-      rr.totalSeconds = r.number(rk[i], "total_s", q);
-      rr.cpuSeconds = r.number(rk[i], "cpu_s", q);
-      rr.bytesSent = r.number(rk[i], "bytes_sent", q);
-      rr.messagesSent = r.number(rk[i], "messages_sent", q);
-      rr.samples = static_cast<std::uint64_t>(r.number(rk[i], "samples", q));
-      rr.segments = static_cast<std::uint64_t>(r.number(rk[i], "segments", q));
-      rr.blocksHeld = static_cast<std::int64_t>(r.number(rk[i], "blocks_held", q));
+      rr.rank = static_cast<int>(r.number(rk[i], "rank", q, 0));
+      rr.renderSeconds = r.number(rk[i], "render_s", q, 0);
+      rr.compositeSeconds = r.number(rk[i], "composite_s", q, 0);
+      rr.waitSeconds = r.number(rk[i], "wait_s", q, 0);
+      rr.totalSeconds = r.number(rk[i], "total_s", q, 0);
+      rr.cpuSeconds = r.number(rk[i], "cpu_s", q, 0);
+      rr.bytesSent = r.number(rk[i], "bytes_sent", q, 0);
+      rr.messagesSent = r.number(rk[i], "messages_sent", q, 0);
+      rr.samples = static_cast<std::uint64_t>(r.number(rk[i], "samples", q, 0));
+      rr.segments = static_cast<std::uint64_t>(r.number(rk[i], "segments", q, 0));
+      rr.blocksHeld = static_cast<std::int64_t>(r.number(rk[i], "blocks_held", q, 0));
       if (rr.rank != static_cast<int>(i)) throw r.bad(q + ".rank", "out of order");
       if (rk[i].contains("blocks_cast")) {
         const json& c = r.array(rk[i], "blocks_cast", q);
@@ -214,11 +155,7 @@ std::vector<RunRecord> parseTimings(const std::string& text, const std::string& 
 }
 
 std::vector<RunRecord> readTimings(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FormatError(path + ": cannot read the timings file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parseTimings(s.str(), path);
+  return parseTimings(readTextFile(path, "cannot read the timings file"), path);
 }
 
 }  // namespace amrcast::report

@@ -11,19 +11,23 @@ target_compile_definitions(amrcast_test_util PUBLIC
 # One test program per library folder; each file inside mirrors a source file.
 function(amrcast_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE amrcast_test_util amrcast::convert amrcast::synth
+  target_link_libraries(${name} PRIVATE amrcast_test_util amrcast::flash amrcast::dataset
+    amrcast::dataset_vdb amrcast::convert amrcast::synth
     GTest::gtest_main nlohmann_json::nlohmann_json amrcast::warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
 amrcast_test(common_tests
   common/hierarchy_test.cc)
+amrcast_test(flash_tests
+  flash/flash_roundtrip_test.cc
+  flash/flash_layout_test.cc)
+amrcast_test(dataset_tests
+  dataset/q8_cache_test.cc
+  dataset/levels_vdb_test.cc
+  dataset/manifest_test.cc)
 amrcast_test(convert_tests
-  convert/flash_roundtrip_test.cc
-  convert/flash_layout_test.cc
   convert/vertex_field_test.cc
-  convert/q8_cache_test.cc
-  convert/levels_vdb_test.cc
   convert/uniform_mesh_test.cc)
 amrcast_test(cli_tests
   cli/info_test.cc
@@ -40,6 +44,7 @@ amrcast_test(render_tests
   render/q8_kernel_test.cc
   render/transfer_function_test.cc
   render/compositing_test.cc
+  render/schedule_test.cc
   render/parallel_render_test.cc
   render/segment_exchange_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)

@@ -5,11 +5,7 @@
 namespace amrcast::render::compositing {
 
 Image binarySwap(Communicator& comm, CompositeInput& in) {
-  int p2 = 1;
-  while (p2 * 2 <= comm.size()) p2 *= 2;
-  std::vector<int> radices;
-  for (int left = p2; left > 1; left /= 2) radices.push_back(2);
-  return radixExchange(comm, in, radices);
+  return radixExchange(comm, in, binarySwapSchedule(comm.size()));
 }
 
 }  // namespace amrcast::render::compositing

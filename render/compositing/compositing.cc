@@ -2,16 +2,35 @@
 #include "render/compositing/compositing.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "common/error.h"
 
 namespace amrcast::render {
 
+namespace {
+
+// The one name table of the strategies: --compositor, timings.json, the scaling model.
+constexpr std::pair<Compositor, const char*> kCompositorNames[] = {
+    {Compositor::kBinarySwap, "binary-swap"},
+    {Compositor::kRadixK, "radix-k"},
+    {Compositor::kDirectSend, "direct-send"},
+};
+
+}  // namespace
+
 Compositor parseCompositor(const std::string& name) {
-  if (name == "binary-swap") return Compositor::kBinarySwap;
-  if (name == "radix-k") return Compositor::kRadixK;
-  if (name == "direct-send") return Compositor::kDirectSend;
+  for (const auto& [c, n] : kCompositorNames) {
+    if (name == n) return c;
+  }
   throw UsageError("--compositor: '" + name + "' is not binary-swap, radix-k or direct-send");
+}
+
+const char* toString(Compositor c) {
+  for (const auto& [k, n] : kCompositorNames) {
+    if (k == c) return n;
+  }
+  return "?";
 }
 
 Image composite(Compositor c, Communicator& comm, CompositeInput& in) {

@@ -8,11 +8,13 @@
 
 #include "common/image.h"
 #include "render/comm/communicator.h"
+#include "render/compositing/schedule.h"
 
 namespace amrcast::render {
 
 enum class Compositor { kBinarySwap, kRadixK, kDirectSend };
 Compositor parseCompositor(const std::string& name);
+const char* toString(Compositor c);
 
 struct Rect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) × [y0, y1)
@@ -34,8 +36,8 @@ namespace compositing {
 Image binarySwap(Communicator& comm, CompositeInput& in);
 Image radixK(Communicator& comm, CompositeInput& in);
 Image directSend(Communicator& comm, CompositeInput& in);
-// The exchange radix-k and binary-swap share, for the given factors.
-Image radixExchange(Communicator& comm, CompositeInput& in, std::vector<int> radices);
+// The exchange radix-k and binary-swap share, replaying their schedule.
+Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& schedule);
 
 // Shared pieces.
 Rect split(const Rect& r, int k, int i);         // the i-th of k strips across the longer side
@@ -58,7 +60,7 @@ void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces
 // Assembles each rank's final region on rank 0.
 Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height);
 // Tag values of the strategies' messages.
-constexpr int kTagFold = 100, kTagStage = 101, kTagGather = 102;
+constexpr int kTagFold = 100, kTagStage = 101;
 
 }  // namespace compositing
 }  // namespace amrcast::render

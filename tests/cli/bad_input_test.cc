@@ -7,9 +7,9 @@
 #include <fstream>
 #include <limits>
 
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 #include "tests/test_util.h"
 
 namespace amrcast {
@@ -30,7 +30,7 @@ class BadInput : public ::testing::Test {
   // Writes h (default: the valid base tree) and returns its path.
   std::string write(const std::string& name, const Hierarchy* h = nullptr) {
     const std::string path = dir_ + "/" + name;
-    convert::writeFlash(path, h ? *h : tree_);
+    flash::writeFlash(path, h ? *h : tree_);
     return path;
   }
 

@@ -8,10 +8,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "common/manifest.h"
-#include "convert/flash_file.h"
-#include "convert/q8_cache.h"
-#include "examples/synth/datasets.h"
+#include "dataset/manifest.h"
+#include "flash/flash_file.h"
+#include "dataset/q8_cache.h"
+#include "synth/datasets.h"
 #include "tests/test_util.h"
 
 namespace amrcast {
@@ -53,19 +53,19 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
       << r.out;
   for (const char* v : {"dens", "pres", "velx", "vely", "velz", "magx", "magy", "magz"}) {
     EXPECT_TRUE(fs::exists(dir_ + "/ds/" + v + std::string(".q8"))) << v;
-    EXPECT_NO_THROW(convert::Q8File(dir_ + "/ds/" + v + std::string(".q8")));
+    EXPECT_NO_THROW(dataset::Q8File(dir_ + "/ds/" + v + std::string(".q8")));
   }
   EXPECT_TRUE(fs::exists(dir_ + "/ds/levels.vdb"));
-  Manifest m = readManifest(dir_ + "/ds");
+  dataset::Manifest m = dataset::readManifest(dir_ + "/ds");
   EXPECT_EQ(m.blocks, 361);
   EXPECT_EQ(m.leaves, 316);
   EXPECT_EQ(m.levels, 7);
   EXPECT_EQ(m.uniformLattice, (Index3{513, 513, 513}));
-  const double ratio = m.storage.at("q8_bytes") / m.storage.at("uniform_u8_bytes");
+  const double ratio = m.storage.q8Bytes / m.storage.uniformU8Bytes;
   EXPECT_LT(ratio, 0.01);
-  EXPECT_EQ(m.storage.at("uniform_u8_bytes"), 513.0 * 513 * 513);
-  EXPECT_EQ(m.storage.at("vertex_float_bytes"), 361.0 * 729 * 4);
-  EXPECT_EQ(static_cast<double>(m.variable("dens")->q8Bytes), m.storage.at("q8_bytes"));
+  EXPECT_EQ(m.storage.uniformU8Bytes, 513.0 * 513 * 513);
+  EXPECT_EQ(m.storage.vertexFloatBytes, 361.0 * 729 * 4);
+  EXPECT_EQ(static_cast<double>(m.variable("dens")->q8Bytes), m.storage.q8Bytes);
   EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.q8")),
             m.variable("dens")->q8Bytes);
   json j = json::parse(m.text);
@@ -92,16 +92,17 @@ TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
             0);
   test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds --uniform-vdb --vars dens");
   ASSERT_EQ(r.exitCode, 0) << r.err;
-  convert::Q8File u(dir_ + "/ds/uniform-dens.q8");
+  dataset::Q8File u(dir_ + "/ds/uniform-dens.q8");
   EXPECT_TRUE(u.header().dense);
   EXPECT_EQ(u.header().brickVerts, (Index3{17, 17, 17}));
   EXPECT_TRUE(fs::exists(dir_ + "/ds/uniform-dens.vdb"));
   EXPECT_FALSE(fs::exists(dir_ + "/ds/pres.q8"));
   test::CommandResult p = test::run("vdb_print '" + dir_ + "/ds/uniform-dens.vdb'");
   EXPECT_EQ(p.exitCode, 0);
-  Manifest m = readManifest(dir_ + "/ds");
+  dataset::Manifest m = dataset::readManifest(dir_ + "/ds");
   EXPECT_EQ(m.variable("dens")->uniformQ8File, "uniform-dens.q8");
-  EXPECT_GT(m.storage.at("uniform_q8_bytes"), 17.0 * 17 * 17);
+  ASSERT_TRUE(m.storage.uniformQ8Bytes.has_value());
+  EXPECT_GT(*m.storage.uniformQ8Bytes, 17.0 * 17 * 17);
 }
 
 TEST_F(ConvertCli, RefusesTwoDimensionalData) {
@@ -140,7 +141,7 @@ TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
   EXPECT_NE(again.err.find("exists (use --force to replace it)"), std::string::npos);
   EXPECT_EQ(snapshot(dir_ + "/ds"), before);
   ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds --vertex-mode average --force").exitCode, 0);
-  EXPECT_EQ(json::parse(readManifest(dir_ + "/ds").text)["options"]["vertex_mode"], "average");
+  EXPECT_EQ(json::parse(dataset::readManifest(dir_ + "/ds").text)["options"]["vertex_mode"], "average");
   test::CommandResult self = convert(dir_ + "/slab -o " + dir_ + "/slab --force");
   EXPECT_EQ(self.exitCode, 1);
   EXPECT_NE(self.err.find("would overwrite the input"), std::string::npos) << self.err;
@@ -150,13 +151,13 @@ TEST_F(ConvertCli, InvalidAndNonFiniteInput) {
   Hierarchy h = synth::slab({});
   h.variables[0].data[5] = std::numeric_limits<float>::quiet_NaN();
   h.variables[0].data[6] = std::numeric_limits<float>::infinity();
-  convert::writeFlash(dir_ + "/nan", h);
+  flash::writeFlash(dir_ + "/nan", h);
   test::CommandResult r = convert(dir_ + "/nan -o " + dir_ + "/ds");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("block 1: variable 'dens' has 2 NaN/Inf value(s)"), std::string::npos)
       << r.err;
   ASSERT_EQ(convert(dir_ + "/nan -o " + dir_ + "/ds --nonfinite zero").exitCode, 0);
-  json j = json::parse(readManifest(dir_ + "/ds").text);
+  json j = json::parse(dataset::readManifest(dir_ + "/ds").text);
   EXPECT_EQ(j["variables"][0]["nonfinite_repaired"], 2);
   EXPECT_EQ(j["variables"][0]["vertex_max"], 1.0);
   ASSERT_EQ(convert(dir_ + "/nan -o " + dir_ + "/ds2 --nonfinite clamp").exitCode, 0);

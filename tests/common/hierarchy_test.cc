@@ -3,9 +3,9 @@
 
 #include <gtest/gtest.h>
 
-#include "common/block_table.h"
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "flash/block_table.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 
 namespace amrcast {
 namespace {
@@ -170,7 +170,7 @@ TEST(Hierarchy, ParentsHoldTheAverageOfTheirChildren) {
 }
 
 TEST(BlockTable, PlacesBlocksFromBoundingBoxesAndChecksGid) {
-  BlockTable t;
+  flash::BlockTable t;
   t.dims = 2;
   t.blockCells = {8, 8, 1};
   // A root [0,1]^2 and its four children.
@@ -181,18 +181,18 @@ TEST(BlockTable, PlacesBlocksFromBoundingBoxesAndChecksGid) {
             {{0.5, 0, 0}, {1, 0.5, 1}},
             {{0, 0.5, 0}, {0.5, 1, 1}},
             {{0.5, 0.5, 0}, {1, 1, 1}}};
-  t.gidWidth = gidWidthFor(2);
+  t.gidWidth = flash::gidWidthFor(2);
   t.gid = {-21, -21, -21, -21, -1, 2,  3,  4,  5,   //
            -21, 3,   -21, 4,   1,  -1, -1, -1, -1,  //
            2,   -21, -21, 5,   1,  -1, -1, -1, -1,  //
            -21, 5,   2,   -21, 1,  -1, -1, -1, -1,  //
            4,   -21, 3,   -21, 1,  -1, -1, -1, -1};
-  BuildResult r = buildHierarchy(t);
+  flash::BuildResult r = flash::buildHierarchy(t);
   ASSERT_TRUE(r.usable);
   EXPECT_TRUE(r.violations.empty()) << r.violations[0].toString();
   EXPECT_EQ(r.hierarchy.blocks[4].coord, (Index3{1, 1, 0}));
   t.gid[1 * 9 + 1] = 5;  // block 2's +x neighbour named wrongly
-  BuildResult bad = buildHierarchy(t);
+  flash::BuildResult bad = flash::buildHierarchy(t);
   ASSERT_EQ(bad.violations.size(), 1u);
   EXPECT_EQ(bad.violations[0].rule, "gid");
   EXPECT_EQ(bad.violations[0].block, 1);
@@ -207,9 +207,9 @@ TEST(BlockTable, DeepLevelsBeyondFloatPrecisionArePlacedThroughGid) {
     synth::refineBalanced(h, b);
     b = h.blocks[b].children[7];
   }
-  BlockTable t;
+  flash::BlockTable t;
   t.blockCells = {2, 2, 2};
-  t.gidWidth = gidWidthFor(3);
+  t.gidWidth = flash::gidWidthFor(3);
   t.geometryEpsilon = 0x1p-24;
   for (const Block& blk : h.blocks) {
     t.refineLevel.push_back(blk.level + 1);
@@ -224,7 +224,7 @@ TEST(BlockTable, DeepLevelsBeyondFloatPrecisionArePlacedThroughGid) {
     t.gid.push_back(blk.parent >= 0 ? blk.parent + 1 : -1);
     for (int c = 0; c < 8; ++c) t.gid.push_back(blk.children[c] >= 0 ? blk.children[c] + 1 : -1);
   }
-  BuildResult r = buildHierarchy(t);
+  flash::BuildResult r = flash::buildHierarchy(t);
   ASSERT_TRUE(r.usable) << (r.violations.empty() ? "" : r.violations[0].toString());
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
     EXPECT_EQ(r.hierarchy.blocks[i].coord, h.blocks[i].coord) << i;

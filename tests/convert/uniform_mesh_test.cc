@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "examples/synth/datasets.h"
+#include "synth/datasets.h"
 
 namespace amrcast::convert {
 namespace {

@@ -9,8 +9,8 @@
 
 #include "common/error.h"
 
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 
 namespace amrcast::convert {
 namespace {

@@ -7,10 +7,10 @@
 #include <cstring>
 #include <string>
 
-#include "common/block_table.h"
+#include "flash/block_table.h"
 #include "common/error.h"
-#include "common/manifest.h"
-#include "convert/q8_cache.h"
+#include "dataset/manifest.h"
+#include "dataset/q8_cache.h"
 #include "render/camera.h"
 #include "render/transfer_function.h"
 
@@ -44,9 +44,9 @@ int q8Reader(const std::uint8_t* data, std::size_t size) {
   if (!f) return 0;
   if (size) std::fwrite(data, 1, size, f);
   std::fclose(f);
-  for (auto verify : {convert::Q8File::Verify::kFull, convert::Q8File::Verify::kStructure}) {
+  for (auto verify : {dataset::Q8File::Verify::kFull, dataset::Q8File::Verify::kStructure}) {
     try {
-      convert::Q8File q(scratch(), verify);
+      dataset::Q8File q(scratch(), verify);
       // Touch what a renderer touches.
       unsigned sum = 0;
       const Index3 v = q.header().brickVerts;
@@ -64,7 +64,7 @@ int q8Reader(const std::uint8_t* data, std::size_t size) {
 
 int manifestReader(const std::uint8_t* data, std::size_t size) {
   try {
-    Manifest m = parseManifest(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
+    dataset::Manifest m = dataset::parseManifest(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
     (void)m.variable("dens");
   } catch (const FormatError&) {
   }
@@ -98,7 +98,7 @@ int cameraParser(const std::uint8_t* data, std::size_t size) {
 
 int blockTable(const std::uint8_t* data, std::size_t size) {
   Reader r{data, size};
-  BlockTable t;
+  flash::BlockTable t;
   t.dims = 1 + r.byte() % 3;
   for (int a = 0; a < 3; ++a) t.blockCells[a] = a < t.dims ? 1 + r.byte() % 9 : 1;
   const int nb = r.byte() % 65;
@@ -119,10 +119,10 @@ int blockTable(const std::uint8_t* data, std::size_t size) {
     t.bbox.push_back(box);
   }
   if (withGid) {
-    t.gidWidth = gidWidthFor(t.dims);
+    t.gidWidth = flash::gidWidthFor(t.dims);
     for (int i = 0; i < nb * t.gidWidth; ++i) t.gid.push_back(static_cast<int>(r.byte()) - 30);
   }
-  BuildResult built = buildHierarchy(t);
+  flash::BuildResult built = flash::buildHierarchy(t);
   if (built.usable) {
     for (const Violation& v : validateStructure(built.hierarchy)) (void)v.toString();
   }

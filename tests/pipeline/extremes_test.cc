@@ -6,12 +6,12 @@
 #include <limits>
 
 #include "common/error.h"
-#include "common/manifest.h"
-#include "convert/dataset.h"
-#include "convert/flash_file.h"
-#include "convert/q8_cache.h"
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "dataset/manifest.h"
+#include "convert/conversion.h"
+#include "flash/flash_file.h"
+#include "dataset/q8_cache.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 #include "tests/render/render_test_util.h"
 #include "tests/test_util.h"
 
@@ -79,13 +79,13 @@ TEST(Pipeline, ValuesSpanningSixtyDecadesWithLogQuantization) {
   Hierarchy h = synth::makeRoots(3, {{-1, -1, -1}, {1, 1, 1}}, {1, 1, 1}, {8, 8, 8});
   synth::refineBalanced(h, 0);
   synth::addField(h, "wide", [](Vec3 p) { return std::pow(10.0, -30.0 + 30.0 * (p.x + 1)); });
-  const std::string ds = test::makeDataset(h, "wide", false, convert::Mapping::kLog);
-  const Manifest m = readManifest(ds);
+  const std::string ds = test::makeDataset(h, "wide", false, dataset::Mapping::kLog);
+  const dataset::Manifest m = dataset::readManifest(ds);
   EXPECT_GT(m.variable("wide")->vertexMin, 0);
   EXPECT_LT(m.variable("wide")->vertexMin, 1e-27);
   EXPECT_GT(m.variable("wide")->vertexMax, 1e27);
-  convert::Q8File q(ds + "/wide.q8");
-  EXPECT_EQ(q.header().quantizer.mapping, convert::Mapping::kLog);
+  dataset::Q8File q(ds + "/wide.q8");
+  EXPECT_EQ(q.header().quantizer.mapping, dataset::Mapping::kLog);
   // Opacity rises with the decade: visible where the values are large.
   const TransferFunction tf(
       {{1e-30, {0, 0, 1, 0}}, {1e20, {0, 1, 0, 0.0f}}, {1e30, {1, 0, 0, 0.2f}}});
@@ -102,7 +102,7 @@ TEST(Pipeline, DenormalValues) {
   synth::refineBalanced(h, 0);
   synth::addField(h, "tiny", [](Vec3 p) { return 1e-41 * (1 + p.x); });  // float denormals
   const std::string ds = test::makeDataset(h, "denormal");
-  const Manifest m = readManifest(ds);
+  const dataset::Manifest m = dataset::readManifest(ds);
   EXPECT_GT(m.variable("tiny")->vertexMax, m.variable("tiny")->vertexMin);
   const TransferFunction tf({{0, {1, 1, 1, 0}}, {2.1e-41, {1, 1, 1, 0.3f}}});
   test::Scene s;
@@ -117,21 +117,21 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
   h.variables[0].data[20] = std::numeric_limits<float>::infinity();
   h.variables[0].data[30] = -std::numeric_limits<float>::infinity();
   const std::string dir = test::scratchDir("nonfinite");
-  convert::writeFlash(dir + "/in", h);
-  for (convert::NonFinitePolicy p :
-       {convert::NonFinitePolicy::kError, convert::NonFinitePolicy::kZero,
-        convert::NonFinitePolicy::kClamp}) {
+  flash::writeFlash(dir + "/in", h);
+  for (dataset::NonFinitePolicy p :
+       {dataset::NonFinitePolicy::kError, dataset::NonFinitePolicy::kZero,
+        dataset::NonFinitePolicy::kClamp}) {
     convert::ConvertOptions o;
     o.input = dir + "/in";
     o.output = dir + "/ds" + std::to_string(static_cast<int>(p));
     o.progress = false;
     o.nonFinite = p;
-    if (p == convert::NonFinitePolicy::kError) {
+    if (p == dataset::NonFinitePolicy::kError) {
       EXPECT_THROW(convert::convertDataset(o), ValidationError);
       continue;
     }
     convert::convertDataset(o);
-    const Manifest m = readManifest(o.output);
+    const dataset::Manifest m = dataset::readManifest(o.output);
     EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMin));
     EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMax));
     EXPECT_LE(m.variable("dens")->vertexMax, 1.0);

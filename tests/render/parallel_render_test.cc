@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "examples/synth/datasets.h"
+#include "synth/datasets.h"
 #include "tests/render/render_test_util.h"
 
 namespace amrcast::render {

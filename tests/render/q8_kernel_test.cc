@@ -243,7 +243,7 @@ TEST(Q8Kernel, WholeImagesAgreeWithAndWithoutSimd) {
   Volume v;
   v.domain = {{0, 0, 0}, {1, 1, 1}};
   v.finestCell = 1.0 / 16;
-  v.quantizer = convert::Quantizer::make(convert::Mapping::kLinear, 0, 1, 0);
+  v.quantizer = dataset::Quantizer::make(dataset::Mapping::kLinear, 0, 1, 0);
   VolumeBlock b;
   b.box = v.domain;
   b.cell = {1.0 / 16, 1.0 / 16, 1.0 / 16};

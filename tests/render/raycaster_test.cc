@@ -7,8 +7,8 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 #include "tests/render/render_test_util.h"
 
 namespace amrcast::render {

@@ -3,18 +3,18 @@
 
 #include <cmath>
 
-#include "convert/dataset.h"
-#include "convert/flash_file.h"
+#include "convert/conversion.h"
+#include "flash/flash_file.h"
 #include "tests/test_util.h"
 
 namespace amrcast::test {
 
 std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform,
-                        convert::Mapping quantize) {
+                        dataset::Mapping quantize) {
   const std::string dir = scratchDir("render-" + name);
-  convert::WriteOptions w;
-  w.precision = convert::Precision::kFloat64;
-  convert::writeFlash(dir + "/input", h, w);
+  flash::WriteOptions w;
+  w.precision = flash::Precision::kFloat64;
+  flash::writeFlash(dir + "/input", h, w);
   convert::ConvertOptions o;
   o.input = dir + "/input";
   o.output = dir + "/ds";

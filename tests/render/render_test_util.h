@@ -5,7 +5,7 @@
 
 #include "common/hierarchy.h"
 #include "common/image.h"
-#include "convert/q8_cache.h"
+#include "dataset/q8_cache.h"
 #include "render/raycaster.h"
 #include "render/volume.h"
 
@@ -14,7 +14,7 @@ namespace amrcast::test {
 // Writes h as a float64 FLASH file and converts it (optionally with the uniform mesh, float
 // too), returning the dataset folder.
 std::string makeDataset(const Hierarchy& h, const std::string& name, bool uniform = false,
-                        convert::Mapping quantize = convert::Mapping::kLinear);
+                        dataset::Mapping quantize = dataset::Mapping::kLinear);
 
 struct Scene {
   render::LoadOptions load;

@@ -152,7 +152,8 @@ TEST(ReportCli, ScalingTablesCsvAndADrawnFigure) {
   EXPECT_TRUE(fs::file_size(d + "/s.png") > 1000);
   EXPECT_TRUE(fs::exists(d + "/s.plot.json"));
   EXPECT_TRUE(fs::exists(d + "/s.csv"));
-  EXPECT_FALSE(fs::exists(d + "/s.tmp.png"));
+  for (const auto& e : fs::directory_iterator(d))  // no temporary left behind
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
   // A damaged timings file is named, with its field; nothing is written.
   std::ofstream(d + "/bad.json") << "{\"command\": \"x\"}";
   r = amrcast::test::run(amrcast::test::tool("amrcast-report") + " scaling " + d +

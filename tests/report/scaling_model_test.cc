@@ -111,26 +111,28 @@ TEST(ScalingModel, CompositingSchedulesByHand) {
   // Two ranks covering everything: one round, each sends and receives half (4 pixels of 16
   // bytes + a 16-byte header = 80 bytes) and blends 4 pixels: 1 + 80/80 + 4 × 0.5 = 4 s. The
   // gather brings rank 1's half: 1 + 80/80 = 2 s.
-  for (const char* name : {"binary-swap", "radix-k", "direct-send"}) {
+  for (const render::Compositor name :
+       {render::Compositor::kBinarySwap, render::Compositor::kRadixK,
+        render::Compositor::kDirectSend}) {
     const ScheduleCost s = compositeSchedule(name, 4, 2, {full, full}, 0.5, m);
-    EXPECT_DOUBLE_EQ(s.seconds, 4) << name;
-    EXPECT_DOUBLE_EQ(s.gatherSeconds, 2) << name;
-    EXPECT_DOUBLE_EQ(s.bytes, 80 + 80 + 80) << name;
-    EXPECT_EQ(s.rounds, 1) << name;
+    EXPECT_DOUBLE_EQ(s.seconds, 4) << render::toString(name);
+    EXPECT_DOUBLE_EQ(s.gatherSeconds, 2) << render::toString(name);
+    EXPECT_DOUBLE_EQ(s.bytes, 80 + 80 + 80) << render::toString(name);
+    EXPECT_EQ(s.rounds, 1) << render::toString(name);
   }
   // Rank 1 covers nothing: rank 0 gets a bare header and blends nothing (1 + 80/80 = 2 s);
   // rank 1 still receives and blends rank 0's 4 pixels (4 s).
-  ScheduleCost s = compositeSchedule("binary-swap", 4, 2, {full, none}, 0.5, m);
+  ScheduleCost s = compositeSchedule(render::Compositor::kBinarySwap, 4, 2, {full, none}, 0.5, m);
   EXPECT_DOUBLE_EQ(s.seconds, 4);
   EXPECT_DOUBLE_EQ(s.bytes, 80 + 16 + 80);
   // Three ranks: rank 2 first folds its 8 pixels into rank 0 (1 + 144/80 + 8 × 0.5), then the
   // two-rank round; the gather still takes one region from rank 1 and nothing from rank 2.
-  s = compositeSchedule("binary-swap", 4, 2, {full, full, full}, 0.5, m);
+  s = compositeSchedule(render::Compositor::kBinarySwap, 4, 2, {full, full, full}, 0.5, m);
   EXPECT_EQ(s.rounds, 2);
   EXPECT_DOUBLE_EQ(s.seconds, (1 + 144.0 / 80 + 4) + 4);
   EXPECT_DOUBLE_EQ(s.gatherSeconds, 2 * 1 + (80.0 + 16) / 80);
   // One rank: nothing to do.
-  s = compositeSchedule("radix-k", 4, 2, {full}, 0.5, m);
+  s = compositeSchedule(render::Compositor::kRadixK, 4, 2, {full}, 0.5, m);
   EXPECT_EQ(s.seconds + s.gatherSeconds + s.bytes, 0);
 }
 

@@ -1,5 +1,5 @@
 // OpenVDB output of the per-level vertex grids; see levels_vdb.h.
-#include "convert/levels_vdb.h"
+#include "dataset/levels_vdb.h"
 
 #include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
@@ -11,9 +11,12 @@
 #include <map>
 #include <mutex>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "dataset/float_grids.h"
+#include "dataset/names.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
 namespace {
 
 void initOpenVdb() {
@@ -41,11 +44,11 @@ openvdb::math::Transform::Ptr transform(Vec3 voxel, Vec3 origin) {
 }
 
 void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid());
+  AtomicFile file(path);
   try {
     // io::Stream through our own ofstream, so that a full disk or a file-size limit is seen
     // (io::File does not check its stream); the format is the same .vdb file any tool reads.
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    std::ofstream out(file.temp(), std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot create the file");
     openvdb::io::Stream(out).write(grids);
     out.flush();
@@ -53,7 +56,6 @@ void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
     out.close();
     if (out.fail()) throw Error("write failed");
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
     // Keep the message one short printable line: a damaged file can make OpenVDB quote garbage.
     std::string why;
     for (const char* c = e.what(); *c && why.size() < 100; ++c) {
@@ -62,16 +64,13 @@ void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
     while (!why.empty() && why.back() == ' ') why.pop_back();
     throw Error(path + ": cannot write OpenVDB file (disk full or file too large?): " + why);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot rename the finished file into place");
-  }
+  file.commit();
 }
 
 }  // namespace
 
 void writeLevelsVdb(const std::string& path, const Hierarchy& h,
-                    const std::vector<std::pair<std::string, const VertexField*>>& fields) {
+                    const std::vector<VertexBricks>& fields) {
   initOpenVdb();
   openvdb::GridPtrVec grids;
   const int nLevels = h.levelCount();
@@ -81,9 +80,11 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
     for (const Block& b : h.blocks) {
       if (b.level == l) (b.leaf ? leaves : parents)++;
     }
-    for (const auto& [name, f] : fields) {
+    for (const VertexBricks& f : fields) {
+      const std::string& name = f.name;
+      const std::int64_t perBlock = f.verts.i * f.verts.j * f.verts.k;
       openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
-      g->setName(name + ".L" + std::to_string(l));
+      g->setName(levelGridName(name, l));
       g->setTransform(transform(h.cellSize(l), h.domain.lo));
       g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
       auto acc = g->getAccessor();
@@ -91,11 +92,11 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       for (std::size_t b = 0; b < h.blocks.size(); ++b) {
         const Block& blk = h.blocks[b];
         if (blk.level != l) continue;
-        const float* brick = f->brick(static_cast<int>(b));
+        const float* brick = f.data + static_cast<std::int64_t>(b) * perBlock;
         for (std::int64_t k = 0; k <= n.k; ++k)
           for (std::int64_t j = 0; j <= n.j; ++j)
             for (std::int64_t i = 0; i <= n.i; ++i) {
-              const float v = brick[(k * f->verts.j + j) * f->verts.i + i];
+              const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
               acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
                                           static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
                                           static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
@@ -116,7 +117,7 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       grids.push_back(g);
     }
     openvdb::Int32Grid::Ptr t = openvdb::Int32Grid::create(0);
-    t->setName("blocks.L" + std::to_string(l));
+    t->setName(topologyGridName(l));
     const Vec3 e = h.blockExtent(l);
     t->setTransform(transform(e, h.domain.lo + e * 0.5));
     t->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(e)));
@@ -250,4 +251,31 @@ Vec3 VdbFile::indexToWorld(const std::string& grid, Index3 c) const {
   return {w.x(), w.y(), w.z()};
 }
 
-}  // namespace amrcast::convert
+namespace {
+
+class VdbFloatGrids : public FloatGrids {
+ public:
+  VdbFloatGrids(const std::string& path, const std::vector<std::string>& grids)
+      : file_(path, grids) {}
+  void floatBox(const std::string& grid, Index3 origin, Index3 size, float* out) const override {
+    file_.floatBox(grid, origin, size, out);
+  }
+
+ private:
+  VdbFile file_;
+};
+
+}  // namespace
+
+extern "C" FloatGrids* amrcastOpenFloatGrids(const std::string& path,
+                                             const std::vector<std::string>& grids,
+                                             std::string* error) {
+  try {
+    return new VdbFloatGrids(path, grids);
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return nullptr;
+  }
+}
+
+}  // namespace amrcast::dataset

@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 #include "tests/test_util.h"
 
-namespace amrcast::convert {
+namespace amrcast::flash {
 namespace {
 
 using test::compareHierarchies;
@@ -100,4 +100,4 @@ TEST(FlashRoundTrip, RefusesToOverwriteWithoutPermission) {
 }
 
 }  // namespace
-}  // namespace amrcast::convert
+}  // namespace amrcast::flash

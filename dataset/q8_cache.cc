@@ -1,5 +1,5 @@
 // The .q8 brick cache; layout in docs/formats.md.
-#include "convert/q8_cache.h"
+#include "dataset/q8_cache.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -12,9 +12,10 @@
 #include <cstring>
 #include <limits>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
 namespace {
 
 constexpr char kMagic[8] = {'A', 'M', 'R', 'C', 'A', 'S', 'T', 'Q'};
@@ -167,8 +168,8 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
     put<std::uint64_t>(head, e + 32, dataOffset + stride * i);
   }
 
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid());
-  FILE* f = std::fopen(tmp.c_str(), "wb");
+  AtomicFile out(path);
+  FILE* f = std::fopen(out.temp().c_str(), "wb");
   if (!f) throw Error(path + ": cannot create (" + std::strerror(errno) + ")");
   bool ok = std::fwrite(head.data(), 1, head.size(), f) == head.size();
   uLong c = crc32(0L, Z_NULL, 0);
@@ -192,11 +193,8 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
   ok = ok && std::fwrite(trailer, 1, 8, f) == 8;
   ok = (std::fflush(f) == 0) && ok;
   ok = (std::fclose(f) == 0) && ok;
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot write (" + std::strerror(err) + ")");
-  }
+  if (!ok) throw Error(path + ": cannot write (" + std::strerror(errno) + ")");
+  out.commit();
 }
 
 Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
@@ -330,4 +328,4 @@ Q8File::~Q8File() {
   if (base_) munmap(const_cast<std::uint8_t*>(base_), size_);
 }
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::dataset

@@ -1,6 +1,6 @@
 // The .q8 cache: round trips within half a quantization step (linear and log, constant
 // fields, 1e-30…1e30), and a clear FormatError — never a crash — for any corrupted byte.
-#include "convert/q8_cache.h"
+#include "dataset/q8_cache.h"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,15 @@
 
 #include "common/error.h"
 #include "convert/vertex_field.h"
-#include "examples/synth/datasets.h"
-#include "examples/synth/tree_builder.h"
+#include "synth/datasets.h"
+#include "synth/tree_builder.h"
 #include "tests/test_util.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
 namespace {
+
+using convert::computeVertexField;
+using convert::VertexField;
 
 // Quantizes a vertex field and writes it as the converter does.
 std::string writeField(const std::string& path, const Hierarchy& h, const VertexField& f,
@@ -165,4 +168,4 @@ TEST(Q8Cache, QuantizerEdges) {
 }
 
 }  // namespace
-}  // namespace amrcast::convert
+}  // namespace amrcast::dataset

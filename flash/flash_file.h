@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "common/block_table.h"
+#include "flash/block_table.h"
 #include "common/hierarchy.h"
 
-namespace amrcast::convert {
+namespace amrcast::flash {
 
 enum class Precision { kFloat32, kFloat64 };
 const char* toString(Precision p);
@@ -88,4 +88,4 @@ struct WriteOptions {
 // Node types: 1 leaf, 2 parent of a leaf, 3 other ancestor. Requires a linked hierarchy.
 void writeFlash(const std::string& path, const Hierarchy& h, const WriteOptions& options = {});
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::flash

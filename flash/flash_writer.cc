@@ -7,11 +7,12 @@
 #include <ctime>
 #include <limits>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
-#include "convert/flash_file.h"
-#include "convert/h5.h"
+#include "flash/flash_file.h"
+#include "flash/h5.h"
 
-namespace amrcast::convert {
+namespace amrcast::flash {
 namespace {
 
 // PARAMESH boundary code written for a face on the domain boundary (any value <= -20 is one).
@@ -299,20 +300,13 @@ void writeFlash(const std::string& path, const Hierarchy& h, const WriteOptions&
   if (!o.overwrite && access(path.c_str(), F_OK) == 0) {
     throw UsageError(path + ": exists (use --force to replace it)");
   }
-  const std::string tmp = path + ".tmp-" + std::to_string(getpid());
-  try {
-    h5::Id file = h5::file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-    if (!file) throw Error(path + ": cannot create the file (directory missing or not writable?)");
-    writeContents(path, file.get(), h, o);
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
-      throw Error(path + ": cannot flush (disk full?)");
-    file.reset();
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-      throw Error(path + ": cannot rename the finished file into place");
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
+  AtomicFile out(path);
+  h5::Id file = h5::file(H5Fcreate(out.temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  if (!file) throw Error(path + ": cannot create the file (directory missing or not writable?)");
+  writeContents(path, file.get(), h, o);
+  if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw Error(path + ": cannot flush (disk full?)");
+  file.reset();
+  out.commit();
 }
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::flash

@@ -1,11 +1,11 @@
 // Synthetic datasets; see datasets.h.
-#include "examples/synth/datasets.h"
+#include "synth/datasets.h"
 
 #include <cmath>
 #include <random>
 
 #include "common/error.h"
-#include "examples/synth/tree_builder.h"
+#include "synth/tree_builder.h"
 
 namespace amrcast::synth {
 namespace {

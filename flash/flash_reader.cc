@@ -6,10 +6,10 @@
 #include <cstring>
 
 #include "common/error.h"
-#include "convert/flash_file.h"
-#include "convert/h5.h"
+#include "flash/flash_file.h"
+#include "flash/h5.h"
 
-namespace amrcast::convert {
+namespace amrcast::flash {
 namespace {
 
 std::string trim(const char* s, std::size_t n) {
@@ -432,4 +432,4 @@ FlashData readFlash(const std::string& path, const ReadOptions& options) {
   return d;
 }
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::flash

@@ -1,10 +1,10 @@
 // Geometry → integer lattice placement and gid cross-checks; see block_table.h.
-#include "common/block_table.h"
+#include "flash/block_table.h"
 
 #include <cmath>
 #include <sstream>
 
-namespace amrcast {
+namespace amrcast::flash {
 namespace {
 
 const char* kAxis[3] = {"x", "y", "z"};
@@ -290,4 +290,4 @@ BuildResult buildHierarchy(const BlockTable& t) {
   return r;
 }
 
-}  // namespace amrcast
+}  // namespace amrcast::flash

@@ -8,11 +8,11 @@
 #include <cstring>
 #include <map>
 
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 #include "tests/test_util.h"
 
-namespace amrcast::convert {
+namespace amrcast::flash {
 namespace {
 
 struct Dataset {
@@ -259,4 +259,4 @@ TEST(FlashLayout, Flash2LayoutHasSimulationParameters) {
 }
 
 }  // namespace
-}  // namespace amrcast::convert
+}  // namespace amrcast::flash

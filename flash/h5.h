@@ -9,7 +9,7 @@
 
 #include "common/error.h"
 
-namespace amrcast::convert::h5 {
+namespace amrcast::flash::h5 {
 
 // Owns one HDF5 identifier and closes it with the matching H5?close.
 class Id {
@@ -73,4 +73,4 @@ std::size_t typeSize(hid_t ds);
 // Fixed-length string type of `size` bytes, null-terminated (FLASH's S4, S80, S400).
 Id stringType(std::size_t size);
 
-}  // namespace amrcast::convert::h5
+}  // namespace amrcast::flash::h5

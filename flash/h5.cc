@@ -1,10 +1,10 @@
 // HDF5 helpers; see h5.h.
-#include "convert/h5.h"
+#include "flash/h5.h"
 
 #include <mutex>
 #include <sstream>
 
-namespace amrcast::convert::h5 {
+namespace amrcast::flash::h5 {
 
 void silenceErrors() {
   static std::once_flag once;
@@ -51,4 +51,4 @@ Id stringType(std::size_t size) {
   return t;
 }
 
-}  // namespace amrcast::convert::h5
+}  // namespace amrcast::flash::h5

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "convert/q8_cache.h"
+#include "dataset/q8_cache.h"
 #include "convert/vertex_field.h"
 
 namespace amrcast::convert {
@@ -20,12 +20,12 @@ struct ConvertOptions {
   std::vector<std::string> uniformVariables;  // empty: all converted variables
   bool uniformVdb = false;                    // and uniform-<var>.vdb
   VertexMode vertexMode = VertexMode::kConforming;
-  Mapping quantize = Mapping::kLinear;
+  dataset::Mapping quantize = dataset::Mapping::kLinear;
   double logFloor = 0;          // log mapping: 0 = the smallest positive value
   std::uint64_t maxMemory = 0;  // 0: half the machine's memory
   int threads = 0;              // 0: all cores
   bool force = false;
-  NonFinitePolicy nonFinite = NonFinitePolicy::kError;
+  dataset::NonFinitePolicy nonFinite = dataset::NonFinitePolicy::kError;
   bool allowUnbalanced = false;
   bool progress = true;
   std::string commandLine;

@@ -6,7 +6,7 @@
 
 #include "common/hierarchy.h"
 
-namespace amrcast {
+namespace amrcast::flash {
 
 struct BlockTable {
   int dims = 3;
@@ -41,4 +41,4 @@ inline int gidWidthFor(int dims) {
   return 2 * dims + 1 + (1 << dims);
 }
 
-}  // namespace amrcast
+}  // namespace amrcast::flash

@@ -5,8 +5,8 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
-#include "convert/flash_file.h"
-#include "examples/synth/datasets.h"
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 
 namespace {
 
@@ -102,15 +102,15 @@ int run(int argc, char** argv) {
     h = amrcast::synth::randomTree(r);
   }
 
-  amrcast::convert::WriteOptions w;
-  w.precision = o.precision == "float64" ? amrcast::convert::Precision::kFloat64
-                                         : amrcast::convert::Precision::kFloat32;
+  amrcast::flash::WriteOptions w;
+  w.precision = o.precision == "float64" ? amrcast::flash::Precision::kFloat64
+                                         : amrcast::flash::Precision::kFloat32;
   w.formatVersion = o.formatVersion;
   w.overwrite = o.force;
   std::string call = "amrcast-synth";
   for (int i = 1; i < argc; ++i) call += std::string(" ") + argv[i];
   w.setupCall = call;
-  amrcast::convert::writeFlash(o.output, h, w);
+  amrcast::flash::writeFlash(o.output, h, w);
   if (!o.quiet) {
     std::printf("%s: %s, %zu blocks (%lld leaves) in %d levels, %zu variables\n", o.output.c_str(),
                 o.kind.c_str(), h.blocks.size(), static_cast<long long>(h.leafCount()),

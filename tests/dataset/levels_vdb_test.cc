@@ -1,17 +1,21 @@
 // levels.vdb: per-level vertex grids that read back exactly, with the transform and metadata of
 // DESIGN §4, and that OpenVDB's own vdb_print opens.
-#include "convert/levels_vdb.h"
+#include "dataset/levels_vdb.h"
 
 #include <gtest/gtest.h>
 
 #include <set>
 #include <tuple>
 
-#include "examples/synth/datasets.h"
+#include "convert/vertex_field.h"
+#include "synth/datasets.h"
 #include "tests/test_util.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
 namespace {
+
+using convert::computeVertexField;
+using convert::VertexField;
 
 TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   synth::RandomOptions o;
@@ -23,7 +27,7 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   VertexField dens = computeVertexField(h, h.variables[0]);
   VertexField pres = computeVertexField(h, h.variables[1]);
   const std::string path = test::scratchDir("vdb") + "/levels.vdb";
-  writeLevelsVdb(path, h, {{"dens", &dens}, {"pres", &pres}});
+  writeLevelsVdb(path, h, {{"dens", dens.verts, dens.data.data()}, {"pres", pres.verts, pres.data.data()}});
 
   VdbFile file(path);
   const int L = h.levelCount();
@@ -67,4 +71,4 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
 }
 
 }  // namespace
-}  // namespace amrcast::convert
+}  // namespace amrcast::dataset

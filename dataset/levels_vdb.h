@@ -1,6 +1,8 @@
 // Per-level OpenVDB grids (DESIGN §4): `<var>.L<ℓ>` FloatGrids whose index coordinates are the
 // level-ℓ vertex indices (voxel size h_ℓ, origin domain.lo), and `blocks.L<ℓ>` Int32Grids with
-// one voxel per block (1 leaf, 2 parent). OpenVDB stays behind this header.
+// one voxel per block (1 leaf, 2 parent). OpenVDB stays behind this header, in a library of its
+// own (amrcast_dataset_vdb) that a renderer loads only when it reads float data
+// (float_grids.h).
 #pragma once
 
 #include <memory>
@@ -9,13 +11,20 @@
 #include <vector>
 
 #include "common/hierarchy.h"
-#include "convert/vertex_field.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
+
+// One variable's vertex bricks, one per block of the hierarchy in its order: `verts` per axis,
+// x fastest, block b's brick at data + b · verts.i · verts.j · verts.k.
+struct VertexBricks {
+  std::string name;
+  Index3 verts;
+  const float* data = nullptr;
+};
 
 // Writes every variable's per-level grids and the topology grids to `path` atomically.
 void writeLevelsVdb(const std::string& path, const Hierarchy& h,
-                    const std::vector<std::pair<std::string, const VertexField*>>& fields);
+                    const std::vector<VertexBricks>& fields);
 
 // Writes a dense lattice (x fastest, `verts` per axis) as one FloatGrid named `name` with voxel
 // size `voxel` and origin `origin`.
@@ -44,4 +53,4 @@ class VdbFile {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::dataset

@@ -9,7 +9,7 @@
 
 #include "common/geometry.h"
 
-namespace amrcast::convert {
+namespace amrcast::dataset {
 
 enum class Mapping : std::uint32_t { kLinear = 0, kLog = 1 };
 enum class NonFinitePolicy : std::uint32_t { kError = 0, kZero = 1, kClamp = 2 };
@@ -86,4 +86,4 @@ class Q8File {
   std::vector<Q8Block> blocks_;
 };
 
-}  // namespace amrcast::convert
+}  // namespace amrcast::dataset

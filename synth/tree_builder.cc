@@ -1,5 +1,5 @@
 // Balanced refinement and field sampling for synthetic trees; see tree_builder.h.
-#include "examples/synth/tree_builder.h"
+#include "synth/tree_builder.h"
 
 #include <cassert>
 #include <queue>

@@ -1,0 +1,537 @@
+// The conversion pipeline; see dataset.h.
+#include "convert/conversion.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "common/error.h"
+#include "common/progress.h"
+#include "dataset/levels_vdb.h"
+#include "dataset/manifest.h"
+#include "dataset/names.h"
+#include "flash/flash_file.h"
+#include "convert/uniform_mesh.h"
+
+namespace amrcast::convert {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using dataset::Mapping;
+using dataset::NonFinitePolicy;
+using dataset::Q8Block;
+using dataset::Q8Header;
+using dataset::Quantizer;
+using flash::FlashFile;
+using flash::FlashInfo;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::uint32_t fileCrc(const std::string& path, std::uint64_t* size) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> buf(1 << 20);
+  uLong c = crc32(0L, Z_NULL, 0);
+  *size = 0;
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::streamsize got = in.gcount();
+    if (got <= 0) break;
+    c = crc32(c, reinterpret_cast<const Bytef*>(buf.data()), static_cast<uInt>(got));
+    *size += static_cast<std::uint64_t>(got);
+  }
+  return static_cast<std::uint32_t>(c);
+}
+
+std::uint64_t fileSize(const fs::path& p) {
+  std::error_code ec;
+  const auto s = fs::file_size(p, ec);
+  return ec ? 0 : static_cast<std::uint64_t>(s);
+}
+
+// Removes a temporary folder unless released: nothing half-written survives a failure.
+struct TempDir {
+  fs::path path;
+  bool keep = false;
+  ~TempDir() {
+    if (!keep && !path.empty()) {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  }
+};
+
+// Repairs or reports NaN/Inf in one variable; returns the number of repaired cells.
+std::uint64_t handleNonFinite(const std::string& input, const std::string& name,
+                              std::vector<float>& data, std::int64_t cells,
+                              NonFinitePolicy policy) {
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  std::uint64_t bad = 0;
+  std::int64_t first = -1;
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    if (std::isfinite(data[i])) {
+      lo = std::min(lo, data[i]);
+      hi = std::max(hi, data[i]);
+    } else {
+      if (first < 0) first = static_cast<std::int64_t>(i);
+      ++bad;
+    }
+  }
+  if (bad == 0) return 0;
+  if (policy == NonFinitePolicy::kError) {
+    throw ValidationError(input + ": block " + std::to_string(first / cells + 1) + ": variable '" +
+                          name + "' has " + std::to_string(bad) +
+                          " NaN/Inf value(s) in all (use --nonfinite=zero|clamp to repair)");
+  }
+  if (!(lo <= hi)) lo = hi = 0;  // nothing finite at all
+  for (float& v : data) {
+    if (std::isfinite(v)) continue;
+    if (policy == NonFinitePolicy::kZero || std::isnan(v)) {
+      v = policy == NonFinitePolicy::kZero ? 0.0f : lo;
+    } else {
+      v = v > 0 ? hi : lo;
+    }
+  }
+  return bad;
+}
+
+// The checks on the output path, before anything is read.
+void checkOutput(const ConvertOptions& o, const fs::path& out, const fs::path& in) {
+  if (out == in || in.string().rfind(out.string() + "/", 0) == 0) {
+    throw UsageError(o.output + ": the output would overwrite the input " + o.input);
+  }
+  if (fs::exists(out) && !o.force)
+    throw UsageError(o.output + ": exists (use --force to replace it)");
+  if (fs::exists(out) && !fs::is_directory(out)) {
+    throw UsageError(o.output + ": exists and is not a dataset folder; remove it first");
+  }
+  if (fs::exists(out) && !fs::exists(out / dataset::kManifestFile) && !fs::is_empty(out)) {
+    throw UsageError(o.output + ": is a non-empty folder without manifest.json; not replacing it");
+  }
+  if (!fs::is_directory(out.parent_path())) {
+    throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
+                     " does not exist");
+  }
+}
+
+// What a conversion will do, decided before any variable is read: the variables, the validated
+// hierarchy, and the memory it needs (refused before allocating).
+struct Plan {
+  std::vector<std::string> vars, uniformVars;
+  Hierarchy h;
+  std::uint64_t maxMemory = 0;
+  Index3 verts, lattice;
+  std::uint64_t blocks = 0, cells = 0, vertsPerBlock = 0;
+  bool uniform(const std::string& v) const {
+    return std::find(uniformVars.begin(), uniformVars.end(), v) != uniformVars.end();
+  }
+};
+
+std::vector<std::string> chooseVariables(const ConvertOptions& o, const FlashFile& file,
+                                         std::vector<std::string>* uniformVars) {
+  const FlashInfo& info = file.info();
+  std::vector<std::string> vars = o.variables.empty() ? info.variables : o.variables;
+  for (const std::string& v : vars) {
+    if (!file.hasVariable(v)) {
+      std::string known;
+      for (const std::string& k : info.variables) known += (known.empty() ? "" : ", ") + k;
+      throw UsageError("--vars: no variable '" + v + "' in " + o.input + " (it has: " + known +
+                       ")");
+    }
+  }
+  if (o.uniform) {
+    *uniformVars = o.uniformVariables.empty() ? vars : o.uniformVariables;
+    for (const std::string& v : *uniformVars) {
+      if (std::find(vars.begin(), vars.end(), v) == vars.end()) {
+        throw UsageError("--uniform-vars: '" + v + "' is not among the converted variables");
+      }
+    }
+  }
+  return vars;
+}
+
+Hierarchy validHierarchy(const ConvertOptions& o, const FlashFile& file) {
+  flash::BuildResult built = flash::buildHierarchy(file.blockTable());
+  std::vector<Violation> problems = std::move(built.violations);
+  if (built.usable) {
+    ValidateOptions vo;
+    vo.allowUnbalanced = o.allowUnbalanced;
+    for (Violation& v : validateStructure(built.hierarchy, vo)) problems.push_back(std::move(v));
+  }
+  if (!problems.empty()) {
+    throw ValidationError(o.input + ": " + problems[0].toString() +
+                          (problems.size() > 1 ? " (and " + std::to_string(problems.size() - 1) +
+                                                     " more; amrcast-info --check lists them)"
+                                               : ""));
+  }
+  return std::move(built.hierarchy);
+}
+
+void checkBudget(const ConvertOptions& o, const Plan& p) {
+  const std::uint64_t adaptiveBytes =
+      p.blocks * (p.cells * 4 * 2 + p.vertsPerBlock * (4 * p.vars.size() + 1));
+  if (p.maxMemory && adaptiveBytes > p.maxMemory) {
+    throw UsageError("--max-memory: converting needs about " +
+                     formatBytes(static_cast<double>(adaptiveBytes)) + ", more than the limit of " +
+                     formatBytes(static_cast<double>(p.maxMemory)));
+  }
+  if (!o.uniform) return;
+  const std::uint64_t need =
+      adaptiveBytes + uniformBytes(p.h, o.uniformVdb) * (o.uniformVdb ? 2 : 1);
+  if (p.maxMemory && need > p.maxMemory) {
+    throw UsageError("--max-memory: the uniform mesh of " + std::to_string(p.lattice.i) + "x" +
+                     std::to_string(p.lattice.j) + "x" + std::to_string(p.lattice.k) +
+                     " vertices needs about " + formatBytes(static_cast<double>(need)) +
+                     ", more than the limit of " + formatBytes(static_cast<double>(p.maxMemory)) +
+                     " (raise --max-memory or drop --uniform)");
+  }
+}
+
+Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
+  if (file.info().dims != 3) {
+    throw UnsupportedError(o.input + ": needs a 3D dataset (this file is " +
+                           std::to_string(file.info().dims) + "D)");
+  }
+  Plan p;
+  p.vars = chooseVariables(o, file, &p.uniformVars);
+  p.h = validHierarchy(o, file);
+  p.maxMemory = o.maxMemory ? o.maxMemory : physicalMemory() / 2;
+  p.blocks = p.h.blocks.size();
+  p.cells = static_cast<std::uint64_t>(p.h.cellsPerBlock());
+  p.verts = {p.h.blockCells.i + 1, p.h.blockCells.j + 1, p.h.blockCells.k + 1};
+  p.vertsPerBlock = static_cast<std::uint64_t>(p.verts.i * p.verts.j * p.verts.k);
+  p.lattice = uniformLattice(p.h);
+  checkBudget(o, p);
+  return p;
+}
+
+// One variable through the pipeline; its manifest entry and vertex field.
+struct VariablePass {
+  dataset::ManifestVariable entry;
+  VertexField field;
+  Hierarchy h;  // the plan's hierarchy holding this variable, parents restricted
+};
+
+// Reads a variable, repairs or refuses non-finite values, restricts to the parents (comparing
+// with what the file held for them) and records its leaf range.
+void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, VariablePass* v) {
+  const std::string& name = v->entry.name;
+  v->h = p.h;
+  v->h.variables = {{name, file.readVariable(name)}};
+  std::vector<float>& data = v->h.variables[0].data;
+  v->entry.nonFiniteRepaired = handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
+  const std::vector<float> fromFile = data;
+  restrictToParents(v->h);
+  double parentDiff = 0;
+  float cmin = std::numeric_limits<float>::infinity(), cmax = -cmin;
+  for (std::size_t b = 0; b < p.blocks; ++b) {
+    const bool leaf = p.h.blocks[b].leaf;
+    for (std::uint64_t c = 0; c < p.cells; ++c) {
+      const float x = data[b * p.cells + c];
+      if (leaf) {
+        cmin = std::min(cmin, x);
+        cmax = std::max(cmax, x);
+      } else {
+        parentDiff = std::max(
+            parentDiff, std::fabs(static_cast<double>(fromFile[b * p.cells + c]) - x));
+      }
+    }
+  }
+  v->entry.parentMaxDifference = parentDiff;
+  v->entry.cellMin = cmin;
+  v->entry.cellMax = cmax;
+}
+
+// The quantizer over the vertex range (trilinear values never leave it).
+Quantizer quantizerFor(const ConvertOptions& o, const VertexField& vf) {
+  double floor = o.logFloor;
+  if (o.quantize == Mapping::kLog && floor <= 0) {
+    floor = std::numeric_limits<double>::infinity();
+    for (float x : vf.data) {
+      if (x > 0) floor = std::min(floor, static_cast<double>(x));
+    }
+    if (!std::isfinite(floor)) floor = 0;
+  }
+  return Quantizer::make(o.quantize, vf.min, vf.max, floor);
+}
+
+Q8Header q8Header(const ConvertOptions& o, const Plan& p, const std::string& name,
+                  const Quantizer& q, std::uint64_t repaired) {
+  Q8Header head;
+  head.variable = name;
+  head.domain = p.h.domain;
+  head.blockCells = p.h.blockCells;
+  head.rootBlocks = p.h.rootBlocks;
+  head.levelCount = static_cast<std::uint32_t>(p.h.levelCount());
+  head.brickVerts = p.verts;
+  head.quantizer = q;
+  head.nonFinite = o.nonFinite;
+  head.nonFiniteCount = repaired;
+  return head;
+}
+
+void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, VariablePass* v) {
+  const Quantizer& q = head.quantizer;
+  std::vector<std::uint8_t> bytes(v->field.data.size());
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(v->field.data[i]);
+  std::vector<Q8Block> table(p.blocks);
+  std::vector<const std::uint8_t*> bricks(p.blocks);
+  for (std::size_t b = 0; b < p.blocks; ++b) {
+    table[b].level = p.h.blocks[b].level;
+    table[b].leaf = p.h.blocks[b].leaf;
+    table[b].coord = p.h.blocks[b].coord;
+    bricks[b] = bytes.data() + b * p.vertsPerBlock;
+  }
+  dataset::ManifestVariable& e = v->entry;
+  e.q8File = dataset::q8FileName(e.name);
+  dataset::writeQ8((dir / e.q8File).string(), head, table, bricks);
+  e.q8Bytes = fileSize(dir / e.q8File);
+  e.vertexMin = v->field.min;
+  e.vertexMax = v->field.max;
+  e.mapping = dataset::toString(q.mapping);
+  e.quantMin = q.min;
+  e.quantMax = q.max;
+  e.quantFloor = q.floor;
+  e.quantStep = q.step();
+}
+
+// The uniform mesh at the finest level: uniform-<var>.q8, and .vdb on request.
+void writeUniform(const ConvertOptions& o, const Plan& p, Q8Header head, const fs::path& dir,
+                  Progress& progress, VariablePass* v) {
+  const Quantizer& q = head.quantizer;
+  const std::uint64_t points = static_cast<std::uint64_t>(p.lattice.i) * p.lattice.j * p.lattice.k;
+  std::vector<std::uint8_t> dense(points);
+  std::vector<float> denseFloat(o.uniformVdb ? points : 0);
+  progress.begin("uniform " + v->entry.name, 1);
+  resampleUniform(
+      v->h, v->field,
+      [&](std::uint64_t first, const float* values, std::size_t count) {
+        std::uint8_t* d = dense.data() + first;
+        for (std::size_t i = 0; i < count; ++i) d[i] = q.quantize(values[i]);
+        if (o.uniformVdb) std::copy_n(values, count, denseFloat.data() + first);
+      },
+      nullptr);
+  checkInterrupted();
+  head.dense = true;
+  head.brickVerts = p.lattice;
+  Q8Block ub;
+  ub.level = p.h.levelCount() - 1;
+  dataset::ManifestVariable& e = v->entry;
+  e.uniformQ8File = dataset::uniformQ8FileName(e.name);
+  dataset::writeQ8((dir / e.uniformQ8File).string(), head, {ub}, {dense.data()});
+  e.uniformQ8Bytes = fileSize(dir / e.uniformQ8File);
+  if (!o.uniformVdb) return;
+  e.uniformVdbFile = dataset::uniformVdbFileName(e.name);
+  dataset::writeDenseVdb((dir / e.uniformVdbFile).string(), e.name, denseFloat.data(), p.lattice,
+                         p.h.cellSize(p.h.levelCount() - 1), p.h.domain.lo);
+  e.uniformVdbBytes = fileSize(dir / e.uniformVdbFile);
+}
+
+VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const FlashFile& file,
+                             const std::string& name, const fs::path& dir, Progress& progress,
+                             dataset::ConversionTimings* t) {
+  VariablePass v;
+  v.entry.name = name;
+  progress.begin("reading " + name, 1);
+  auto t0 = Clock::now();
+  readCells(o, p, file, &v);
+  t->read += seconds(t0);
+
+  progress.begin("vertices " + name, 1);
+  t0 = Clock::now();
+  VertexOptions vo;
+  vo.mode = o.vertexMode;
+  vo.threads = o.threads;
+  v.field = computeVertexField(v.h, v.h.variables[0], vo);
+  t->vertex += seconds(t0);
+  checkInterrupted();
+
+  t0 = Clock::now();
+  const Q8Header head =
+      q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
+  writeCache(p, head, dir, &v);
+  t->q8 += seconds(t0);
+  if (p.uniform(name)) {
+    t0 = Clock::now();
+    writeUniform(o, p, head, dir, progress, &v);
+    t->uniform += seconds(t0);
+  }
+  progress.end();
+  return v;
+}
+
+// The paper's storage comparison (DESIGN §4), per variable: measured beside the formulas.
+dataset::StorageTable storageTable(const Plan& p, const std::vector<dataset::ManifestVariable>& vars,
+                                   std::uint64_t vdbBytes) {
+  std::uint64_t leaves = 0, q8Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
+  for (const Block& b : p.h.blocks) leaves += b.leaf ? 1 : 0;
+  for (const dataset::ManifestVariable& v : vars) {
+    q8Bytes += v.q8Bytes;
+    uniformQ8Bytes += v.uniformQ8Bytes;
+    uniformVdbBytes += v.uniformVdbBytes;
+  }
+  const Index3 u = p.lattice;
+  const double nv = static_cast<double>(vars.size());
+  dataset::StorageTable s;
+  s.blocks = p.blocks;
+  s.leaves = leaves;
+  s.levels = p.h.levelCount();
+  s.blockCells = p.cells;
+  s.blockVertices = p.vertsPerBlock;
+  s.uniformCells = static_cast<double>(u.i - 1) * (u.j - 1) * (u.k - 1);
+  s.uniformVertices = static_cast<double>(u.i) * u.j * u.k;
+  s.cellFloatBytes = static_cast<double>(p.blocks * p.cells * 4);
+  s.leafCellFloatBytes = static_cast<double>(leaves * p.cells * 4);
+  s.vertexFloatBytes = static_cast<double>(p.blocks * p.vertsPerBlock * 4);
+  s.vertexU8Bytes = static_cast<double>(p.blocks * p.vertsPerBlock);
+  s.q8Bytes = static_cast<double>(q8Bytes) / nv;
+  s.vdbBytes = static_cast<double>(vdbBytes) / nv;
+  s.uniformFloatBytes = s.uniformVertices * 4;
+  s.uniformU8Bytes = s.uniformVertices;
+  s.uniformCellFloatBytes = s.uniformCells * 4;
+  s.ratioUniformU8ToQ8 = s.uniformVertices / s.q8Bytes;
+  s.ratioUniformFloatToVertexFloat = s.uniformVertices * 4 / s.vertexFloatBytes;
+  s.ratioUniformCellsToAmrCells = s.uniformCells / static_cast<double>(p.blocks * p.cells);
+  s.ratioUniformFloatToVdb = s.uniformVertices * 4 / s.vdbBytes;
+  const double nu = static_cast<double>(p.uniformVars.size());
+  if (uniformQ8Bytes) s.uniformQ8Bytes = static_cast<double>(uniformQ8Bytes) / nu;
+  if (uniformVdbBytes) s.uniformVdbBytes = static_cast<double>(uniformVdbBytes) / nu;
+  return s;
+}
+
+dataset::ManifestInput describeInput(const ConvertOptions& o, const FlashInfo& info) {
+  dataset::ManifestInput in;
+  in.path = fs::absolute(o.input).string();
+  in.crc32 = fileCrc(o.input, &in.bytes);
+  in.formatVersion = info.formatVersion;
+  in.flashVersion = info.flashVersion;
+  in.fileType = info.fileType();
+  in.precision = flash::toString(info.precision);
+  in.time = info.time;
+  in.nstep = info.nstep;
+  return in;
+}
+
+dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const FlashInfo& info,
+                               std::vector<dataset::ManifestVariable> vars, const fs::path& dir) {
+  const Hierarchy& h = p.h;
+  dataset::Manifest m;
+  char stamp[64];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  m.created = stamp;
+  m.command = o.commandLine;
+  m.input = describeInput(o, info);
+  m.inputPath = m.input.path;
+  m.vertexMode = o.vertexMode == VertexMode::kConforming ? "conforming" : "average";
+  m.options = {p.vars, dataset::toString(o.quantize), o.logFloor, o.uniform, p.uniformVars,
+               o.uniformVdb, dataset::toString(o.nonFinite), o.allowUnbalanced, p.maxMemory,
+               o.threads};
+  m.domain = h.domain;
+  m.rootBlocks = h.rootBlocks;
+  m.blockSize = h.blockCells;
+  m.uniformLattice = p.lattice;
+  m.levels = h.levelCount();
+  m.blocks = static_cast<std::int64_t>(p.blocks);
+  for (const Block& b : h.blocks) m.leaves += b.leaf ? 1 : 0;
+  for (int l = 0; l < m.levels; ++l) {
+    dataset::ManifestLevel level{l, 0, 0, h.cellSize(l)};
+    for (const Block& blk : h.blocks) {
+      if (blk.level != l) continue;
+      ++level.blocks;
+      level.leaves += blk.leaf ? 1 : 0;
+    }
+    m.perLevel.push_back(level);
+  }
+  m.variables = std::move(vars);
+  for (const auto& entry : fs::directory_iterator(dir))
+    m.outputs.push_back({entry.path().filename().string(), fileSize(entry.path())});
+  return m;
+}
+
+// Swaps the finished folder into place: the old dataset (with --force) is removed only once the
+// new one is there.
+void commitFolder(const ConvertOptions& o, TempDir& tmp, const fs::path& out) {
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(out)) {
+    old = out.parent_path() / (out.filename().string() + ".old-" + std::to_string(getpid()));
+    fs::rename(out, old, ec);
+    if (ec)
+      throw Error(o.output + ": cannot move the previous dataset aside (" + ec.message() + ")");
+  }
+  fs::rename(tmp.path, out, ec);
+  if (ec) {
+    if (!old.empty()) fs::rename(old, out, ec);
+    throw Error(o.output + ": cannot rename the finished dataset into place");
+  }
+  tmp.keep = true;
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
+  tmp->path = out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(getpid()));
+  std::error_code ec;
+  fs::remove_all(tmp->path, ec);
+  if (!fs::create_directory(tmp->path, ec)) {
+    throw Error(o.output + ": cannot create a temporary folder beside it (" + ec.message() + ")");
+  }
+}
+
+}  // namespace
+
+ConvertResult convertDataset(const ConvertOptions& o) {
+  const auto t0 = Clock::now();
+  if (o.output.empty()) throw UsageError("-o: an output folder is required");
+  const fs::path out = fs::absolute(o.output).lexically_normal();
+  checkOutput(o, out, fs::absolute(o.input).lexically_normal());
+
+  Progress progress(o.progress);
+  dataset::ConversionTimings timings;
+  const FlashFile file(o.input);
+  const Plan plan = makePlan(o, file);
+  TempDir tmp;
+  makeTempDir(o, out, &tmp);
+  timings.open = seconds(t0);
+
+  std::vector<dataset::ManifestVariable> entries;
+  std::vector<VertexField> fields;
+  for (const std::string& name : plan.vars) {
+    VariablePass v = convertVariable(o, plan, file, name, tmp.path, progress, &timings);
+    entries.push_back(std::move(v.entry));
+    fields.push_back(std::move(v.field));
+  }
+
+  const auto tv = Clock::now();
+  progress.begin(dataset::kLevelsVdbFile, 1);
+  std::vector<dataset::VertexBricks> bricks;
+  for (std::size_t i = 0; i < plan.vars.size(); ++i)
+    bricks.push_back({plan.vars[i], fields[i].verts, fields[i].data.data()});
+  dataset::writeLevelsVdb((tmp.path / dataset::kLevelsVdbFile).string(), plan.h, bricks);
+  progress.end();
+  timings.vdb = seconds(tv);
+
+  dataset::Manifest m = makeManifest(o, plan, file.info(), std::move(entries), tmp.path);
+  m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
+  timings.total = seconds(t0);
+  m.timings = timings;
+  m.peakRssBytes = peakRss();
+  dataset::writeManifest(tmp.path.string(), m);
+  checkInterrupted();
+  commitFolder(o, tmp, out);
+  return {(out / dataset::kManifestFile).string(), dataset::toJson(m)};
+}
+
+}  // namespace amrcast::convert
