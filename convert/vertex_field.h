@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/hierarchy.h"
+#include "common/trilinear.h"
 
 namespace amrcast::convert {
 
@@ -48,16 +49,11 @@ int findBlock(const Hierarchy& h, Vec3 p, int maxLevel);
 // Trilinear interpolation inside one cell of a brick: cell idx (lower vertex), fractions t.
 inline double trilinear(const float* b, const Index3& verts, const std::int64_t idx[3],
                         const double t[3]) {
-  auto at = [&](int di, int dj, int dk) {
-    return static_cast<double>(b[((idx[2] + dk) * verts.j + idx[1] + dj) * verts.i + idx[0] + di]);
-  };
-  const double c00 = at(0, 0, 0) * (1 - t[0]) + at(1, 0, 0) * t[0];
-  const double c10 = at(0, 1, 0) * (1 - t[0]) + at(1, 1, 0) * t[0];
-  const double c01 = at(0, 0, 1) * (1 - t[0]) + at(1, 0, 1) * t[0];
-  const double c11 = at(0, 1, 1) * (1 - t[0]) + at(1, 1, 1) * t[0];
-  const double c0 = c00 * (1 - t[1]) + c10 * t[1];
-  const double c1 = c01 * (1 - t[1]) + c11 * t[1];
-  return c0 * (1 - t[2]) + c1 * t[2];
+  const std::int64_t base = (idx[2] * verts.j + idx[1]) * verts.i + idx[0];
+  const std::int64_t sy = verts.i, sz = verts.i * verts.j;
+  const double c[8] = {b[base],      b[base + 1],      b[base + sy],      b[base + sy + 1],
+                       b[base + sz], b[base + sz + 1], b[base + sz + sy], b[base + sz + sy + 1]};
+  return amrcast::trilinear(c, t[0], t[1], t[2]);
 }
 
 // Trilinear interpolation of a block's vertex brick at p (clamped into the block).

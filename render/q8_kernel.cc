@@ -4,6 +4,8 @@
 // sample at a time (a dependent chain), with early termination checked after every sample.
 #include "render/q8_kernel.h"
 
+#include "common/trilinear.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -103,11 +105,10 @@ struct Cell {
 [[gnu::always_inline]] inline float trilinear(const Q8Ray& r, const Cell& p) {
   const std::int64_t sy = r.nx, sz = static_cast<std::int64_t>(r.nx) * r.ny;
   const std::uint8_t* c = p.c;
-  const float x0 = c[0] + (c[1] - c[0]) * p.u, x1 = c[sy] + (c[sy + 1] - c[sy]) * p.u;
-  const float x2 = c[sz] + (c[sz + 1] - c[sz]) * p.u,
-              x3 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * p.u;
-  const float y0 = x0 + (x1 - x0) * p.v, y1 = x2 + (x3 - x2) * p.v;
-  return y0 + (y1 - y0) * p.w;
+  const std::int64_t off[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
+  float corners[8];
+  for (int k = 0; k < 8; ++k) corners[k] = c[off[k]];
+  return amrcast::trilinear(corners, p.u, p.v, p.w);
 }
 
 std::int64_t castPortable(const Q8Ray& r, double k0, double k1, double wFirst, double wLast,

@@ -12,6 +12,8 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/trilinear.h"
+#include "render/over.h"
 #include "render/q8_kernel.h"
 
 namespace amrcast::render {
@@ -24,11 +26,12 @@ double correctOpacity(double a, double w, double ref) {
 
 namespace {
 
+// A pixel's running colour (premultiplied RGBA).
 struct Accum {
-  double r = 0, g = 0, b = 0, a = 0;
+  double rgba[4] = {0, 0, 0, 0};
   void over(double sr, double sg, double sb, double sa) {  // this in front, s behind
-    const double t = 1 - a;
-    r += t * sr, g += t * sg, b += t * sb, a += t * sa;
+    const double s[4] = {sr, sg, sb, sa};
+    render::over(rgba, s, rgba);
   }
 };
 
@@ -125,8 +128,8 @@ class Tracer {
 
   void trace(int x, int y, float* out, std::uint64_t* samples, std::uint64_t* segments) {
     if (setup(x, y, samples, segments)) visit(v_.roots);
-    out[0] = static_cast<float>(acc_.r), out[1] = static_cast<float>(acc_.g);
-    out[2] = static_cast<float>(acc_.b), out[3] = static_cast<float>(acc_.a);
+    out[0] = static_cast<float>(acc_.rgba[0]), out[1] = static_cast<float>(acc_.rgba[1]);
+    out[2] = static_cast<float>(acc_.rgba[2]), out[3] = static_cast<float>(acc_.rgba[3]);
   }
 
   // The ray segments one block gives pixel (x, y): the block-edge overlay (if any) and the
@@ -143,20 +146,20 @@ class Tracer {
     int n = 0;
     if (o_.overlay && t0 > T0_) {
       overlay(b, t0);
-      if (acc_.a > 0) {
+      if (acc_.rgba[3] > 0) {
         out[n++] = {t0,
-                    {static_cast<float>(acc_.r), static_cast<float>(acc_.g),
-                     static_cast<float>(acc_.b), static_cast<float>(acc_.a)}};
+                    {static_cast<float>(acc_.rgba[0]), static_cast<float>(acc_.rgba[1]),
+                     static_cast<float>(acc_.rgba[2]), static_cast<float>(acc_.rgba[3])}};
       }
       acc_ = Accum();
     }
     noOverlay_ = true;  // drawn above, as its own segment
     block(b, t0, t1);
     noOverlay_ = false;
-    if (acc_.a > 0 || acc_.r > 0 || acc_.g > 0 || acc_.b > 0) {
+    if (acc_.rgba[3] > 0 || acc_.rgba[0] > 0 || acc_.rgba[1] > 0 || acc_.rgba[2] > 0) {
       out[n++] = {t0,
-                  {static_cast<float>(acc_.r), static_cast<float>(acc_.g),
-                   static_cast<float>(acc_.b), static_cast<float>(acc_.a)}};
+                  {static_cast<float>(acc_.rgba[0]), static_cast<float>(acc_.rgba[1]),
+                   static_cast<float>(acc_.rgba[2]), static_cast<float>(acc_.rgba[3])}};
     }
     return n;
   }
@@ -230,17 +233,13 @@ class Tracer {
     } else {
       for (int k = 0; k < 8; ++k) c[k] = b.values[static_cast<std::size_t>(base + off[k])];
     }
-    const double x0 = c[0] + (c[1] - c[0]) * t[0], x1 = c[2] + (c[3] - c[2]) * t[0];
-    const double x2 = c[4] + (c[5] - c[4]) * t[0], x3 = c[6] + (c[7] - c[6]) * t[0];
-    const double y0 = x0 + (x1 - x0) * t[1], y1 = x2 + (x3 - x2) * t[1];
-    if (grad) {
-      const double gx0 = (c[1] - c[0]) * (1 - t[1]) + (c[3] - c[2]) * t[1];
-      const double gx1 = (c[5] - c[4]) * (1 - t[1]) + (c[7] - c[6]) * t[1];
-      grad->x = (gx0 * (1 - t[2]) + gx1 * t[2]) / b.cell.x;
-      grad->y = ((x1 - x0) * (1 - t[2]) + (x3 - x2) * t[2]) / b.cell.y;
-      grad->z = (y1 - y0) / b.cell.z;
-    }
-    return y0 + (y1 - y0) * t[2];
+    if (!grad) return trilinear(c, t[0], t[1], t[2]);
+    double g[3];
+    const double value = trilinear(c, t[0], t[1], t[2], g);
+    grad->x = g[0] / b.cell.x;
+    grad->y = g[1] / b.cell.y;
+    grad->z = g[2] / b.cell.z;
+    return value;
   }
 
   Rgba classify(const VolumeBlock& b, double value) const {
@@ -316,7 +315,7 @@ class Tracer {
     const double step = stepFor(b);
     // Early termination: the pixel's opacity so far and the segment's together reach et.
     const double et = o_.earlyTermination;
-    const double stopT = et < 1 ? (1 - et) / (1 - acc_.a) : -1;
+    const double stopT = et < 1 ? (1 - et) / (1 - acc_.rgba[3]) : -1;
     const StepEntry* table = b.q8 && !o_.shade ? stepTable(step) : nullptr;
     if (table) {
       Q8Ray r;
@@ -360,7 +359,7 @@ class Tracer {
       acc_.over(seg.r, seg.g, seg.b, seg.a);
       ++*segments_;
     }
-    if (et < 1 && acc_.a >= et) stop_ = true;
+    if (et < 1 && acc_.rgba[3] >= et) stop_ = true;
   }
 
   // The transfer function table with opacities corrected for a sample standing for exactly

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "render/over.h"
 
 namespace amrcast::render {
 namespace {
@@ -121,14 +122,10 @@ Image SegmentExchange::composite() {
   Bytes px;
   for (std::size_t i = 0; i < mine_.size();) {
     const int pixel = mine_[i].first;
-    double r = 0, g = 0, bl = 0, a = 0;
-    for (; i < mine_.size() && mine_[i].first == pixel; ++i) {
-      const float* s = mine_[i].second.rgba;
-      const double t = 1 - a;
-      r += t * s[0], g += t * s[1], bl += t * s[2], a += t * s[3];
-    }
+    double acc[4] = {0, 0, 0, 0};
+    for (; i < mine_.size() && mine_[i].first == pixel; ++i) over(acc, mine_[i].second.rgba, acc);
     put(px, static_cast<std::int32_t>(pixel));
-    for (double c : {r, g, bl, a}) put(px, static_cast<float>(c));
+    for (double c : acc) put(px, static_cast<float>(c));
   }
   compositeSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<Bytes> all = comm_.gather(px, 0);

@@ -37,102 +37,119 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   return loadVolume(folder, variable, o, tf, std::vector<Camera>{camera}, stats);
 }
 
-Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
-                  const TransferFunction& tf, const std::vector<Camera>& views, LoadStats* stats) {
-  if (views.empty()) throw Error("loadVolume: no view");
-  const Camera& camera = views.front();
-  const auto t0 = std::chrono::steady_clock::now();
-  LoadStats st;
-  const dataset::Manifest m = dataset::readManifest(folder);
-  const dataset::ManifestVariable* mv = m.variable(variable);
-  if (!mv) {
-    std::string known;
-    for (const dataset::ManifestVariable& v : m.variables) known += (known.empty() ? "" : ", ") + v.name;
-    throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known +
-                     ")");
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A rank's k-d subdomain of the uniform lattice: its cells and one ghost vertex layer above them.
+void takeSubdomain(const dataset::ManifestVariable& mv, const std::string& folder,
+                   const LoadOptions& o, const Volume& vol, VolumeBlock* b, LoadStats* st) {
+  const Index3 lattice = b->verts;
+  const KdPartition kd =
+      partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, vol.domain, o.ranks);
+  const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
+  b->box = kd.box[o.rank];
+  b->verts = {hi.i - lo.i + 1, hi.j - lo.j + 1, hi.k - lo.k + 1};
+  for (int a = 0; a < 3; ++a) b->upperClosed[a] = hi[a] == lattice[a] - 1;
+  const std::uint64_t sub = static_cast<std::uint64_t>(b->verts.i) * b->verts.j * b->verts.k;
+  if (o.data == DataKind::kQ8) {
+    b->ownedQ8.resize(sub);
+    const std::uint8_t* src = vol.cache->brick(0);
+    std::uint8_t* dst = b->ownedQ8.data();
+    for (std::int64_t k = 0; k < b->verts.k; ++k)
+      for (std::int64_t j = 0; j < b->verts.j; ++j) {
+        std::memcpy(dst, src + ((lo.k + k) * lattice.j + lo.j + j) * lattice.i + lo.i,
+                    static_cast<std::size_t>(b->verts.i));
+        dst += b->verts.i;
+      }
+    b->q8 = b->ownedQ8.data();
+    st->bytesRead = sub;
+  } else {
+    const auto vdb = dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
+    b->values.resize(sub);
+    vdb->floatBox(mv.name, lo, b->verts, b->values.data());
+    st->bytesRead = sub * 4;
   }
-  Volume vol;
-  vol.domain = m.domain;
-  vol.levels = m.levels;
-  vol.data = o.data;
-  vol.form = o.form;
+}
+
+// The uniform form: the whole mesh as one brick, or under mpirun this rank's subdomain.
+void loadUniform(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
+                 const std::string& folder, const LoadOptions& o, Volume* vol, LoadStats* st) {
+  if (mv.uniformQ8File.empty() || (o.data == DataKind::kFloat && mv.uniformVdbFile.empty())) {
+    throw UsageError(folder + ": no uniform mesh of '" + mv.name + "' (convert with --uniform" +
+                     std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
+  }
+  vol->cache = std::make_shared<dataset::Q8File>(dataset::inFolder(folder, mv.uniformQ8File),
+                                                 dataset::Q8File::Verify::kStructure);
+  vol->quantizer = vol->cache->header().quantizer;
+  VolumeBlock b;
+  b.box = m.domain;
+  b.cell = vol->finestCellSize;
+  b.verts = vol->cache->header().brickVerts;
+  b.level = m.levels - 1;
+  b.sampled = b.visible = b.loaded = true;
+  b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
+  b.qmin = vol->cache->blocks()[0].qmin;
+  b.qmax = vol->cache->blocks()[0].qmax;
+  const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
+  vol->uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
+  if (o.ranks > 1) {
+    takeSubdomain(mv, folder, o, *vol, &b, st);
+  } else if (o.data == DataKind::kQ8) {
+    b.q8 = vol->cache->brick(0);
+    st->bytesRead = n;
+  } else {
+    const auto vdb = dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
+    b.values.resize(n);
+    vdb->floatBox(mv.name, {0, 0, 0}, b.verts, b.values.data());
+    st->bytesRead = n * 4;
+  }
+  vol->blocks.push_back(std::move(b));
+  vol->roots = {0};
+  st->blocks = st->candidates = st->loaded = 1;
+}
+
+// Whether a sampled block is shown: some value in its range has opacity under the transfer
+// function, and some view sees it. Counts the reason when it is not.
+bool shown(const VolumeBlock& b, const Volume& vol, const LoadOptions& o,
+           const TransferFunction& tf, const std::array<Rgba, 256>& table,
+           const std::vector<Camera>& views, LoadStats* st) {
+  if (!o.cull) return true;
+  float opacity = 0;
+  if (o.data == DataKind::kQ8) {
+    for (int q = b.qmin; q <= b.qmax; ++q) opacity = std::max(opacity, table[q].a);
+  } else {
+    // Float values lie within half a step of the quantized range.
+    const double lo =
+        vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
+    const double hi =
+        vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
+    opacity = tf.maxOpacity(lo, hi);
+  }
+  if (!(opacity > 0)) {
+    ++st->culledOpacity;
+    return false;
+  }
+  if (std::none_of(views.begin(), views.end(), [&](const Camera& c) { return inView(c, b.box); })) {
+    ++st->culledView;
+    return false;
+  }
+  return true;
+}
+
+// The block tree of the .q8 table: boxes, links down to the level cap, what rays sample, and
+// what is visible. Returns the linked hierarchy (no fields).
+Hierarchy placeBlocks(const dataset::Manifest& m, const std::string& q8Path, const LoadOptions& o,
+                      const TransferFunction& tf, const std::vector<Camera>& views, int cap,
+                      Volume* vol, std::vector<bool>* visible, LoadStats* st) {
+  const dataset::Q8File& q8 = *vol->cache;
   Hierarchy h;
   h.dims = 3;
   h.domain = m.domain;
   h.rootBlocks = m.rootBlocks;
   h.blockCells = m.blockSize;
-  const Vec3 finest = h.cellSize(m.levels - 1);
-  vol.finestCell = std::min({finest.x, finest.y, finest.z});
-  const int cap = o.maxLevel < 0 ? m.levels - 1 : std::min(o.maxLevel, m.levels - 1);
-
-  if (o.form == Form::kUniform) {
-    if (mv->uniformQ8File.empty() || (o.data == DataKind::kFloat && mv->uniformVdbFile.empty())) {
-      throw UsageError(folder + ": no uniform mesh of '" + variable + "' (convert with --uniform" +
-                       std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
-    }
-    vol.cache = std::make_shared<dataset::Q8File>(folder + "/" + mv->uniformQ8File,
-                                                  dataset::Q8File::Verify::kStructure);
-    vol.quantizer = vol.cache->header().quantizer;
-    VolumeBlock b;
-    b.box = m.domain;
-    b.cell = finest;
-    b.verts = vol.cache->header().brickVerts;
-    b.level = m.levels - 1;
-    b.sampled = b.visible = b.loaded = true;
-    b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
-    b.qmin = vol.cache->blocks()[0].qmin;
-    b.qmax = vol.cache->blocks()[0].qmax;
-    const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
-    vol.uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
-    if (o.ranks > 1) {
-      // This rank's k-d subdomain: its cells and one ghost vertex layer above them.
-      const Index3 lattice = b.verts;
-      const KdPartition kd =
-          partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, m.domain, o.ranks);
-      const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
-      b.box = kd.box[o.rank];
-      b.verts = {hi.i - lo.i + 1, hi.j - lo.j + 1, hi.k - lo.k + 1};
-      for (int a = 0; a < 3; ++a) b.upperClosed[a] = hi[a] == lattice[a] - 1;
-      const std::uint64_t sub = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
-      if (o.data == DataKind::kQ8) {
-        b.ownedQ8.resize(sub);
-        const std::uint8_t* src = vol.cache->brick(0);
-        std::uint8_t* dst = b.ownedQ8.data();
-        for (std::int64_t k = 0; k < b.verts.k; ++k)
-          for (std::int64_t j = 0; j < b.verts.j; ++j) {
-            std::memcpy(dst, src + ((lo.k + k) * lattice.j + lo.j + j) * lattice.i + lo.i,
-                        static_cast<std::size_t>(b.verts.i));
-            dst += b.verts.i;
-          }
-        b.q8 = b.ownedQ8.data();
-        st.bytesRead = sub;
-      } else {
-        const auto vdb = dataset::openFloatGrids(folder + "/" + mv->uniformVdbFile, {variable});
-        b.values.resize(sub);
-        vdb->floatBox(variable, lo, b.verts, b.values.data());
-        st.bytesRead = sub * 4;
-      }
-    } else if (o.data == DataKind::kQ8) {
-      b.q8 = vol.cache->brick(0);
-      st.bytesRead = n;
-    } else {
-      const auto vdb = dataset::openFloatGrids(folder + "/" + mv->uniformVdbFile, {variable});
-      b.values.resize(n);
-      vdb->floatBox(variable, {0, 0, 0}, b.verts, b.values.data());
-      st.bytesRead = n * 4;
-    }
-    vol.blocks.push_back(std::move(b));
-    vol.roots = {0};
-    st.blocks = st.candidates = st.loaded = 1;
-    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (stats) *stats = st;
-    return vol;
-  }
-
-  vol.cache = std::make_shared<dataset::Q8File>(folder + "/" + mv->q8File,
-                                                dataset::Q8File::Verify::kStructure);
-  const dataset::Q8File& q8 = *vol.cache;
-  vol.quantizer = q8.header().quantizer;
   for (const dataset::Q8Block& e : q8.blocks()) {
     Block b;
     b.level = e.level;
@@ -140,105 +157,132 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
     b.leaf = e.leaf;
     h.blocks.push_back(b);
   }
-  if (!h.link().empty())
-    throw FormatError(folder + "/" + mv->q8File + ": duplicate blocks in the table");
-  const std::array<Rgba, 256> table = tableFor(tf, vol.quantizer);
-  std::unique_ptr<dataset::FloatGrids> vdb;
-  if (o.data == DataKind::kFloat) {
-    std::vector<std::string> grids;
-    for (int l = 0; l <= cap; ++l) grids.push_back(dataset::levelGridName(variable, l));
-    vdb = dataset::openFloatGrids(dataset::inFolder(folder, dataset::kLevelsVdbFile), grids);
-  }
-  st.blocks = static_cast<std::int64_t>(h.blocks.size());
-  vol.blocks.resize(h.blocks.size());
-  const Index3 verts = q8.header().brickVerts;
-  std::vector<bool> visible(h.blocks.size(), false);
+  if (!h.link().empty()) throw FormatError(q8Path + ": duplicate blocks in the table");
+  const std::array<Rgba, 256> table = tableFor(tf, vol->quantizer);
+  st->blocks = static_cast<std::int64_t>(h.blocks.size());
+  vol->blocks.resize(h.blocks.size());
+  visible->assign(h.blocks.size(), false);
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
     const Block& hb = h.blocks[i];
-    VolumeBlock& b = vol.blocks[i];
+    VolumeBlock& b = vol->blocks[i];
     b.box = h.blockBox(hb);
     b.cell = h.cellSize(hb.level);
-    b.verts = verts;
+    b.verts = q8.header().brickVerts;
     b.level = hb.level;
     for (int a = 0; a < 3; ++a) b.upperClosed[a] = hb.coord[a] + 1 == h.levelBlocks(hb.level)[a];
     if (hb.level < cap) b.children = hb.children;
     b.qmin = q8.blocks()[i].qmin;
     b.qmax = q8.blocks()[i].qmax;
-    if (hb.level == 0) vol.roots.push_back(static_cast<int>(i));
+    if (hb.level == 0) vol->roots.push_back(static_cast<int>(i));
     if (hb.level > cap) {
-      ++st.belowCap;
+      ++st->belowCap;
       continue;
     }
     b.sampled = hb.leaf || hb.level == cap;
     if (!b.sampled) continue;
-    ++st.candidates;
-    if (o.cull) {
-      float shown = 0;
-      if (o.data == DataKind::kQ8) {
-        for (int q = b.qmin; q <= b.qmax; ++q) shown = std::max(shown, table[q].a);
-      } else {
-        // Float values lie within half a step of the quantized range.
-        const double lo =
-            vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmin > 0 ? b.qmin - 1 : 0));
-        const double hi =
-            vol.quantizer.dequantize(static_cast<std::uint8_t>(b.qmax < 255 ? b.qmax + 1 : 255));
-        shown = tf.maxOpacity(lo, hi);
-      }
-      if (!(shown > 0)) {
-        ++st.culledOpacity;
-        continue;
-      }
-      if (std::none_of(views.begin(), views.end(),
-                       [&](const Camera& c) { return inView(c, b.box); })) {
-        ++st.culledView;
-        continue;
-      }
-    }
-    visible[i] = true;
+    ++st->candidates;
+    (*visible)[i] = shown(b, *vol, o, tf, table, views, st);
+  }
+  return h;
+}
+
+// The structure was checked when the cache was mapped; the bricks a rank reads are checked
+// against their stored range here, so that a damaged brick is named, not rendered.
+void checkBrick(const VolumeBlock& b, std::uint64_t n, const std::string& q8Path, std::size_t i) {
+  std::uint8_t lo = 255, hi = 0;
+  for (std::uint64_t j = 0; j < n; ++j) {
+    lo = std::min(lo, b.q8[j]);
+    hi = std::max(hi, b.q8[j]);
+  }
+  if (lo != b.qmin || hi != b.qmax) {
+    throw FormatError(q8Path + ": block " + std::to_string(i + 1) +
+                      ": brick bytes disagree with its stored min/max (the file is damaged)");
+  }
+}
+
+// The adaptive form: the visible blocks this rank holds, as mapped 8-bit bricks or float bricks
+// from levels.vdb.
+void loadAdaptive(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
+                  const std::string& folder, const LoadOptions& o, const TransferFunction& tf,
+                  const std::vector<Camera>& views, Volume* vol, LoadStats* st) {
+  const std::string q8Path = dataset::inFolder(folder, mv.q8File);
+  vol->cache = std::make_shared<dataset::Q8File>(q8Path, dataset::Q8File::Verify::kStructure);
+  vol->quantizer = vol->cache->header().quantizer;
+  const int cap = o.maxLevel < 0 ? m.levels - 1 : std::min(o.maxLevel, m.levels - 1);
+  std::vector<bool> visible;
+  const Hierarchy h = placeBlocks(m, q8Path, o, tf, views, cap, vol, &visible, st);
+  std::unique_ptr<dataset::FloatGrids> vdb;
+  if (o.data == DataKind::kFloat) {
+    std::vector<std::string> grids;
+    for (int l = 0; l <= cap; ++l) grids.push_back(dataset::levelGridName(mv.name, l));
+    vdb = dataset::openFloatGrids(dataset::inFolder(folder, dataset::kLevelsVdbFile), grids);
   }
   std::vector<int> owner(h.blocks.size(), 0);
   if (o.ranks > 1) {
     std::vector<BlockInfo> info(h.blocks.size());
     for (std::size_t i = 0; i < h.blocks.size(); ++i)
-      info[i] = {h.blocks[i].coord, h.blocks[i].level, vol.blocks[i].box};
-    owner = distributeBlocks(info, visible, o.ranks, o.distribution, camera, m.levels);
+      info[i] = {h.blocks[i].coord, h.blocks[i].level, vol->blocks[i].box};
+    owner = distributeBlocks(info, visible, o.ranks, o.distribution, views.front(), m.levels);
   }
+  const Index3 verts = vol->cache->header().brickVerts;
+  const std::uint64_t n = static_cast<std::uint64_t>(verts.i) * verts.j * verts.k;
   for (std::size_t i = 0; i < h.blocks.size(); ++i) {
     if (!visible[i]) continue;
-    vol.blocks[i].visible = true;
-    vol.blocks[i].coord = h.blocks[i].coord;
+    VolumeBlock& b = vol->blocks[i];
+    b.visible = true;
+    b.coord = h.blocks[i].coord;
     if (owner[i] != o.rank) {
-      ++st.otherRanks;
+      ++st->otherRanks;
       continue;
     }
-    const Block& hb = h.blocks[i];
-    VolumeBlock& b = vol.blocks[i];
     b.loaded = true;
-    ++st.loaded;
-    const std::uint64_t n = static_cast<std::uint64_t>(verts.i) * verts.j * verts.k;
+    ++st->loaded;
     if (o.data == DataKind::kQ8) {
-      b.q8 = q8.brick(i);
-      st.bytesRead += n;
-      // The structure was checked when the cache was mapped; the bricks a rank reads are checked
-      // against their stored range here, so that a damaged brick is named, not rendered.
-      std::uint8_t lo = 255, hi = 0;
-      for (std::uint64_t j = 0; j < n; ++j) {
-        lo = std::min(lo, b.q8[j]);
-        hi = std::max(hi, b.q8[j]);
-      }
-      if (lo != b.qmin || hi != b.qmax) {
-        throw FormatError(folder + "/" + mv->q8File + ": block " + std::to_string(i + 1) +
-                          ": brick bytes disagree with its stored min/max (the file is damaged)");
-      }
+      b.q8 = vol->cache->brick(i);
+      st->bytesRead += n;
+      checkBrick(b, n, q8Path, i);
     } else {
       b.values.resize(n);
-      const Index3 origin{hb.coord.i * h.blockCells.i, hb.coord.j * h.blockCells.j,
-                          hb.coord.k * h.blockCells.k};
-      vdb->floatBox(dataset::levelGridName(variable, hb.level), origin, verts, b.values.data());
-      st.bytesRead += n * 4;
+      const Index3 origin{b.coord.i * m.blockSize.i, b.coord.j * m.blockSize.j,
+                          b.coord.k * m.blockSize.k};
+      vdb->floatBox(dataset::levelGridName(mv.name, b.level), origin, verts, b.values.data());
+      st->bytesRead += n * 4;
     }
   }
-  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
+                  const TransferFunction& tf, const std::vector<Camera>& views, LoadStats* stats) {
+  if (views.empty()) throw Error("loadVolume: no view");
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadStats st;
+  const dataset::Manifest m = dataset::readManifest(folder);
+  const dataset::ManifestVariable* mv = m.variable(variable);
+  if (!mv) {
+    std::string known;
+    for (const dataset::ManifestVariable& v : m.variables)
+      known += (known.empty() ? "" : ", ") + v.name;
+    throw UsageError("--var: " + folder + " has no variable '" + variable + "' (it has: " + known +
+                     ")");
+  }
+  Volume vol;
+  vol.domain = m.domain;
+  vol.form = o.form;
+  Hierarchy h;
+  h.dims = 3;
+  h.domain = m.domain;
+  h.rootBlocks = m.rootBlocks;
+  h.blockCells = m.blockSize;
+  vol.finestCellSize = h.cellSize(m.levels - 1);
+  vol.finestCell = std::min({vol.finestCellSize.x, vol.finestCellSize.y, vol.finestCellSize.z});
+  if (o.form == Form::kUniform) {
+    loadUniform(m, *mv, folder, o, &vol, &st);
+  } else {
+    loadAdaptive(m, *mv, folder, o, tf, views, &vol, &st);
+  }
+  st.seconds = since(t0);
   if (stats) *stats = st;
   return vol;
 }

@@ -41,8 +41,7 @@ struct VolumeBlock {
 struct Volume {
   Box3 domain;
   double finestCell = 1;  // smallest cell edge of the dataset (the default reference length)
-  int levels = 1;
-  DataKind data = DataKind::kQ8;
+  Vec3 finestCellSize;    // the finest level's cell
   Form form = Form::kAdaptive;
   dataset::Quantizer quantizer;
   std::vector<VolumeBlock> blocks;

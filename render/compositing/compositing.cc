@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "render/over.h"
 
 namespace amrcast::render {
 
@@ -118,11 +119,9 @@ void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<floa
       const float* s =
           &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (x - pr.x0)) * 4];
       if (pieceInFront) {
-        const float t = 1 - s[3];
-        for (int c = 0; c < 4; ++c) d[c] = s[c] + t * d[c];
+        over(s, d, d);
       } else {
-        const float t = 1 - d[3];
-        for (int c = 0; c < 4; ++c) d[c] = d[c] + t * s[c];
+        over(d, s, d);
       }
     }
   }
@@ -138,9 +137,7 @@ void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces
       for (int y = region.y0; y < region.y1; ++y)
         for (int x = region.x0; x < region.x1; ++x) {
           float* d = acc.pixel(x, y);
-          const float* s = img.pixel(x, y);
-          const float t = 1 - d[3];
-          for (int c = 0; c < 4; ++c) d[c] += t * s[c];
+          over(d, img.pixel(x, y), d);
         }
     } else {
       overPiece(acc, region, p.rect, p.px, false);
