@@ -33,27 +33,15 @@ Violation blockViolation(int b, int level, Index3 c, std::string rule, std::stri
   return v;
 }
 
-}  // namespace
+// The gid layout: PARAMESH's for this dimensionality, or the 3D one (15 columns) that some
+// writers use for every run.
+int gidDims(const BlockTable& t) {
+  return t.gidWidth == gidWidthFor(3) ? 3 : t.dims;
+}
 
-BuildResult buildHierarchy(const BlockTable& t) {
-  BuildResult r;
-  Hierarchy& h = r.hierarchy;
-  h.dims = t.dims;
-  h.blockCells = t.blockCells;
+// Levels in range and finite bounding boxes; false when the table is too broken to place.
+bool checkEntries(const BlockTable& t, BuildResult& r) {
   const int nb = static_cast<int>(t.refineLevel.size());
-  if (nb == 0) {
-    r.violations.push_back(fileViolation("no-blocks", "the file holds no blocks"));
-    return r;
-  }
-  for (int a = 0; a < t.dims; ++a) {
-    if (t.blockCells[a] < 2 || t.blockCells[a] % 2 != 0) {
-      r.violations.push_back(fileViolation(
-          "block-cells", std::string("block size along ") + kAxis[a] + " is " +
-                             std::to_string(t.blockCells[a]) +
-                             " cells; PARAMESH blocks need an even count of at least 2"));
-      return r;
-    }
-  }
   bool fatal = false;
   for (int b = 0; b < nb; ++b) {
     const int l = t.refineLevel[b];
@@ -78,8 +66,12 @@ BuildResult buildHierarchy(const BlockTable& t) {
       }
     }
   }
-  if (fatal) return r;
+  return !fatal;
+}
 
+// The domain, the root-block grid and the geometry tolerance, from the level-1 blocks.
+bool placeRoots(const BlockTable& t, Hierarchy& h, BuildResult& r, Vec3* tol) {
+  const int nb = static_cast<int>(t.refineLevel.size());
   // Domain: the union of the level-1 (root) blocks.
   int firstRoot = -1;
   for (int b = 0; b < nb; ++b) {
@@ -95,13 +87,12 @@ BuildResult buildHierarchy(const BlockTable& t) {
   if (firstRoot < 0) {
     r.violations.push_back(
         fileViolation("levels-contiguous", "no block has refine level 1: levels must start at 1"));
-    return r;
+    return false;
   }
-  Vec3 tol;
   for (int a = 0; a < 3; ++a) {
     const double mag = std::max(
         {std::fabs(h.domain.lo[a]), std::fabs(h.domain.hi[a]), h.domain.hi[a] - h.domain.lo[a]});
-    tol[a] = 8.0 * t.geometryEpsilon * mag;
+    (*tol)[a] = 8.0 * t.geometryEpsilon * mag;
   }
   const Vec3 rootExtent = t.bbox[firstRoot].extent();
   for (int a = 0; a < 3; ++a) {
@@ -117,10 +108,16 @@ BuildResult buildHierarchy(const BlockTable& t) {
     h.domain.lo[a] = t.bbox[firstRoot].lo[a];
     h.domain.hi[a] = t.bbox[firstRoot].hi[a];
   }
+  return true;
+}
 
+// Each block's coordinates from its bounding box; blocks too deep for the stored precision are
+// left in `deep`.
+bool placeByGeometry(const BlockTable& t, Hierarchy& h, BuildResult& r, const Vec3& tol,
+                     std::vector<bool>& placed, std::vector<int>& deep) {
+  const int nb = static_cast<int>(t.refineLevel.size());
+  bool fatal = false;
   h.blocks.resize(nb);
-  std::vector<bool> placed(nb, false);
-  std::vector<int> deep;  // blocks whose level the stored geometry cannot resolve
   for (int b = 0; b < nb; ++b) {
     Block& blk = h.blocks[b];
     blk.level = t.refineLevel[b] - 1;
@@ -171,16 +168,19 @@ BuildResult buildHierarchy(const BlockTable& t) {
       placed[b] = true;
     }
   }
-  if (fatal) return r;
+  return !fatal;
+}
 
+bool placeDeep(const BlockTable& t, Hierarchy& h, BuildResult& r, std::vector<bool>& placed,
+               std::vector<int>& deep) {
   // Deep blocks: the stored precision cannot tell their place, so follow the gid tree from
   // their parent (levels ascending, so each parent is placed before its children).
   std::sort(deep.begin(), deep.end(),
             [&](int x, int y) { return h.blocks[x].level < h.blocks[y].level; });
-  const int dims = t.dims, nc = 1 << dims;
+  const int dims = t.dims, nc = 1 << dims, nb = static_cast<int>(t.refineLevel.size());
   // The gid layout: PARAMESH's for this dimensionality, or the 3D one (15 columns) that some
   // writers use for every run.
-  const int gd = t.gidWidth == gidWidthFor(3) ? 3 : dims;
+  const int gd = gidDims(t);
   for (int b : deep) {
     Block& blk = h.blocks[b];
     const int p = t.gid.empty() ? -1 : t.gid[b * t.gidWidth + 2 * gd] - 1;
@@ -195,25 +195,22 @@ BuildResult buildHierarchy(const BlockTable& t) {
           b, blk.level, {}, "geometry-precision",
           "the stored bounding box precision cannot place a block of refine level " +
               std::to_string(blk.level + 1) + ", and gid gives no parent to place it from"));
-      return r;
+      return false;
     }
     const Index3 off = childOffset(slot);
     for (int a = 0; a < dims; ++a) blk.coord[a] = 2 * h.blocks[p].coord[a] + off[a];
     placed[b] = true;
   }
+  return true;
+}
 
-  for (Violation& v : h.link()) r.violations.push_back(std::move(v));
-  for (int b = 0; b < nb; ++b) {
-    for (Violation& v : r.violations) {
-      if (v.block == b) v.coord = h.blocks[b].coord;
-    }
-  }
-
+void checkSizes(const BlockTable& t, const Hierarchy& h, BuildResult& r, const Vec3& tol) {
+  const int nb = static_cast<int>(t.refineLevel.size());
   // "block size" and "coordinates" must agree with the bounding box.
   for (int b = 0; b < nb; ++b) {
     const Block& blk = h.blocks[b];
     const Box3& box = t.bbox[b];
-    for (int a = 0; a < dims; ++a) {
+    for (int a = 0; a < t.dims; ++a) {
       const double slack = 2.0 * tol[a] + 1e-6 * (box.hi[a] - box.lo[a]);
       if (!t.size.empty() && !(std::fabs(t.size[b][a] - (box.hi[a] - box.lo[a])) <= slack)) {
         r.violations.push_back(blockViolation(
@@ -233,8 +230,14 @@ BuildResult buildHierarchy(const BlockTable& t) {
     }
   }
 
+}
+
+void checkGid(const BlockTable& t, const Hierarchy& h, BuildResult& r) {
+  const int nb = static_cast<int>(t.refineLevel.size());
   // gid must agree with the links derived from the geometry.
-  if (!t.gid.empty()) {
+  if (t.gid.empty()) return;
+  const int dims = t.dims, nc = 1 << dims, gd = gidDims(t);
+  {
     for (int b = 0; b < nb; ++b) {
       const Block& blk = h.blocks[b];
       if (h.find(blk.level, blk.coord) != b) continue;
@@ -286,6 +289,44 @@ BuildResult buildHierarchy(const BlockTable& t) {
       }
     }
   }
+}
+
+}  // namespace
+
+BuildResult buildHierarchy(const BlockTable& t) {
+  BuildResult r;
+  Hierarchy& h = r.hierarchy;
+  h.dims = t.dims;
+  h.blockCells = t.blockCells;
+  const int nb = static_cast<int>(t.refineLevel.size());
+  if (nb == 0) {
+    r.violations.push_back(fileViolation("no-blocks", "the file holds no blocks"));
+    return r;
+  }
+  for (int a = 0; a < t.dims; ++a) {
+    if (t.blockCells[a] < 2 || t.blockCells[a] % 2 != 0) {
+      r.violations.push_back(fileViolation(
+          "block-cells", std::string("block size along ") + kAxis[a] + " is " +
+                             std::to_string(t.blockCells[a]) +
+                             " cells; PARAMESH blocks need an even count of at least 2"));
+      return r;
+    }
+  }
+  Vec3 tol;
+  std::vector<bool> placed(nb, false);
+  std::vector<int> deep;  // blocks whose level the stored geometry cannot resolve
+  if (!checkEntries(t, r) || !placeRoots(t, h, r, &tol) ||
+      !placeByGeometry(t, h, r, tol, placed, deep) || !placeDeep(t, h, r, placed, deep)) {
+    return r;
+  }
+  for (Violation& v : h.link()) r.violations.push_back(std::move(v));
+  for (int b = 0; b < nb; ++b) {
+    for (Violation& v : r.violations) {
+      if (v.block == b) v.coord = h.blocks[b].coord;
+    }
+  }
+  checkSizes(t, h, r, tol);
+  checkGid(t, h, r);
   r.usable = true;
   return r;
 }

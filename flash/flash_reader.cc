@@ -31,6 +31,11 @@ struct FlashFile::Impl {
   h5::Id file;
   std::map<std::string, std::string> datasetName;  // trimmed variable name → dataset name
 
+  int readHeader(FlashInfo& info) const;
+  hsize_t readShape(FlashInfo& info, int version) const;
+  void readTable(FlashInfo& info, int version, hsize_t nb, BlockTable& table) const;
+  void readNames(FlashInfo& info, hsize_t nb);
+
   [[noreturn]] void fail(const std::string& what) const { throw FormatError(path + ": " + what); }
 
   h5::Id open(const std::string& name) const {
@@ -174,169 +179,191 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   if (isH5 <= 0) m.fail("not an HDF5 file (and so not a FLASH file)");
   m.file = h5::file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!m.file) m.fail("cannot open the HDF5 file (truncated or damaged?)");
+  const int version = m.readHeader(info_);
+  const hsize_t nb = m.readShape(info_, version);
+  m.readTable(info_, version, nb, table_);
+  m.readNames(info_, nb);
+}
 
+// Read by the constructor, in this order; each throws FormatError naming the file.
+int FlashFile::Impl::readHeader(FlashInfo& info) const {
   // File format version: FLASH 2 keeps it in its own dataset, FLASH 3+ in "sim info".
   long long version = 0;
-  if (h5::exists(m.file.get(), "file format version")) {
+  if (h5::exists(file.get(), "file format version")) {
     std::vector<int> v =
-        m.readInts("file format version", h5::shape(m.open("file format version").get()));
-    if (v.empty()) m.fail("dataset 'file format version' is empty");
+        readInts("file format version", h5::shape(open("file format version").get()));
+    if (v.empty()) fail("dataset 'file format version' is empty");
     version = v[0];
-  } else if (!m.readField("sim info", "file format version", H5T_INTEGER, nullptr, &version,
+  } else if (!readField("sim info", "file format version", H5T_INTEGER, nullptr, &version,
                           nullptr)) {
-    if (h5::exists(m.file.get(), "simulation parameters")) {
+    if (h5::exists(file.get(), "simulation parameters")) {
       version = 7;
     } else {
-      m.fail("missing dataset 'sim info' (no file format version: not a FLASH file?)");
+      fail("missing dataset 'sim info' (no file format version: not a FLASH file?)");
     }
   }
-  info_.formatVersion = static_cast<int>(version);
+  info.formatVersion = static_cast<int>(version);
   if (version < 7 || version > 9) {
-    m.fail("unsupported FLASH file format version " + std::to_string(version) +
+    fail("unsupported FLASH file format version " + std::to_string(version) +
            " (7, 8, 9 are read)");
   }
-  m.readField("sim info", "flash version", H5T_STRING, nullptr, nullptr, &info_.flashVersion);
-  m.readField("sim info", "setup call", H5T_STRING, nullptr, nullptr, &info_.setupCall);
-  m.readField("sim info", "file creation time", H5T_STRING, nullptr, nullptr, &info_.creationTime);
+  readField("sim info", "flash version", H5T_STRING, nullptr, nullptr, &info.flashVersion);
+  readField("sim info", "setup call", H5T_STRING, nullptr, nullptr, &info.setupCall);
+  readField("sim info", "file creation time", H5T_STRING, nullptr, nullptr, &info.creationTime);
 
   for (const char* t : {"integer scalars", "integer runtime parameters", "logical scalars",
                         "logical runtime parameters"}) {
-    m.readTable(t, H5T_INTEGER,
-                [&](const std::string& k, const auto& r) { info_.integers[k] = r.integer; });
+    readTable(t, H5T_INTEGER,
+                [&](const std::string& k, const auto& r) { info.integers[k] = r.integer; });
   }
   for (const char* t : {"real scalars", "real runtime parameters"}) {
-    m.readTable(t, H5T_FLOAT,
-                [&](const std::string& k, const auto& r) { info_.reals[k] = r.real; });
+    readTable(t, H5T_FLOAT,
+                [&](const std::string& k, const auto& r) { info.reals[k] = r.real; });
   }
   for (const char* t : {"string scalars", "string runtime parameters"}) {
-    m.readTable(t, H5T_STRING, [&](const std::string& k, const auto& r) {
-      info_.strings[k] = trim(r.text, sizeof(r.text));
+    readTable(t, H5T_STRING, [&](const std::string& k, const auto& r) {
+      info.strings[k] = trim(r.text, sizeof(r.text));
     });
   }
-  info_.hasRuntimeParameters = h5::exists(m.file.get(), "integer runtime parameters") ||
-                               h5::exists(m.file.get(), "real runtime parameters");
+  info.hasRuntimeParameters = h5::exists(file.get(), "integer runtime parameters") ||
+                               h5::exists(file.get(), "real runtime parameters");
 
+  return static_cast<int>(version);
+}
+
+// The block count, block size and dimensionality; returns the block count.
+hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
   // Block count from "refine level", the one dataset every version has.
-  h5::Id rl = m.open("refine level");
+  h5::Id rl = open("refine level");
   std::vector<hsize_t> rlShape = h5::shape(rl.get());
   if (rlShape.size() != 1) {
-    m.fail("dataset 'refine level' has shape " + h5::shapeString(rlShape) + ", expected (blocks)");
+    fail("dataset 'refine level' has shape " + h5::shapeString(rlShape) + ", expected (blocks)");
   }
   rl.reset();
   const hsize_t nb = rlShape[0];
-  info_.blockCount = static_cast<std::int64_t>(nb);
+  info.blockCount = static_cast<std::int64_t>(nb);
 
   // Block size and dimensionality.
   auto integer = [&](const char* k, long long fallback) {
-    auto it = info_.integers.find(k);
-    return it == info_.integers.end() ? fallback : static_cast<long long>(it->second);
+    auto it = info.integers.find(k);
+    return it == info.integers.end() ? fallback : static_cast<long long>(it->second);
   };
   long long nxb = integer("nxb", 0), nyb = integer("nyb", 0), nzb = integer("nzb", 0);
   long long dims = integer("dimensionality", 0);
   if (version == 7) {
     long long v = 0;
     double d = 0;
-    if (m.readField("simulation parameters", "nxb", H5T_INTEGER, nullptr, &v, nullptr)) nxb = v;
-    if (m.readField("simulation parameters", "nyb", H5T_INTEGER, nullptr, &v, nullptr)) nyb = v;
-    if (m.readField("simulation parameters", "nzb", H5T_INTEGER, nullptr, &v, nullptr)) nzb = v;
-    if (m.readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v,
+    if (readField("simulation parameters", "nxb", H5T_INTEGER, nullptr, &v, nullptr)) nxb = v;
+    if (readField("simulation parameters", "nyb", H5T_INTEGER, nullptr, &v, nullptr)) nyb = v;
+    if (readField("simulation parameters", "nzb", H5T_INTEGER, nullptr, &v, nullptr)) nzb = v;
+    if (readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v,
                     nullptr)) {
-      info_.integers["nstep"] = v;
+      info.integers["nstep"] = v;
     }
-    if (m.readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr))
-      info_.reals["time"] = d;
-    if (m.readField("simulation parameters", "timestep", H5T_FLOAT, &d, nullptr, nullptr))
-      info_.reals["dt"] = d;
-    if (m.readField("simulation parameters", "total blocks", H5T_INTEGER, nullptr, &v, nullptr)) {
-      info_.integers["globalnumblocks"] = v;
+    if (readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr))
+      info.reals["time"] = d;
+    if (readField("simulation parameters", "timestep", H5T_FLOAT, &d, nullptr, nullptr))
+      info.reals["dt"] = d;
+    if (readField("simulation parameters", "total blocks", H5T_INTEGER, nullptr, &v, nullptr)) {
+      info.integers["globalnumblocks"] = v;
     }
     if (dims == 0) {
-      h5::Id bb = m.open("bounding box");
+      h5::Id bb = open("bounding box");
       std::vector<hsize_t> s = h5::shape(bb.get());
       if (s.size() == 3) dims = static_cast<long long>(s[1]);
     }
   }
   if (nxb <= 0 || nyb <= 0 || nzb <= 0) {
-    m.fail("the block size (integer scalars nxb, nyb, nzb) is missing or not positive");
+    fail("the block size (integer scalars nxb, nyb, nzb) is missing or not positive");
   }
   if (dims == 0) dims = nzb > 1 ? 3 : (nyb > 1 ? 2 : 1);
-  if (dims < 1 || dims > 3) m.fail("dimensionality " + std::to_string(dims) + " is not 1, 2 or 3");
+  if (dims < 1 || dims > 3) fail("dimensionality " + std::to_string(dims) + " is not 1, 2 or 3");
   if ((dims < 3 && nzb != 1) || (dims < 2 && nyb != 1)) {
-    m.fail("block size " + std::to_string(nxb) + "x" + std::to_string(nyb) + "x" +
+    fail("block size " + std::to_string(nxb) + "x" + std::to_string(nyb) + "x" +
            std::to_string(nzb) + " does not fit dimensionality " + std::to_string(dims));
   }
-  info_.dims = static_cast<int>(dims);
-  info_.blockCells = {nxb, nyb, nzb};
-  info_.nstep = integer("nstep", 0);
-  info_.time = info_.reals.count("time") ? info_.reals["time"] : 0.0;
-  info_.dt = info_.reals.count("dt") ? info_.reals["dt"] : 0.0;
+  info.dims = static_cast<int>(dims);
+  info.blockCells = {nxb, nyb, nzb};
+  info.nstep = integer("nstep", 0);
+  info.time = info.reals.count("time") ? info.reals["time"] : 0.0;
+  info.dt = info.reals.count("dt") ? info.reals["dt"] : 0.0;
   const long long gnb = integer("globalnumblocks", static_cast<long long>(nb));
   if (gnb != static_cast<long long>(nb)) {
-    m.fail("integer scalar globalnumblocks is " + std::to_string(gnb) + " but the datasets hold " +
+    fail("integer scalar globalnumblocks is " + std::to_string(gnb) + " but the datasets hold " +
            std::to_string(nb) + " blocks");
   }
 
+  return nb;
+}
+
+void FlashFile::Impl::readTable(FlashInfo& info, int version, hsize_t nb,
+                                BlockTable& table) const {
+  const long long dims = info.dims;
   // Block table.
-  table_.dims = info_.dims;
-  table_.blockCells = info_.blockCells;
-  table_.refineLevel = m.readInts("refine level", {nb});
-  table_.nodeType = m.readInts("node type", {nb});
+  table.dims = info.dims;
+  table.blockCells = info.blockCells;
+  table.refineLevel = readInts("refine level", {nb});
+  table.nodeType = readInts("node type", {nb});
   // Geometry arrays: 3 columns in FLASH 3+, the run's dimensionality in FLASH 2.
   hsize_t geomCols = 3;
   if (version == 7) {
-    std::vector<hsize_t> s = h5::shape(m.open("bounding box").get());
+    std::vector<hsize_t> s = h5::shape(open("bounding box").get());
     if (s.size() == 3 && (s[1] == static_cast<hsize_t>(dims) || s[1] == 3)) geomCols = s[1];
   }
   std::size_t geomSize = 0;
-  std::vector<double> bb = m.readDoubles("bounding box", {nb, geomCols, 2}, &geomSize);
-  info_.geometryPrecision = geomSize == 4 ? Precision::kFloat32 : Precision::kFloat64;
-  table_.geometryEpsilon = geomSize == 4 ? 0x1p-24 : 0x1p-53;
-  table_.bbox.resize(nb);
+  std::vector<double> bb = readDoubles("bounding box", {nb, geomCols, 2}, &geomSize);
+  info.geometryPrecision = geomSize == 4 ? Precision::kFloat32 : Precision::kFloat64;
+  table.geometryEpsilon = geomSize == 4 ? 0x1p-24 : 0x1p-53;
+  table.bbox.resize(nb);
   for (hsize_t b = 0; b < nb; ++b) {
     for (hsize_t a = 0; a < 3; ++a) {
       if (a < geomCols) {
-        table_.bbox[b].lo[a] = bb[(b * geomCols + a) * 2];
-        table_.bbox[b].hi[a] = bb[(b * geomCols + a) * 2 + 1];
+        table.bbox[b].lo[a] = bb[(b * geomCols + a) * 2];
+        table.bbox[b].hi[a] = bb[(b * geomCols + a) * 2 + 1];
       } else {
-        table_.bbox[b].lo[a] = 0;
-        table_.bbox[b].hi[a] = 1;
+        table.bbox[b].lo[a] = 0;
+        table.bbox[b].hi[a] = 1;
       }
     }
   }
   auto vecs = [&](const char* name, std::vector<Vec3>& out) {
-    if (!h5::exists(m.file.get(), name)) return;
-    std::vector<double> v = m.readDoubles(name, {nb, geomCols});
+    if (!h5::exists(file.get(), name)) return;
+    std::vector<double> v = readDoubles(name, {nb, geomCols});
     out.resize(nb);
     for (hsize_t b = 0; b < nb; ++b)
       for (hsize_t a = 0; a < geomCols; ++a) out[b][a] = v[b * geomCols + a];
   };
-  vecs("coordinates", table_.center);
-  vecs("block size", table_.size);
-  if (h5::exists(m.file.get(), "gid")) {
+  vecs("coordinates", table.center);
+  vecs("block size", table.size);
+  if (h5::exists(file.get(), "gid")) {
     // PARAMESH's width for the run's dimensionality; the 3D width is accepted for any run.
-    std::vector<hsize_t> gs = h5::shape(m.open("gid").get());
-    table_.gidWidth = gidWidthFor(info_.dims);
+    std::vector<hsize_t> gs = h5::shape(open("gid").get());
+    table.gidWidth = gidWidthFor(info.dims);
     if (gs.size() == 2 && gs[1] == static_cast<hsize_t>(gidWidthFor(3)))
-      table_.gidWidth = gidWidthFor(3);
-    table_.gid = m.readInts("gid", {nb, static_cast<hsize_t>(table_.gidWidth)});
+      table.gidWidth = gidWidthFor(3);
+    table.gid = readInts("gid", {nb, static_cast<hsize_t>(table.gidWidth)});
   }
 
+}
+
+void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
+  const long long nxb = info.blockCells.i, nyb = info.blockCells.j, nzb = info.blockCells.k;
   // Variable names, space-padded to 4 characters; the datasets carry the padded name.
-  h5::Id un = m.open("unknown names");
-  m.expectClass(un.get(), "unknown names", H5T_STRING);
+  h5::Id un = open("unknown names");
+  expectClass(un.get(), "unknown names", H5T_STRING);
   std::vector<hsize_t> us = h5::shape(un.get());
   if (!(us.size() == 2 && us[1] == 1) && us.size() != 1) {
-    m.fail("dataset 'unknown names' has shape " + h5::shapeString(us) +
+    fail("dataset 'unknown names' has shape " + h5::shapeString(us) +
            ", expected (variables, 1)");
   }
   const std::size_t width = h5::typeSize(un.get());
   h5::Id h5t = h5::type(H5Dget_type(un.get()));
   if (H5Tis_variable_str(h5t.get()) > 0)
-    m.fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
+    fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
   std::vector<char> names(us[0] * (width + 1), '\0');
   h5::Id mt = h5::stringType(width + 1);
   if (us[0] && H5Dread(un.get(), mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, names.data()) < 0) {
-    m.fail("cannot read dataset 'unknown names'");
+    fail("cannot read dataset 'unknown names'");
   }
   bool firstVar = true;
   for (hsize_t v = 0; v < us[0]; ++v) {
@@ -344,18 +371,18 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
     std::string padded(raw, strnlen(raw, width));
     std::string name = trim(raw, width);
     if (name.empty())
-      m.fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
-    std::string ds = h5::exists(m.file.get(), padded) ? padded : name;
-    h5::Id vd = m.open(ds);
-    m.expectClass(vd.get(), ds, H5T_FLOAT);
-    m.expectShape(
+      fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
+    std::string ds = h5::exists(file.get(), padded) ? padded : name;
+    h5::Id vd = open(ds);
+    expectClass(vd.get(), ds, H5T_FLOAT);
+    expectShape(
         vd.get(), ds,
         {nb, static_cast<hsize_t>(nzb), static_cast<hsize_t>(nyb), static_cast<hsize_t>(nxb)});
     const std::size_t sz = h5::typeSize(vd.get());
-    if (firstVar) info_.precision = sz == 8 ? Precision::kFloat64 : Precision::kFloat32;
+    if (firstVar) info.precision = sz == 8 ? Precision::kFloat64 : Precision::kFloat32;
     firstVar = false;
-    m.datasetName[name] = ds;
-    info_.variables.push_back(name);
+    datasetName[name] = ds;
+    info.variables.push_back(name);
   }
 }
 

@@ -75,6 +75,74 @@ const char* kPointStyles[] = {"o", "s", "^", "D"};
 
 }  // namespace
 
+namespace {
+
+// The predictions on another machine (a table and a panel), from each case's calibration.
+void predictedSection(const Machine& m, const std::vector<std::string>& cases,
+                      const std::map<std::string, Calibration>& cal, const ScalingOptions& o,
+                      std::size_t adaptiveBlocks, std::ostringstream& md, std::ostringstream& csv,
+                      Plot& plot) {
+  const std::string uu = "uniform form, uniform sampling", aa = "adaptive form, adaptive sampling";
+  md << "\n### Predicted on " << m.name << "\n\n"
+     << "Compute × " << fmt(m.cpuScale) << " of the measured machine, latency "
+     << fmt(m.latency * 1e6) << " µs, bandwidth " << fmt(m.bandwidth / 1e6) << " MB/s"
+     << (m.cores > 0 ? ", " + std::to_string(m.cores) + " cores" : ", a core per rank")
+     << ".\n\n| P |";
+  for (const std::string& c : cases) md << " " << c << " s |";
+  md << " adaptive blocks per rank |\n|---:|";
+  for (std::size_t i = 0; i < cases.size(); ++i) md << "---:|";
+  md << "---:|\n";
+  Panel panel{"predicted, " + m.name, "processors P", "seconds", true, true, {}, {}};
+  std::map<std::string, std::vector<double>> totals;
+  int fewBlocks = 0;
+  int style = 0;
+  for (const std::string& c : cases) {
+    Series s{
+        c, {}, {}, std::string(kLineStyles[style % 4]) + "o", {}, "C" + std::to_string(style)};
+    ++style;
+    for (int P : powersOfTwo(o.maxRanks)) {
+      const Prediction p = predict(cal.at(c), P, m);
+      s.x.push_back(P);
+      s.y.push_back(p.total);
+      totals[c].push_back(p.total);
+      if (cal.at(c).run.form == "adaptive" && p.blocksPerRank < 2 && fewBlocks == 0)
+        fewBlocks = P;
+      csv << "\"predicted " << m.name << ": " << c << "\"," << P << ",,,,,," << p.total
+          << ",,\n";
+    }
+    panel.series.push_back(s);
+  }
+  const std::vector<int> ps = powersOfTwo(o.maxRanks);
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    md << "| " << ps[i] << " |";
+    for (const std::string& c : cases) md << " " << fmt(totals[c][i]) << " |";
+    md << " " << fmt(static_cast<double>(adaptiveBlocks) / ps[i], "%.1f") << " |\n";
+  }
+  if (fewBlocks > 0) {
+    panel.vlines.push_back({fewBlocks, "< 2 blocks per rank"});
+    md << "\nFrom P = " << fewBlocks
+       << " each rank holds fewer than two blocks of the adaptive form: the largest block's "
+          "cast time bounds the total (the paper's load imbalance at 128 and 256 PEs).\n";
+  }
+  if (totals.count(uu) && totals.count(aa)) {
+    // Processors uniform sampling needs to match adaptive sampling's time.
+    md << "\nProcessors uniform sampling on the uniform form needs to match adaptive "
+          "sampling on the adaptive form:";
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      if (ps[i] != 4 && ps[i] != 32 && ps[i] != 256) continue;
+      std::size_t j = 0;
+      while (j < ps.size() && totals[uu][j] > totals[aa][i]) ++j;
+      md << " adaptive on " << ps[i] << " ≈ uniform on "
+         << (j < ps.size() ? std::to_string(ps[j]) : "more than " + std::to_string(o.maxRanks))
+         << ";";
+    }
+    md << "\n";
+  }
+  plot.panels.push_back(panel);
+}
+
+}  // namespace
+
 Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o) {
   const auto best = bestByCase(runs);
   if (best.empty()) throw UsageError("scaling: no runs (other than reference renders) given");
@@ -169,64 +237,8 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
     for (const std::string& c : cases) {
       if (cal.at(c).run.form == "adaptive") adaptiveBlocks = cal.at(c).run.visible.size();
     }
-    for (const Machine& m : o.machines) {
-      md << "\n### Predicted on " << m.name << "\n\n"
-         << "Compute × " << fmt(m.cpuScale) << " of the measured machine, latency "
-         << fmt(m.latency * 1e6) << " µs, bandwidth " << fmt(m.bandwidth / 1e6) << " MB/s"
-         << (m.cores > 0 ? ", " + std::to_string(m.cores) + " cores" : ", a core per rank")
-         << ".\n\n| P |";
-      for (const std::string& c : cases) md << " " << c << " s |";
-      md << " adaptive blocks per rank |\n|---:|";
-      for (std::size_t i = 0; i < cases.size(); ++i) md << "---:|";
-      md << "---:|\n";
-      Panel panel{"predicted, " + m.name, "processors P", "seconds", true, true, {}, {}};
-      std::map<std::string, std::vector<double>> totals;
-      int fewBlocks = 0;
-      style = 0;
-      for (const std::string& c : cases) {
-        Series s{
-            c, {}, {}, std::string(kLineStyles[style % 4]) + "o", {}, "C" + std::to_string(style)};
-        ++style;
-        for (int P : powersOfTwo(o.maxRanks)) {
-          const Prediction p = predict(cal.at(c), P, m);
-          s.x.push_back(P);
-          s.y.push_back(p.total);
-          totals[c].push_back(p.total);
-          if (cal.at(c).run.form == "adaptive" && p.blocksPerRank < 2 && fewBlocks == 0)
-            fewBlocks = P;
-          csv << "\"predicted " << m.name << ": " << c << "\"," << P << ",,,,,," << p.total
-              << ",,\n";
-        }
-        panel.series.push_back(s);
-      }
-      const std::vector<int> ps = powersOfTwo(o.maxRanks);
-      for (std::size_t i = 0; i < ps.size(); ++i) {
-        md << "| " << ps[i] << " |";
-        for (const std::string& c : cases) md << " " << fmt(totals[c][i]) << " |";
-        md << " " << fmt(static_cast<double>(adaptiveBlocks) / ps[i], "%.1f") << " |\n";
-      }
-      if (fewBlocks > 0) {
-        panel.vlines.push_back({fewBlocks, "< 2 blocks per rank"});
-        md << "\nFrom P = " << fewBlocks
-           << " each rank holds fewer than two blocks of the adaptive form: the largest block's "
-              "cast time bounds the total (the paper's load imbalance at 128 and 256 PEs).\n";
-      }
-      if (totals.count(uu) && totals.count(aa)) {
-        // Processors uniform sampling needs to match adaptive sampling's time.
-        md << "\nProcessors uniform sampling on the uniform form needs to match adaptive "
-              "sampling on the adaptive form:";
-        for (std::size_t i = 0; i < ps.size(); ++i) {
-          if (ps[i] != 4 && ps[i] != 32 && ps[i] != 256) continue;
-          std::size_t j = 0;
-          while (j < ps.size() && totals[uu][j] > totals[aa][i]) ++j;
-          md << " adaptive on " << ps[i] << " ≈ uniform on "
-             << (j < ps.size() ? std::to_string(ps[j]) : "more than " + std::to_string(o.maxRanks))
-             << ";";
-        }
-        md << "\n";
-      }
-      plot.panels.push_back(panel);
-    }
+    for (const Machine& m : o.machines)
+      predictedSection(m, cases, cal, o, adaptiveBlocks, md, csv, plot);
   }
   return {md.str(), csv.str(), plot};
 }

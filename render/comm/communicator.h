@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/error.h"
+
 namespace amrcast::render {
 
 using Bytes = std::vector<std::uint8_t>;
@@ -64,10 +66,9 @@ T take(const Bytes& b, std::size_t* pos) {
 namespace amrcast::render {
 
 // A failure every rank agreed on; what() is the failing rank's message on rank 0.
-class AgreedFailure : public std::runtime_error {
+class AgreedFailure : public Error {
  public:
-  AgreedFailure(const std::string& what, bool reporter)
-      : std::runtime_error(what), reporter_(reporter) {}
+  AgreedFailure(const std::string& what, bool reporter) : Error(what), reporter_(reporter) {}
   bool reporter() const { return reporter_; }  // the rank that should print it (rank 0)
 
  private:
