@@ -54,6 +54,21 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 
+# amrcast_library(NAME [SHARED] SOURCES … [PUBLIC …] [PRIVATE …]): the library of one folder,
+# amrcast::NAME, with the warnings, the sanitizers and the source root on its include path.
+function(amrcast_library name)
+  cmake_parse_arguments(L "SHARED" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  set(kind)
+  if(L_SHARED)
+    set(kind SHARED)
+  endif()
+  add_library(amrcast_${name} ${kind} ${L_SOURCES})
+  add_library(amrcast::${name} ALIAS amrcast_${name})
+  target_include_directories(amrcast_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(amrcast_${name} PUBLIC ${L_PUBLIC} amrcast::sanitizers
+    PRIVATE ${L_PRIVATE} amrcast::warnings)
+endfunction()
+
 # The libraries, in dependency order (docs/architecture.md): each links only those above it.
 add_subdirectory(common)
 add_subdirectory(flash)
@@ -63,9 +78,9 @@ add_subdirectory(render)
 add_subdirectory(report)
 add_subdirectory(synth)
 add_subdirectory(cli)
-add_subdirectory(examples)
 
 include(CTest)
+add_subdirectory(examples)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)

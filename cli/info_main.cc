@@ -132,18 +132,8 @@ int run(int argc, char** argv) {
   for (const amrcast::Variable& v : h.variables) {
     Stats s;
     s.name = v.name;
-    const std::int64_t cells = h.cellsPerBlock();
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (std::size_t b = 0; b < h.blocks.size(); ++b) {
-      if (!h.blocks[b].leaf) continue;
-      for (std::int64_t c = 0; c < cells; ++c) {
-        const double x = v.data[b * cells + c];
-        if (std::isfinite(x)) {
-          lo = std::min(lo, x);
-          hi = std::max(hi, x);
-        }
-      }
-    }
+    double lo, hi;
+    amrcast::leafRange(h, v, &lo, &hi);
     if (lo <= hi) {
       s.min = lo;
       s.max = hi;

@@ -18,6 +18,8 @@
 #include "render/comm/mpi_communicator.h"
 #include "render/parallel_render.h"
 #include "render/raycaster.h"
+#include "render/render_job.h"
+#include "render/run_record.h"
 #include "render/volume.h"
 
 namespace {
@@ -135,14 +137,70 @@ std::string numbered(const std::string& path, std::size_t view, std::size_t view
 struct Scene {
   dataset::Manifest manifest;
   std::vector<render::Camera> views;
-  render::Camera camera;  // the first view
   render::TransferFunction tf;
-  render::LoadOptions load;
-  render::RenderOptions render;
-  render::ParallelOptions parallel;
-  json settings;
+  render::RenderJob job;
   std::string command;
 };
+
+// The command line's strings as a typed job, checked once (every rank alike).
+render::RenderJob makeJob(const Options& o, int ranks) {
+  render::RenderJob j;
+  j.dataset = o.dataset;
+  j.var = o.var;
+  j.tf = o.tf;
+  j.form = render::parseForm(o.form);
+  j.sampling = render::parseSampling(o.sampling);
+  j.data = render::parseDataKind(o.data);
+  j.stepFactor = o.stepFactor;
+  j.earlyTermination = o.earlyTermination;
+  j.referenceLength = o.refLength;
+  j.maxLevel = o.maxLevel;
+  j.shade = o.shade;
+  j.overlay = o.overlay == "blocks";
+  j.reference = o.reference;
+  j.cull = !o.noCull;
+  j.threads = o.threads;
+  j.ranks = ranks;
+  j.compositor = render::parseCompositor(o.compositor);
+  j.distribution = render::parseDistribution(o.distribution);
+  j.partition = render::parseImagePartition(o.partition);
+  j.segmentBuffer = o.segmentBuffer;
+  if (!o.radix.empty()) {
+    std::istringstream in(o.radix);
+    std::string k;
+    while (std::getline(in, k, ',')) {
+      if (k.empty() || k.find_first_not_of("0123456789") != std::string::npos || k.size() > 6) {
+        throw UsageError("--radix: '" + o.radix + "' is not K[,K...]");
+      }
+      j.radices.push_back(std::stoi(k));
+    }
+  }
+  const std::string problem = j.validate();
+  if (!problem.empty()) throw UsageError(problem);
+  return j;
+}
+
+// Memory, refused before anything is allocated: images (the final one, a partial one per rank),
+// segment buffers, and the bricks this rank may load.
+void checkMemory(const Options& o, const dataset::Manifest& m, const render::Camera& cam,
+                 int ranks) {
+  const std::uint64_t limit =
+      o.maxMemory.empty() ? physicalMemory() / 2 : parseSize(o.maxMemory, "--max-memory");
+  const double pixels = static_cast<double>(cam.width) * cam.height;
+  double need = pixels * 16 * (ranks > 1 ? 2 : 1) + static_cast<double>(o.segmentBuffer) * ranks;
+  const double brick =
+      static_cast<double>((m.blockSize.i + 1) * (m.blockSize.j + 1) * (m.blockSize.k + 1));
+  const double lattice =
+      static_cast<double>(m.uniformLattice.i) * m.uniformLattice.j * m.uniformLattice.k;
+  const double perValue = o.data == "float" ? 4.0 : 1.0;
+  need += (o.form == "uniform" ? lattice / ranks : brick * static_cast<double>(m.blocks) / ranks) *
+          perValue * (o.data == "float" ? 2.0 : 1.0);
+  if (limit && need > static_cast<double>(limit)) {
+    throw UsageError("--max-memory: this render needs about " + formatBytes(need) + " per rank (" +
+                     std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                     " image), more than the limit of " + formatBytes(static_cast<double>(limit)));
+  }
+}
 
 Scene prepare(Options& o, int argc, char** argv, int ranks) {
   if (o.reference) {
@@ -153,7 +211,6 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   }
   if (!o.timings.empty() && !o.force && access(o.timings.c_str(), F_OK) == 0)
     throw UsageError(o.timings + ": exists (use --force to replace it)");
-  if (!(o.earlyTermination > 0)) throw UsageError("--early-termination must be positive");
   Scene s;
   s.manifest = dataset::readManifest(o.dataset);
   const dataset::Manifest& m = s.manifest;
@@ -194,7 +251,6 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   }
   cam = views.front();
   s.views = views;
-  s.camera = cam;
   const dataset::ManifestVariable* mv = m.variable(o.var);
   if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
   if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 &&
@@ -205,142 +261,39 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   s.tf = render::TransferFunction::isPreset(o.tf)
              ? render::TransferFunction::preset(o.tf, mv->vertexMin, mv->vertexMax)
              : render::TransferFunction::load(o.tf);
-  s.load.form = o.form == "uniform" ? render::Form::kUniform : render::Form::kAdaptive;
-  s.load.data = o.data == "float" ? render::DataKind::kFloat : render::DataKind::kQ8;
-  if (o.maxLevel != 0) {
-    if (o.maxLevel < 1 || o.maxLevel > m.levels) {
-      throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
-                       " (the refine levels)");
-    }
-    s.load.maxLevel = o.maxLevel - 1;
+  s.job = makeJob(o, ranks);
+  if (o.maxLevel != 0 && (o.maxLevel < 1 || o.maxLevel > m.levels)) {
+    throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
+                     " (the refine levels)");
   }
-  s.load.cull = !o.noCull;
-  s.load.distribution = render::parseDistribution(o.distribution);
-  s.render.sampling =
-      o.sampling == "uniform" ? render::Sampling::kUniform : render::Sampling::kAdaptive;
-  s.render.stepFactor = o.stepFactor;
-  s.render.earlyTermination = o.earlyTermination;
-  s.render.referenceLength = o.refLength;
-  s.render.shade = o.shade;
-  s.render.overlay = o.overlay == "blocks";
-  s.render.threads = ranks > 1 && o.threads == 0 ? 1 : o.threads;
-  s.parallel.compositor = render::parseCompositor(o.compositor);
-  s.parallel.partition = render::parseImagePartition(o.partition);
-  s.parallel.segmentBuffer = o.segmentBuffer;
-  if (!o.radix.empty()) {
-    std::istringstream in(o.radix);
-    std::string k;
-    while (std::getline(in, k, ',')) {
-      if (k.empty() || k.find_first_not_of("0123456789") != std::string::npos || k.size() > 6) {
-        throw UsageError("--radix: '" + o.radix + "' is not K[,K...]");
-      }
-      s.parallel.radices.push_back(std::stoi(k));
-    }
-  }
-  // A bad --radix is refused here, before any collective (agreed on by every rank).
-  if (s.parallel.compositor == render::Compositor::kRadixK)
-    render::compositing::radixKSchedule(ranks, s.parallel.radices);
-  // Memory, refused before anything is allocated: images (the final one, a partial one per
-  // rank), segment buffers, and the bricks this rank may load.
-  const std::uint64_t limit =
-      o.maxMemory.empty() ? physicalMemory() / 2 : parseSize(o.maxMemory, "--max-memory");
-  const double pixels = static_cast<double>(cam.width) * cam.height;
-  double need = pixels * 16 * (ranks > 1 ? 2 : 1) + static_cast<double>(o.segmentBuffer) * ranks;
-  const double brick =
-      static_cast<double>((m.blockSize.i + 1) * (m.blockSize.j + 1) * (m.blockSize.k + 1));
-  const double lattice =
-      static_cast<double>(m.uniformLattice.i) * m.uniformLattice.j * m.uniformLattice.k;
-  const double perValue = o.data == "float" ? 4.0 : 1.0;
-  need += (o.form == "uniform" ? lattice / ranks : brick * static_cast<double>(m.blocks) / ranks) *
-          perValue * (o.data == "float" ? 2.0 : 1.0);
-  if (limit && need > static_cast<double>(limit)) {
-    throw UsageError("--max-memory: this render needs about " + formatBytes(need) + " per rank (" +
-                     std::to_string(cam.width) + "x" + std::to_string(cam.height) +
-                     " image), more than the limit of " + formatBytes(static_cast<double>(limit)));
-  }
+  s.job.camera = cam.describe();
+  s.job.views = views.size();
+  s.job.vertexMode = m.vertexMode;
+  checkMemory(o, m, cam, ranks);
   s.command = "amrcast-render";
   for (int i = 1; i < argc; ++i) s.command += std::string(" ") + argv[i];
-  s.settings = {{"dataset", o.dataset},
-                {"var", o.var},
-                {"form", o.form},
-                {"sampling", o.sampling},
-                {"step_factor", o.stepFactor},
-                {"data", o.data},
-                {"tf", o.tf},
-                {"camera", cam.describe()},
-                {"max_level", o.maxLevel},
-                {"early_termination", o.earlyTermination},
-                {"shade", o.shade},
-                {"overlay", o.overlay},
-                {"reference", o.reference},
-                {"cull", !o.noCull},
-                {"ranks", ranks},
-                {"compositor", o.compositor},
-                {"distribution", o.distribution},
-                {"image_partition", o.partition},
-                {"segment_buffer", o.segmentBuffer},
-                {"radix", o.radix},
-                {"vertex_mode", m.vertexMode},
-                {"views", views.size()}};
   return s;
 }
 
-json rankJson(const render::RankTimings& t) {
-  json j = {{"rank", t.rank},
-            {"load_s", t.loadSeconds},
-            {"render_s", t.renderSeconds},
-            {"composite_s", t.compositeSeconds},
-            {"wait_s", t.waitSeconds},
-            {"total_s", t.totalSeconds},
-            {"cpu_s", t.cpuSeconds},
-            {"bytes_read", t.bytesRead},
-            {"bytes_sent", t.comm.bytesSent},
-            {"bytes_received", t.comm.bytesReceived},
-            {"messages_sent", t.comm.messagesSent},
-            {"messages_received", t.comm.messagesReceived},
-            {"segments", t.segments},
-            {"samples", t.samples},
-            {"blocks_held", t.blocksHeld}};
-  if (!t.blockCosts.empty()) {
-    // [block index, seconds, samples, segments] for each block this rank cast.
-    json c = json::array();
-    for (const render::BlockCost& b : t.blockCosts)
-      c.push_back({b.block, b.seconds, b.samples, b.segments});
-    j["blocks_cast"] = c;
-  }
-  return j;
-}
-
-// One view's record in timings.json: its outputs, camera and per-rank timings, with the
-// slowest rank's times (paper Fig. 7: render + composite, read excluded).
-json viewJson(const Options& o, const Scene& s, std::size_t v, const json& ranks) {
-  double render = 0, composite = 0, total = 0;
-  std::uint64_t samples = 0, segments = 0;
-  for (const json& r : ranks) {
-    render = std::max(render, r["render_s"].get<double>());
-    composite = std::max(composite, r["composite_s"].get<double>());
-    total = std::max(total, r["total_s"].get<double>());
-    samples += r["samples"].get<std::uint64_t>();
-    segments += r["segments"].get<std::uint64_t>();
-  }
+// One view's record in timings.json: its outputs, camera and per-rank timings.
+render::ViewRecord viewRecord(const Options& o, const Scene& s, std::size_t v,
+                              std::vector<render::RankTimings> ranks) {
+  render::ViewRecord r;
   const render::Camera& c = s.views[v];
-  return {{"view", v},
-          {"output", numbered(o.output, v, s.views.size())},
-          {"png", numbered(o.png, v, s.views.size())},
-          {"camera", c.describe()},
-          {"camera_text", c.toText()},
-          {"ranks", ranks},
-          {"render_s", render},
-          {"composite_s", composite},
-          {"total_s", total},
-          {"samples", samples},
-          {"segments", segments}};
+  r.view = static_cast<int>(v);
+  r.output = numbered(o.output, v, s.views.size());
+  r.png = numbered(o.png, v, s.views.size());
+  r.camera = c.describe();
+  r.cameraText = c.toText();
+  r.ranks = std::move(ranks);
+  r.summarize();
+  return r;
 }
 
 void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& img) {
   writeExr(numbered(o.output, v, s.views.size()), img,
            {{"amrcast:command", s.command},
-            {"amrcast:settings", s.settings.dump()},
+            {"amrcast:settings", s.job.toJson().dump()},
             {"amrcast:camera", s.views[v].describe()},
             {"amrcast:transfer_function", s.tf.toText()}});
   if (!o.png.empty()) {
@@ -352,50 +305,32 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
 }
 
 // timings.json: the run (command, settings, dataset geometry, the visible blocks the scaling
-// model redistributes), then one record per view; a single view's record is also merged at the
-// top level.
+// model redistributes), then one record per view.
 void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
-                  const render::LoadStats& ls, std::uint64_t bytesRead, const json& views) {
+                  const render::LoadStats& ls, std::uint64_t bytesRead,
+                  std::vector<render::ViewRecord> views) {
   if (o.timings.empty()) return;
   const dataset::Manifest& m = s.manifest;
-  json blocks = {{"total", ls.blocks},           {"candidates", ls.candidates},
-                 {"loaded", ls.loaded},          {"culled_opacity", ls.culledOpacity},
-                 {"culled_view", ls.culledView}, {"below_level_cap", ls.belowCap}};
+  render::RunRecord run;
+  run.command = s.command;
+  run.settings = s.job;
+  run.blocks = ls;
+  run.bytesRead = bytesRead;
+  run.loadSeconds = ls.seconds;
   // Cells of the uniform mesh (the manifest counts its vertices).
   const Index3 lattice =
       vol.form == render::Form::kUniform
           ? vol.uniformCells
           : Index3{m.uniformLattice.i - 1, m.uniformLattice.j - 1, m.uniformLattice.k - 1};
-  json visible = json::array();  // [index, level, i, j, k, lo x y z, hi x y z]
+  run.dataset = {m.domain, m.levels, m.blocks, m.blockSize, lattice, vol.finestCell, m.vertexMode};
   if (vol.form == render::Form::kAdaptive) {
     for (std::size_t i = 0; i < vol.blocks.size(); ++i) {
       const render::VolumeBlock& b = vol.blocks[i];
-      if (!b.visible) continue;
-      visible.push_back({i, b.level, b.coord.i, b.coord.j, b.coord.k, b.box.lo.x, b.box.lo.y,
-                         b.box.lo.z, b.box.hi.x, b.box.hi.y, b.box.hi.z});
+      if (b.visible) run.visible.push_back({static_cast<int>(i), b.level, b.coord, b.box});
     }
   }
-  json t = {{"command", s.command},
-            {"settings", s.settings},
-            {"blocks", blocks},
-            {"bytes_read", bytesRead},
-            {"load_s", ls.seconds},
-            {"dataset",
-             {{"domain",
-               {m.domain.lo.x, m.domain.lo.y, m.domain.lo.z, m.domain.hi.x, m.domain.hi.y,
-                m.domain.hi.z}},
-              {"levels", m.levels},
-              {"blocks", m.blocks},
-              {"block_size", {m.blockSize.i, m.blockSize.j, m.blockSize.k}},
-              {"uniform_cells", {lattice.i, lattice.j, lattice.k}},
-              {"finest_cell", vol.finestCell},
-              {"vertex_mode", m.vertexMode}}},
-            {"visible_blocks", visible},
-            {"views", views}};
-  if (views.size() == 1) {
-    for (const auto& [k, v] : views[0].items()) t[k] = v;
-  }
-  writeTextFile(o.timings, t.dump(1) + "\n");
+  run.views = std::move(views);
+  writeTextFile(o.timings, run.toText());
 }
 
 const char* kAbout =
@@ -420,14 +355,15 @@ int serialMain(int argc, char** argv) {
   o.stepGiven = app.count("--step-factor") > 0;
   Scene s = prepare(o, argc, argv, 1);
   render::LoadStats ls;
-  render::Volume vol = render::loadVolume(o.dataset, o.var, s.load, s.tf, s.views, &ls);
-  json views = json::array();
+  render::Volume vol =
+      render::loadVolume(o.dataset, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
+  std::vector<render::ViewRecord> views;
   Progress progress(s.views.size() > 1);
   progress.begin("rendering views", s.views.size());
   for (std::size_t v = 0; v < s.views.size(); ++v) {
     render::RenderStats rs;
     const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
-    Image img = render::renderVolume(vol, s.views[v], s.tf, s.render, &rs);
+    Image img = render::renderVolume(vol, s.views[v], s.tf, s.job.renderOptions(), &rs);
     render::RankTimings t;
     t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
     t.loadSeconds = ls.seconds;
@@ -438,7 +374,7 @@ int serialMain(int argc, char** argv) {
     t.bytesRead = ls.bytesRead;
     t.blocksHeld = ls.loaded;
     writeImages(o, s, v, img);
-    views.push_back(viewJson(o, s, v, json::array({rankJson(t)})));
+    views.push_back(viewRecord(o, s, v, {t}));
     if (o.verbose) {
       std::fprintf(stderr, "view %zu: %llu samples, %llu segments, render %.3f s\n", v,
                    static_cast<unsigned long long>(rs.samples),
@@ -447,9 +383,9 @@ int serialMain(int argc, char** argv) {
     progress.update(v + 1);
   }
   progress.end();
-  writeTimings(o, s, vol, ls, ls.bytesRead, views);
+  writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views));
   if (o.verbose) {
-    std::fprintf(stderr, "settings: %s\n", s.settings.dump().c_str());
+    std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     std::fprintf(stderr,
                  "blocks: %lld in the dataset, %lld at this level cap, %lld loaded, %lld culled by "
                  "opacity, %lld culled by view; %s read; load %.3f s; %zu view(s)\n",
@@ -462,19 +398,20 @@ int serialMain(int argc, char** argv) {
   return 0;
 }
 
-void printRankTable(const json& ranks) {
+void printRankTable(const std::vector<render::RankTimings>& ranks) {
   std::printf(
       "| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | "
       "recv MB | msgs recv | segments | blocks |\n");
   std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-  for (const json& r : ranks) {
+  for (const render::RankTimings& r : ranks) {
     std::printf(
         "| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %llu | %.2f | %llu | %llu | %lld |\n",
-        r["rank"].get<int>(), r["load_s"].get<double>(), r["render_s"].get<double>(),
-        r["composite_s"].get<double>(), r["wait_s"].get<double>(), r["cpu_s"].get<double>(),
-        r["bytes_sent"].get<double>() / 1e6, r["messages_sent"].get<unsigned long long>(),
-        r["bytes_received"].get<double>() / 1e6, r["messages_received"].get<unsigned long long>(),
-        r["segments"].get<unsigned long long>(), r["blocks_held"].get<long long>());
+        r.rank, r.loadSeconds, r.renderSeconds, r.compositeSeconds, r.waitSeconds, r.cpuSeconds,
+        static_cast<double>(r.comm.bytesSent) / 1e6,
+        static_cast<unsigned long long>(r.comm.messagesSent),
+        static_cast<double>(r.comm.bytesReceived) / 1e6,
+        static_cast<unsigned long long>(r.comm.messagesReceived),
+        static_cast<unsigned long long>(r.segments), static_cast<long long>(r.blocksHeld));
   }
 }
 
@@ -500,32 +437,33 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
       error = e.what();
     }
     render::agree(comm, error);
+    if (root && o.verbose) std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     render::RankTimings loaded;
     const render::Volume vol =
-        render::loadShare(comm, o.dataset, o.var, s.load, s.tf, s.views, &loaded);
+        render::loadShare(comm, o.dataset, o.var, s.job.loadOptions(), s.tf, s.views, &loaded);
     std::uint64_t bytesRead = 0;
     {
       const std::string mine = std::to_string(loaded.bytesRead);
       for (const render::Bytes& b : comm.gather(render::Bytes(mine.begin(), mine.end()), 0))
         bytesRead += std::stoull(std::string(b.begin(), b.end()));
     }
-    json views = json::array();
+    std::vector<render::ViewRecord> views;
     Progress progress(root && s.views.size() > 1);
     progress.begin("rendering views", s.views.size());
     for (std::size_t v = 0; v < s.views.size(); ++v) {
       render::RankTimings mine = loaded;
-      const Image img =
-          render::renderShare(comm, vol, s.tf, s.views[v], s.render, s.parallel, &mine);
-      const std::string js = rankJson(mine).dump();
+      const Image img = render::renderShare(comm, vol, s.tf, s.views[v], s.job.renderOptions(),
+                                            s.job.parallelOptions(), &mine);
+      const std::string js = render::toJson(mine).dump();
       std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
       error.clear();
       if (root) {
-        json ranks = json::array();
+        std::vector<render::RankTimings> ranks;
         for (const render::Bytes& b : all)
-          ranks.push_back(json::parse(std::string(b.begin(), b.end())));
+          ranks.push_back(render::rankFromJson(std::string(b.begin(), b.end()), "a rank's timings"));
         try {
           writeImages(o, s, v, img);
-          views.push_back(viewJson(o, s, v, ranks));
+          views.push_back(viewRecord(o, s, v, ranks));
           if (v + 1 == s.views.size()) writeTimings(o, s, vol, loaded.load, bytesRead, views);
         } catch (const std::exception& e) {
           error = e.what();

@@ -97,9 +97,9 @@ int run(int argc, char** argv) {
     return app.exit(e);
   }
   auto readAll = [](const std::vector<std::string>& files) {
-    std::vector<report::RunRecord> runs;
+    std::vector<report::ViewRun> runs;
     for (const std::string& f : files) {
-      for (report::RunRecord& r : report::readTimings(f)) runs.push_back(std::move(r));
+      for (report::ViewRun& r : report::readTimings(f)) runs.push_back(std::move(r));
     }
     return runs;
   };

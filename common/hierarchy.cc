@@ -3,6 +3,7 @@
 
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace amrcast {
@@ -346,6 +347,22 @@ void restrictToParents(Hierarchy& h) {
                   }
               dst[(k * n.j + j) * n.i + i] = static_cast<float>(sum * weight);
             }
+      }
+    }
+  }
+}
+
+void leafRange(const Hierarchy& h, const Variable& v, double* lo, double* hi) {
+  *lo = std::numeric_limits<double>::infinity();
+  *hi = -*lo;
+  const std::int64_t cells = h.cellsPerBlock();
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    if (!h.blocks[b].leaf) continue;
+    for (std::int64_t c = 0; c < cells; ++c) {
+      const double x = v.data[b * cells + c];
+      if (std::isfinite(x)) {
+        *lo = std::min(*lo, x);
+        *hi = std::max(*hi, x);
       }
     }
   }

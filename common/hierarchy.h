@@ -104,6 +104,9 @@ std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolatio
 // hold stale data). Fields must be loaded for every block.
 void restrictToParents(Hierarchy& h);
 
+// The finite range of a variable over the leaves' cells: lo > hi when there is none.
+void leafRange(const Hierarchy& h, const Variable& v, double* lo, double* hi);
+
 // Offset of PARAMESH child slot c within its parent, in child-level blocks.
 inline Index3 childOffset(int c) {
   return {c & 1, (c >> 1) & 1, (c >> 2) & 1};

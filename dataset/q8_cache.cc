@@ -219,7 +219,8 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
     const std::uint8_t* b = base_;
     if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .q8 cache (bad magic)");
     if (get<std::uint32_t>(b, 8) != kVersion)
-      fail("unsupported .q8 version " + std::to_string(get<std::uint32_t>(b, 8)));
+      fail(".q8 version " + std::to_string(get<std::uint32_t>(b, 8)) +
+           " is not supported (this amrcast reads version " + std::to_string(kVersion) + ")");
     if (get<std::uint32_t>(b, 12) != kHeaderSize) fail("bad header size");
     if (get<std::uint64_t>(b, 240) != size_) {
       fail("file size " + std::to_string(size_) + " differs from the recorded " +

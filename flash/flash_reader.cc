@@ -64,32 +64,28 @@ struct FlashFile::Impl {
     }
   }
 
-  std::vector<int> readInts(const std::string& name, const std::vector<hsize_t>& shape) const {
+  // A whole dataset of the given class and shape, converted to T (native type `mem`).
+  template <typename T>
+  std::vector<T> readAll(const std::string& name, const std::vector<hsize_t>& shape,
+                         H5T_class_t cls, hid_t mem, std::size_t* elementSize = nullptr) const {
     h5::Id ds = open(name);
-    expectClass(ds.get(), name, H5T_INTEGER);
-    expectShape(ds.get(), name, shape);
-    std::size_t n = 1;
-    for (hsize_t s : shape) n *= s;
-    std::vector<int> v(n);
-    if (n && H5Dread(ds.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
-      fail("cannot read dataset '" + name + "' (truncated or damaged file?)");
-    }
-    return v;
-  }
-
-  std::vector<double> readDoubles(const std::string& name, const std::vector<hsize_t>& shape,
-                                  std::size_t* elementSize = nullptr) const {
-    h5::Id ds = open(name);
-    expectClass(ds.get(), name, H5T_FLOAT);
+    expectClass(ds.get(), name, cls);
     expectShape(ds.get(), name, shape);
     if (elementSize) *elementSize = h5::typeSize(ds.get());
     std::size_t n = 1;
     for (hsize_t s : shape) n *= s;
-    std::vector<double> v(n);
-    if (n && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+    std::vector<T> v(n);
+    if (n && H5Dread(ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
       fail("cannot read dataset '" + name + "' (truncated or damaged file?)");
     }
     return v;
+  }
+  std::vector<int> readInts(const std::string& name, const std::vector<hsize_t>& shape) const {
+    return readAll<int>(name, shape, H5T_INTEGER, H5T_NATIVE_INT);
+  }
+  std::vector<double> readDoubles(const std::string& name, const std::vector<hsize_t>& shape,
+                                  std::size_t* elementSize = nullptr) const {
+    return readAll<double>(name, shape, H5T_FLOAT, H5T_NATIVE_DOUBLE, elementSize);
   }
 
   // A FLASH {name S80, value} table; kind is H5T_INTEGER, H5T_FLOAT or H5T_STRING.

@@ -223,17 +223,8 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
              static_cast<hsize_t>(h.blockCells.i)},
             v.data.data());
     // FLASH's extrema attributes are over leaf blocks.
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (hsize_t b = 0; b < nb; ++b) {
-      if (!h.blocks[b].leaf) continue;
-      for (std::int64_t c = 0; c < cells; ++c) {
-        const double x = v.data[b * cells + c];
-        if (std::isfinite(x)) {
-          lo = std::min(lo, x);
-          hi = std::max(hi, x);
-        }
-      }
-    }
+    double lo, hi;
+    leafRange(h, v, &lo, &hi);
     w.attribute("minimum", realFile, H5T_NATIVE_DOUBLE, &lo);
     w.attribute("maximum", realFile, H5T_NATIVE_DOUBLE, &hi);
   }

@@ -42,24 +42,17 @@ class Id {
   Closer close_ = nullptr;
 };
 
-inline Id file(hid_t id) {
-  return Id(id, H5Fclose);
+// Owners for each kind of id: h5::file(H5Fopen(...)), h5::dataset(H5Dopen2(...)), ...
+template <herr_t (*Close)(hid_t)>
+Id owned(hid_t id) {
+  return Id(id, Close);
 }
-inline Id dataset(hid_t id) {
-  return Id(id, H5Dclose);
-}
-inline Id space(hid_t id) {
-  return Id(id, H5Sclose);
-}
-inline Id type(hid_t id) {
-  return Id(id, H5Tclose);
-}
-inline Id plist(hid_t id) {
-  return Id(id, H5Pclose);
-}
-inline Id attr(hid_t id) {
-  return Id(id, H5Aclose);
-}
+inline constexpr Id (*file)(hid_t) = &owned<H5Fclose>;
+inline constexpr Id (*dataset)(hid_t) = &owned<H5Dclose>;
+inline constexpr Id (*space)(hid_t) = &owned<H5Sclose>;
+inline constexpr Id (*type)(hid_t) = &owned<H5Tclose>;
+inline constexpr Id (*plist)(hid_t) = &owned<H5Pclose>;
+inline constexpr Id (*attr)(hid_t) = &owned<H5Aclose>;
 
 // Turns off HDF5's own error-stack printing once per process: amrcast reports errors itself.
 void silenceErrors();

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "common/error.h"
+#include "common/name_table.h"
 
 namespace amrcast::render {
 namespace {
@@ -133,12 +134,15 @@ std::vector<int> KdPartition::visibility(const Camera& camera) const {
   return position;
 }
 
-Distribution parseDistribution(const std::string& name) {
-  if (name == "round-robin") return Distribution::kRoundRobin;
-  if (name == "morton") return Distribution::kMorton;
-  if (name == "cost") return Distribution::kCost;
-  throw UsageError("--distribution: '" + name + "' is not round-robin, morton or cost");
-}
+namespace {
+constexpr NameTable<Distribution, 3> kDistributionNames{"--distribution",
+                                                        {{Distribution::kRoundRobin, "round-robin"},
+                                                         {Distribution::kMorton, "morton"},
+                                                         {Distribution::kCost, "cost"}}};
+}  // namespace
+
+Distribution parseDistribution(const std::string& name) { return kDistributionNames.parse(name); }
+const char* toString(Distribution d) { return kDistributionNames.name(d); }
 
 std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks,
                                   const std::vector<bool>& sampled, int ranks, Distribution d,

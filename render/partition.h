@@ -33,6 +33,7 @@ KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks);
 
 enum class Distribution { kRoundRobin, kMorton, kCost };
 Distribution parseDistribution(const std::string& name);
+const char* toString(Distribution d);
 
 struct BlockInfo {
   Index3 coord;

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "common/name_table.h"
 #include "render/over.h"
 
 namespace amrcast::render {
@@ -14,12 +15,15 @@ constexpr int kTagSegments = 200;
 constexpr int kTile = 16;
 }  // namespace
 
-ImagePartition parseImagePartition(const std::string& name) {
-  if (name == "pixel") return ImagePartition::kPixel;
-  if (name == "scanline") return ImagePartition::kScanline;
-  if (name == "tile") return ImagePartition::kTile;
-  throw UsageError("--image-partition: '" + name + "' is not pixel, scanline or tile");
-}
+namespace {
+constexpr NameTable<ImagePartition, 3> kPartitionNames{"--image-partition",
+                                                       {{ImagePartition::kPixel, "pixel"},
+                                                        {ImagePartition::kScanline, "scanline"},
+                                                        {ImagePartition::kTile, "tile"}}};
+}  // namespace
+
+ImagePartition parseImagePartition(const std::string& name) { return kPartitionNames.parse(name); }
+const char* toString(ImagePartition p) { return kPartitionNames.name(p); }
 
 int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
   switch (p) {

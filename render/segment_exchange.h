@@ -17,6 +17,7 @@ namespace amrcast::render {
 
 enum class ImagePartition { kPixel, kScanline, kTile };
 ImagePartition parseImagePartition(const std::string& name);
+const char* toString(ImagePartition p);
 int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks);
 
 class SegmentExchange {

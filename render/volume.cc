@@ -2,6 +2,7 @@
 #include "render/volume.h"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -255,7 +256,7 @@ void loadAdaptive(const dataset::Manifest& m, const dataset::ManifestVariable& m
 
 Volume loadVolume(const std::string& folder, const std::string& variable, const LoadOptions& o,
                   const TransferFunction& tf, const std::vector<Camera>& views, LoadStats* stats) {
-  if (views.empty()) throw Error("loadVolume: no view");
+  assert(!views.empty() && "loadVolume needs a view");
   const auto t0 = std::chrono::steady_clock::now();
   LoadStats st;
   const dataset::Manifest m = dataset::readManifest(folder);

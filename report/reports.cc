@@ -31,10 +31,10 @@ int caseOrder(const std::string& name) {
 }
 
 // Every P = 1 run of a case (repeats), for calibration.
-std::vector<const RunRecord*> onesOf(const std::vector<RunRecord>& runs, const std::string& name,
+std::vector<const ViewRun*> onesOf(const std::vector<ViewRun>& runs, const std::string& name,
                                      const std::string& distribution = "") {
-  std::vector<const RunRecord*> out;
-  for (const RunRecord& r : runs) {
+  std::vector<const ViewRun*> out;
+  for (const ViewRun& r : runs) {
     if (!r.reference && r.ranks == 1 && r.caseName() == name &&
         (distribution.empty() || r.distribution == distribution))
       out.push_back(&r);
@@ -43,19 +43,19 @@ std::vector<const RunRecord*> onesOf(const std::vector<RunRecord>& runs, const s
 }
 
 // The fastest run of each (case, P).
-std::map<std::string, std::map<int, const RunRecord*>> bestByCase(
-    const std::vector<RunRecord>& runs) {
-  std::map<std::string, std::map<int, const RunRecord*>> best;
-  for (const RunRecord& r : runs) {
+std::map<std::string, std::map<int, const ViewRun*>> bestByCase(
+    const std::vector<ViewRun>& runs) {
+  std::map<std::string, std::map<int, const ViewRun*>> best;
+  for (const ViewRun& r : runs) {
     if (r.reference) continue;
-    const RunRecord*& slot = best[r.caseName()][r.ranks];
+    const ViewRun*& slot = best[r.caseName()][r.ranks];
     if (!slot || r.totalSeconds < slot->totalSeconds) slot = &r;
   }
   return best;
 }
 
 std::vector<std::string> orderedCases(
-    const std::map<std::string, std::map<int, const RunRecord*>>& best) {
+    const std::map<std::string, std::map<int, const ViewRun*>>& best) {
   std::vector<std::string> names;
   for (const auto& kv : best) names.push_back(kv.first);
   std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
@@ -143,7 +143,7 @@ void predictedSection(const Machine& m, const std::vector<std::string>& cases,
 
 }  // namespace
 
-Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o) {
+Report scalingReport(const std::vector<ViewRun>& runs, const ScalingOptions& o) {
   const auto best = bestByCase(runs);
   if (best.empty()) throw UsageError("scaling: no runs (other than reference renders) given");
   const std::vector<std::string> cases = orderedCases(best);
@@ -182,7 +182,7 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
   int style = 0;
   for (const std::string& c : cases) {
     const auto& byP = best.at(c);
-    const RunRecord* one = byP.count(1) ? byP.at(1) : nullptr;
+    const ViewRun* one = byP.count(1) ? byP.at(1) : nullptr;
     const std::string colour = "C" + std::to_string(style);
     Series pts{c, {}, {}, std::string(kPointStyles[style % 4]), {}, colour};
     Series line{"model, " + c, {}, {}, std::string(kLineStyles[style % 4]), {}, colour};
@@ -243,7 +243,7 @@ Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& o
   return {md.str(), csv.str(), plot};
 }
 
-Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
+Report waitReport(const std::vector<ViewRun>& runs, const WaitOptions& o) {
   if (runs.empty() && !o.model) throw UsageError("wait: no runs given");
   std::ostringstream md, csv;
   md << "## Wait time per rank (paper Fig. 8)\n\n"
@@ -255,7 +255,7 @@ Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
   plot.title = "Wait time per rank";
   Panel measured{"measured", "rank", "wait (s)", false, false, {}, {}};
   int style = 0;
-  for (const RunRecord& r : runs) {
+  for (const ViewRun& r : runs) {
     const std::string label =
         r.caseName() +
         (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution + " blocks");
@@ -293,7 +293,7 @@ Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& o) {
                {}};
     std::set<std::string> done;
     style = 0;
-    for (const RunRecord& r : o.calibrationRuns) {
+    for (const ViewRun& r : o.calibrationRuns) {
       if (r.ranks != 1 || r.reference) continue;
       const std::string key = r.caseName() + "/" + r.distribution;
       if (!done.insert(key).second) continue;
@@ -335,19 +335,19 @@ void markParetoFront(std::vector<TradeoffPoint>& pts) {
   }
 }
 
-Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& referenceExr) {
+Report tradeoffReport(const std::vector<ViewRun>& runs, const std::string& referenceExr) {
   if (runs.empty()) throw UsageError("tradeoff: no runs given");
   const Image ref = readExr(referenceExr);
   // Repeats of a setting: the fastest one (its image is the same).
-  std::map<std::string, const RunRecord*> fastest;
-  for (const RunRecord& r : runs) {
-    const RunRecord*& slot = fastest[r.settingName()];
+  std::map<std::string, const ViewRun*> fastest;
+  for (const ViewRun& r : runs) {
+    const ViewRun*& slot = fastest[r.settingName()];
     if (!slot || r.totalSeconds < slot->totalSeconds) slot = &r;
   }
   std::vector<TradeoffPoint> pts;
-  std::vector<const RunRecord*> from;
+  std::vector<const ViewRun*> from;
   for (const auto& [name, rp] : fastest) {
-    const RunRecord& r = *rp;
+    const ViewRun& r = *rp;
     const Image img = readExr(r.output);
     if (img.width != ref.width || img.height != ref.height) {
       throw UsageError(r.output + ": " + std::to_string(img.width) + "x" +

@@ -26,7 +26,7 @@ struct ScalingOptions {
   std::vector<Machine> machines;  // others to predict (T3E-like, modern)
   int maxRanks = 4096;
 };
-Report scalingReport(const std::vector<RunRecord>& runs, const ScalingOptions& options);
+Report scalingReport(const std::vector<ViewRun>& runs, const ScalingOptions& options);
 
 // Fig. 8: wait time per rank for each run given (e.g. the uniform form's k-d partition against
 // the adaptive form's round-robin blocks). With the model: predicted per-rank wait at
@@ -35,9 +35,9 @@ struct WaitOptions {
   bool model = false;
   Machine measured, machine;
   int modelRanks = 256;
-  std::vector<RunRecord> calibrationRuns;
+  std::vector<ViewRun> calibrationRuns;
 };
-Report waitReport(const std::vector<RunRecord>& runs, const WaitOptions& options);
+Report waitReport(const std::vector<ViewRun>& runs, const WaitOptions& options);
 
 // The sweep: each setting's image against the reference (PSNR, SSIM, max error) beside its
 // time (the fastest of repeated runs of a setting);
@@ -50,6 +50,6 @@ struct TradeoffPoint {
 };
 // Marks the front: minimal time, maximal PSNR (ties kept).
 void markParetoFront(std::vector<TradeoffPoint>& points);
-Report tradeoffReport(const std::vector<RunRecord>& runs, const std::string& referenceExr);
+Report tradeoffReport(const std::vector<ViewRun>& runs, const std::string& referenceExr);
 
 }  // namespace amrcast::report

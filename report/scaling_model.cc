@@ -188,7 +188,7 @@ ScheduleCost compositeSchedule(render::Compositor compositor, int W, int H,
   return cost;
 }
 
-Calibration calibrate(const RunRecord& run, const Machine& measured) {
+Calibration calibrate(const ViewRun& run, const Machine& measured) {
   if (run.ranks != 1) {
     throw FormatError(run.file + ": calibration needs a run on one rank (mpiexec -np 1), not " +
                       std::to_string(run.ranks));
@@ -221,14 +221,14 @@ Calibration calibrate(const RunRecord& run, const Machine& measured) {
   return c;
 }
 
-Calibration calibrate(const std::vector<const RunRecord*>& repeats, const Machine& measured) {
+Calibration calibrate(const std::vector<const ViewRun*>& repeats, const Machine& measured) {
   if (repeats.empty()) throw UsageError("scaling model: no P = 1 run to calibrate from");
-  const RunRecord* fastest = repeats.front();
-  for (const RunRecord* r : repeats) {
+  const ViewRun* fastest = repeats.front();
+  for (const ViewRun* r : repeats) {
     if (r->totalSeconds < fastest->totalSeconds) fastest = r;
   }
   Calibration c = calibrate(*fastest, measured);
-  for (const RunRecord* r : repeats) {
+  for (const ViewRun* r : repeats) {
     const Calibration other = calibrate(*r, measured);
     if (other.blockSeconds.size() != c.blockSeconds.size()) {
       throw FormatError(r->file + ": not a repeat of " + fastest->file +
@@ -242,7 +242,7 @@ Calibration calibrate(const std::vector<const RunRecord*>& repeats, const Machin
 
 Prediction predict(const Calibration& c, int P, const Machine& m) {
   if (P < 1) throw UsageError("scaling model: the number of ranks must be at least 1");
-  const RunRecord& run = c.run;
+  const ViewRun& run = c.run;
   const int W = run.camera.width, H = run.camera.height;
   Prediction p;
   p.ranks = P;

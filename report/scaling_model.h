@@ -40,18 +40,18 @@ Machine readMachine(const std::string& path);
 
 // What a P = 1 run of one case measured, as per-unit costs.
 struct Calibration {
-  RunRecord run;
+  ViewRun run;
   std::vector<double> blockSeconds, blockSegments;  // adaptive: per run.visible entry
   double secondsPerSegment = 0;                     // adaptive: composite at the pixel owner
   double secondsPerSample = 0;                      // uniform: per geometric sample
   double blendPerPixel = 0;                         // from the measured machine
 };
 // Throws FormatError naming the run when it cannot calibrate (P ≠ 1, no per-block costs).
-Calibration calibrate(const RunRecord& p1, const Machine& measured);
+Calibration calibrate(const ViewRun& p1, const Machine& measured);
 // From repeats of the same P = 1 run: each block's cost is its fastest cast over the repeats
 // (a block's few milliseconds are easily stretched by the scheduler), the per-sample and
 // per-segment costs those of the fastest run.
-Calibration calibrate(const std::vector<const RunRecord*>& repeats, const Machine& measured);
+Calibration calibrate(const std::vector<const ViewRun*>& repeats, const Machine& measured);
 
 struct Prediction {
   int ranks = 1;

@@ -1,5 +1,5 @@
-// Reading the timings.json files amrcast-render writes (one record per rendered view), with
-// every field a report uses checked before it is trusted.
+// The runs the reports compare: each view of each timings.json (render/run_record.h, the one
+// reader and writer of the file) as a flat record.
 #pragma once
 
 #include <cstdint>
@@ -8,6 +8,7 @@
 
 #include "common/geometry.h"
 #include "render/camera.h"
+#include "render/run_record.h"
 
 namespace amrcast::report {
 
@@ -25,15 +26,10 @@ struct RankRecord {
   std::vector<Cast> blocksCast;  // adaptive form under mpirun
 };
 
-// A visible block (sampled, not culled) as the renderer saw it.
-struct VisibleBlock {
-  int index = 0, level = 0;
-  Index3 coord;
-  Box3 box;
-};
+using render::VisibleBlock;
 
 // One rendered view of one run.
-struct RunRecord {
+struct ViewRun {
   std::string file;  // the timings.json it came from
   std::string command;
   // Settings.
@@ -63,7 +59,8 @@ struct RunRecord {
 };
 
 // All views of one timings.json. Throws FormatError naming the file and the field.
-std::vector<RunRecord> readTimings(const std::string& path);
-std::vector<RunRecord> parseTimings(const std::string& text, const std::string& where);
+std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& where);
+std::vector<ViewRun> readTimings(const std::string& path);
+std::vector<ViewRun> parseTimings(const std::string& text, const std::string& where);
 
 }  // namespace amrcast::report

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: set up and build (warnings are errors) and run every test with CTest,
 # MPI cases under mpiexec included; then the same suite built with AddressSanitizer and
-# UndefinedBehaviorSanitizer (MPI cases excluded: Open MPI's own allocations are not ours).
+# UndefinedBehaviorSanitizer (MPI cases, and the MPI example, excluded: Open MPI's own allocations are
+# not ours).
 # (Warnings are errors in the first build; the sanitizer build is for what happens at run time.)
 # AMRCAST_SKIP_SANITIZERS=1 skips the second pass for a quick local run.
 set -euo pipefail
@@ -15,5 +16,5 @@ if [[ "${AMRCAST_SKIP_SANITIZERS:-0}" != 1 ]]; then
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g" \
     -DAMRCAST_SANITIZE=ON -DAMRCAST_BUILD_BENCH=OFF -DAMRCAST_WERROR=OFF
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  (cd "${AMRCAST_ASAN_BUILD:-$root/build-asan}" && ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E '^mpi_')
+  (cd "${AMRCAST_ASAN_BUILD:-$root/build-asan}" && ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E '^mpi_|^example_04-parallel')
 fi

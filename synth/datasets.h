@@ -20,11 +20,20 @@ struct BowShockOptions {
 // nose first along the shock until exactly `blocks` blocks in exactly `levels` levels.
 Hierarchy bowShock(const BowShockOptions& o);
 
-struct SedovOptions {
+// How large a grown tree may become: dimensionality, levels (root included), a block budget and
+// the block size.
+struct TreeShape {
   int dims = 3;
-  int levels = 5;
-  std::int64_t maxBlocks = 5000;
+  int levels = 4;
+  std::int64_t maxBlocks = 600;
   Index3 blockCells{8, 8, 8};
+};
+
+struct SedovOptions : TreeShape {
+  SedovOptions() {
+    levels = 5;
+    maxBlocks = 5000;
+  }
   double shellRadius = 0.35;
 };
 // A spherical blast wave: a dense thin shell around a hot rarefied interior; dens pres temp.
@@ -39,12 +48,8 @@ struct SlabOptions {
 // A constant-density box inside a constant background: exact answers for rendering tests.
 Hierarchy slab(const SlabOptions& o);
 
-struct RandomOptions {
-  int dims = 3;
-  int levels = 4;
-  std::int64_t maxBlocks = 600;
+struct RandomOptions : TreeShape {
   Index3 rootBlocks{1, 1, 1};
-  Index3 blockCells{8, 8, 8};
   std::uint64_t seed = 1;
 };
 // A seeded random 2:1-balanced tree with smooth random fields dens and pres.

@@ -21,7 +21,8 @@ amrcast_test(common_tests
   common/hierarchy_test.cc)
 amrcast_test(flash_tests
   flash/flash_roundtrip_test.cc
-  flash/flash_layout_test.cc)
+  flash/flash_layout_test.cc
+  flash/block_table_test.cc)
 amrcast_test(dataset_tests
   dataset/q8_cache_test.cc
   dataset/levels_vdb_test.cc
@@ -45,6 +46,7 @@ amrcast_test(render_tests
   render/transfer_function_test.cc
   render/compositing_test.cc
   render/schedule_test.cc
+  render/run_record_test.cc
   render/parallel_render_test.cc
   render/segment_exchange_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)

@@ -2,9 +2,11 @@
 #include "render/compositing/compositing.h"
 
 #include <algorithm>
+#include <cassert>
 #include <utility>
 
 #include "common/error.h"
+#include "common/name_table.h"
 #include "render/over.h"
 
 namespace amrcast::render {
@@ -12,31 +14,19 @@ namespace amrcast::render {
 namespace {
 
 // The one name table of the strategies: --compositor, timings.json, the scaling model.
-constexpr std::pair<Compositor, const char*> kCompositorNames[] = {
-    {Compositor::kBinarySwap, "binary-swap"},
-    {Compositor::kRadixK, "radix-k"},
-    {Compositor::kDirectSend, "direct-send"},
-};
+constexpr NameTable<Compositor, 3> kCompositorNames{"--compositor",
+                                                    {{Compositor::kBinarySwap, "binary-swap"},
+                                                     {Compositor::kRadixK, "radix-k"},
+                                                     {Compositor::kDirectSend, "direct-send"}}};
 
 }  // namespace
 
-Compositor parseCompositor(const std::string& name) {
-  for (const auto& [c, n] : kCompositorNames) {
-    if (name == n) return c;
-  }
-  throw UsageError("--compositor: '" + name + "' is not binary-swap, radix-k or direct-send");
-}
-
-const char* toString(Compositor c) {
-  for (const auto& [k, n] : kCompositorNames) {
-    if (k == c) return n;
-  }
-  return "?";
-}
+Compositor parseCompositor(const std::string& name) { return kCompositorNames.parse(name); }
+const char* toString(Compositor c) { return kCompositorNames.name(c); }
 
 Image composite(Compositor c, Communicator& comm, CompositeInput& in) {
-  if (static_cast<int>(in.position.size()) != comm.size())
-    throw Error("visibility order does not cover every rank");
+  assert(static_cast<int>(in.position.size()) == comm.size() &&
+         "the visibility order covers every rank");
   switch (c) {
     case Compositor::kBinarySwap:
       return compositing::binarySwap(comm, in);

@@ -151,6 +151,17 @@ TEST(Q8Cache, EveryCorruptedByteIsRejected) {
   writeAll(bad, good + "x");
   EXPECT_THROW(Q8File{bad}, FormatError);
   EXPECT_THROW(Q8File{dir + "/missing.q8"}, FormatError);
+  // Another version (bytes 8..11) is refused with both versions named.
+  std::string v2 = good;
+  v2[8] = 2;
+  writeAll(bad, v2);
+  try {
+    Q8File file(bad);
+    ADD_FAILURE() << "version 2 was accepted";
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              bad + ": .q8 version 2 is not supported (this amrcast reads version 1)");
+  }
 }
 
 TEST(Q8Cache, QuantizerEdges) {

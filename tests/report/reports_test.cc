@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-RunRecord run(const std::string& form, const std::string& sampling, std::vector<double> render,
+ViewRun run(const std::string& form, const std::string& sampling, std::vector<double> render,
               const std::string& file = "t.json") {
   test::FakeRun f;
   f.form = form;
@@ -47,7 +47,7 @@ TEST(Reports, ParetoFrontKeepsOnlyUndominatedSettings) {
 TEST(Reports, ScalingGivesSpeedupEfficiencyAndThePapersRatio) {
   // Totals: uniform/uniform 8 s and 4.5 s (one rank 4.5); adaptive/adaptive 1 s and 0.6 s; the
   // slower of two repeats is ignored.
-  std::vector<RunRecord> runs = {run("uniform", "uniform", {8}, "uu1.json"),
+  std::vector<ViewRun> runs = {run("uniform", "uniform", {8}, "uu1.json"),
                                  run("uniform", "uniform", {4.5, 4}, "uu2.json"),
                                  run("adaptive", "adaptive", {1}, "aa1.json"),
                                  run("adaptive", "adaptive", {0.6, 0.5}, "aa2.json"),
@@ -78,7 +78,7 @@ TEST(Reports, WaitListsEveryRank) {
   f.render = {1, 2, 3};
   f.composite = {0, 0, 0};
   f.wait = {0.5, 0.25, 0};
-  const RunRecord r = parseTimings(test::fakeTimings(f).dump(), "w.json").at(0);
+  const ViewRun r = parseTimings(test::fakeTimings(f).dump(), "w.json").at(0);
   const Report rep = waitReport({r}, {});
   EXPECT_TRUE(contains(rep.markdown,
                        "| adaptive form, adaptive sampling, round-robin blocks | 3 | 0.5 | 0.25 | "
@@ -111,7 +111,7 @@ TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
   fast.stepFactor = 4;
   test::FakeRun fastRepeat = fast;
   fastRepeat.render = {3};
-  std::vector<RunRecord> runs = {parseTimings(test::fakeTimings(slow).dump(), "s.json")[0],
+  std::vector<ViewRun> runs = {parseTimings(test::fakeTimings(slow).dump(), "s.json")[0],
                                  parseTimings(test::fakeTimings(fast).dump(), "f.json")[0]};
   runs.push_back(parseTimings(test::fakeTimings(fastRepeat).dump(), "f2.json")[0]);
   const Report r = tradeoffReport(runs, d + "/ref.exr");

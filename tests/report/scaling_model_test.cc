@@ -26,7 +26,7 @@ TEST(ScalingModel, AdaptiveFormByHand) {
   f.segments = 400;
   f.render = {10};
   f.composite = {0.4};
-  const RunRecord run = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
+  const ViewRun run = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
   const Machine m = machine(0.01, 2800);  // 100 segments of 28 bytes: 1 s
   const Calibration c = calibrate(run, m);
   EXPECT_DOUBLE_EQ(c.secondsPerSegment, 0.001);
@@ -69,14 +69,14 @@ TEST(ScalingModel, RepeatsCalibrateEachBlockByItsFastestCast) {
   a.render = {6};
   b.blocks = {{3, 10}, {2, 10}};
   b.render = {5};
-  const RunRecord ra = parseTimings(test::fakeTimings(a).dump(), "a.json").at(0);
-  const RunRecord rb = parseTimings(test::fakeTimings(b).dump(), "b.json").at(0);
+  const ViewRun ra = parseTimings(test::fakeTimings(a).dump(), "a.json").at(0);
+  const ViewRun rb = parseTimings(test::fakeTimings(b).dump(), "b.json").at(0);
   const Calibration c = calibrate({&ra, &rb}, machine(0, 1e30));
   EXPECT_EQ(c.blockSeconds, (std::vector<double>{1, 2}));
   EXPECT_EQ(c.run.file, "b.json");  // the fastest repeat
   test::FakeRun other = a;
   other.blocks = {{1, 10}};
-  const RunRecord ro = parseTimings(test::fakeTimings(other).dump(), "o.json").at(0);
+  const ViewRun ro = parseTimings(test::fakeTimings(other).dump(), "o.json").at(0);
   EXPECT_THROW(calibrate({&ra, &ro}, machine(0, 1e30)), FormatError);
 }
 
@@ -88,7 +88,7 @@ TEST(ScalingModel, UniformFormSamplesAndSubdomains) {
   f.sampling = "uniform";
   f.render = {2.0};
   f.composite = {0.0};
-  const RunRecord run = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
+  const ViewRun run = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
   EXPECT_NEAR(subdomainSamples(run.camera, {run.domain}, 0.1).at(0), 1000, 1e-9);
   const std::vector<double> halves = subdomainSamples(
       run.camera, {{{0, 0, 0}, {1, 1, 0.5}}, {{0, 0, 0.5}, {1, 1, 1}}, {{2, 2, 2}, {3, 3, 3}}},
@@ -141,7 +141,7 @@ TEST(ScalingModel, CalibrationAndMachineErrors) {
   f.render = {1, 1};
   f.composite = {0, 0};
   f.wait = {0, 0};
-  const RunRecord two = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
+  const ViewRun two = parseTimings(test::fakeTimings(f).dump(), "t.json").at(0);
   try {
     calibrate(two, machine(0, 1));
     FAIL();

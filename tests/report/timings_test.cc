@@ -26,9 +26,9 @@ TEST(Timings, ReadsEveryFieldTheReportsUse) {
   f.segments = 400;
   f.blocks = {{1.0, 100}, {2.0, 100}};
   f.output = "/abs/img.exr";
-  const std::vector<RunRecord> runs = parseTimings(test::fakeTimings(f).dump(), "t.json");
+  const std::vector<ViewRun> runs = parseTimings(test::fakeTimings(f).dump(), "t.json");
   ASSERT_EQ(runs.size(), 1u);
-  const RunRecord& r = runs[0];
+  const ViewRun& r = runs[0];
   EXPECT_EQ(r.file, "t.json");
   EXPECT_EQ(r.ranks, 2);
   EXPECT_EQ(r.caseName(), "adaptive form, adaptive sampling");
@@ -52,7 +52,7 @@ TEST(Timings, ReadsEveryFieldTheReportsUse) {
 TEST(Timings, RelativeOutputsAreFoundBesideTheTimingsFile) {
   test::FakeRun f;
   f.output = "no-such-image-here.exr";
-  const RunRecord r = parseTimings(test::fakeTimings(f).dump(), "runs/t.json").at(0);
+  const ViewRun r = parseTimings(test::fakeTimings(f).dump(), "runs/t.json").at(0);
   EXPECT_EQ(r.output, "runs/no-such-image-here.exr");
 }
 
