@@ -124,7 +124,20 @@ int run(int argc, char** argv) {
   amrcast::flash::ReadOptions ro;
   ro.variables = o.vars;
   ro.validate.allowUnbalanced = o.allowUnbalanced;
-  amrcast::flash::FlashData d = amrcast::flash::readFlash(o.input, ro);
+  amrcast::flash::FlashData d;
+  try {
+    d = amrcast::flash::readFlash(o.input, ro);
+  } catch (const amrcast::FormatError& e) {
+    if (!o.json) throw;
+    // --json still answers with one object: the file is not valid, and why (exit 1).
+    const json j = {{"path", o.input},
+                    {"kind", "flash"},
+                    {"valid", false},
+                    {"violations", {{{"block", nullptr}, {"rule", "unreadable"}, {"message", e.what()}}}}};
+    std::printf("%s\n", j.dump(2).c_str());
+    std::fprintf(stderr, "amrcast-info: %s\n", e.what());
+    return 1;
+  }
   const amrcast::flash::FlashInfo& info = d.info;
   const Hierarchy& h = d.hierarchy;
 

@@ -128,7 +128,11 @@ Camera Camera::frame(const Box3& domain, int width, int height) {
   c.lookAt = domain.center();
   const Vec3 dir = normalize(Vec3{0.55, 0.45, 0.70});
   c.fovDeg = 30;
-  const double dist = radius / std::sin(c.fovDeg * kPi / 360.0) * 1.02;
+  // The bounding sphere fits the narrower of the two fields of view (the horizontal one of a tall
+  // image), with 2% to spare.
+  const double halfV = c.fovDeg * kPi / 360.0;
+  const double half = width >= height ? halfV : std::atan(std::tan(halfV) * width / height);
+  const double dist = radius / std::sin(half) * 1.02;
   c.eye = c.lookAt + dir * dist;
   c.up = {0, 1, 0};
   return c;

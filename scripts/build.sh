@@ -5,6 +5,9 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${AMRCAST_BUILD:-$root/build}"
 "$root/scripts/install-deps.sh"
+# ccache keyed on paths relative to the checkout, so that another clone of the same tree (CI's
+# fresh clone on this machine, a second worktree) reuses the objects already compiled.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
 if [[ ! -f "$build/CMakeCache.txt" ]]; then

@@ -22,7 +22,8 @@ amrcast_test(common_tests
 amrcast_test(flash_tests
   flash/flash_roundtrip_test.cc
   flash/flash_layout_test.cc
-  flash/block_table_test.cc)
+  flash/block_table_test.cc
+  flash/real_files_test.cc)
 amrcast_test(dataset_tests
   dataset/q8_cache_test.cc
   dataset/levels_vdb_test.cc

@@ -1,6 +1,8 @@
 // Malformed FLASH files, generated here, each answered by `amrcast-info --check` with its own
 // one-line message naming the file (and block) and exit code 1 — never a crash.
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 #include <hdf5.h>
 
 #include <cmath>
@@ -51,9 +53,18 @@ class BadInput : public ::testing::Test {
       start = end + 1;
     }
     EXPECT_GE(lines, 1);
-    // The JSON form reports the same problems without failing to describe the file.
+    // The JSON form reports the same problem as one object: not valid, the problem listed.
     test::CommandResult j = test::run(test::tool("amrcast-info") + " --json '" + path + "'");
-    EXPECT_TRUE(j.exitCode == 0 || j.exitCode == 1) << j.exitCode;
+    nlohmann::json parsed;
+    ASSERT_NO_THROW(parsed = nlohmann::json::parse(j.out)) << "stdout was: " << j.out;
+    EXPECT_EQ(parsed["path"], path);
+    EXPECT_EQ(parsed["valid"], false);
+    ASSERT_TRUE(parsed["violations"].is_array());
+    ASSERT_FALSE(parsed["violations"].empty());
+    bool listed = false;
+    for (const nlohmann::json& v : parsed["violations"])
+      listed = listed || v["message"].get<std::string>().find(expected) != std::string::npos;
+    EXPECT_TRUE(listed) << "no violation names '" << expected << "': " << j.out;
   }
 
   int firstLeaf(int minLevel = 1) const {
@@ -92,11 +103,11 @@ TEST_F(BadInput, Hdf5ButNotFlash) {
 }
 
 TEST_F(BadInput, TruncatedFile) {
-  const std::string path = write("truncated");
+  const std::string path = write("half_of_a_plot_file");
   std::ifstream in(path, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), bytes.size() / 2);
-  expectRejected(path, "truncated");
+  expectRejected(path, "cannot open the HDF5 file (truncated or damaged?)");
 }
 
 TEST_F(BadInput, MissingDataset) {

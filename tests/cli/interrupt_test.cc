@@ -46,19 +46,21 @@ class Interrupt : public ::testing::Test {
               0);
     before_ = snapshot(dir_ + "/ds");
   }
-  // Starts a long conversion over the existing dataset, sends `signal` after `delay` seconds.
-  test::CommandResult interrupted(const std::string& signal, double delay) {
+  // Starts a long conversion over the existing dataset and sends `signal` once the conversion
+  // itself shows it is under way: its temporary folder holds `file` (written mid-conversion).
+  test::CommandResult interrupted(const std::string& signal, const std::string& file) {
     const std::string cmd = test::tool("amrcast-convert") + " -q " + dir_ + "/bow -o " + dir_ +
                             "/ds --force --uniform-vdb --uniform-vars dens,pres";
-    return test::run("bash -c '" + cmd + " & pid=$!; sleep " + std::to_string(delay) + "; kill -" +
-                     signal + " $pid; wait $pid'");
+    return test::run("bash -c '" + cmd + " & pid=$!; for i in $(seq 3000); do [ -e " + dir_ +
+                     "/ds.tmp-$pid/" + file + " ] && break; kill -0 $pid 2>/dev/null || break; " +
+                     "sleep 0.01; done; kill -" + signal + " $pid; wait $pid'");
   }
   std::string dir_;
   std::map<std::string, std::string> before_;
 };
 
 TEST_F(Interrupt, SigtermLeavesThePreviousDatasetIntact) {
-  test::CommandResult r = interrupted("TERM", 1.0);
+  test::CommandResult r = interrupted("TERM", "uniform-dens.q8");
   EXPECT_NE(r.exitCode, 0);
   EXPECT_NE(r.err.find("interrupted by signal 15; nothing was written"), std::string::npos)
       << r.err;
@@ -67,7 +69,7 @@ TEST_F(Interrupt, SigtermLeavesThePreviousDatasetIntact) {
 }
 
 TEST_F(Interrupt, SigintLeavesThePreviousDatasetIntact) {
-  test::CommandResult r = interrupted("INT", 0.3);
+  test::CommandResult r = interrupted("INT", "dens.q8");
   EXPECT_NE(r.exitCode, 0);
   EXPECT_NE(r.err.find("interrupted by signal 2"), std::string::npos) << r.err;
   EXPECT_TRUE(snapshot(dir_ + "/ds") == before_) << "the previous dataset changed";

@@ -58,16 +58,28 @@ TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
   ASSERT_EQ(
       render("--size 48x48 --reference --step-factor 0.25 -o " + d + "/ref.exr --force").exitCode,
       0);
-  for (const std::string c :
-       {"--form uniform --sampling uniform", "--form adaptive --sampling uniform",
-        "--form adaptive --sampling adaptive"}) {
-    ASSERT_EQ(render("--size 48x48 " + c + " -o " + d + "/c.exr --force").exitCode, 0) << c;
+  // Thresholds a few dB under what each case measures (69.8, 69.4 and 56.5 dB; max error
+  // 0.0035, 0.0033, 0.028): a coarser level cap (51 and 50 dB), early termination at 0.9
+  // (48 dB), averaged vertices (62 dB on the uniform form) or a step factor of 4 with adaptive
+  // sampling (37 dB) all fall below.
+  struct Case {
+    const char* options;
+    double psnr, maxError;
+  };
+  for (const Case& c : {Case{"--form uniform --sampling uniform", 67.5, 0.005},
+                        Case{"--form adaptive --sampling uniform", 67.0, 0.005},
+                        Case{"--form adaptive --sampling adaptive", 55.0, 0.04}}) {
+    ASSERT_EQ(render("--size 48x48 " + std::string(c.options) + " -o " + d + "/c.exr --force")
+                  .exitCode,
+              0)
+        << c.options;
     test::CommandResult cmp = test::run(test::tool("amrcast-report") + " compare --json " + d +
                                         "/ref.exr " + d + "/c.exr --diff " + d + "/diff.png");
     ASSERT_EQ(cmp.exitCode, 0) << cmp.err;
     json m = json::parse(cmp.out);
-    EXPECT_GT(m["psnr"].get<double>(), 40.0) << c;
-    EXPECT_GT(m["ssim"].get<double>(), 0.98) << c;
+    EXPECT_GT(m["psnr"].get<double>(), c.psnr) << c.options;
+    EXPECT_LT(m["max_error"].get<double>(), c.maxError) << c.options;
+    EXPECT_GT(m["ssim"].get<double>(), 0.998) << c.options;
   }
   test::CommandResult same =
       test::run(test::tool("amrcast-report") + " compare " + d + "/ref.exr " + d + "/ref.exr");

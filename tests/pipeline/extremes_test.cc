@@ -9,6 +9,7 @@
 #include "dataset/manifest.h"
 #include "convert/conversion.h"
 #include "flash/flash_file.h"
+#include "dataset/levels_vdb.h"
 #include "dataset/q8_cache.h"
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
@@ -112,12 +113,32 @@ TEST(Pipeline, DenormalValues) {
 }
 
 TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
-  Hierarchy h = synth::slab({});
+  // Background 2, slab 3: zero repairs to 0, below the finite range; clamp repairs NaN and -Inf
+  // to its low end (2) and +Inf to its high end (3).
+  synth::SlabOptions so;
+  so.inside = 3;
+  so.outside = 2;
+  Hierarchy h = synth::slab(so);
+  const std::vector<float> original = h.variables[0].data;
   h.variables[0].data[10] = std::numeric_limits<float>::quiet_NaN();
   h.variables[0].data[20] = std::numeric_limits<float>::infinity();
   h.variables[0].data[30] = -std::numeric_limits<float>::infinity();
   const std::string dir = test::scratchDir("nonfinite");
   flash::writeFlash(dir + "/in", h);
+  // Vertex (5, 3, 1) of block 0 is the mean of the 8 cells (4..5, 2..3, 0..1), cell 20 = (4, 2, 0)
+  // (the +Inf) among them; neither cell 10 nor cell 30 is.
+  auto vertexWith = [&](float cell20) {
+    double sum = 0;
+    for (int k = 0; k < 2; ++k)
+      for (int j = 2; j < 4; ++j)
+        for (int i = 4; i < 6; ++i) {
+          const int c = (k * 8 + j) * 8 + i;
+          sum += c == 20 ? cell20 : original[c];
+        }
+    return static_cast<float>(sum / 8);
+  };
+  const Index3 at{h.blocks[0].coord.i * 8 + 5, h.blocks[0].coord.j * 8 + 3,
+                  h.blocks[0].coord.k * 8 + 1};
   for (dataset::NonFinitePolicy p :
        {dataset::NonFinitePolicy::kError, dataset::NonFinitePolicy::kZero,
         dataset::NonFinitePolicy::kClamp}) {
@@ -127,14 +148,29 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
     o.progress = false;
     o.nonFinite = p;
     if (p == dataset::NonFinitePolicy::kError) {
-      EXPECT_THROW(convert::convertDataset(o), ValidationError);
+      try {
+        convert::convertDataset(o);
+        ADD_FAILURE() << "non-finite values were accepted";
+      } catch (const ValidationError& e) {
+        EXPECT_EQ(std::string(e.what()), o.input + ": block 1: variable 'dens' has 3 NaN/Inf "
+                                         "value(s) in all (use --nonfinite=zero|clamp to repair)");
+      }
       continue;
     }
     convert::convertDataset(o);
     const dataset::Manifest m = dataset::readManifest(o.output);
-    EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMin));
-    EXPECT_TRUE(std::isfinite(m.variable("dens")->vertexMax));
-    EXPECT_LE(m.variable("dens")->vertexMax, 1.0);
+    const dataset::ManifestVariable& v = *m.variable("dens");
+    EXPECT_EQ(v.nonFiniteRepaired, 3u);
+    const dataset::VdbFile vdb(o.output + "/levels.vdb", {"dens.L0"});
+    if (p == dataset::NonFinitePolicy::kZero) {
+      EXPECT_EQ(v.cellMin, 0);
+      EXPECT_EQ(v.cellMax, 3);
+      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L0", at), vertexWith(0));
+    } else {
+      EXPECT_EQ(v.cellMin, 2);
+      EXPECT_EQ(v.cellMax, 3);
+      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L0", at), vertexWith(3));
+    }
     test::Scene s;
     const Image img =
         test::renderDataset(o.output, "dens", orthoAlongZ(h.domain, 8), constantOpacity(0.01), s);

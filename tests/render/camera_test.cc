@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "common/error.h"
@@ -44,16 +46,35 @@ TEST(Camera, FileAndRays) {
   EXPECT_EQ(message("size 0x4\n"), "cam.txt: --size: the image needs at least 1x1 pixels");
 }
 
-TEST(Camera, DefaultFramesTheDomain) {
-  const Box3 d{{-3, -1, 0}, {5, 2, 1e3}};
-  Camera c = Camera::frame(d, 64, 48);
+// Every corner of d inside the image, and the corners' span over the image (the larger of the
+// two axes' fractions); the look-at point, the domain's centre, at the image centre.
+double framedFraction(const Box3& d, int w, int h) {
+  const Camera c = Camera::frame(d, w, h);
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (int k = 0; k < 8; ++k) {
     const Vec3 p{(k & 1) ? d.hi.x : d.lo.x, (k & 2) ? d.hi.y : d.lo.y, (k & 4) ? d.hi.z : d.lo.z};
     double px, py;
-    ASSERT_TRUE(c.project(p, &px, &py));
-    EXPECT_GE(px, -0.5 * 64);  // inside, or not far out for a wide aspect
-    EXPECT_LE(px, 1.5 * 64);
+    EXPECT_TRUE(c.project(p, &px, &py));
+    EXPECT_GE(px, 0) << "corner " << k;
+    EXPECT_LE(px, w) << "corner " << k;
+    EXPECT_GE(py, 0) << "corner " << k;
+    EXPECT_LE(py, h) << "corner " << k;
+    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
   }
+  double cx, cy;
+  EXPECT_TRUE(c.project(d.center(), &cx, &cy));
+  EXPECT_NEAR(cx, 0.5 * w, 1e-9);
+  EXPECT_NEAR(cy, 0.5 * h, 1e-9);
+  return std::max((x1 - x0) / w, (y1 - y0) / h);
+}
+
+TEST(Camera, DefaultFramesTheDomain) {
+  // The bounding sphere spans the height with 2% to spare: measured spans 0.78 for a cube and
+  // 0.46 for a box 1000 long (foreshortened); a camera twice as far halves them, one at 0.4×
+  // the distance puts corners outside.
+  EXPECT_GT(framedFraction({{-1, -1, -1}, {1, 1, 1}}, 64, 48), 0.7);
+  EXPECT_GT(framedFraction({{-3, -1, 0}, {5, 2, 1e3}}, 64, 48), 0.4);
+  EXPECT_GT(framedFraction({{-1, -1, -1}, {1, 1, 1}}, 30, 90), 0.7);  // tall image
 }
 
 TEST(Camera, SeveralViewsShareTheLinesBeforeTheFirst) {

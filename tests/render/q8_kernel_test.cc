@@ -100,6 +100,14 @@ Q8Ray randomRay(std::mt19937& rng, const std::uint8_t* brick, int n, const Table
   return r;
 }
 
+// The comparisons below pit the AVX2 kernel against the portable one; that means something only
+// where the AVX2 kernel runs, which must be wherever the CPU has AVX2 and FMA.
+TEST(Q8Kernel, SimdPathRunsWhereTheCpuHasIt) {
+  const bool cpu = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  EXPECT_EQ(q8KernelSimd(), cpu);
+  if (!cpu) GTEST_SKIP() << "no AVX2/FMA on this CPU: the SIMD comparisons test the portable path";
+}
+
 TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
   std::mt19937 rng(7);
   for (int n : {2, 3, 9, 17}) {

@@ -167,18 +167,57 @@ TEST(Raycaster, CullingIsExactAndCountsDrop) {
   EXPECT_GT(on.loadStats.culledView, 50);
 }
 
+// The hierarchy cut at level `cap` (0-based): finer blocks dropped, the parents at the cap leaves
+// holding their children's average.
+Hierarchy cutAt(const Hierarchy& full, int cap) {
+  Hierarchy h = full;
+  h.blocks.clear();
+  for (Variable& v : h.variables) v.data.clear();
+  const std::int64_t cells = full.cellsPerBlock();
+  for (std::size_t b = 0; b < full.blocks.size(); ++b) {
+    const Block& blk = full.blocks[b];
+    if (blk.level > cap) continue;
+    Block keep;
+    keep.level = blk.level;
+    keep.coord = blk.coord;
+    keep.leaf = blk.leaf || blk.level == cap;
+    h.blocks.push_back(keep);
+    for (std::size_t v = 0; v < h.variables.size(); ++v) {
+      const float* d = full.variables[v].data.data() + b * cells;
+      h.variables[v].data.insert(h.variables[v].data.end(), d, d + cells);
+    }
+  }
+  EXPECT_TRUE(h.link().empty());
+  return h;
+}
+
 TEST(Raycaster, LevelCapUsesParentsAndLoadsFewerBlocks) {
-  const std::string ds = test::makeDataset(synth::bowShock({}), "cap");
+  Hierarchy h = synth::bowShock({});
+  restrictToParents(h);
+  const int cap = 2;  // refine level 3
+  const std::string ds = test::makeDataset(h, "cap");
+  const std::string cut = test::makeDataset(cutAt(h, cap), "cap-cut");
   const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 32, 32);
-  Scene full, capped;
-  capped.load.maxLevel = 2;
-  Image a = test::renderDataset(ds, "dens", cam, constantOpacity(0.01), full);
-  Image b = test::renderDataset(ds, "dens", cam, constantOpacity(0.01), capped);
+  // Opacity and colour follow the value, so the image shows the data the blocks hold.
+  double lo = 1e300, hi = -1e300;
+  for (float x : h.variables[0].data) lo = std::min(lo, double(x)), hi = std::max(hi, double(x));
+  const TransferFunction tf({{lo, {0.1f, 0.2f, 1, 0.002f}}, {hi, {1, 0.5f, 0.1f, 0.05f}}});
+  Scene full, capped, ofCut;
+  for (Scene* s : {&full, &capped, &ofCut}) {
+    s->load.data = DataKind::kFloat;            // no quantizer: both datasets hold equal floats
+    s->render.referenceLength = 1.0 / 64;       // the same opacity scale for both datasets
+  }
+  capped.load.maxLevel = cap;
+  const Image a = test::renderDataset(ds, "dens", cam, tf, full);
+  const Image b = test::renderDataset(ds, "dens", cam, tf, capped);
+  const Image c = test::renderDataset(cut, "dens", cam, tf, ofCut);
   EXPECT_EQ(capped.loadStats.candidates, 64 + 0);  // every level-2 block (refine level 3) stands in
   EXPECT_GT(capped.loadStats.belowCap, 0);
   EXPECT_LT(capped.loadStats.bytesRead, full.loadStats.bytesRead);
   EXPECT_TRUE(test::allFinite(b));
-  EXPECT_LT(test::maxAbsDiff(a, b), 0.05);  // a coarser look at the same thing
+  // Exactly the cut hierarchy's image, and not the full one's.
+  EXPECT_LT(test::maxAbsDiff(b, c), 1e-6);
+  EXPECT_GT(test::maxAbsDiff(a, b), 1e-3);
 }
 
 TEST(Raycaster, Extremes) {

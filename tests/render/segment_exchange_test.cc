@@ -49,6 +49,24 @@ Image serial(int P) {
   return img;
 }
 
+// The messages the exchange sends, counted independently: each rank fills one buffer per other
+// owner and sends it when one more record would not fit (at least one record a message), then
+// its partial buffers, then one empty "done" message to every other rank.
+std::uint64_t expectedMessages(int P, ImagePartition ip, std::size_t buffer) {
+  const std::size_t perMessage =
+      std::max<std::size_t>(1, buffer / SegmentExchange::kRecord);
+  std::uint64_t n = 0;
+  for (int r = 0; r < P; ++r) {
+    std::vector<std::size_t> to(static_cast<std::size_t>(P), 0);
+    for (auto& [p, s] : segmentsOf(r)) ++to[static_cast<std::size_t>(pixelOwner(ip, p, kW, kH, P))];
+    for (int d = 0; d < P; ++d) {
+      if (d == r) continue;
+      n += (to[d] + perMessage - 1) / perMessage + 1;
+    }
+  }
+  return n;
+}
+
 TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
   for (int P : {1, 2, 3, 4, 5, 7, 8, 13, 16, 31, 37, 64}) {
     const Image expected = serial(P);
@@ -75,6 +93,8 @@ TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
         for (std::size_t k = 0; k < got.rgba.size(); ++k)
           worst = std::max(worst, double(std::fabs(got.rgba[k] - expected.rgba[k])));
         EXPECT_LT(worst, 1e-6) << "P " << P << " partition " << int(ip) << " buffer " << buffer;
+        EXPECT_EQ(messages, expectedMessages(P, ip, buffer))
+            << "P " << P << " partition " << int(ip) << " buffer " << buffer;
       }
     }
   }

@@ -125,7 +125,13 @@ TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
   // Image sizes must match.
   Image small(4, 4);
   writeExr(d + "/small.exr", small, {});
-  EXPECT_THROW(tradeoffReport(runs, d + "/small.exr"), UsageError);
+  try {
+    tradeoffReport(runs, d + "/small.exr");
+    ADD_FAILURE() << "an image of another size was compared";
+  } catch (const UsageError& e) {
+    EXPECT_TRUE(contains(e.what(), ": 8x8, but the reference " + d + "/small.exr is 4x4"))
+        << e.what();
+  }
 }
 
 TEST(ReportCli, ScalingTablesCsvAndADrawnFigure) {

@@ -49,14 +49,24 @@ TEST(ScalingModel, AdaptiveFormByHand) {
   EXPECT_NEAR(p.wait[0], 2, 1e-12);
   EXPECT_NEAR(p.wait[1], 0, 1e-12);
   EXPECT_DOUBLE_EQ(p.blocksPerRank, 2);
-  // Past one block per rank, the largest block bounds the render phase.
+  // P = 8: ranks 0–3 cast one block each (1, 2, 3, 4 s), ranks 4–7 none. A casting rank sends
+  // 100 × 28 / 8 = 350 bytes to each of 7 others in one message plus "done": 14 latencies, so
+  // rank 3 takes 4 + 0.14 s; the largest block bounds the render phase. Each owner composites
+  // 400 / 8 segments: 0.05 s. The gather: 7 latencies + 7/8 of 1600 bytes at 2800 B/s.
   p = predict(c, 8, m);
-  EXPECT_GE(p.render, 4);
-  // Two cores for four ranks: the render phase takes at least the summed work / 2.
+  EXPECT_NEAR(p.render, 4.14, 1e-12);
+  EXPECT_NEAR(p.composite, 0.05, 1e-12);
+  EXPECT_NEAR(p.gather, 0.07 + 1400.0 / 2800, 1e-12);
+  EXPECT_NEAR(p.total, 4.14 + 0.05 + 0.57, 1e-12);
+  EXPECT_NEAR(p.wait[0], 4.14 - 1.14, 1e-12);
+  EXPECT_NEAR(p.wait[7], 4.14 - 1225.0 / 2800, 1e-12);  // bandwidth-bound receiving
+  EXPECT_DOUBLE_EQ(p.blocksPerRank, 0.5);
+  // Two cores for four ranks: the phase takes the summed work over the cores, (1.06 + 2.06 +
+  // 3.06 + 4.06) / 2, not the slowest rank's 4.06.
   Machine two = m;
   two.cores = 2;
   p = predict(c, 4, two);
-  EXPECT_GE(p.render, 10.0 / 2);
+  EXPECT_NEAR(p.render, 10.24 / 2, 1e-12);
   // A slower machine scales the compute.
   Machine slow = m;
   slow.cpuScale = 3;

@@ -1,0 +1,61 @@
+// amrcast's FLASH reader against the files FLASH itself wrote (tests/data/README.md): every value
+// equals a direct read through the HDF5 C API in the test (which shares no code with the
+// reader), and a few cells equal the numbers h5dump and h5py print for them, so that a cell-order
+// mistake shared by the reader and the writer cannot pass.
+#include <gtest/gtest.h>
+
+#include "flash/flash_file.h"
+#include "tests/test_util.h"
+
+namespace amrcast::flash {
+namespace {
+
+// Cell (block, k, j, i) of a variable read by amrcast: x fastest inside each block.
+double cell(const std::vector<float>& v, const FlashInfo& info, std::size_t b, int k, int j,
+            int i) {
+  const Index3 n = info.blockCells;
+  return v[((b * n.k + k) * n.j + j) * n.i + i];
+}
+
+TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
+  for (const char* name : {"sedov2d_flash44_hdf5_plt_cnt_0005", "neitest1d_flash31_hdf5_chk_0014"}) {
+    const std::string path = test::dataFile(name);
+    const FlashFile f(path);
+    for (const std::string var : {"dens", "pres"}) {
+      ASSERT_TRUE(f.hasVariable(var)) << name << " " << var;
+      const std::vector<float> mine = f.readVariable(var);
+      const std::vector<double> direct = test::readDoubles(path, var);  // (nb, nzb, nyb, nxb)
+      ASSERT_EQ(mine.size(), direct.size()) << name << " " << var;
+      for (std::size_t c = 0; c < mine.size(); ++c)
+        ASSERT_EQ(mine[c], static_cast<float>(direct[c])) << name << " " << var << " cell " << c;
+      // Chosen blocks only, any order, by hyperslab.
+      const std::vector<float> two = f.readVariable(var, {5, 2});
+      const std::size_t cells = static_cast<std::size_t>(f.info().blockCells.i *
+                                                         f.info().blockCells.j *
+                                                         f.info().blockCells.k);
+      for (std::size_t c = 0; c < cells; ++c) {
+        ASSERT_EQ(two[c], mine[5 * cells + c]);
+        ASSERT_EQ(two[cells + c], mine[2 * cells + c]);
+      }
+    }
+  }
+}
+
+TEST(RealFlashFiles, CellsPinnedFromH5dump) {
+  // h5dump -d dens -s "64,0,7,0" -c "1,1,1,1" tests/data/sedov2d_flash44_hdf5_plt_cnt_0005, …
+  const FlashFile sedov(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005"));
+  const std::vector<float> dens = sedov.readVariable("dens");
+  EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 7, 0), 4.699672698974609);  // the largest density
+  EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 1, 6), 2.7113537788391113);
+  EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 6, 1), 4.671500205993652);  // x and y not swapped
+  EXPECT_EQ(cell(sedov.readVariable("pres"), sedov.info(), 200, 0, 7, 0), 1.536759853363037);
+  const FlashFile nei(test::dataFile("neitest1d_flash31_hdf5_chk_0014"));
+  const std::vector<double> direct =
+      test::readDoubles(test::dataFile("neitest1d_flash31_hdf5_chk_0014"), "dens");
+  EXPECT_EQ(direct[13 * 8 + 5], 1.9988435435032784e-16);  // float64: a checkpoint
+  EXPECT_EQ(cell(nei.readVariable("dens"), nei.info(), 13, 0, 0, 5),
+            static_cast<float>(1.9988435435032784e-16));
+}
+
+}  // namespace
+}  // namespace amrcast::flash
