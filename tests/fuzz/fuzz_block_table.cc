@@ -2,5 +2,6 @@
 #include "tests/fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, unsigned long size) {
-  return amrcast::fuzz::blockTable(data, size);
+  (void)amrcast::fuzz::blockTable(data, size);
+  return 0;
 }

@@ -2,5 +2,6 @@
 #include "tests/fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, unsigned long size) {
-  return amrcast::fuzz::manifestReader(data, size);
+  (void)amrcast::fuzz::manifestReader(data, size);
+  return 0;
 }

@@ -2,5 +2,6 @@
 #include "tests/fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, unsigned long size) {
-  return amrcast::fuzz::q8Reader(data, size);
+  (void)amrcast::fuzz::q8Reader(data, size);
+  return 0;
 }

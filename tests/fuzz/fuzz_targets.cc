@@ -3,9 +3,12 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "flash/block_table.h"
 #include "common/error.h"
@@ -37,66 +40,110 @@ struct Reader {
   }
 };
 
+// A broken invariant on an accepted input: abort, so that the fuzzer reports it.
+void require(bool ok, const char* what) {
+  if (ok) return;
+  std::fprintf(stderr, "fuzz invariant broken: %s\n", what);
+  std::abort();
+}
+
 }  // namespace
 
-int q8Reader(const std::uint8_t* data, std::size_t size) {
+const char* toString(Outcome o) {
+  return o == Outcome::kAccepted ? "accepted" : "rejected";
+}
+
+Outcome q8Reader(const std::uint8_t* data, std::size_t size) {
   FILE* f = std::fopen(scratch().c_str(), "wb");
-  if (!f) return 0;
+  if (!f) return Outcome::kRejected;
   if (size) std::fwrite(data, 1, size, f);
   std::fclose(f);
+  Outcome full = Outcome::kRejected;
   for (auto verify : {dataset::Q8File::Verify::kFull, dataset::Q8File::Verify::kStructure}) {
     try {
       dataset::Q8File q(scratch(), verify);
-      // Touch what a renderer touches.
-      unsigned sum = 0;
+      // What a renderer touches: every brick's first and last vertex, the quantizer's values.
       const Index3 v = q.header().brickVerts;
       const std::uint64_t n = static_cast<std::uint64_t>(v.i) * v.j * v.k;
       for (std::size_t b = 0; b < q.blocks().size(); ++b) {
-        sum += q.brick(b)[0] + q.brick(b)[n - 1];
+        const dataset::Q8Block& e = q.blocks()[b];
+        if (verify == dataset::Q8File::Verify::kFull) {
+          require(q.brick(b)[0] >= e.qmin && q.brick(b)[0] <= e.qmax, "brick within its range");
+          require(q.brick(b)[n - 1] >= e.qmin && q.brick(b)[n - 1] <= e.qmax,
+                  "brick within its range");
+        }
       }
-      (void)q.header().quantizer.dequantize(static_cast<std::uint8_t>(sum));
+      double last = -1e308;
+      for (int i = 0; i < 256; ++i) {
+        const double x = q.header().quantizer.dequantize(static_cast<std::uint8_t>(i));
+        require(std::isfinite(x) && x >= last, "dequantized values finite and increasing");
+        last = x;
+      }
+      if (verify == dataset::Q8File::Verify::kFull) full = Outcome::kAccepted;
     } catch (const FormatError&) {
+      require(verify == dataset::Q8File::Verify::kFull || full == Outcome::kRejected,
+              "a fully verified file passes the structural check");
     }
   }
   std::remove(scratch().c_str());
-  return 0;
+  return full;
 }
 
-int manifestReader(const std::uint8_t* data, std::size_t size) {
+Outcome manifestReader(const std::uint8_t* data, std::size_t size) {
+  dataset::Manifest m;
   try {
-    dataset::Manifest m = dataset::parseManifest(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
-    (void)m.variable("dens");
+    m = dataset::parseManifest(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
   } catch (const FormatError&) {
+    return Outcome::kRejected;
   }
-  return 0;
+  // What is accepted is written back and read again unchanged.
+  const std::string text = dataset::toJson(m);
+  require(dataset::toJson(dataset::parseManifest(text, "fuzz")) == text,
+          "an accepted manifest round-trips");
+  require(!m.variables.empty() && m.variable(m.variables[0].name) != nullptr,
+          "variables are found by name");
+  return Outcome::kAccepted;
 }
 
-int transferFunctionParser(const std::uint8_t* data, std::size_t size) {
+Outcome transferFunctionParser(const std::uint8_t* data, std::size_t size) {
+  render::TransferFunction tf;
   try {
-    render::TransferFunction tf = render::TransferFunction::parse(
-        std::string(reinterpret_cast<const char*>(data), size), "fuzz");
-    for (double v : {-1e300, -1.0, 0.0, 0.5, 1.0, 1e300}) (void)tf.evaluate(v);
-    (void)tf.maxOpacity(-1e300, 1e300);
-    (void)tf.toText();
+    tf = render::TransferFunction::parse(std::string(reinterpret_cast<const char*>(data), size),
+                                         "fuzz");
   } catch (const FormatError&) {
+    return Outcome::kRejected;
   }
-  return 0;
+  const render::TransferFunction back = render::TransferFunction::parse(tf.toText(), "fuzz");
+  for (double v : {-1e300, -1.0, 0.0, 0.5, 1.0, 1e300}) {
+    const render::Rgba c = tf.evaluate(v), d = back.evaluate(v);
+    for (float x : {c.r, c.g, c.b, c.a})
+      require(std::isfinite(x) && x >= 0 && x <= 1, "colour and opacity in [0, 1]");
+    require(c.a == d.a && c.r == d.r, "the text form evaluates the same");
+  }
+  const double m = tf.maxOpacity(-1e300, 1e300);
+  require(m >= 0 && m <= 1, "max opacity in [0, 1]");
+  return Outcome::kAccepted;
 }
 
-int cameraParser(const std::uint8_t* data, std::size_t size) {
+Outcome cameraParser(const std::uint8_t* data, std::size_t size) {
+  render::Camera c;
   try {
-    render::Camera c =
-        render::Camera::parse(std::string(reinterpret_cast<const char*>(data), size), "fuzz", {});
+    c = render::Camera::parse(std::string(reinterpret_cast<const char*>(data), size), "fuzz", {});
+  } catch (const FormatError&) {
+    return Outcome::kRejected;
+  }
+  for (const auto& [x, y] : {std::pair{0, 0}, std::pair{c.width - 1, c.height - 1}}) {
     Vec3 o, d;
-    c.ray(0, 0, &o, &d);
-    c.ray(c.width - 1, c.height - 1, &o, &d);
-    (void)c.describe();
-  } catch (const FormatError&) {
+    c.ray(x, y, &o, &d);
+    const double len = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    require(std::isfinite(o.x + o.y + o.z) && std::fabs(len - 1) < 1e-9,
+            "rays start at finite points along unit directions");
   }
-  return 0;
+  (void)c.describe();
+  return Outcome::kAccepted;
 }
 
-int blockTable(const std::uint8_t* data, std::size_t size) {
+Outcome blockTable(const std::uint8_t* data, std::size_t size) {
   Reader r{data, size};
   flash::BlockTable t;
   t.dims = 1 + r.byte() % 3;
@@ -106,7 +153,10 @@ int blockTable(const std::uint8_t* data, std::size_t size) {
   t.geometryEpsilon = (r.byte() & 1) ? 0x1p-24 : 0x1p-53;
   const double scale = (r.byte() & 1) ? 1.0 : 1e-9;
   for (int b = 0; b < nb; ++b) {
-    t.refineLevel.push_back(static_cast<int>(r.byte() % 9) - (r.byte() == 255 ? 3 : 0));
+    // Two bytes: the level, and 255 for a level below 1 (read in this order).
+    const int level = r.byte() % 9;
+    const bool below = r.byte() == 255;
+    t.refineLevel.push_back(level - (below ? 3 : 0));
     t.nodeType.push_back(r.byte() % 5);
     Box3 box;
     for (int a = 0; a < 3; ++a) {
@@ -123,11 +173,27 @@ int blockTable(const std::uint8_t* data, std::size_t size) {
     for (int i = 0; i < nb * t.gidWidth; ++i) t.gid.push_back(static_cast<int>(r.byte()) - 30);
   }
   flash::BuildResult built = flash::buildHierarchy(t);
-  if (built.usable) {
-    for (const Violation& v : validateStructure(built.hierarchy)) (void)v.toString();
-  }
   for (const Violation& v : built.violations) (void)v.toString();
-  return 0;
+  if (!built.usable || !built.violations.empty()) return Outcome::kRejected;
+  const std::vector<Violation> structure = validateStructure(built.hierarchy);
+  for (const Violation& v : structure) (void)v.toString();
+  if (!structure.empty()) return Outcome::kRejected;
+  // An accepted table is a linked tree: parents and children name each other, leaves have none.
+  const Hierarchy& h = built.hierarchy;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    const Block& blk = h.blocks[b];
+    for (int c = 0; c < 8; ++c) {
+      const int child = blk.children[c];
+      if (blk.leaf || c >= (1 << h.dims)) {
+        require(child < 0, "leaves have no children");
+      } else {
+        require(child >= 0, "a parent has all its children");
+        require(h.blocks[child].parent == static_cast<int>(b), "a child names its parent");
+      }
+    }
+    if (blk.parent >= 0) require(!h.blocks[blk.parent].leaf, "a parent is not a leaf");
+  }
+  return Outcome::kAccepted;
 }
 
 }  // namespace amrcast::fuzz

@@ -1,6 +1,8 @@
 // Entry points of the fuzz targets (DESIGN §8 hardening): each takes arbitrary bytes and must
-// answer with a clean error or a result — never a crash, a hang or undefined behaviour. The same
-// functions run the corpus and every regression input in the ordinary test suite.
+// answer with a clean error or a result — never a crash, a hang or undefined behaviour — and
+// what it accepts must hold the invariants checked here (a broken invariant aborts, which the
+// fuzzer reports as a finding). The same functions run the corpus and every regression input in
+// the ordinary test suite, whose expected outcomes are pinned (corpus/outcomes.txt).
 #pragma once
 
 #include <cstddef>
@@ -8,12 +10,15 @@
 
 namespace amrcast::fuzz {
 
-int q8Reader(const std::uint8_t* data, std::size_t size);
-int manifestReader(const std::uint8_t* data, std::size_t size);
-int transferFunctionParser(const std::uint8_t* data, std::size_t size);
-int cameraParser(const std::uint8_t* data, std::size_t size);
+enum class Outcome { kRejected, kAccepted };
+const char* toString(Outcome o);
+
+Outcome q8Reader(const std::uint8_t* data, std::size_t size);
+Outcome manifestReader(const std::uint8_t* data, std::size_t size);
+Outcome transferFunctionParser(const std::uint8_t* data, std::size_t size);
+Outcome cameraParser(const std::uint8_t* data, std::size_t size);
 // The bytes describe a block table (dimensionality, block size, levels, node types, boxes,
-// gid); it is placed on lattices, linked and validated.
-int blockTable(const std::uint8_t* data, std::size_t size);
+// gid); it is placed on lattices, linked and validated. Accepted: no violation at all.
+Outcome blockTable(const std::uint8_t* data, std::size_t size);
 
 }  // namespace amrcast::fuzz

@@ -3,5 +3,6 @@
 #include "tests/fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, unsigned long size) {
-  return amrcast::fuzz::transferFunctionParser(data, size);
+  (void)amrcast::fuzz::transferFunctionParser(data, size);
+  return 0;
 }

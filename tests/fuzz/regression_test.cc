@@ -1,10 +1,14 @@
-// Every fuzz corpus entry and every input a fuzz run ever crashed on (tests/fuzz/corpus/<target>)
-// goes through its target in the ordinary suite: a clean answer, never a crash.
+// Every fuzz corpus entry and every input a fuzz run ever found (tests/fuzz/corpus/<target>) goes
+// through its target in the ordinary suite: a clean answer, never a crash, and the outcome
+// pinned in corpus/outcomes.txt ("target/file accepted|rejected"), so that a change in what the
+// readers accept shows here.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <sstream>
 
 #include "tests/fuzz/fuzz_targets.h"
 
@@ -13,14 +17,41 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int runAll(const std::string& target, int (*fn)(const std::uint8_t*, std::size_t)) {
+std::map<std::string, std::string> pinned() {
+  std::map<std::string, std::string> out;
+  std::ifstream in(fs::path(AMRCAST_FUZZ_CORPUS) / "outcomes.txt");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string name, outcome;
+    ls >> name >> outcome;
+    out[name] = outcome;
+  }
+  return out;
+}
+
+int runAll(const std::string& target, Outcome (*fn)(const std::uint8_t*, std::size_t)) {
+  const std::map<std::string, std::string> expected = pinned();
   const fs::path dir = fs::path(AMRCAST_FUZZ_CORPUS) / target;
   int n = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
     std::ifstream in(e.path(), std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    EXPECT_EQ(fn(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), 0) << e.path();
+    const std::string name = target + "/" + e.path().filename().string();
+    const std::string got =
+        toString(fn(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    auto it = expected.find(name);
+    if (it == expected.end()) {
+      ADD_FAILURE() << name << " has no pinned outcome in outcomes.txt (it was " << got << ")";
+    } else {
+      EXPECT_EQ(got, it->second) << name;
+    }
     ++n;
+  }
+  for (const auto& [name, outcome] : expected) {
+    if (name.rfind(target + "/", 0) != 0) continue;
+    EXPECT_TRUE(fs::exists(dir / name.substr(target.size() + 1))) << name << " is pinned but gone";
   }
   return n;
 }
@@ -43,10 +74,13 @@ TEST(FuzzRegression, BlockTable) {
 
 TEST(FuzzRegression, EmptyAndTinyInputs) {
   const std::uint8_t zero[1] = {0};
-  for (auto fn : {q8Reader, manifestReader, transferFunctionParser, cameraParser, blockTable}) {
-    EXPECT_EQ(fn(zero, 0), 0);
-    EXPECT_EQ(fn(zero, 1), 0);
+  for (auto fn : {q8Reader, manifestReader, transferFunctionParser, blockTable}) {
+    EXPECT_EQ(fn(zero, 0), Outcome::kRejected);
+    EXPECT_EQ(fn(zero, 1), Outcome::kRejected);
   }
+  // A camera file with no lines keeps the base camera (--camera over the default view).
+  EXPECT_EQ(cameraParser(zero, 0), Outcome::kAccepted);
+  EXPECT_EQ(cameraParser(zero, 1), Outcome::kRejected);
 }
 
 }  // namespace
