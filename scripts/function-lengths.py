@@ -11,8 +11,9 @@ import re
 import sys
 
 LIBRARY = ["common", "flash", "dataset", "convert", "render", "report", "synth"]
-# The SIMD kernel body is excepted (DESIGN: the inner loop stays one function for the compiler).
-EXCEPT = {("render/q8_kernel.cc", "castAvx2")}
+# (file, function) pairs allowed over the limit, each with its reason; none today (the AVX2 kernel
+# body, castAvx2, is 38 lines).
+EXCEPT = set()
 
 
 def strip(text):
