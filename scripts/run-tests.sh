@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: set up and build (warnings are errors) and run every test with CTest,
 # MPI cases under mpiexec included; then the same suite built with AddressSanitizer and
-# UndefinedBehaviorSanitizer (MPI cases, and the MPI example, excluded: Open MPI's own allocations are
-# not ours).
+# UndefinedBehaviorSanitizer, MPI cases included (without leak checking for those, see below).
 # (Warnings are errors in the first build; the sanitizer build is for what happens at run time.)
 # AMRCAST_SKIP_SANITIZERS=1 skips the second pass for a quick local run.
 set -euo pipefail
@@ -15,6 +14,14 @@ if [[ "${AMRCAST_SKIP_SANITIZERS:-0}" != 1 ]]; then
   AMRCAST_BUILD="${AMRCAST_ASAN_BUILD:-$root/build-asan}" "$root/scripts/build.sh" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g" \
     -DAMRCAST_SANITIZE=ON -DAMRCAST_BUILD_BENCH=OFF -DAMRCAST_WERROR=OFF
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  (cd "${AMRCAST_ASAN_BUILD:-$root/build-asan}" && ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E '^mpi_|^example_04-parallel')
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  asan="${AMRCAST_ASAN_BUILD:-$root/build-asan}"
+  mpi='^mpi_|^example_04-parallel'
+  # Everything but MPI with LeakSanitizer on; then the MPI cases with it off: Open MPI dlcloses its
+  # components at MPI_Finalize, so their allocations' stacks end in "<unknown module>" and no
+  # suppression by library can name them (open-mpi/ompi#12584). Address and UB checks stay on.
+  (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+    ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E "$mpi")
+  (cd "$asan" && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+    ctest --output-on-failure --timeout 1200 -R "$mpi")
 fi

@@ -20,5 +20,8 @@ Outcome cameraParser(const std::uint8_t* data, std::size_t size);
 // The bytes describe a block table (dimensionality, block size, levels, node types, boxes,
 // gid); it is placed on lattices, linked and validated. Accepted: no violation at all.
 Outcome blockTable(const std::uint8_t* data, std::size_t size);
+// The bytes are edits (4 bytes each: kind, which, where, what) made through the HDF5 API to a
+// small valid FLASH file, which the real reader then reads. Accepted: read without a violation.
+Outcome flashReader(const std::uint8_t* data, std::size_t size);
 
 }  // namespace amrcast::fuzz

@@ -72,6 +72,10 @@ TEST(FuzzRegression, BlockTable) {
   EXPECT_GE(runAll("block_table", blockTable), 3);
 }
 
+TEST(FuzzRegression, FlashReader) {
+  EXPECT_GE(runAll("flash_reader", flashReader), 3);
+}
+
 TEST(FuzzRegression, EmptyAndTinyInputs) {
   const std::uint8_t zero[1] = {0};
   for (auto fn : {q8Reader, manifestReader, transferFunctionParser, blockTable}) {
