@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/mman.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -135,6 +136,38 @@ TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
       expectNear(simd, portable, 1e-5, "simd vs portable");
     }
   }
+}
+
+// A brick too large for the AVX2 kernel's 32-bit gather offsets (over 2^30 vertices) takes the
+// portable path even when SIMD is asked for, with the same samples. The brick is mapped lazily,
+// so only the pages the ray reads are ever allocated.
+TEST(Q8Kernel, BricksTooLargeFor32BitOffsetsUseThePortablePath) {
+  const std::size_t nx = 1024, ny = 1024, nz = 1025, bytes = nx * ny * nz;
+  void* mem = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE,
+                   -1, 0);
+  ASSERT_NE(mem, MAP_FAILED);
+  auto* brick = static_cast<std::uint8_t*>(mem);
+  std::mt19937 rng(5);
+  for (std::size_t z = 0; z < 2; ++z)
+    for (std::size_t y = 0; y < 2; ++y)
+      for (std::size_t x = 0; x < 200; ++x) brick[(z * ny + y) * nx + x] = static_cast<std::uint8_t>(rng());
+  const Tables t = randomTables(rng, 0.05);
+  std::vector<std::uint8_t> small(27);
+  Q8Ray r = randomRay(rng, small.data(), 3, t);
+  r.brick = brick;
+  r.nx = static_cast<int>(nx), r.ny = static_cast<int>(ny), r.nz = static_cast<int>(nz);
+  r.ox = 0.25, r.oy = 0.5, r.oz = 0.5;  // along x through the first rows, in cell units
+  r.dx = 1, r.dy = 0.001, r.dz = 0.002;
+  r.step = 0.5;
+  SegmentAccum ref, simd, portable;
+  const std::int64_t nRef = reference(r, 0, 300, &ref);
+  EXPECT_EQ(castQ8(r, 0, 300, r.step, r.step, &simd, true), nRef);
+  EXPECT_EQ(castQ8(r, 0, 300, r.step, r.step, &portable, false), nRef);
+  expectNear(portable, ref, 2e-5, "portable vs double");
+  EXPECT_EQ(simd.r, portable.r);  // the same path, bit for bit
+  EXPECT_EQ(simd.a, portable.a);
+  EXPECT_EQ(simd.t, portable.t);
+  munmap(mem, bytes);
 }
 
 TEST(Q8Kernel, EarlyTerminationStopsAtTheSameSample) {
