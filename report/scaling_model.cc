@@ -198,13 +198,13 @@ Calibration calibrate(const ViewRun& run, const Machine& measured) {
   c.blendPerPixel = measured.blendPerPixel;
   const RankRecord& r0 = run.rankRecords.at(0);
   if (run.form == "adaptive") {
-    if (r0.blocksCast.empty() && !run.visible.empty()) {
+    if (r0.blockCosts.empty() && !run.visible.empty()) {
       throw FormatError(run.file +
                         ": no per-block costs (blocks_cast): calibrate from a run under "
                         "mpiexec -np 1");
     }
-    std::map<int, const RankRecord::Cast*> byBlock;
-    for (const RankRecord::Cast& b : r0.blocksCast) byBlock[b.block] = &b;
+    std::map<int, const render::BlockCost*> byBlock;
+    for (const render::BlockCost& b : r0.blockCosts) byBlock[b.block] = &b;
     for (const VisibleBlock& v : run.visible) {
       auto it = byBlock.find(v.index);
       c.blockSeconds.push_back(it == byBlock.end() ? 0.0 : it->second->seconds);

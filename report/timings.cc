@@ -73,23 +73,7 @@ std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& w
     r.totalSeconds = vr.totalSeconds;
     r.samples = vr.samples;
     r.segments = vr.segments;
-    for (const render::RankTimings& t : vr.ranks) {
-      RankRecord rr;
-      rr.rank = t.rank;
-      rr.renderSeconds = t.renderSeconds;
-      rr.compositeSeconds = t.compositeSeconds;
-      rr.waitSeconds = t.waitSeconds;
-      rr.totalSeconds = t.totalSeconds;
-      rr.cpuSeconds = t.cpuSeconds;
-      rr.bytesSent = static_cast<double>(t.comm.bytesSent);
-      rr.messagesSent = static_cast<double>(t.comm.messagesSent);
-      rr.samples = t.samples;
-      rr.segments = t.segments;
-      rr.blocksHeld = t.blocksHeld;
-      for (const render::BlockCost& c : t.blockCosts)
-        rr.blocksCast.push_back({c.block, c.seconds, c.samples, c.segments});
-      r.rankRecords.push_back(std::move(rr));
-    }
+    r.rankRecords = vr.ranks;
     out.push_back(std::move(r));
   }
   return out;

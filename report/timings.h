@@ -12,19 +12,8 @@
 
 namespace amrcast::report {
 
-struct RankRecord {
-  int rank = 0;
-  double renderSeconds = 0, compositeSeconds = 0, waitSeconds = 0, totalSeconds = 0, cpuSeconds = 0;
-  double bytesSent = 0, messagesSent = 0;
-  std::uint64_t samples = 0, segments = 0;
-  std::int64_t blocksHeld = 0;
-  struct Cast {
-    int block = 0;
-    double seconds = 0;
-    std::uint64_t samples = 0, segments = 0;
-  };
-  std::vector<Cast> blocksCast;  // adaptive form under mpirun
-};
+// One rank's timings, as timings.json holds them (render/run_record.h).
+using RankRecord = render::RankTimings;
 
 using render::VisibleBlock;
 

@@ -39,8 +39,8 @@ TEST(Timings, ReadsEveryFieldTheReportsUse) {
   EXPECT_DOUBLE_EQ(r.totalSeconds, 3.25);
   EXPECT_EQ(r.segments, 400u);
   EXPECT_DOUBLE_EQ(r.rankRecords[0].waitSeconds, 0.7);
-  ASSERT_EQ(r.rankRecords[0].blocksCast.size(), 2u);
-  EXPECT_DOUBLE_EQ(r.rankRecords[0].blocksCast[1].seconds, 2.0);
+  ASSERT_EQ(r.rankRecords[0].blockCosts.size(), 2u);
+  EXPECT_DOUBLE_EQ(r.rankRecords[0].blockCosts[1].seconds, 2.0);
   ASSERT_EQ(r.visible.size(), 2u);
   EXPECT_DOUBLE_EQ(r.visible[1].box.lo.x, 0.25);
   EXPECT_EQ(r.output, "/abs/img.exr");
