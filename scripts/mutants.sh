@@ -37,20 +37,21 @@ while IFS=$'\t' read -r id file subst tests; do
   if cmp -s "$work/$file" "$work/$file.orig"; then
     echo "STALE    $id: the substitution no longer matches $file"
     stale=$((stale + 1))
-  elif ! cmake --build "$work/build" --parallel "$(nproc)" >/tmp/mutant-build.log 2>&1; then
+  elif ! cmake --build "$work/build" --parallel "$(nproc)" </dev/null >/tmp/mutant-build.log 2>&1; then
     echo "KILLED   $id (does not compile)"
     killed=$((killed + 1))
-  elif (cd "$work/build" && ctest -R "$tests" --timeout 300 >/tmp/mutant-test.log 2>&1); then
+  elif (cd "$work/build" && ctest -R "$tests" --timeout 300 </dev/null >/tmp/mutant-test.log 2>&1); then
     echo "SURVIVED $id: $tests all pass"
     survived=$((survived + 1))
     survivors+=("$id")
   else
-    failed=$(grep -cE '\(Failed\)|\*\*\*(Failed|Timeout|Exception)' /tmp/mutant-test.log)
-    echo "KILLED   $id: $failed test(s) failed ($(grep -E '\(Failed\)|\*\*\*' /tmp/mutant-test.log | head -1 | sed 's/^ *[0-9]*\/[0-9]* Test *#[0-9]*: //; s/ \..*//'))"
+    # The summary lists each failing test once: "  12 - Name (Failed)".
+    failed=$(grep -cE '^[[:space:]]+[0-9]+ - .*\(' /tmp/mutant-test.log)
+    echo "KILLED   $id: $failed test(s) failed ($(grep -E '^[[:space:]]+[0-9]+ - ' /tmp/mutant-test.log | head -1 | sed 's/^[[:space:]]*[0-9]* - //'))"
     killed=$((killed + 1))
   fi
   mv "$work/$file.orig" "$work/$file"
-done <"$list"
+done <"$list"  # every command in the loop reads /dev/null: mpiexec would eat the list
 cmake --build "$work/build" --parallel "$(nproc)" >/dev/null 2>&1
 echo "$killed killed, $survived survived, $stale stale"
 [[ $survived -eq 0 && $stale -eq 0 ]]
