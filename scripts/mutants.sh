@@ -40,14 +40,18 @@ while IFS=$'\t' read -r id file subst tests; do
   elif ! cmake --build "$work/build" --parallel "$(nproc)" </dev/null >/tmp/mutant-build.log 2>&1; then
     echo "KILLED   $id (does not compile)"
     killed=$((killed + 1))
-  elif (cd "$work/build" && ctest -R "$tests" --timeout 300 </dev/null >/tmp/mutant-test.log 2>&1); then
+  # A mutant that hangs a test (a schedule that deadlocks) is caught too: 4 minutes at most.
+  elif (cd "$work/build" && timeout --kill-after=10 240 ctest -R "$tests" </dev/null \
+          >/tmp/mutant-test.log 2>&1); then
     echo "SURVIVED $id: $tests all pass"
     survived=$((survived + 1))
     survivors+=("$id")
   else
     # The summary lists each failing test once: "  12 - Name (Failed)".
     failed=$(grep -cE '^[[:space:]]+[0-9]+ - .*\(' /tmp/mutant-test.log)
-    echo "KILLED   $id: $failed test(s) failed ($(grep -E '^[[:space:]]+[0-9]+ - ' /tmp/mutant-test.log | head -1 | sed 's/^[[:space:]]*[0-9]* - //'))"
+    first=$(grep -E '^[[:space:]]+[0-9]+ - ' /tmp/mutant-test.log | head -1 | sed 's/^[[:space:]]*[0-9]* - //')
+    [[ -z "$first" ]] && first="a test hung: $(grep -E 'Start' /tmp/mutant-test.log | tail -1 | sed 's/.*: //')"
+    echo "KILLED   $id: $failed test(s) failed ($first)"
     killed=$((killed + 1))
   fi
   mv "$work/$file.orig" "$work/$file"
