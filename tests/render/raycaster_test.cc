@@ -220,6 +220,25 @@ TEST(Raycaster, LevelCapUsesParentsAndLoadsFewerBlocks) {
   EXPECT_GT(test::maxAbsDiff(a, b), 1e-3);
 }
 
+// Early termination across blocks: once a pixel's opacity reaches the threshold it takes no
+// further block, so a nearly opaque volume costs a fraction of the samples, and the image stays
+// within 1 − threshold of the one without early termination.
+TEST(Raycaster, EarlyTerminationSkipsTheBlocksBehind) {
+  const std::string ds = test::makeDataset(zSlab(4), "early-termination");
+  const Camera cam = orthoAlongZ({{-1, -1, -1}, {1, 1, 1}}, 16);
+  const TransferFunction tf = constantOpacity(0.5);  // per finest cell: opaque within a few cells
+  Scene stop, full;
+  stop.render.earlyTermination = 0.99;
+  full.render.earlyTermination = 1;
+  const Image a = test::renderDataset(ds, "dens", cam, tf, stop);
+  const Image b = test::renderDataset(ds, "dens", cam, tf, full);
+  EXPECT_LT(stop.renderStats.samples * 4, full.renderStats.samples)
+      << stop.renderStats.samples << " against " << full.renderStats.samples;
+  EXPECT_LT(stop.renderStats.segments * 2, full.renderStats.segments);
+  EXPECT_LE(test::maxAbsDiff(a, b), 0.01 + 1e-6);
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4) EXPECT_GE(a.rgba[i], 0.99f);
+}
+
 TEST(Raycaster, Extremes) {
   const std::string ds = test::makeDataset(zSlab(2), "extremes");
   const Camera cam = orthoAlongZ({{-1, -1, -1}, {1, 1, 1}}, 8);
