@@ -40,17 +40,22 @@ while IFS=$'\t' read -r id file subst tests; do
   elif ! cmake --build "$work/build" --parallel "$(nproc)" </dev/null >/tmp/mutant-build.log 2>&1; then
     echo "KILLED   $id (does not compile)"
     killed=$((killed + 1))
-  # A mutant that hangs a test (a schedule that deadlocks) is caught too: 4 minutes at most.
-  elif (cd "$work/build" && timeout --kill-after=10 240 ctest -R "$tests" </dev/null \
+  # A mutant that hangs a test (a schedule that deadlocks) is stopped after 10 minutes; a run
+  # stopped so with no failure yet is reported as HUNG, never counted as caught.
+  elif (cd "$work/build" && timeout --kill-after=10 600 ctest -R "$tests" </dev/null \
           >/tmp/mutant-test.log 2>&1); then
     echo "SURVIVED $id: $tests all pass"
+    survived=$((survived + 1))
+    survivors+=("$id")
+  elif ! grep -qE '\*\*\*Failed|\(Failed\)' /tmp/mutant-test.log; then
+    echo "HUNG     $id: stopped after 10 minutes with no failure yet ($(grep -E 'Start' /tmp/mutant-test.log | tail -1 | sed 's/.*: //'))"
     survived=$((survived + 1))
     survivors+=("$id")
   else
     # The summary lists each failing test once: "  12 - Name (Failed)".
     failed=$(grep -cE '^[[:space:]]+[0-9]+ - .*\(' /tmp/mutant-test.log)
     first=$(grep -E '^[[:space:]]+[0-9]+ - ' /tmp/mutant-test.log | head -1 | sed 's/^[[:space:]]*[0-9]* - //')
-    [[ -z "$first" ]] && first="a test hung: $(grep -E 'Start' /tmp/mutant-test.log | tail -1 | sed 's/.*: //')"
+    [[ -z "$first" ]] && first="then stopped: $(grep -E '\*\*\*Failed' /tmp/mutant-test.log | head -1 | sed 's/.*Test *#[0-9]*: //; s/ \..*//')"
     echo "KILLED   $id: $failed test(s) failed ($first)"
     killed=$((killed + 1))
   fi
