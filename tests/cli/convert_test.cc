@@ -64,6 +64,9 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
   const double ratio = m.storage.q8Bytes / m.storage.uniformU8Bytes;
   EXPECT_LT(ratio, 0.01);
   EXPECT_EQ(m.storage.uniformU8Bytes, 513.0 * 513 * 513);
+  // The paper's ratio: the 8-bit uniform mesh (513³ vertices) over the 8-bit brick cache.
+  EXPECT_DOUBLE_EQ(m.storage.ratioUniformU8ToQ8, 513.0 * 513 * 513 / m.storage.q8Bytes);
+  EXPECT_DOUBLE_EQ(m.storage.ratioUniformCellsToAmrCells, 512.0 * 512 * 512 / (361.0 * 512));
   EXPECT_EQ(m.storage.vertexFloatBytes, 361.0 * 729 * 4);
   EXPECT_EQ(static_cast<double>(m.variable("dens")->q8Bytes), m.storage.q8Bytes);
   EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.q8")),
