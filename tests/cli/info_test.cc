@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flash/flash_file.h"
+#include "synth/datasets.h"
 #include "tests/test_util.h"
 
 namespace amrcast {
@@ -72,6 +74,27 @@ TEST(InfoCli, DefaultBowShock) {
   test::CommandResult check = test::run(test::tool("amrcast-info") + " --check " + path);
   EXPECT_EQ(check.exitCode, 0);
   EXPECT_NE(check.out.find("valid:         yes"), std::string::npos);
+}
+
+// Ranges are over the leaves' cells: a parent holding a stale value outside them (FLASH's node
+// type 3 blocks may) changes nothing.
+TEST(InfoCli, RangesAreOverLeavesOnly) {
+  synth::SlabOptions so;
+  so.levels = 2;
+  Hierarchy h = synth::slab(so);
+  int parent = -1;
+  for (std::size_t b = 0; b < h.blocks.size() && parent < 0; ++b)
+    if (!h.blocks[b].leaf) parent = static_cast<int>(b);
+  ASSERT_GE(parent, 0);
+  h.variables[0].data[static_cast<std::size_t>(parent) * h.cellsPerBlock()] = 1e9f;
+  const std::string path = test::scratchDir("info-ranges") + "/stale";
+  flash::writeFlash(path, h);
+  const test::CommandResult r = test::run(test::tool("amrcast-info") + " --json " + path);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["ranges"][0]["name"], "dens");
+  EXPECT_EQ(j["ranges"][0]["max"], 1.0);
+  EXPECT_EQ(j["ranges"][0]["min"], 0.0);
 }
 
 TEST(InfoCli, HelpExplainsTheOptions) {
