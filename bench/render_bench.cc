@@ -11,9 +11,9 @@
 #include "common/image.h"
 #include "convert/conversion.h"
 #include "flash/flash_file.h"
-#include "synth/datasets.h"
 #include "render/raycaster.h"
 #include "render/volume.h"
+#include "synth/datasets.h"
 
 namespace {
 
@@ -165,6 +165,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  if (gDatasetMade) std::filesystem::remove_all(std::filesystem::path(bowShockDataset()).parent_path());
+  if (gDatasetMade)
+    std::filesystem::remove_all(std::filesystem::path(bowShockDataset()).parent_path());
   return 0;
 }

@@ -5,9 +5,9 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
-#include "dataset/manifest.h"
 #include "common/progress.h"
 #include "convert/conversion.h"
+#include "dataset/manifest.h"
 
 namespace {
 

@@ -9,11 +9,11 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
+#include "common/progress.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
-#include "common/progress.h"
-#include "flash/flash_file.h"
 #include "dataset/q8_cache.h"
+#include "flash/flash_file.h"
 
 namespace {
 
@@ -64,14 +64,15 @@ int describeDataset(const Options& o) {
       }
     }
     struct stat vs {};
-    if (stat(amrcast::dataset::inFolder(o.input, amrcast::dataset::kLevelsVdbFile).c_str(), &vs) != 0)
+    if (stat(amrcast::dataset::inFolder(o.input, amrcast::dataset::kLevelsVdbFile).c_str(), &vs) !=
+        0)
       problems.push_back(o.input + ": levels.vdb is missing");
   }
   if (o.json) {
     std::printf("%s", m.text.c_str());
   } else {
     std::printf("dataset:       %s\n", o.input.c_str());
-    std::printf("converted from %s\n", m.inputPath.c_str());
+    std::printf("converted from %s\n", m.input.path.c_str());
     std::printf(
         "blocks:        %lld (%lld leaves) in %d levels of %lldx%lldx%lld cells, vertex mode %s\n",
         static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
@@ -130,10 +131,11 @@ int run(int argc, char** argv) {
   } catch (const amrcast::FormatError& e) {
     if (!o.json) throw;
     // --json still answers with one object: the file is not valid, and why (exit 1).
-    const json j = {{"path", o.input},
-                    {"kind", "flash"},
-                    {"valid", false},
-                    {"violations", {{{"block", nullptr}, {"rule", "unreadable"}, {"message", e.what()}}}}};
+    const json j = {
+        {"path", o.input},
+        {"kind", "flash"},
+        {"valid", false},
+        {"violations", {{{"block", nullptr}, {"rule", "unreadable"}, {"message", e.what()}}}}};
     std::printf("%s\n", j.dump(2).c_str());
     std::fprintf(stderr, "amrcast-info: %s\n", e.what());
     return 1;

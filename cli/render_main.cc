@@ -13,8 +13,8 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/image.h"
-#include "dataset/manifest.h"
 #include "common/progress.h"
+#include "dataset/manifest.h"
 #include "render/comm/mpi_communicator.h"
 #include "render/parallel_render.h"
 #include "render/raycaster.h"
@@ -460,7 +460,8 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
       if (root) {
         std::vector<render::RankTimings> ranks;
         for (const render::Bytes& b : all)
-          ranks.push_back(render::rankFromJson(std::string(b.begin(), b.end()), "a rank's timings"));
+          ranks.push_back(
+              render::rankFromJson(std::string(b.begin(), b.end()), "a rank's timings"));
         try {
           writeImages(o, s, v, img);
           views.push_back(viewRecord(o, s, v, ranks));

@@ -48,8 +48,8 @@ const json& JsonFields::array(const json& j, const std::string& key,
   return v;
 }
 
-double JsonFields::number(const json& j, const std::string& key, const std::string& path,
-                          double lo, double hi) const {
+double JsonFields::number(const json& j, const std::string& key, const std::string& path, double lo,
+                          double hi) const {
   const json& v = at(j, key, path);
   if (!v.is_number()) throw bad(join(path, key), "not a number");
   const double d = v.get<double>();
@@ -74,8 +74,7 @@ bool JsonFields::boolean(const json& j, const std::string& key, const std::strin
   return v.get<bool>();
 }
 
-std::string JsonFields::text(const json& j, const std::string& key,
-                             const std::string& path) const {
+std::string JsonFields::text(const json& j, const std::string& key, const std::string& path) const {
   const json& v = at(j, key, path);
   if (!v.is_string()) throw bad(join(path, key), "not a string");
   return v.get<std::string>();

@@ -31,8 +31,8 @@ class JsonFields {
   const json& at(const json& j, const std::string& key, const std::string& path) const;
   const json& object(const json& j, const std::string& key, const std::string& path) const;
   const json& array(const json& j, const std::string& key, const std::string& path) const;
-  double number(const json& j, const std::string& key, const std::string& path,
-                double lo = -kInf, double hi = kInf) const;
+  double number(const json& j, const std::string& key, const std::string& path, double lo = -kInf,
+                double hi = kInf) const;
   std::int64_t integer(const json& j, const std::string& key, const std::string& path,
                        std::int64_t lo, std::int64_t hi) const;
   std::uint64_t count(const json& j, const std::string& key, const std::string& path) const {

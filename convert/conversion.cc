@@ -16,15 +16,14 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "convert/uniform_mesh.h"
 #include "dataset/levels_vdb.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
 #include "flash/flash_file.h"
-#include "convert/uniform_mesh.h"
 
 namespace amrcast::convert {
 namespace fs = std::filesystem;
-using nlohmann::json;
 using dataset::Mapping;
 using dataset::NonFinitePolicy;
 using dataset::Q8Block;
@@ -32,6 +31,7 @@ using dataset::Q8Header;
 using dataset::Quantizer;
 using flash::FlashFile;
 using flash::FlashInfo;
+using nlohmann::json;
 
 namespace {
 
@@ -231,7 +231,8 @@ void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, Va
   v->h = p.h;
   v->h.variables = {{name, file.readVariable(name)}};
   std::vector<float>& data = v->h.variables[0].data;
-  v->entry.nonFiniteRepaired = handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
+  v->entry.nonFiniteRepaired =
+      handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
   const std::vector<float> fromFile = data;
   restrictToParents(v->h);
   double parentDiff = 0;
@@ -244,8 +245,8 @@ void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, Va
         cmin = std::min(cmin, x);
         cmax = std::max(cmax, x);
       } else {
-        parentDiff = std::max(
-            parentDiff, std::fabs(static_cast<double>(fromFile[b * p.cells + c]) - x));
+        parentDiff =
+            std::max(parentDiff, std::fabs(static_cast<double>(fromFile[b * p.cells + c]) - x));
       }
     }
   }
@@ -359,8 +360,7 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
   checkInterrupted();
 
   t0 = Clock::now();
-  const Q8Header head =
-      q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
+  const Q8Header head = q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
   writeCache(p, head, dir, &v);
   t->q8 += seconds(t0);
   if (p.uniform(name)) {
@@ -373,7 +373,8 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
 }
 
 // The paper's storage comparison (DESIGN §4), per variable: measured beside the formulas.
-dataset::StorageTable storageTable(const Plan& p, const std::vector<dataset::ManifestVariable>& vars,
+dataset::StorageTable storageTable(const Plan& p,
+                                   const std::vector<dataset::ManifestVariable>& vars,
                                    std::uint64_t vdbBytes) {
   std::uint64_t leaves = 0, q8Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
   for (const Block& b : p.h.blocks) leaves += b.leaf ? 1 : 0;
@@ -434,11 +435,10 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   m.created = stamp;
   m.command = o.commandLine;
   m.input = describeInput(o, info);
-  m.inputPath = m.input.path;
   m.vertexMode = o.vertexMode == VertexMode::kConforming ? "conforming" : "average";
-  m.options = {p.vars, dataset::toString(o.quantize), o.logFloor, o.uniform, p.uniformVars,
-               o.uniformVdb, dataset::toString(o.nonFinite), o.allowUnbalanced, p.maxMemory,
-               o.threads};
+  m.options = {
+      p.vars,       dataset::toString(o.quantize),  o.logFloor,        o.uniform,   p.uniformVars,
+      o.uniformVdb, dataset::toString(o.nonFinite), o.allowUnbalanced, p.maxMemory, o.threads};
   m.domain = h.domain;
   m.rootBlocks = h.rootBlocks;
   m.blockSize = h.blockCells;

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "dataset/q8_cache.h"
 #include "convert/vertex_field.h"
+#include "dataset/q8_cache.h"
 
 namespace amrcast::convert {
 

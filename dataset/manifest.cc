@@ -14,8 +14,12 @@ namespace {
 using nlohmann::json;
 constexpr std::int64_t kBig = std::int64_t(1) << 50;
 
-json triple(Index3 v) { return {v.i, v.j, v.k}; }
-json triple(Vec3 v) { return {v.x, v.y, v.z}; }
+json triple(Index3 v) {
+  return {v.i, v.j, v.k};
+}
+json triple(Vec3 v) {
+  return {v.x, v.y, v.z};
+}
 
 json inputJson(const ManifestInput& in) {
   return {{"path", in.path},
@@ -100,9 +104,8 @@ json storageJson(const StorageTable& s) {
 }
 
 json timingsJson(const ConversionTimings& t) {
-  return {{"open_s", t.open},     {"read_s", t.read}, {"vertex_s", t.vertex},
-          {"q8_s", t.q8},         {"uniform_s", t.uniform}, {"vdb_s", t.vdb},
-          {"total_s", t.total}};
+  return {{"open_s", t.open},       {"read_s", t.read}, {"vertex_s", t.vertex}, {"q8_s", t.q8},
+          {"uniform_s", t.uniform}, {"vdb_s", t.vdb},   {"total_s", t.total}};
 }
 
 // A plain file name inside the folder: no path separators, no "..".
@@ -182,7 +185,7 @@ StorageTable parseStorage(const JsonFields& f, const json& j) {
 // when present, so that a hand-trimmed manifest still serves the renderer.
 void parseRecord(const JsonFields& f, const json& j, Manifest* m) {
   const json& in = f.object(j, "input", "");
-  m->inputPath = m->input.path = f.text(in, "path", "input");
+  m->input.path = f.text(in, "path", "input");
   if (f.has(in, "bytes")) m->input.bytes = f.count(in, "bytes", "input");
   if (f.has(in, "crc32"))
     m->input.crc32 = static_cast<std::uint32_t>(f.integer(in, "crc32", "input", 0, 0xffffffff));
@@ -231,9 +234,12 @@ void parseRecord(const JsonFields& f, const json& j, Manifest* m) {
   if (f.has(j, "timings")) {
     const json& t = f.object(j, "timings", "");
     ConversionTimings& c = m->timings;
-    for (auto [key, field] : {std::pair{"open_s", &c.open}, {"read_s", &c.read},
-                              {"vertex_s", &c.vertex}, {"q8_s", &c.q8},
-                              {"uniform_s", &c.uniform}, {"vdb_s", &c.vdb},
+    for (auto [key, field] : {std::pair{"open_s", &c.open},
+                              {"read_s", &c.read},
+                              {"vertex_s", &c.vertex},
+                              {"q8_s", &c.q8},
+                              {"uniform_s", &c.uniform},
+                              {"vdb_s", &c.vdb},
                               {"total_s", &c.total}}) {
       if (f.has(t, key)) *field = f.number(t, key, "timings", 0);
     }
@@ -261,7 +267,8 @@ std::string toJson(const Manifest& m) {
   json vars = json::array();
   for (const ManifestVariable& v : m.variables) vars.push_back(variableJson(v));
   json outputs = json::array();
-  for (const ManifestOutput& o : m.outputs) outputs.push_back({{"file", o.file}, {"bytes", o.bytes}});
+  for (const ManifestOutput& o : m.outputs)
+    outputs.push_back({{"file", o.file}, {"bytes", o.bytes}});
   const json j = {
       {"format", "amrcast-dataset"},
       {"version", kManifestVersion},
@@ -299,8 +306,7 @@ Manifest parseManifest(const std::string& text, const std::string& where) {
     throw FormatError(f.where() + ": not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) throw FormatError(f.where() + ": not a JSON object");
-  if (f.text(j, "format", "") != "amrcast-dataset")
-    throw f.bad("format", "not amrcast-dataset");
+  if (f.text(j, "format", "") != "amrcast-dataset") throw f.bad("format", "not amrcast-dataset");
   const std::int64_t version = f.integer(j, "version", "", 0, 1000);
   if (version != kManifestVersion) {
     throw f.bad("version", "version " + std::to_string(version) + " is not supported (this " +
@@ -330,9 +336,9 @@ Manifest parseManifest(const std::string& text, const std::string& where) {
 }
 
 Manifest readManifest(const std::string& folder) {
-  return parseManifest(
-      readTextFile(inFolder(folder, kManifestFile), "no manifest.json (not an amrcast dataset folder)"),
-      folder);
+  return parseManifest(readTextFile(inFolder(folder, kManifestFile),
+                                    "no manifest.json (not an amrcast dataset folder)"),
+                       folder);
 }
 
 }  // namespace amrcast::dataset

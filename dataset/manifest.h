@@ -85,7 +85,6 @@ struct Manifest {
   ManifestInput input;
   ManifestOptions options;
   std::string vertexMode = "conforming";  // options.vertex_mode
-  std::string inputPath;                  // input.path
   Box3 domain;
   Index3 rootBlocks, blockSize, uniformLattice;
   int levels = 0;

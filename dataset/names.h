@@ -14,15 +14,23 @@ inline std::string inFolder(const std::string& folder, const std::string& file) 
   return folder + "/" + file;
 }
 // The 8-bit brick cache of a variable: dens.q8.
-inline std::string q8FileName(const std::string& var) { return var + ".q8"; }
+inline std::string q8FileName(const std::string& var) {
+  return var + ".q8";
+}
 // The uniform mesh of a variable: uniform-dens.q8 and uniform-dens.vdb.
-inline std::string uniformQ8FileName(const std::string& var) { return "uniform-" + var + ".q8"; }
-inline std::string uniformVdbFileName(const std::string& var) { return "uniform-" + var + ".vdb"; }
+inline std::string uniformQ8FileName(const std::string& var) {
+  return "uniform-" + var + ".q8";
+}
+inline std::string uniformVdbFileName(const std::string& var) {
+  return "uniform-" + var + ".vdb";
+}
 // levels.vdb: the FloatGrid of a variable at a 0-based level (dens.L3), and the topology
 // Int32Grid of a level (blocks.L3).
 inline std::string levelGridName(const std::string& var, int level) {
   return var + ".L" + std::to_string(level);
 }
-inline std::string topologyGridName(int level) { return "blocks.L" + std::to_string(level); }
+inline std::string topologyGridName(int level) {
+  return "blocks.L" + std::to_string(level);
+}
 
 }  // namespace amrcast::dataset

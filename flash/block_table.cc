@@ -229,7 +229,6 @@ void checkSizes(const BlockTable& t, const Hierarchy& h, BuildResult& r, const V
       }
     }
   }
-
 }
 
 void checkGid(const BlockTable& t, const Hierarchy& h, BuildResult& r) {

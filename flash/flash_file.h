@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "flash/block_table.h"
 #include "common/hierarchy.h"
+#include "flash/block_table.h"
 
 namespace amrcast::flash {
 

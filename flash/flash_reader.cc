@@ -191,7 +191,7 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
     if (v.empty()) fail("dataset 'file format version' is empty");
     version = v[0];
   } else if (!readField("sim info", "file format version", H5T_INTEGER, nullptr, &version,
-                          nullptr)) {
+                        nullptr)) {
     if (h5::exists(file.get(), "simulation parameters")) {
       version = 7;
     } else {
@@ -201,7 +201,7 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
   info.formatVersion = static_cast<int>(version);
   if (version < 7 || version > 9) {
     fail("unsupported FLASH file format version " + std::to_string(version) +
-           " (7, 8, 9 are read)");
+         " (7, 8, 9 are read)");
   }
   readField("sim info", "flash version", H5T_STRING, nullptr, nullptr, &info.flashVersion);
   readField("sim info", "setup call", H5T_STRING, nullptr, nullptr, &info.setupCall);
@@ -210,11 +210,10 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
   for (const char* t : {"integer scalars", "integer runtime parameters", "logical scalars",
                         "logical runtime parameters"}) {
     readTable(t, H5T_INTEGER,
-                [&](const std::string& k, const auto& r) { info.integers[k] = r.integer; });
+              [&](const std::string& k, const auto& r) { info.integers[k] = r.integer; });
   }
   for (const char* t : {"real scalars", "real runtime parameters"}) {
-    readTable(t, H5T_FLOAT,
-                [&](const std::string& k, const auto& r) { info.reals[k] = r.real; });
+    readTable(t, H5T_FLOAT, [&](const std::string& k, const auto& r) { info.reals[k] = r.real; });
   }
   for (const char* t : {"string scalars", "string runtime parameters"}) {
     readTable(t, H5T_STRING, [&](const std::string& k, const auto& r) {
@@ -222,7 +221,7 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
     });
   }
   info.hasRuntimeParameters = h5::exists(file.get(), "integer runtime parameters") ||
-                               h5::exists(file.get(), "real runtime parameters");
+                              h5::exists(file.get(), "real runtime parameters");
 
   return static_cast<int>(version);
 }
@@ -252,8 +251,7 @@ hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
     if (readField("simulation parameters", "nxb", H5T_INTEGER, nullptr, &v, nullptr)) nxb = v;
     if (readField("simulation parameters", "nyb", H5T_INTEGER, nullptr, &v, nullptr)) nyb = v;
     if (readField("simulation parameters", "nzb", H5T_INTEGER, nullptr, &v, nullptr)) nzb = v;
-    if (readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v,
-                    nullptr)) {
+    if (readField("simulation parameters", "number of steps", H5T_INTEGER, nullptr, &v, nullptr)) {
       info.integers["nstep"] = v;
     }
     if (readField("simulation parameters", "time", H5T_FLOAT, &d, nullptr, nullptr))
@@ -276,7 +274,7 @@ hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
   if (dims < 1 || dims > 3) fail("dimensionality " + std::to_string(dims) + " is not 1, 2 or 3");
   if ((dims < 3 && nzb != 1) || (dims < 2 && nyb != 1)) {
     fail("block size " + std::to_string(nxb) + "x" + std::to_string(nyb) + "x" +
-           std::to_string(nzb) + " does not fit dimensionality " + std::to_string(dims));
+         std::to_string(nzb) + " does not fit dimensionality " + std::to_string(dims));
   }
   info.dims = static_cast<int>(dims);
   info.blockCells = {nxb, nyb, nzb};
@@ -286,14 +284,13 @@ hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
   const long long gnb = integer("globalnumblocks", static_cast<long long>(nb));
   if (gnb != static_cast<long long>(nb)) {
     fail("integer scalar globalnumblocks is " + std::to_string(gnb) + " but the datasets hold " +
-           std::to_string(nb) + " blocks");
+         std::to_string(nb) + " blocks");
   }
 
   return nb;
 }
 
-void FlashFile::Impl::readTable(FlashInfo& info, int version, hsize_t nb,
-                                BlockTable& table) const {
+void FlashFile::Impl::readTable(FlashInfo& info, int version, hsize_t nb, BlockTable& table) const {
   const long long dims = info.dims;
   // Block table.
   table.dims = info.dims;
@@ -339,7 +336,6 @@ void FlashFile::Impl::readTable(FlashInfo& info, int version, hsize_t nb,
       table.gidWidth = gidWidthFor(3);
     table.gid = readInts("gid", {nb, static_cast<hsize_t>(table.gidWidth)});
   }
-
 }
 
 void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
@@ -349,8 +345,7 @@ void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
   expectClass(un.get(), "unknown names", H5T_STRING);
   std::vector<hsize_t> us = h5::shape(un.get());
   if (!(us.size() == 2 && us[1] == 1) && us.size() != 1) {
-    fail("dataset 'unknown names' has shape " + h5::shapeString(us) +
-           ", expected (variables, 1)");
+    fail("dataset 'unknown names' has shape " + h5::shapeString(us) + ", expected (variables, 1)");
   }
   const std::size_t width = h5::typeSize(un.get());
   h5::Id h5t = h5::type(H5Dget_type(un.get()));

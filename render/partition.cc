@@ -141,8 +141,12 @@ constexpr NameTable<Distribution, 3> kDistributionNames{"--distribution",
                                                          {Distribution::kCost, "cost"}}};
 }  // namespace
 
-Distribution parseDistribution(const std::string& name) { return kDistributionNames.parse(name); }
-const char* toString(Distribution d) { return kDistributionNames.name(d); }
+Distribution parseDistribution(const std::string& name) {
+  return kDistributionNames.parse(name);
+}
+const char* toString(Distribution d) {
+  return kDistributionNames.name(d);
+}
 
 std::vector<int> distributeBlocks(const std::vector<BlockInfo>& blocks,
                                   const std::vector<bool>& sampled, int ranks, Distribution d,

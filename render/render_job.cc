@@ -11,7 +11,8 @@
 namespace amrcast::render {
 namespace {
 
-constexpr NameTable<Form, 2> kForms{"--form", {{Form::kAdaptive, "adaptive"}, {Form::kUniform, "uniform"}}};
+constexpr NameTable<Form, 2> kForms{"--form",
+                                    {{Form::kAdaptive, "adaptive"}, {Form::kUniform, "uniform"}}};
 constexpr NameTable<Sampling, 2> kSamplings{
     "--sampling", {{Sampling::kAdaptive, "adaptive"}, {Sampling::kUniform, "uniform"}}};
 constexpr NameTable<DataKind, 2> kDataKinds{"--data",
@@ -42,12 +43,24 @@ std::string number(double v) {
 
 }  // namespace
 
-Form parseForm(const std::string& name) { return kForms.parse(name); }
-const char* toString(Form f) { return kForms.name(f); }
-Sampling parseSampling(const std::string& name) { return kSamplings.parse(name); }
-const char* toString(Sampling s) { return kSamplings.name(s); }
-DataKind parseDataKind(const std::string& name) { return kDataKinds.parse(name); }
-const char* toString(DataKind d) { return kDataKinds.name(d); }
+Form parseForm(const std::string& name) {
+  return kForms.parse(name);
+}
+const char* toString(Form f) {
+  return kForms.name(f);
+}
+Sampling parseSampling(const std::string& name) {
+  return kSamplings.parse(name);
+}
+const char* toString(Sampling s) {
+  return kSamplings.name(s);
+}
+DataKind parseDataKind(const std::string& name) {
+  return kDataKinds.parse(name);
+}
+const char* toString(DataKind d) {
+  return kDataKinds.name(d);
+}
 
 std::string RenderJob::validate() const {
   if (!(stepFactor > 0) || !std::isfinite(stepFactor))

@@ -33,7 +33,8 @@ json toJson(const RankTimings& t) {
   if (!t.blockCosts.empty()) {
     // [block index, seconds, samples, segments] for each block this rank cast.
     json c = json::array();
-    for (const BlockCost& b : t.blockCosts) c.push_back({b.block, b.seconds, b.samples, b.segments});
+    for (const BlockCost& b : t.blockCosts)
+      c.push_back({b.block, b.seconds, b.samples, b.segments});
     j["blocks_cast"] = c;
   }
   return j;
@@ -85,8 +86,8 @@ RankTimings parseRank(const JsonFields& f, const json& j, const std::string& q) 
       throw f.bad(JsonFields::item(q + ".blocks_cast", k),
                   "needs [block, seconds, samples, segments]");
     }
-    r.blockCosts.push_back(
-        {e[0].get<int>(), e[1].get<double>(), e[2].get<std::uint64_t>(), e[3].get<std::uint64_t>()});
+    r.blockCosts.push_back({e[0].get<int>(), e[1].get<double>(), e[2].get<std::uint64_t>(),
+                            e[3].get<std::uint64_t>()});
   }
   return r;
 }
@@ -103,7 +104,8 @@ DatasetRecord parseDataset(const JsonFields& f, const json& top) {
   r.levels = static_cast<int>(f.number(d, "levels", "dataset", 1));
   const std::vector<double> cells = f.numbers(d, "uniform_cells", "dataset", 3);
   for (double c : cells) {
-    if (c < 1 || c > 1e9 || c != std::floor(c)) throw f.bad("dataset.uniform_cells", "out of range");
+    if (c < 1 || c > 1e9 || c != std::floor(c))
+      throw f.bad("dataset.uniform_cells", "out of range");
   }
   r.uniformCells = {static_cast<std::int64_t>(cells[0]), static_cast<std::int64_t>(cells[1]),
                     static_cast<std::int64_t>(cells[2])};
@@ -223,14 +225,18 @@ RunRecord RunRecord::parse(const std::string& text, const std::string& where) {
   run.settings = RenderJob::fromJson(f.at(j, "settings", ""), f, "settings");
   run.dataset = parseDataset(f, j);
   run.visible = parseVisible(f, j, run.dataset.levels);
-  if (f.has(j, "bytes_read")) run.bytesRead = static_cast<std::uint64_t>(f.number(j, "bytes_read", "", 0));
+  if (f.has(j, "bytes_read"))
+    run.bytesRead = static_cast<std::uint64_t>(f.number(j, "bytes_read", "", 0));
   if (f.has(j, "load_s")) run.loadSeconds = f.number(j, "load_s", "", 0);
   if (f.has(j, "blocks")) {
     const json& b = f.object(j, "blocks", "");
     LoadStats& s = run.blocks;
-    for (auto [key, field] : {std::pair{"total", &s.blocks}, {"candidates", &s.candidates},
-                              {"loaded", &s.loaded}, {"culled_opacity", &s.culledOpacity},
-                              {"culled_view", &s.culledView}, {"below_level_cap", &s.belowCap}}) {
+    for (auto [key, field] : {std::pair{"total", &s.blocks},
+                              {"candidates", &s.candidates},
+                              {"loaded", &s.loaded},
+                              {"culled_opacity", &s.culledOpacity},
+                              {"culled_view", &s.culledView},
+                              {"below_level_cap", &s.belowCap}}) {
       if (f.has(b, key)) *field = f.integer(b, key, "blocks", 0, std::int64_t(1) << 40);
     }
   }

@@ -22,8 +22,12 @@ constexpr NameTable<ImagePartition, 3> kPartitionNames{"--image-partition",
                                                         {ImagePartition::kTile, "tile"}}};
 }  // namespace
 
-ImagePartition parseImagePartition(const std::string& name) { return kPartitionNames.parse(name); }
-const char* toString(ImagePartition p) { return kPartitionNames.name(p); }
+ImagePartition parseImagePartition(const std::string& name) {
+  return kPartitionNames.parse(name);
+}
+const char* toString(ImagePartition p) {
+  return kPartitionNames.name(p);
+}
 
 int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
   switch (p) {

@@ -9,8 +9,8 @@
 
 #include "common/error.h"
 #include "common/hierarchy.h"
-#include "dataset/manifest.h"
 #include "dataset/float_grids.h"
+#include "dataset/manifest.h"
 #include "dataset/names.h"
 
 namespace amrcast::render {
@@ -68,7 +68,8 @@ void takeSubdomain(const dataset::ManifestVariable& mv, const std::string& folde
     b->q8 = b->ownedQ8.data();
     st->bytesRead = sub;
   } else {
-    const auto vdb = dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
+    const auto vdb =
+        dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
     b->values.resize(sub);
     vdb->floatBox(mv.name, lo, b->verts, b->values.data());
     st->bytesRead = sub * 4;
@@ -102,7 +103,8 @@ void loadUniform(const dataset::Manifest& m, const dataset::ManifestVariable& mv
     b.q8 = vol->cache->brick(0);
     st->bytesRead = n;
   } else {
-    const auto vdb = dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
+    const auto vdb =
+        dataset::openFloatGrids(dataset::inFolder(folder, mv.uniformVdbFile), {mv.name});
     b.values.resize(n);
     vdb->floatBox(mv.name, {0, 0, 0}, b.verts, b.values.data());
     st->bytesRead = n * 4;

@@ -32,7 +32,7 @@ int caseOrder(const std::string& name) {
 
 // Every P = 1 run of a case (repeats), for calibration.
 std::vector<const ViewRun*> onesOf(const std::vector<ViewRun>& runs, const std::string& name,
-                                     const std::string& distribution = "") {
+                                   const std::string& distribution = "") {
   std::vector<const ViewRun*> out;
   for (const ViewRun& r : runs) {
     if (!r.reference && r.ranks == 1 && r.caseName() == name &&
@@ -43,8 +43,7 @@ std::vector<const ViewRun*> onesOf(const std::vector<ViewRun>& runs, const std::
 }
 
 // The fastest run of each (case, P).
-std::map<std::string, std::map<int, const ViewRun*>> bestByCase(
-    const std::vector<ViewRun>& runs) {
+std::map<std::string, std::map<int, const ViewRun*>> bestByCase(const std::vector<ViewRun>& runs) {
   std::map<std::string, std::map<int, const ViewRun*>> best;
   for (const ViewRun& r : runs) {
     if (r.reference) continue;
@@ -97,18 +96,15 @@ void predictedSection(const Machine& m, const std::vector<std::string>& cases,
   int fewBlocks = 0;
   int style = 0;
   for (const std::string& c : cases) {
-    Series s{
-        c, {}, {}, std::string(kLineStyles[style % 4]) + "o", {}, "C" + std::to_string(style)};
+    Series s{c, {}, {}, std::string(kLineStyles[style % 4]) + "o", {}, "C" + std::to_string(style)};
     ++style;
     for (int P : powersOfTwo(o.maxRanks)) {
       const Prediction p = predict(cal.at(c), P, m);
       s.x.push_back(P);
       s.y.push_back(p.total);
       totals[c].push_back(p.total);
-      if (cal.at(c).run.form == "adaptive" && p.blocksPerRank < 2 && fewBlocks == 0)
-        fewBlocks = P;
-      csv << "\"predicted " << m.name << ": " << c << "\"," << P << ",,,,,," << p.total
-          << ",,\n";
+      if (cal.at(c).run.form == "adaptive" && p.blocksPerRank < 2 && fewBlocks == 0) fewBlocks = P;
+      csv << "\"predicted " << m.name << ": " << c << "\"," << P << ",,,,,," << p.total << ",,\n";
     }
     panel.series.push_back(s);
   }

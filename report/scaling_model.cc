@@ -293,7 +293,8 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
       fps.push_back(fp);
     }
     p.render = phase(phaseOne, m);
-    const ScheduleCost sc = compositeSchedule(render::parseCompositor(run.compositor), W, H, fps, c.blendPerPixel, m);
+    const ScheduleCost sc =
+        compositeSchedule(render::parseCompositor(run.compositor), W, H, fps, c.blendPerPixel, m);
     p.composite = sc.seconds;
     p.gather = sc.gatherSeconds;
   }

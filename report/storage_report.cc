@@ -33,12 +33,12 @@ StorageReport storageReport(const dataset::Manifest& m) {
       {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", t.uniformFloatBytes,
        measuredUniformVdb},
       {"uniform mesh, uint8 vertices", latticeF, uniformU8, measuredUniformQ8},
-      {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4",
-       t.cellFloatBytes, -1},
+      {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4", t.cellFloatBytes,
+       -1},
       {"AMR blocks, float32 vertices", std::string(nb) + " · " + vertsF + " · 4",
        t.vertexFloatBytes, t.vdbBytes},
-      {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF,
-       t.vertexU8Bytes, t.q8Bytes},
+      {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF, t.vertexU8Bytes,
+       t.q8Bytes},
   };
   std::ostringstream md, csv;
   md << "# Storage: " << m.folder << "\n\n"

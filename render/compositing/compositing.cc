@@ -21,8 +21,12 @@ constexpr NameTable<Compositor, 3> kCompositorNames{"--compositor",
 
 }  // namespace
 
-Compositor parseCompositor(const std::string& name) { return kCompositorNames.parse(name); }
-const char* toString(Compositor c) { return kCompositorNames.name(c); }
+Compositor parseCompositor(const std::string& name) {
+  return kCompositorNames.parse(name);
+}
+const char* toString(Compositor c) {
+  return kCompositorNames.name(c);
+}
 
 Image composite(Compositor c, Communicator& comm, CompositeInput& in) {
   assert(static_cast<int>(in.position.size()) == comm.size() &&

@@ -2,8 +2,8 @@
 // one-line message naming the file (and block) and exit code 1 — never a crash.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
 #include <hdf5.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <fstream>

@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "dataset/manifest.h"
-#include "flash/flash_file.h"
 #include "dataset/q8_cache.h"
+#include "flash/flash_file.h"
 #include "synth/datasets.h"
 #include "tests/test_util.h"
 
@@ -150,7 +150,8 @@ TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
   EXPECT_NE(again.err.find("exists (use --force to replace it)"), std::string::npos);
   EXPECT_EQ(snapshot(dir_ + "/ds"), before);
   ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds --vertex-mode average --force").exitCode, 0);
-  EXPECT_EQ(json::parse(dataset::readManifest(dir_ + "/ds").text)["options"]["vertex_mode"], "average");
+  EXPECT_EQ(json::parse(dataset::readManifest(dir_ + "/ds").text)["options"]["vertex_mode"],
+            "average");
   test::CommandResult self = convert(dir_ + "/slab -o " + dir_ + "/slab --force");
   EXPECT_EQ(self.exitCode, 1);
   EXPECT_NE(self.err.find("would overwrite the input"), std::string::npos) << self.err;

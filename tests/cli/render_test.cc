@@ -69,9 +69,9 @@ TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
   for (const Case& c : {Case{"--form uniform --sampling uniform", 67.5, 0.005},
                         Case{"--form adaptive --sampling uniform", 67.0, 0.005},
                         Case{"--form adaptive --sampling adaptive", 55.0, 0.04}}) {
-    ASSERT_EQ(render("--size 48x48 " + std::string(c.options) + " -o " + d + "/c.exr --force")
-                  .exitCode,
-              0)
+    ASSERT_EQ(
+        render("--size 48x48 " + std::string(c.options) + " -o " + d + "/c.exr --force").exitCode,
+        0)
         << c.options;
     test::CommandResult cmp = test::run(test::tool("amrcast-report") + " compare --json " + d +
                                         "/ref.exr " + d + "/c.exr --diff " + d + "/diff.png");

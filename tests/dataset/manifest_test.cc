@@ -20,7 +20,6 @@ Manifest sample() {
   m.created = "2026-12-16T10:00:00Z";
   m.command = "amrcast-convert in -o out";
   m.input = {"/data/in", 1234, 0xdeadbeef, 9, "FLASH 4.4", "plot", "float32", 0.25, 17};
-  m.inputPath = m.input.path;
   m.options = {{"dens", "pres"}, "log", 1e-9, true, {"dens"}, true, "clamp", true, 1u << 30, 2};
   m.vertexMode = "average";
   m.domain = {{-1, -2, -3}, {1, 2, 3.5}};

@@ -18,7 +18,8 @@ double cell(const std::vector<float>& v, const FlashInfo& info, std::size_t b, i
 }
 
 TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
-  for (const char* name : {"sedov2d_flash44_hdf5_plt_cnt_0005", "neitest1d_flash31_hdf5_chk_0014"}) {
+  for (const char* name :
+       {"sedov2d_flash44_hdf5_plt_cnt_0005", "neitest1d_flash31_hdf5_chk_0014"}) {
     const std::string path = test::dataFile(name);
     const FlashFile f(path);
     for (const std::string var : {"dens", "pres"}) {
@@ -30,9 +31,8 @@ TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
         ASSERT_EQ(mine[c], static_cast<float>(direct[c])) << name << " " << var << " cell " << c;
       // Chosen blocks only, any order, by hyperslab.
       const std::vector<float> two = f.readVariable(var, {5, 2});
-      const std::size_t cells = static_cast<std::size_t>(f.info().blockCells.i *
-                                                         f.info().blockCells.j *
-                                                         f.info().blockCells.k);
+      const std::size_t cells = static_cast<std::size_t>(
+          f.info().blockCells.i * f.info().blockCells.j * f.info().blockCells.k);
       for (std::size_t c = 0; c < cells; ++c) {
         ASSERT_EQ(two[c], mine[5 * cells + c]);
         ASSERT_EQ(two[cells + c], mine[2 * cells + c]);

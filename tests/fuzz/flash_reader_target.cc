@@ -26,10 +26,10 @@ namespace {
 
 const char* const kIntSets[] = {"refine level", "node type", "gid", "which child"};
 const char* const kFloatSets[] = {"bounding box", "coordinates", "block size", "dens", "pres"};
-const char* const kAllSets[] = {"refine level",   "node type",       "gid",           "which child",
-                                "bounding box",   "coordinates",     "block size",    "dens",
-                                "pres",           "unknown names",   "integer scalars",
-                                "real scalars",   "sim info",        "string scalars"};
+const char* const kAllSets[] = {
+    "refine level",    "node type",    "gid",      "which child",   "bounding box",
+    "coordinates",     "block size",   "dens",     "pres",          "unknown names",
+    "integer scalars", "real scalars", "sim info", "string scalars"};
 const char* const kScalars[] = {"nxb", "nyb", "nzb", "dimensionality", "globalnumblocks", "nstep"};
 
 std::string scratchFile(const char* what) {
@@ -57,14 +57,22 @@ const std::string& templateBytes() {
 
 double special(std::uint8_t v) {
   switch (v % 8) {
-    case 0: return std::numeric_limits<double>::quiet_NaN();
-    case 1: return std::numeric_limits<double>::infinity();
-    case 2: return -std::numeric_limits<double>::infinity();
-    case 3: return 0;
-    case 4: return 1e30;
-    case 5: return -1e-30;
-    case 6: return 4.9e-324;
-    default: return (v - 128) / 16.0;
+    case 0:
+      return std::numeric_limits<double>::quiet_NaN();
+    case 1:
+      return std::numeric_limits<double>::infinity();
+    case 2:
+      return -std::numeric_limits<double>::infinity();
+    case 3:
+      return 0;
+    case 4:
+      return 1e30;
+    case 5:
+      return -1e-30;
+    case 6:
+      return 4.9e-324;
+    default:
+      return (v - 128) / 16.0;
   }
 }
 
@@ -174,7 +182,10 @@ void edit(hid_t file, const std::uint8_t e[4]) {
       const hsize_t dims[1] = {static_cast<hsize_t>(what % 40)};
       const hid_t st = H5Tcopy(H5T_C_S1);
       H5Tset_size(st, 4);
-      create(file, name, what % 3 == 0 ? st : which % 10 < 4 ? H5T_NATIVE_FLOAT : H5T_NATIVE_INT,
+      create(file, name,
+             what % 3 == 0    ? st
+             : which % 10 < 4 ? H5T_NATIVE_FLOAT
+                              : H5T_NATIVE_INT,
              1, dims);
       H5Tclose(st);
       break;

@@ -10,10 +10,10 @@
 #include <string>
 #include <utility>
 
-#include "flash/block_table.h"
 #include "common/error.h"
 #include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
+#include "flash/block_table.h"
 #include "render/camera.h"
 #include "render/transfer_function.h"
 

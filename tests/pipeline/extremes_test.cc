@@ -6,11 +6,11 @@
 #include <limits>
 
 #include "common/error.h"
-#include "dataset/manifest.h"
 #include "convert/conversion.h"
-#include "flash/flash_file.h"
 #include "dataset/levels_vdb.h"
+#include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
+#include "flash/flash_file.h"
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
 #include "tests/render/render_test_util.h"
@@ -152,8 +152,10 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
         convert::convertDataset(o);
         ADD_FAILURE() << "non-finite values were accepted";
       } catch (const ValidationError& e) {
-        EXPECT_EQ(std::string(e.what()), o.input + ": block 1: variable 'dens' has 3 NaN/Inf "
-                                         "value(s) in all (use --nonfinite=zero|clamp to repair)");
+        EXPECT_EQ(std::string(e.what()),
+                  o.input +
+                      ": block 1: variable 'dens' has 3 NaN/Inf "
+                      "value(s) in all (use --nonfinite=zero|clamp to repair)");
       }
       continue;
     }

@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 #include <sys/mman.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -143,14 +142,15 @@ TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
 // so only the pages the ray reads are ever allocated.
 TEST(Q8Kernel, BricksTooLargeFor32BitOffsetsUseThePortablePath) {
   const std::size_t nx = 1024, ny = 1024, nz = 1025, bytes = nx * ny * nz;
-  void* mem = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE,
-                   -1, 0);
+  void* mem = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
   ASSERT_NE(mem, MAP_FAILED);
   auto* brick = static_cast<std::uint8_t*>(mem);
   std::mt19937 rng(5);
   for (std::size_t z = 0; z < 2; ++z)
     for (std::size_t y = 0; y < 2; ++y)
-      for (std::size_t x = 0; x < 200; ++x) brick[(z * ny + y) * nx + x] = static_cast<std::uint8_t>(rng());
+      for (std::size_t x = 0; x < 200; ++x)
+        brick[(z * ny + y) * nx + x] = static_cast<std::uint8_t>(rng());
   const Tables t = randomTables(rng, 0.05);
   std::vector<std::uint8_t> small(27);
   Q8Ray r = randomRay(rng, small.data(), 3, t);

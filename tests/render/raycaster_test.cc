@@ -204,8 +204,8 @@ TEST(Raycaster, LevelCapUsesParentsAndLoadsFewerBlocks) {
   const TransferFunction tf({{lo, {0.1f, 0.2f, 1, 0.002f}}, {hi, {1, 0.5f, 0.1f, 0.05f}}});
   Scene full, capped, ofCut;
   for (Scene* s : {&full, &capped, &ofCut}) {
-    s->load.data = DataKind::kFloat;            // no quantizer: both datasets hold equal floats
-    s->render.referenceLength = 1.0 / 64;       // the same opacity scale for both datasets
+    s->load.data = DataKind::kFloat;       // no quantizer: both datasets hold equal floats
+    s->render.referenceLength = 1.0 / 64;  // the same opacity scale for both datasets
   }
   capped.load.maxLevel = cap;
   const Image a = test::renderDataset(ds, "dens", cam, tf, full);

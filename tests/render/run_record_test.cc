@@ -37,8 +37,8 @@ RunRecord sample() {
   run.blocks.culledOpacity = 10, run.blocks.culledView = 6, run.blocks.belowCap = 45;
   run.bytesRead = 72900;
   run.loadSeconds = 0.125;
-  run.dataset = {{{-1, -1, -1}, {1, 1, 1}}, 7, 361, {8, 8, 8}, {512, 512, 512}, 1.0 / 256,
-                 "average"};
+  run.dataset = {{{-1, -1, -1}, {1, 1, 1}}, 7,         361,      {8, 8, 8},
+                 {512, 512, 512},           1.0 / 256, "average"};
   run.visible = {{3, 2, {1, 0, 3}, {{0, 0, 0.5}, {0.25, 0.25, 0.75}}},
                  {7, 6, {63, 1, 2}, {{0.9, 0.1, 0.2}, {0.95, 0.15, 0.25}}}};
   for (int v = 0; v < 2; ++v) {

@@ -53,8 +53,7 @@ Image serial(int P) {
 // owner and sends it when one more record would not fit (at least one record a message), then
 // its partial buffers, then one empty "done" message to every other rank.
 std::uint64_t expectedMessages(int P, ImagePartition ip, std::size_t buffer) {
-  const std::size_t perMessage =
-      std::max<std::size_t>(1, buffer / SegmentExchange::kRecord);
+  const std::size_t perMessage = std::max<std::size_t>(1, buffer / SegmentExchange::kRecord);
   std::uint64_t n = 0;
   for (int r = 0; r < P; ++r) {
     std::vector<std::size_t> to(static_cast<std::size_t>(P), 0);

@@ -45,7 +45,9 @@ nlohmann::json fakeTimings(const FakeRun& f) {
   }
   view.summarize();
   for (std::size_t b = 0; b < f.blocks.size(); ++b) {
-    run.visible.push_back({static_cast<int>(b), 0, {static_cast<std::int64_t>(b), 0, 0},
+    run.visible.push_back({static_cast<int>(b),
+                           0,
+                           {static_cast<std::int64_t>(b), 0, 0},
                            {{0.25 * b, 0, 0}, {0.25 * (b + 1), 1, 1}}});
   }
   run.views = {view};

@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 ViewRun run(const std::string& form, const std::string& sampling, std::vector<double> render,
-              const std::string& file = "t.json") {
+            const std::string& file = "t.json") {
   test::FakeRun f;
   f.form = form;
   f.sampling = sampling;
@@ -48,10 +48,10 @@ TEST(Reports, ScalingGivesSpeedupEfficiencyAndThePapersRatio) {
   // Totals: uniform/uniform 8 s and 4.5 s (one rank 4.5); adaptive/adaptive 1 s and 0.6 s; the
   // slower of two repeats is ignored.
   std::vector<ViewRun> runs = {run("uniform", "uniform", {8}, "uu1.json"),
-                                 run("uniform", "uniform", {4.5, 4}, "uu2.json"),
-                                 run("adaptive", "adaptive", {1}, "aa1.json"),
-                                 run("adaptive", "adaptive", {0.6, 0.5}, "aa2.json"),
-                                 run("adaptive", "adaptive", {0.9, 0.5}, "aa2-slow.json")};
+                               run("uniform", "uniform", {4.5, 4}, "uu2.json"),
+                               run("adaptive", "adaptive", {1}, "aa1.json"),
+                               run("adaptive", "adaptive", {0.6, 0.5}, "aa2.json"),
+                               run("adaptive", "adaptive", {0.9, 0.5}, "aa2-slow.json")};
   const Report r = scalingReport(runs, {});
   EXPECT_TRUE(contains(r.markdown,
                        "| uniform form, uniform sampling | 2 | 4.5 | 4.5 | 0 | 1.778 | 89% | "
@@ -112,7 +112,7 @@ TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
   test::FakeRun fastRepeat = fast;
   fastRepeat.render = {3};
   std::vector<ViewRun> runs = {parseTimings(test::fakeTimings(slow).dump(), "s.json")[0],
-                                 parseTimings(test::fakeTimings(fast).dump(), "f.json")[0]};
+                               parseTimings(test::fakeTimings(fast).dump(), "f.json")[0]};
   runs.push_back(parseTimings(test::fakeTimings(fastRepeat).dump(), "f2.json")[0]);
   const Report r = tradeoffReport(runs, d + "/ref.exr");
   EXPECT_FALSE(contains(r.markdown, "f2.json")) << "a slower repeat of a setting is left out";
