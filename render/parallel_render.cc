@@ -80,7 +80,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     tm.blockCosts = std::move(rs.blocks);
     const auto tc = Clock::now();
     ex.finish();
-    out = ex.composite();
+    out = ex.composite(render.earlyTermination);
     tm.compositeSeconds = since(tc);
     tm.segments = ex.produced();
   }

@@ -15,6 +15,7 @@
 #include "common/trilinear.h"
 #include "render/over.h"
 #include "render/q8_kernel.h"
+#include "render/visibility_order.h"
 
 namespace amrcast::render {
 
@@ -81,6 +82,14 @@ bool clipRay(const Box3& box, const bool upperClosed[3], Vec3 o, Vec3 d, double*
 
 namespace {
 
+// A pixel's ray and its chord through the domain [T0, T1); under uniform sampling, the first and
+// last sample indices of the chord, or that it holds none (sampled once, at its midpoint).
+struct PixelRay {
+  ClipRay ray;
+  double T0 = 0, T1 = 0, kFirst = 0, kLast = 0;
+  bool hit = false, midpointOnly = false;
+};
+
 class Tracer {
  public:
   Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o)
@@ -100,43 +109,51 @@ class Tracer {
                : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
   }
 
-  // Sets up the ray through pixel (x, y) and its domain chord; false if it misses the domain.
-  bool setup(int x, int y, std::uint64_t* samples, std::uint64_t* segments) {
+  // The ray through pixel (x, y) and its domain chord (computed once per pixel and view).
+  PixelRay prepare(int x, int y) const {
+    PixelRay p;
     Vec3 o, d;
     rays_.ray(x, y, &o, &d);
-    ray_ = ClipRay(o, d);
-    acc_ = Accum();
-    samples_ = samples;
-    segments_ = segments;
-    stop_ = false;
+    p.ray = ClipRay(o, d);
     const bool closed[3] = {true, true, true};
-    if (!clip(v_.domain, closed, ray_, &T0_, &T1_)) return false;
-    T0_ = std::max(T0_, 0.0);
-    if (!(T1_ > T0_)) return false;
-    midpointOnly_ = false;
-    if (o_.sampling != Sampling::kUniform) return true;
+    if (!clip(v_.domain, closed, p.ray, &p.T0, &p.T1)) return p;
+    p.T0 = std::max(p.T0, 0.0);
+    if (!(p.T1 > p.T0)) return p;
+    p.hit = true;
+    if (o_.sampling != Sampling::kUniform) return p;
     // Uniform sampling: a chord holding no t_k is sampled once, at its midpoint.
-    kFirst_ = std::ceil(T0_ / uniformStep_);
-    while (kFirst_ * uniformStep_ < T0_) kFirst_ += 1;
-    while (kFirst_ > 0 && (kFirst_ - 1) * uniformStep_ >= T0_) kFirst_ -= 1;
-    kLast_ = std::ceil(T1_ / uniformStep_) - 1;
-    if (!(kLast_ * uniformStep_ < T1_)) kLast_ -= 1;
-    while ((kLast_ + 1) * uniformStep_ < T1_) kLast_ += 1;
-    midpointOnly_ = !(kFirst_ * uniformStep_ < T1_);
-    return true;
+    const double step = uniformStep_;
+    p.kFirst = std::ceil(p.T0 / step);
+    while (p.kFirst * step < p.T0) p.kFirst += 1;
+    while (p.kFirst > 0 && (p.kFirst - 1) * step >= p.T0) p.kFirst -= 1;
+    p.kLast = std::ceil(p.T1 / step) - 1;
+    if (!(p.kLast * step < p.T1)) p.kLast -= 1;
+    while ((p.kLast + 1) * step < p.T1) p.kLast += 1;
+    p.midpointOnly = !(p.kFirst * step < p.T1);
+    return p;
   }
 
-  void trace(int x, int y, float* out, std::uint64_t* samples, std::uint64_t* segments) {
-    if (setup(x, y, samples, segments)) visit(v_.roots);
-    out[0] = static_cast<float>(acc_.rgba[0]), out[1] = static_cast<float>(acc_.rgba[1]);
-    out[2] = static_cast<float>(acc_.rgba[2]), out[3] = static_cast<float>(acc_.rgba[3]);
+  int segments(int x, int y, int id, RaySegment out[2], std::uint64_t* samples,
+               std::uint64_t* segs) {
+    return segments(prepare(x, y), id, out, samples, segs);
+  }
+
+  // A buffer of n rays, kept for the tracer's life (a tile's rays).
+  PixelRay* tileRays(int n) {
+    tileRays_.resize(static_cast<std::size_t>(n));
+    return tileRays_.data();
   }
 
   // The ray segments one block gives pixel (x, y): the block-edge overlay (if any) and the
   // block's own, each at the block's entry depth. Returns how many were written (0–2).
-  int segments(int x, int y, int id, RaySegment out[2], std::uint64_t* samples,
+  int segments(const PixelRay& p, int id, RaySegment out[2], std::uint64_t* samples,
                std::uint64_t* segs) {
-    if (!setup(x, y, samples, segs)) return 0;
+    if (!p.hit) return 0;
+    ray_ = p.ray, T0_ = p.T0, T1_ = p.T1, kFirst_ = p.kFirst, kLast_ = p.kLast;
+    midpointOnly_ = p.midpointOnly;
+    acc_ = Accum();
+    samples_ = samples;
+    segments_ = segs;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
     if (!clip(b.box, b.upperClosed, ray_, &t0, &t1)) return 0;
@@ -153,9 +170,7 @@ class Tracer {
       }
       acc_ = Accum();
     }
-    noOverlay_ = true;  // drawn above, as its own segment
     block(b, t0, t1);
-    noOverlay_ = false;
     if (acc_.rgba[3] > 0 || acc_.rgba[0] > 0 || acc_.rgba[1] > 0 || acc_.rgba[2] > 0) {
       out[n++] = {t0,
                   {static_cast<float>(acc_.rgba[0]), static_cast<float>(acc_.rgba[1]),
@@ -165,41 +180,6 @@ class Tracer {
   }
 
  private:
-  template <typename Ids>
-  void visit(const Ids& ids) {
-    struct Hit {
-      int id;
-      double t0, t1;
-    };
-    Hit local[16];
-    std::vector<Hit> heap;
-    Hit* hits = local;
-    if (ids.size() > 16) {
-      heap.resize(ids.size());
-      hits = heap.data();
-    }
-    int n = 0;
-    for (int id : ids) {
-      if (id < 0) continue;
-      const VolumeBlock& b = v_.blocks[id];
-      double t0, t1;
-      if (!clip(b.box, b.upperClosed, ray_, &t0, &t1)) continue;
-      t0 = std::max(t0, T0_);
-      t1 = std::min(t1, T1_);
-      if (!(t1 > t0)) continue;
-      hits[n++] = {id, t0, t1};
-    }
-    std::sort(hits, hits + n, [](const Hit& a, const Hit& b) { return a.t0 < b.t0; });
-    for (int i = 0; i < n && !stop_; ++i) {
-      const VolumeBlock& b = v_.blocks[hits[i].id];
-      if (b.sampled) {
-        block(b, hits[i].t0, hits[i].t1);
-      } else {
-        visit(b.children);
-      }
-    }
-  }
-
   void overlay(const VolumeBlock& b, double t) {
     const Vec3 p = ray_.o + ray_.d * t;
     const double w = 0.75 * cam_.pixelWidth(t);
@@ -309,13 +289,13 @@ class Tracer {
   }
 
   void block(const VolumeBlock& b, double t0, double t1) {
-    if (o_.overlay && !noOverlay_ && t0 > T0_) overlay(b, t0);
     if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
     SegmentAccum seg;
     const double step = stepFor(b);
-    // Early termination: the pixel's opacity so far and the segment's together reach et.
+    // Early termination within the segment: its own opacity reaches et (what lies in front of
+    // it is the compositor's business, so that every path gives the same segments).
     const double et = o_.earlyTermination;
-    const double stopT = et < 1 ? (1 - et) / (1 - acc_.rgba[3]) : -1;
+    const double stopT = et < 1 ? 1 - et : -1;
     const StepEntry* table = b.q8 && !o_.shade ? stepTable(step) : nullptr;
     if (table) {
       Q8Ray r;
@@ -359,7 +339,6 @@ class Tracer {
       acc_.over(seg.r, seg.g, seg.b, seg.a);
       ++*segments_;
     }
-    if (et < 1 && acc_.rgba[3] >= et) stop_ = true;
   }
 
   // The transfer function table with opacities corrected for a sample standing for exactly
@@ -379,6 +358,7 @@ class Tracer {
 
   const Volume& v_;
   const Camera& cam_;
+  std::vector<PixelRay> tileRays_;
   RayGenerator rays_;
   const TransferFunction& tf_;
   const RenderOptions& o_;
@@ -388,7 +368,7 @@ class Tracer {
   double ref_ = 1, uniformStep_ = 1;
   ClipRay ray_;  // the current ray
   double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
-  bool midpointOnly_ = false, stop_ = false, noOverlay_ = false;
+  bool midpointOnly_ = false;
   Accum acc_;
   std::uint64_t* samples_ = nullptr;
   std::uint64_t* segments_ = nullptr;
@@ -444,6 +424,95 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   }
 }
 
+namespace {
+
+// The image in square tiles, each with the blocks whose footprint meets it, front to back: the
+// unit of work of the one-process renderer. A tile is cast by one thread from its first block to
+// its last, so the image does not depend on the thread count.
+struct Tiles {
+  static constexpr int kSize = 32;
+  struct Entry {
+    int block, x0, y0, x1, y1;  // the block's footprint
+  };
+  int width = 0, height = 0, across = 0, down = 0;
+  std::vector<std::vector<Entry>> lists;
+  int count() const { return across * down; }
+};
+
+Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions& options) {
+  Tiles t;
+  t.width = camera.width, t.height = camera.height;
+  t.across = (camera.width + Tiles::kSize - 1) / Tiles::kSize;
+  t.down = (camera.height + Tiles::kSize - 1) / Tiles::kSize;
+  t.lists.resize(static_cast<std::size_t>(t.count()));
+  // Blocks not loaded (culled) still draw their edges under the overlay.
+  const std::vector<int> order = frontToBack(
+      volume, camera, [&](const VolumeBlock& b) { return b.loaded || options.overlay; });
+  for (int id : order) {
+    Tiles::Entry e{id, 0, 0, 0, 0};
+    footprint(camera, volume.blocks[static_cast<std::size_t>(id)].box, &e.x0, &e.y0, &e.x1, &e.y1);
+    if (e.x0 >= e.x1 || e.y0 >= e.y1) continue;
+    for (int ty = e.y0 / Tiles::kSize; ty <= (e.y1 - 1) / Tiles::kSize; ++ty) {
+      for (int tx = e.x0 / Tiles::kSize; tx <= (e.x1 - 1) / Tiles::kSize; ++tx)
+        t.lists[static_cast<std::size_t>(ty * t.across + tx)].push_back(e);
+    }
+  }
+  return t;
+}
+
+// Casts one tile block by block, front to back: each block's segment is composited "over" its
+// pixels' running colour, and a pixel whose opacity has reached the early-termination threshold
+// takes no further segment: the rule the segment compositor of the parallel path applies too.
+void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& options, Image* img,
+              std::uint64_t* samples, std::uint64_t* segments) {
+  constexpr int S = Tiles::kSize;
+  const int tx0 = (tile % tiles.across) * S, ty0 = (tile / tiles.across) * S;
+  const int tx1 = std::min(tx0 + S, tiles.width), ty1 = std::min(ty0 + S, tiles.height);
+  double acc[S * S][4] = {};
+  bool done[S * S] = {};
+  PixelRay* rays = tr.tileRays(S * S);
+  int live = 0;
+  for (int y = ty0; y < ty1; ++y) {
+    for (int x = tx0; x < tx1; ++x) {
+      const int p = (y - ty0) * S + (x - tx0);
+      rays[p] = tr.prepare(x, y);
+      done[p] = !rays[p].hit;
+      live += rays[p].hit ? 1 : 0;
+    }
+  }
+  const double et = options.earlyTermination;
+  RaySegment out[2];
+  for (const Tiles::Entry& e : tiles.lists[static_cast<std::size_t>(tile)]) {
+    const int x0 = std::max(e.x0, tx0), x1 = std::min(e.x1, tx1);
+    const int y0 = std::max(e.y0, ty0), y1 = std::min(e.y1, ty1);
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        const int p = (y - ty0) * S + (x - tx0);
+        if (done[p]) continue;
+        const int n = tr.segments(rays[p], e.block, out, samples, segments);
+        for (int i = 0; i < n; ++i) {
+          over(acc[p], out[i].rgba, acc[p]);
+          if (et < 1 && acc[p][3] >= et) {
+            done[p] = true;
+            --live;
+            break;
+          }
+        }
+      }
+    }
+    if (live == 0) break;  // every pixel opaque: the blocks behind are skipped
+  }
+  for (int y = ty0; y < ty1; ++y) {
+    for (int x = tx0; x < tx1; ++x) {
+      float* d = img->pixel(x, y);
+      const double* a = acc[(y - ty0) * S + (x - tx0)];
+      for (int c = 0; c < 4; ++c) d[c] = static_cast<float>(a[c]);
+    }
+  }
+}
+
+}  // namespace
+
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    const RenderOptions& options, RenderStats* stats) {
   camera.validate();
@@ -477,18 +546,16 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   }
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
+  const Tiles tiles = binBlocks(volume, camera, options);
   std::atomic<std::uint64_t> samples{0}, segments{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height),
-                    [&](const tbb::blocked_range<int>& rows) {
-                      Tracer tr(volume, camera, tf, options);
-                      std::uint64_t s = 0, g = 0;
-                      for (int y = rows.begin(); y < rows.end(); ++y) {
-                        for (int x = 0; x < camera.width; ++x)
-                          tr.trace(x, y, img.pixel(x, y), &s, &g);
-                      }
-                      samples += s;
-                      segments += g;
-                    });
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()), [&](const tbb::blocked_range<int>&
+                                                                        range) {
+    Tracer tr(volume, camera, tf, options);
+    std::uint64_t s = 0, g = 0;
+    for (int t = range.begin(); t < range.end(); ++t) castTile(tr, tiles, t, options, &img, &s, &g);
+    samples += s;
+    segments += g;
+  });
   if (stats) {
     stats->samples = samples.load();
     stats->segments = segments.load();

@@ -122,7 +122,7 @@ void SegmentExchange::finish() {
   }
 }
 
-Image SegmentExchange::composite() {
+Image SegmentExchange::composite(double earlyTermination) {
   const auto t0 = std::chrono::steady_clock::now();
   std::stable_sort(mine_.begin(), mine_.end(), [](const auto& a, const auto& b) {
     return a.first != b.first ? a.first < b.first : a.second.depth < b.second.depth;
@@ -131,7 +131,12 @@ Image SegmentExchange::composite() {
   for (std::size_t i = 0; i < mine_.size();) {
     const int pixel = mine_[i].first;
     double acc[4] = {0, 0, 0, 0};
-    for (; i < mine_.size() && mine_[i].first == pixel; ++i) over(acc, mine_[i].second.rgba, acc);
+    bool done = false;
+    for (; i < mine_.size() && mine_[i].first == pixel; ++i) {
+      if (done) continue;
+      over(acc, mine_[i].second.rgba, acc);
+      done = earlyTermination < 1 && acc[3] >= earlyTermination;
+    }
     put(px, static_cast<std::int32_t>(pixel));
     for (double c : acc) put(px, static_cast<float>(c));
   }

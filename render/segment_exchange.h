@@ -28,8 +28,10 @@ class SegmentExchange {
   void poll();  // takes in whatever has arrived
   // Flushes, says "done" to every rank, and receives until every rank has said so.
   void finish();
-  // The owned pixels composited front to back (stable by depth), gathered on rank 0.
-  Image composite();
+  // The owned pixels composited front to back (stable by depth), gathered on rank 0. A pixel
+  // takes no further segment once its opacity reaches earlyTermination (< 1), as in the
+  // one-process renderer.
+  Image composite(double earlyTermination);
   std::uint64_t produced() const { return produced_; }
   double compositeSeconds() const { return compositeSeconds_; }
   static constexpr std::size_t kRecord = 4 + 8 + 16;  // bytes per segment: pixel, depth, RGBA

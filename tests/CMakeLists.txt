@@ -49,7 +49,8 @@ amrcast_test(render_tests
   render/schedule_test.cc
   render/run_record_test.cc
   render/parallel_render_test.cc
-  render/segment_exchange_test.cc)
+  render/segment_exchange_test.cc
+  render/visibility_order_test.cc)
 target_link_libraries(render_tests PRIVATE amrcast::render)
 amrcast_test(report_tests
   report/report_test_util.cc
@@ -66,7 +67,7 @@ add_test(NAME mpi_make_dataset COMMAND bash -c
    '${PROJECT_BINARY_DIR}/bin/amrcast-synth' bowshock -q -o '${AMRCAST_MPI_DATA}/bow' && \
    '${PROJECT_BINARY_DIR}/bin/amrcast-convert' -q '${AMRCAST_MPI_DATA}/bow' -o '${AMRCAST_MPI_DATA}/ds' --vars dens --uniform")
 set_tests_properties(mpi_make_dataset PROPERTIES FIXTURES_SETUP mpi_data)
-foreach(P 1 2 3 4 5 8)
+foreach(P 1 2 3 4 5 6 7 8)
   add_test(NAME mpi_parallel_equals_serial_np${P}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/parallel_equals_serial.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds ${P})
   set_tests_properties(mpi_parallel_equals_serial_np${P} PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 600 RUN_SERIAL ON)

@@ -45,14 +45,28 @@ const TransferFunction& tf() {
   return gForm == Form::kUniform ? small : bow;
 }
 
-Image serialImage(Form form, Sampling sampling) {
+// An opaque transfer function at the default early-termination threshold: most rays stop.
+const TransferFunction& opaque() {
+  static const TransferFunction t({{0.225, {0.9f, 0.5f, 0.2f, 0.35f}},
+                                   {4.37, {0.2f, 0.4f, 1.0f, 0.9f}}});
+  return t;
+}
+const TransferFunction* gTf = nullptr;  // instead of tf(), when set
+double gEarlyTermination = 1;
+
+const TransferFunction& sceneTf() {
+  return gTf ? *gTf : tf();
+}
+
+Image serialImage(Form form, Sampling sampling, RenderStats* stats = nullptr) {
   gForm = form;
   LoadOptions lo;
   lo.form = form;
-  Volume v = loadVolume(dataset(), "dens", lo, tf(), camera(), nullptr);
+  Volume v = loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
   RenderOptions ro;
   ro.sampling = sampling;
-  return renderVolume(v, camera(), tf(), ro);
+  ro.earlyTermination = gEarlyTermination;
+  return renderVolume(v, camera(), sceneTf(), ro, stats);
 }
 
 double alphaSum(const Image& img) {
@@ -78,7 +92,8 @@ RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& p
     RenderOptions ro;
     ro.sampling = sampling;
     ro.threads = 1;
-    Image img = renderParallel(comm, dataset(), "dens", lo, tf(), camera(), ro, po,
+    ro.earlyTermination = gEarlyTermination;
+    Image img = renderParallel(comm, dataset(), "dens", lo, sceneTf(), camera(), ro, po,
                                &run.timings[comm.rank()]);
     if (comm.rank() == 0) run.image = std::move(img);
   });
@@ -117,6 +132,61 @@ TEST(ParallelRender, AdaptiveFormEveryDistributionAndPartitionEqualsSerial) {
       }
     }
   }
+}
+
+// Early termination is defined once: a block's segment stops when its own opacity reaches the
+// threshold, and a pixel takes no further segment once its composited opacity has. So the
+// adaptive form gives the one-process image at default settings, with an opaque transfer
+// function that stops most rays.
+TEST(ParallelRender, AdaptiveFormWithEarlyTerminationEqualsSerial) {
+  gTf = &opaque();
+  gEarlyTermination = 1;
+  RenderStats full, stopped;
+  const Image all = serialImage(Form::kAdaptive, Sampling::kAdaptive, &full);
+  gEarlyTermination = 0.99;  // the renderer's default
+  const Image serial = serialImage(Form::kAdaptive, Sampling::kAdaptive, &stopped);
+  int opaquePixels = 0;
+  for (std::size_t i = 3; i < serial.rgba.size(); i += 4) opaquePixels += serial.rgba[i] >= 0.99f;
+  EXPECT_GT(opaquePixels, 200) << "most of the 40x32 rays stop";
+  EXPECT_LT(stopped.samples, full.samples * 3 / 4) << "early termination skips work";
+  EXPECT_GT(test::maxAbsDiff(all, serial), 1e-4) << "and changes the image";
+  for (Distribution d : {Distribution::kRoundRobin, Distribution::kMorton, Distribution::kCost}) {
+    for (ImagePartition ip :
+         {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+      for (int P = 1; P <= 8; ++P) {
+        ParallelOptions po;
+        po.partition = ip;
+        RunResult r = parallel(P, Form::kAdaptive, Sampling::kAdaptive, po, d);
+        EXPECT_LE(test::maxAbsDiff(r.image, serial), 1e-6)
+            << "distribution " << int(d) << " partition " << int(ip) << " P " << P;
+      }
+    }
+  }
+  gTf = nullptr;
+  gEarlyTermination = 1;
+}
+
+// The uniform form's subdomain images cannot know the opacity in front of them, so with early
+// termination a ray may stop in one subdomain and not in another: the image then differs from
+// the one-process image by at most 1 − threshold (docs/parallel.md).
+TEST(ParallelRender, UniformFormWithEarlyTerminationStaysWithinTheBound) {
+  gTf = &opaque();
+  gEarlyTermination = 0.99;
+  const Image serial = serialImage(Form::kUniform, Sampling::kUniform);
+  int opaquePixels = 0;
+  for (std::size_t i = 3; i < serial.rgba.size(); i += 4) opaquePixels += serial.rgba[i] >= 0.99f;
+  EXPECT_GT(opaquePixels, 100);
+  for (Compositor c : {Compositor::kBinarySwap, Compositor::kRadixK, Compositor::kDirectSend}) {
+    for (int P : {2, 3, 4, 8}) {
+      ParallelOptions po;
+      po.compositor = c;
+      RunResult r = parallel(P, Form::kUniform, Sampling::kUniform, po);
+      EXPECT_LE(test::maxAbsDiff(r.image, serial), 1 - 0.99 + 1e-6)
+          << "compositor " << int(c) << " P " << P;
+    }
+  }
+  gTf = nullptr;
+  gEarlyTermination = 1;
 }
 
 TEST(ParallelRender, EachRankReadsAboutItsShare) {

@@ -83,7 +83,7 @@ TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
             if (++i % 9 == 0) ex.poll();  // overlap: take in what has arrived
           }
           ex.finish();
-          Image img = ex.composite();
+          Image img = ex.composite(1.0);
           std::lock_guard<std::mutex> l(m);
           messages += comm.stats.messagesSent;
           if (comm.rank() == 0) got = std::move(img);
