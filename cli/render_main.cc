@@ -35,7 +35,7 @@ struct Options {
   double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
   int maxLevel = 0, threads = 0, orbit = 0;
   bool shade = false, reference = false, noCull = false, force = false, verbose = false,
-       stepGiven = false;
+       stepGiven = false, half = false;
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
   std::size_t segmentBuffer = 64 * 1024;
@@ -85,6 +85,9 @@ void addOptions(CLI::App& app, Options& o) {
                "termination");
   app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
   app.add_option("-o,--output", o.output, "EXR image to write")->required();
+  app.add_flag("--half", o.half,
+               "write the EXR with 16-bit half-float channels (half the size; ~3 significant "
+               "digits)");
   app.add_option("--png", o.png, "also write a PNG over --background");
   app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")
       ->capture_default_str();
@@ -295,7 +298,8 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
            {{"amrcast:command", s.command},
             {"amrcast:settings", s.job.toJson().dump()},
             {"amrcast:camera", s.views[v].describe()},
-            {"amrcast:transfer_function", s.tf.toText()}});
+            {"amrcast:transfer_function", s.tf.toText()}},
+           o.half);
   if (!o.png.empty()) {
     const Vec3 bg = parseVec(o.background, "--background");
     const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y),

@@ -7,6 +7,7 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
+#include <half.h>
 #include <png.h>
 #include <unistd.h>
 
@@ -20,22 +21,27 @@
 namespace amrcast {
 
 void writeExr(const std::string& path, const Image& image,
-              const std::map<std::string, std::string>& attributes) {
+              const std::map<std::string, std::string>& attributes, bool halfFloat) {
   if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
   AtomicFile out(path, ".exr");
   const std::string& tmp = out.temp();
   try {
     Imf::Header header(image.width, image.height);
-    for (const char* c : {"R", "G", "B", "A"})
-      header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    header.compression() = Imf::RLE_COMPRESSION;
+    const Imf::PixelType type = halfFloat ? Imf::HALF : Imf::FLOAT;
+    for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(type));
     for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
     Imf::OutputFile file(tmp.c_str(), header);
+    // OpenEXR writes a channel only from a slice of its own type.
+    std::vector<half> halves;
+    if (halfFloat) halves.assign(image.rgba.begin(), image.rgba.end());
     Imf::FrameBuffer fb;
-    const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(image.width);
-    char* base = reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
+    const std::size_t size = halfFloat ? sizeof(half) : sizeof(float);
+    const std::size_t xs = 4 * size, ys = xs * static_cast<std::size_t>(image.width);
+    char* base = halfFloat ? reinterpret_cast<char*>(halves.data())
+                      : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
     const char* names[4] = {"R", "G", "B", "A"};
-    for (int c = 0; c < 4; ++c)
-      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+    for (int c = 0; c < 4; ++c) fb.insert(names[c], Imf::Slice(type, base + c * size, xs, ys));
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   } catch (const std::exception& e) {
@@ -107,6 +113,8 @@ bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
+  // zlib's fastest level: a render's PNG is a preview, and level 6 took most of its write time.
+  png_set_compression_level(png, 1);
   png_write_info(png, info);
   for (int y = 0; y < height; ++y) {
     png_write_row(png, rows + static_cast<std::size_t>(y) * width * 3);

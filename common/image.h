@@ -18,10 +18,12 @@ struct Image {
   }
 };
 
-// Writes float RGBA EXR atomically; `attributes` become string attributes of the header
-// (the command line and settings, so that every image says how it was made).
+// Writes an RGBA EXR atomically, 32-bit float or (halfFloat) 16-bit half-float channels, run-length
+// compressed: lossless, and on rendered images (large transparent areas) nearly as small as
+// zlib's ZIP at a third of its time (docs/rendering.md). `attributes` become string attributes
+// of the header (the command line and settings, so that every image says how it was made).
 void writeExr(const std::string& path, const Image& image,
-              const std::map<std::string, std::string>& attributes = {});
+              const std::map<std::string, std::string>& attributes = {}, bool halfFloat = false);
 Image readExr(const std::string& path, std::map<std::string, std::string>* attributes = nullptr);
 
 // Writes an 8-bit sRGB PNG of the image composited over `background` (linear RGB).

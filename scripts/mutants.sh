@@ -18,8 +18,10 @@ export CCACHE_BASEDIR="$work" CCACHE_NOHASHDIR=1
 if [[ ! -d "$work/.git" && ! -f "$work/.git" ]]; then
   git -C "$root" worktree add -f --detach "$work" HEAD >/dev/null
 fi
-git -C "$work" checkout -q --detach "$(git -C "$root" rev-parse HEAD)"
-git -C "$work" checkout -q -- .
+# A run stopped midway leaves a mutated file behind: the scratch tree is forced back to HEAD.
+git -C "$work" checkout -q -f --detach "$(git -C "$root" rev-parse HEAD)" ||
+  { echo "cannot check out HEAD in $work"; exit 2; }
+git -C "$work" clean -qfd -e build
 cmake -S "$work" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DAMRCAST_BUILD_BENCH=OFF >/dev/null
 echo "building the unmutated tree once"

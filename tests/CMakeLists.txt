@@ -18,7 +18,9 @@ function(amrcast_test name)
 endfunction()
 
 amrcast_test(common_tests
-  common/hierarchy_test.cc)
+  common/hierarchy_test.cc
+  common/image_test.cc)
+target_link_libraries(common_tests PRIVATE OpenEXR::OpenEXR PNG::PNG)
 amrcast_test(flash_tests
   flash/flash_roundtrip_test.cc
   flash/flash_layout_test.cc

@@ -1,6 +1,7 @@
 // amrcast-render and amrcast-report compare as a user runs them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -51,6 +52,21 @@ TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
   EXPECT_GT(t["blocks"]["culled_opacity"].get<int>(), 0);
   EXPECT_EQ(t["ranks"][0]["rank"], 0);
   EXPECT_GT(t["bytes_read"].get<double>(), 0);
+}
+
+// --half: the same image in half-float channels, within half's precision and smaller.
+TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
+  const std::string d = *dir_;
+  ASSERT_EQ(render("--size 64x48 -o " + d + "/full.exr").exitCode, 0);
+  test::CommandResult r = render("--size 64x48 --half -o " + d + "/half.exr");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const Image full = readExr(d + "/full.exr"), half = readExr(d + "/half.exr");
+  double worst = 0;
+  for (std::size_t i = 0; i < full.rgba.size(); ++i)
+    worst = std::max(worst, std::fabs(static_cast<double>(full.rgba[i]) - half.rgba[i]));
+  EXPECT_GT(worst, 0);
+  EXPECT_LE(worst, 1.0 / 2048);
+  EXPECT_LT(fs::file_size(d + "/half.exr"), fs::file_size(d + "/full.exr"));
 }
 
 TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
