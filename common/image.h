@@ -5,11 +5,14 @@
 #include <string>
 #include <vector>
 
+#include "common/large_buffer.h"
+
 namespace amrcast {
 
 struct Image {
   int width = 0, height = 0;
-  std::vector<float> rgba;  // width × height × 4, row 0 at the top, premultiplied
+  // width × height × 4, row 0 at the top, premultiplied
+  std::vector<float, LargeBufferAllocator<float>> rgba;
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * h * 4, 0.0f) {}
   float* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }

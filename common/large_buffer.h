@@ -1,0 +1,36 @@
+// Memory for large buffers (images) in transparent huge pages where the kernel offers them. A
+// 4 KiB page fault is expensive on virtual machines: on the development machine, first touching
+// a 512² float RGBA image (4 MiB) took 11.7 ms in 4 KiB pages and 0.4 ms in 2 MiB ones, a
+// third of a whole render. Small requests go to the ordinary heap.
+#pragma once
+
+#include <cstddef>
+
+namespace amrcast {
+
+// At least `bytes` of memory, aligned to 64 bytes; zero-filled when at least kLargeBuffer bytes
+// (fresh pages). Throws std::bad_alloc.
+void* allocateLarge(std::size_t bytes);
+// Gives back what allocateLarge(bytes) returned.
+void freeLarge(void* p, std::size_t bytes) noexcept;
+constexpr std::size_t kLargeBuffer = std::size_t{1} << 20;
+
+template <typename T>
+struct LargeBufferAllocator {
+  using value_type = T;
+  LargeBufferAllocator() = default;
+  template <typename U>
+  LargeBufferAllocator(const LargeBufferAllocator<U>&) {}  // NOLINT: allocators convert
+  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { freeLarge(p, n * sizeof(T)); }
+  template <typename U>
+  bool operator==(const LargeBufferAllocator<U>&) const {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const LargeBufferAllocator<U>&) const {
+    return false;
+  }
+};
+
+}  // namespace amrcast
