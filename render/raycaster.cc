@@ -27,19 +27,6 @@ double correctOpacity(double a, double w, double ref) {
 
 namespace {
 
-// A pixel's running colour (premultiplied RGBA).
-struct Accum {
-  double rgba[4] = {0, 0, 0, 0};
-  void over(double sr, double sg, double sb, double sa) {  // this in front, s behind
-    const double s[4] = {sr, sg, sb, sa};
-    render::over(rgba, s, rgba);
-  }
-};
-
-}  // namespace
-
-namespace {
-
 // A ray with its direction's reciprocals worked out once, for clipping it against many boxes.
 struct ClipRay {
   ClipRay() = default;
@@ -138,6 +125,8 @@ class Tracer {
     return segments(prepare(x, y), id, out, samples, segs);
   }
 
+  const Volume& volume() const { return v_; }
+
   // A buffer of n rays, kept for the tracer's life (a tile's rays).
   PixelRay* tileRays(int n) {
     tileRays_.resize(static_cast<std::size_t>(n));
@@ -148,48 +137,50 @@ class Tracer {
   // block's own, each at the block's entry depth. Returns how many were written (0–2).
   int segments(const PixelRay& p, int id, RaySegment out[2], std::uint64_t* samples,
                std::uint64_t* segs) {
-    if (!p.hit) return 0;
-    ray_ = p.ray, T0_ = p.T0, T1_ = p.T1, kFirst_ = p.kFirst, kLast_ = p.kLast;
-    midpointOnly_ = p.midpointOnly;
-    acc_ = Accum();
-    samples_ = samples;
-    segments_ = segs;
-    const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     double t0, t1;
-    if (!clip(b.box, b.upperClosed, ray_, &t0, &t1)) return 0;
-    t0 = std::max(t0, T0_);
-    t1 = std::min(t1, T1_);
-    if (!(t1 > t0)) return 0;
+    if (!chord(p, v_.blocks[static_cast<std::size_t>(id)], &t0, &t1)) return 0;
+    return segments(p, id, t0, t1, out, samples, segs);
+  }
+
+  // The chord [t0, t1) of a pixel's ray through a block, within the domain; false if empty.
+  [[gnu::always_inline]] static bool chord(const PixelRay& p, const VolumeBlock& b, double* t0,
+                                           double* t1) {
+    if (!p.hit || !clip(b.box, b.upperClosed, p.ray, t0, t1)) return false;
+    *t0 = std::max(*t0, p.T0);
+    *t1 = std::min(*t1, p.T1);
+    return *t1 > *t0;
+  }
+
+  // segments() for a chord already found.
+  int segments(const PixelRay& p, int id, double t0, double t1, RaySegment out[2],
+               std::uint64_t* samples, std::uint64_t* segs) {
+    pr_ = &p;
+    samples_ = samples;
+    const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     int n = 0;
-    if (o_.overlay && t0 > T0_) {
-      overlay(b, t0);
-      if (acc_.rgba[3] > 0) {
-        out[n++] = {t0,
-                    {static_cast<float>(acc_.rgba[0]), static_cast<float>(acc_.rgba[1]),
-                     static_cast<float>(acc_.rgba[2]), static_cast<float>(acc_.rgba[3])}};
-      }
-      acc_ = Accum();
+    if (o_.overlay && t0 > pr_->T0 && onEdge(b, t0)) {
+      constexpr float a = 0.8f, c = 0.85f * 0.8f;  // light grey, 80% opaque
+      out[n++] = {t0, {c, c, c, a}};
     }
-    block(b, t0, t1);
-    if (acc_.rgba[3] > 0 || acc_.rgba[0] > 0 || acc_.rgba[1] > 0 || acc_.rgba[2] > 0) {
+    const SegmentAccum seg = block(b, t0, t1);
+    if (seg.a > 0) {
       out[n++] = {t0,
-                  {static_cast<float>(acc_.rgba[0]), static_cast<float>(acc_.rgba[1]),
-                   static_cast<float>(acc_.rgba[2]), static_cast<float>(acc_.rgba[3])}};
+                  {static_cast<float>(seg.r), static_cast<float>(seg.g),
+                   static_cast<float>(seg.b), static_cast<float>(seg.a)}};
     }
+    *segs += static_cast<std::uint64_t>(n);
     return n;
   }
 
  private:
-  void overlay(const VolumeBlock& b, double t) {
-    const Vec3 p = ray_.o + ray_.d * t;
+  // Whether the ray enters the block within 0.75 pixel of one of its edges (the overlay).
+  bool onEdge(const VolumeBlock& b, double t) const {
+    const Vec3 p = pr_->ray.o + pr_->ray.d * t;
     const double w = 0.75 * cam_.pixelWidth(t);
     int near = 0;
     for (int a = 0; a < 3; ++a)
       near += (std::fabs(p[a] - b.box.lo[a]) < w || std::fabs(p[a] - b.box.hi[a]) < w) ? 1 : 0;
-    if (near >= 2) {
-      acc_.over(0.85 * 0.8, 0.85 * 0.8, 0.85 * 0.8, 0.8);
-      ++*segments_;
-    }
+    return near >= 2;
   }
 
   // Value (data units, or fractional quantized value for q8) and optional gradient at p.
@@ -234,7 +225,7 @@ class Tracer {
 
   void addSample(const VolumeBlock& b, double t, double w, SegmentAccum& seg) {
     Vec3 grad;
-    const Vec3 p = ray_.o + ray_.d * t;
+    const Vec3 p = pr_->ray.o + pr_->ray.d * t;
     const double value = sample(b, p, o_.shade ? &grad : nullptr);
     const Rgba c = classify(b, value);
     const double a = correctOpacity(c.a, w, ref_);
@@ -244,7 +235,7 @@ class Tracer {
       const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
       if (g > 0)
         shade = 0.25 +
-                0.75 * std::fabs((grad.x * ray_.d.x + grad.y * ray_.d.y + grad.z * ray_.d.z) / g);
+                0.75 * std::fabs((grad.x * pr_->ray.d.x + grad.y * pr_->ray.d.y + grad.z * pr_->ray.d.z) / g);
     }
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
@@ -257,9 +248,9 @@ class Tracer {
   [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step,
                                                    Single&& single, Run&& run) {
     const bool uniform = o_.sampling == Sampling::kUniform;
-    if (uniform && midpointOnly_) {
-      const double tm = 0.5 * (T0_ + T1_);
-      if (tm >= t0 && tm < t1) single(tm, T1_ - T0_);
+    if (uniform && pr_->midpointOnly) {
+      const double tm = 0.5 * (pr_->T0 + pr_->T1);
+      if (tm >= t0 && tm < t1) single(tm, pr_->T1 - pr_->T0);
       return;
     }
     // [kBegin, kEnd): the t_k in [t0, t1), decided with the same products as the positions.
@@ -277,8 +268,8 @@ class Tracer {
     // The first and last samples of the chord (the domain's under uniform sampling, so that
     // a block edge changes nothing; the block's under adaptive sampling) also stand for the
     // chord's ends, so that the samples' intervals tile it whatever its length.
-    const double firstK = uniform ? kFirst_ : kBegin, lastK = uniform ? kLast_ : kEnd - 1;
-    const double lo = uniform ? T0_ : t0, hi = uniform ? T1_ : t1;
+    const double firstK = uniform ? pr_->kFirst : kBegin, lastK = uniform ? pr_->kLast : kEnd - 1;
+    const double lo = uniform ? pr_->T0 : t0, hi = uniform ? pr_->T1 : t1;
     auto length = [&](double k) {
       const double t = k * step;
       if (k != firstK && k != lastK) return step;
@@ -288,23 +279,43 @@ class Tracer {
     run(kBegin, kEnd, wFirst, kEnd - kBegin == 1 ? wFirst : length(kEnd - 1));
   }
 
-  void block(const VolumeBlock& b, double t0, double t1) {
-    if (!b.loaded) return;  // culled: invisible under this transfer function, or out of view
+  // What casting a block needs that does not depend on the ray, worked out when the block
+  // changes (a tile casts one block's pixels in a row).
+  struct BlockConstants {
+    const VolumeBlock* block = nullptr;
+    double step = 0;
+    const StepEntry* table = nullptr;  // q8 without shading: the step's table
+    Vec3 inverseCell;
+  };
+
+  const BlockConstants& constantsFor(const VolumeBlock& b) {
+    if (bc_.block == &b) return bc_;
+    bc_.block = &b;
+    bc_.step = stepFor(b);
+    bc_.table = b.q8 && !o_.shade ? stepTable(bc_.step) : nullptr;
+    bc_.inverseCell = {1 / b.cell.x, 1 / b.cell.y, 1 / b.cell.z};
+    return bc_;
+  }
+
+  // The block's own segment of the current ray over [t0, t1).
+  SegmentAccum block(const VolumeBlock& b, double t0, double t1) {
     SegmentAccum seg;
-    const double step = stepFor(b);
+    if (!b.loaded) return seg;  // culled: invisible under this transfer function, or out of view
+    const BlockConstants& bk = constantsFor(b);
+    const double step = bk.step;
     // Early termination within the segment: its own opacity reaches et (what lies in front of
     // it is the compositor's business, so that every path gives the same segments).
     const double et = o_.earlyTermination;
     const double stopT = et < 1 ? 1 - et : -1;
-    const StepEntry* table = b.q8 && !o_.shade ? stepTable(step) : nullptr;
-    if (table) {
+    if (const StepEntry* table = bk.table) {
       Q8Ray r;
       r.brick = b.q8;
       r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
       r.nz = static_cast<int>(b.verts.k);
-      r.ox = (ray_.o.x - b.box.lo.x) / b.cell.x, r.dx = ray_.d.x / b.cell.x;
-      r.oy = (ray_.o.y - b.box.lo.y) / b.cell.y, r.dy = ray_.d.y / b.cell.y;
-      r.oz = (ray_.o.z - b.box.lo.z) / b.cell.z, r.dz = ray_.d.z / b.cell.z;
+      const Vec3& inv = bk.inverseCell;
+      r.ox = (pr_->ray.o.x - b.box.lo.x) * inv.x, r.dx = pr_->ray.d.x * inv.x;
+      r.oy = (pr_->ray.o.y - b.box.lo.y) * inv.y, r.dy = pr_->ray.d.y * inv.y;
+      r.oz = (pr_->ray.o.z - b.box.lo.z) * inv.z, r.dz = pr_->ray.d.z * inv.z;
       r.step = step;
       r.table = table;
       r.depth = depth_.data();
@@ -335,10 +346,7 @@ class Tracer {
         return false;
       });
     }
-    if (seg.a > 0) {
-      acc_.over(seg.r, seg.g, seg.b, seg.a);
-      ++*segments_;
-    }
+    return seg;
   }
 
   // The transfer function table with opacities corrected for a sample standing for exactly
@@ -359,6 +367,7 @@ class Tracer {
   const Volume& v_;
   const Camera& cam_;
   std::vector<PixelRay> tileRays_;
+  BlockConstants bc_;
   RayGenerator rays_;
   const TransferFunction& tf_;
   const RenderOptions& o_;
@@ -366,12 +375,8 @@ class Tracer {
   std::array<double, 256> depth_;  // optical depth per unit length of each table entry
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
-  ClipRay ray_;  // the current ray
-  double T0_ = 0, T1_ = 0, kFirst_ = 0, kLast_ = 0;
-  bool midpointOnly_ = false;
-  Accum acc_;
+  const PixelRay* pr_ = nullptr;  // the current ray
   std::uint64_t* samples_ = nullptr;
-  std::uint64_t* segments_ = nullptr;
 };
 
 }  // namespace
@@ -468,6 +473,7 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
   constexpr int S = Tiles::kSize;
   const int tx0 = (tile % tiles.across) * S, ty0 = (tile / tiles.across) * S;
   const int tx1 = std::min(tx0 + S, tiles.width), ty1 = std::min(ty0 + S, tiles.height);
+  if (tiles.lists[static_cast<std::size_t>(tile)].empty()) return;  // the image starts clear
   double acc[S * S][4] = {};
   bool done[S * S] = {};
   PixelRay* rays = tr.tileRays(S * S);
@@ -483,13 +489,16 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
   const double et = options.earlyTermination;
   RaySegment out[2];
   for (const Tiles::Entry& e : tiles.lists[static_cast<std::size_t>(tile)]) {
+    const VolumeBlock& block = tr.volume().blocks[static_cast<std::size_t>(e.block)];
     const int x0 = std::max(e.x0, tx0), x1 = std::min(e.x1, tx1);
     const int y0 = std::max(e.y0, ty0), y1 = std::min(e.y1, ty1);
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
         const int p = (y - ty0) * S + (x - tx0);
         if (done[p]) continue;
-        const int n = tr.segments(rays[p], e.block, out, samples, segments);
+        double t0, t1;
+        if (!Tracer::chord(rays[p], block, &t0, &t1)) continue;
+        const int n = tr.segments(rays[p], e.block, t0, t1, out, samples, segments);
         for (int i = 0; i < n; ++i) {
           over(acc[p], out[i].rgba, acc[p]);
           if (et < 1 && acc[p][3] >= et) {
