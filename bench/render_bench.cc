@@ -159,6 +159,45 @@ BENCHMARK(BM_AdaptiveSamplingAdaptiveForm)
     ->UseRealTime()
     ->Iterations(5);
 
+// The renderer's cost against its samples (issue: "the cost follows the samples"): the adaptive
+// form with adaptive sampling, 512×512, on the default view (0), the oblique one (1) and a close
+// up (2, for telling the cost per ray from the cost per segment), at step
+// factor range(1)/4, on range(2) threads. Counters: the rays cast, the samples and the segments
+// (chords that gave colour), for fitting a cost per ray, segment and sample
+// (bench/fit_render_cost.py).
+render::Camera view(int which) {
+  if (which == 0) return camera();
+  render::Camera c;
+  if (which == 1) {
+    c.eye = {3.2, -2.6, 1.9}, c.lookAt = {-0.2, 0, 0}, c.up = {0, 0, 1}, c.fovDeg = 35;
+  } else {  // close up: many rays, few blocks each
+    c.eye = {0.9, 0.6, 1.5}, c.lookAt = {-0.4, 0, 0}, c.up = {0, 1, 0}, c.fovDeg = 50;
+  }
+  c.width = c.height = 512;
+  return c;
+}
+
+void BM_CostFollowsSamples(benchmark::State& state) {
+  const render::Camera cam = view(static_cast<int>(state.range(0)));
+  render::Volume v = render::loadVolume(bowShockDataset(), "dens", {}, tf(), cam, nullptr);
+  render::RenderOptions o;
+  o.stepFactor = static_cast<double>(state.range(1)) / 4;
+  o.threads = static_cast<int>(state.range(2));
+  o.earlyTermination = 0.99;
+  render::RenderStats s;
+  Image img;
+  for (auto _ : state) img = render::renderVolume(v, cam, tf(), o, &s);
+  state.counters["rays"] = static_cast<double>(s.rays);
+  state.counters["samples"] = static_cast<double>(s.samples);
+  state.counters["segments"] = static_cast<double>(s.segments);
+}
+BENCHMARK(BM_CostFollowsSamples)
+    ->ArgsProduct({{0, 1, 2}, {2, 4, 8, 16}, {1, 2}})
+    ->ArgNames({"view", "step_x4", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(0.5);
+
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -21,6 +21,7 @@ namespace amrcast::render {
 namespace {
 
 constexpr int kPacket = 8;
+constexpr double kShortRun = 3;  // runs of up to this many samples skip the packets
 
 // Block-local positions of the packet's lanes: the packet's first position in double, the
 // lanes' offsets from it in float (|offset| ≤ 7 steps, so the float error stays ~1e-7 cells).
@@ -291,8 +292,39 @@ bool q8KernelSimd() {
 #endif
 }
 
+namespace {
+
+// A run of a few samples, one at a time: a packet of eight would cost as much as eight.
+std::int64_t castShort(const Q8Ray& r, double k0, double k1, double wFirst, double wLast,
+                       SegmentAccum* seg) {
+  std::int64_t count = 0;
+  for (double k = k0; k < k1; k += 1) {
+    const double t = k * r.step;
+    const float q = trilinear(
+        r, cellAt(r, static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
+                  static_cast<float>(r.oz + t * r.dz)));
+    const int i = std::min(static_cast<int>(q), 254);
+    const float f = q - static_cast<float>(i);
+    const double w = k == k0 ? wFirst : k + 1 == k1 ? wLast : r.step;
+    ++count;
+    if (w != r.step) {
+      addEnd(r, i, f, w, seg);
+    } else {
+      const StepEntry &a = r.table[i], &b = r.table[i + 1];
+      const double al = a.a + f * (b.a - a.a);
+      seg->add(al * (a.r + f * (b.r - a.r)), al * (a.g + f * (b.g - a.g)),
+               al * (a.b + f * (b.b - a.b)), al);
+    }
+    if (seg->t <= r.stopT) break;
+  }
+  return count;
+}
+
+}  // namespace
+
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
                     SegmentAccum* seg, bool simd) {
+  if (k1 - k0 <= kShortRun) return castShort(ray, k0, k1, wFirst, wLast, seg);
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
   if (simd && q8KernelSimd() && fitsInt32(ray)) return castAvx2(ray, k0, k1, wFirst, wLast, seg);
 #else

@@ -469,7 +469,7 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
 // pixels' running colour, and a pixel whose opacity has reached the early-termination threshold
 // takes no further segment: the rule the segment compositor of the parallel path applies too.
 void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& options, Image* img,
-              std::uint64_t* samples, std::uint64_t* segments) {
+              std::uint64_t* rayCount, std::uint64_t* samples, std::uint64_t* segments) {
   constexpr int S = Tiles::kSize;
   const int tx0 = (tile % tiles.across) * S, ty0 = (tile / tiles.across) * S;
   const int tx1 = std::min(tx0 + S, tiles.width), ty1 = std::min(ty0 + S, tiles.height);
@@ -486,6 +486,7 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
       live += rays[p].hit ? 1 : 0;
     }
   }
+  *rayCount += static_cast<std::uint64_t>(live);
   const double et = options.earlyTermination;
   RaySegment out[2];
   for (const Tiles::Entry& e : tiles.lists[static_cast<std::size_t>(tile)]) {
@@ -556,16 +557,19 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   const Tiles tiles = binBlocks(volume, camera, options);
-  std::atomic<std::uint64_t> samples{0}, segments{0};
+  std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()), [&](const tbb::blocked_range<int>&
                                                                         range) {
     Tracer tr(volume, camera, tf, options);
-    std::uint64_t s = 0, g = 0;
-    for (int t = range.begin(); t < range.end(); ++t) castTile(tr, tiles, t, options, &img, &s, &g);
+    std::uint64_t r = 0, s = 0, g = 0;
+    for (int t = range.begin(); t < range.end(); ++t)
+      castTile(tr, tiles, t, options, &img, &r, &s, &g);
+    rays += r;
     samples += s;
     segments += g;
   });
   if (stats) {
+    stats->rays = rays.load();
     stats->samples = samples.load();
     stats->segments = segments.load();
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

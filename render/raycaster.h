@@ -39,6 +39,7 @@ struct BlockCost {
 };
 
 struct RenderStats {
+  std::uint64_t rays = 0;  // rays that met the domain where some block's footprint lies
   std::uint64_t samples = 0;
   std::uint64_t segments = 0;
   double seconds = 0;
