@@ -76,31 +76,27 @@ void takeSubdomain(const dataset::ManifestVariable& mv, const std::string& folde
   }
 }
 
-// The uniform form: the whole mesh as one brick, or under mpirun this rank's subdomain.
-void loadUniform(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
-                 const std::string& folder, const LoadOptions& o, Volume* vol, LoadStats* st) {
-  if (mv.uniformQ8File.empty() || (o.data == DataKind::kFloat && mv.uniformVdbFile.empty())) {
-    throw UsageError(folder + ": no uniform mesh of '" + mv.name + "' (convert with --uniform" +
-                     std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
-  }
-  vol->cache = std::make_shared<dataset::Q8File>(dataset::inFolder(folder, mv.uniformQ8File),
-                                                 dataset::Q8File::Verify::kStructure);
-  vol->quantizer = vol->cache->header().quantizer;
+// The uniform form as one brick (float data, or a dense cache written before tiling), or under
+// mpirun this rank's subdomain of it.
+void loadUniformBrick(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
+                      const std::string& folder, const LoadOptions& o, Index3 lattice,
+                      Volume* vol, LoadStats* st) {
   VolumeBlock b;
   b.box = m.domain;
   b.cell = vol->finestCellSize;
-  b.verts = vol->cache->header().brickVerts;
+  b.verts = lattice;
   b.level = m.levels - 1;
   b.sampled = b.visible = b.loaded = true;
   b.upperClosed[0] = b.upperClosed[1] = b.upperClosed[2] = true;
-  b.qmin = vol->cache->blocks()[0].qmin;
-  b.qmax = vol->cache->blocks()[0].qmax;
   const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
   vol->uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
+  vol->partitionGrid = vol->uniformCells;
   if (o.ranks > 1) {
     takeSubdomain(mv, folder, o, *vol, &b, st);
   } else if (o.data == DataKind::kQ8) {
     b.q8 = vol->cache->brick(0);
+    b.qmin = vol->cache->blocks()[0].qmin;
+    b.qmax = vol->cache->blocks()[0].qmax;
     st->bytesRead = n;
   } else {
     const auto vdb =
@@ -191,15 +187,111 @@ Hierarchy placeBlocks(const dataset::Manifest& m, const std::string& q8Path, con
 
 // The structure was checked when the cache was mapped; the bricks a rank reads are checked
 // against their stored range here, so that a damaged brick is named, not rendered.
-void checkBrick(const VolumeBlock& b, std::uint64_t n, const std::string& q8Path, std::size_t i) {
-  std::uint8_t lo = 255, hi = 0;
+// The range of n bytes, vectorized (GCC does not vectorize at -O2; a uniform tile is 275 KiB and
+// the scalar loop took a quarter of a uniform-form render).
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("tree-vectorize")))
+#endif
+void byteRange(const std::uint8_t* p, std::uint64_t n, std::uint8_t* lo, std::uint8_t* hi) {
+  std::uint8_t a = 255, b = 0;
   for (std::uint64_t j = 0; j < n; ++j) {
-    lo = std::min(lo, b.q8[j]);
-    hi = std::max(hi, b.q8[j]);
+    a = p[j] < a ? p[j] : a;
+    b = p[j] > b ? p[j] : b;
   }
+  *lo = a, *hi = b;
+}
+
+void checkBrick(const VolumeBlock& b, std::uint64_t n, const std::string& q8Path, std::size_t i) {
+  std::uint8_t lo, hi;
+  byteRange(b.q8, n, &lo, &hi);
   if (lo != b.qmin || hi != b.qmax) {
     throw FormatError(q8Path + ": block " + std::to_string(i + 1) +
                       ": brick bytes disagree with its stored min/max (the file is damaged)");
+  }
+}
+
+// The uniform form from a tiled cache (formats.md): every tile a block of the finest level,
+// culled like the adaptive form's blocks (empty-space skipping); under mpirun the tiles of this
+// rank's k-d subdomain of the tile grid.
+void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, const LoadOptions& o,
+                      const TransferFunction& tf, const std::vector<Camera>& views, Volume* vol,
+                      LoadStats* st) {
+  const dataset::Q8File& q8 = *vol->cache;
+  const dataset::Q8Header& hd = q8.header();
+  const Index3 tiles = hd.rootBlocks, tile = hd.blockCells;
+  vol->uniformCells = {tiles.i * tile.i, tiles.j * tile.j, tiles.k * tile.k};
+  vol->partitionGrid = tiles;
+  const std::int64_t count = tiles.i * tiles.j * tiles.k;
+  if (o.ranks > count) {
+    throw UsageError(q8Path + ": the uniform mesh has " + std::to_string(count) +
+                     " tiles, fewer than the " + std::to_string(o.ranks) + " ranks");
+  }
+  KdPartition kd;
+  if (o.ranks > 1) kd = partitionLattice(tiles, m.domain, o.ranks);
+  const std::array<Rgba, 256> table = tableFor(tf, vol->quantizer);
+  const std::uint64_t n =
+      static_cast<std::uint64_t>(hd.brickVerts.i) * hd.brickVerts.j * hd.brickVerts.k;
+  st->blocks = st->candidates = count;
+  vol->blocks.resize(static_cast<std::size_t>(count));
+  for (std::size_t i = 0; i < vol->blocks.size(); ++i) {
+    const dataset::Q8Block& e = q8.blocks()[i];
+    VolumeBlock& b = vol->blocks[i];
+    b.cell = vol->finestCellSize;
+    b.verts = hd.brickVerts;
+    b.coord = e.coord;
+    b.level = m.levels - 1;
+    for (int a = 0; a < 3; ++a) {
+      const bool last = e.coord[a] + 1 == tiles[a];
+      b.box.lo[a] = m.domain.lo[a] + static_cast<double>(e.coord[a] * tile[a]) * b.cell[a];
+      b.box.hi[a] = last ? m.domain.hi[a]
+                         : m.domain.lo[a] +
+                               static_cast<double>((e.coord[a] + 1) * tile[a]) * b.cell[a];
+      b.upperClosed[a] = last;
+    }
+    b.qmin = e.qmin;
+    b.qmax = e.qmax;
+    b.sampled = true;
+    vol->roots.push_back(static_cast<int>(i));
+    if (!shown(b, *vol, o, tf, table, views, st)) continue;
+    b.visible = true;
+    if (o.ranks > 1) {
+      const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
+      bool mine = true;
+      for (int a = 0; a < 3; ++a) mine = mine && e.coord[a] >= lo[a] && e.coord[a] < hi[a];
+      if (!mine) {
+        ++st->otherRanks;
+        continue;
+      }
+    }
+    b.loaded = true;
+    ++st->loaded;
+    b.q8 = q8.brick(i);
+    st->bytesRead += n;
+    checkBrick(b, n, q8Path, i);
+  }
+}
+
+// The uniform form: tiles of an 8-bit cache, or one brick.
+void loadUniform(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
+                 const std::string& folder, const LoadOptions& o, const TransferFunction& tf,
+                 const std::vector<Camera>& views, Volume* vol, LoadStats* st) {
+  if (mv.uniformQ8File.empty() || (o.data == DataKind::kFloat && mv.uniformVdbFile.empty())) {
+    throw UsageError(folder + ": no uniform mesh of '" + mv.name + "' (convert with --uniform" +
+                     std::string(o.data == DataKind::kFloat ? "-vdb" : "") + ")");
+  }
+  const std::string q8Path = dataset::inFolder(folder, mv.uniformQ8File);
+  vol->cache = std::make_shared<dataset::Q8File>(q8Path, dataset::Q8File::Verify::kStructure);
+  vol->quantizer = vol->cache->header().quantizer;
+  const dataset::Q8Header& hd = vol->cache->header();
+  if (hd.dense) {
+    loadUniformBrick(m, mv, folder, o, hd.brickVerts, vol, st);
+  } else if (o.data == DataKind::kFloat) {
+    const Index3 lattice{hd.rootBlocks.i * hd.blockCells.i + 1,
+                         hd.rootBlocks.j * hd.blockCells.j + 1,
+                         hd.rootBlocks.k * hd.blockCells.k + 1};
+    loadUniformBrick(m, mv, folder, o, lattice, vol, st);
+  } else {
+    loadUniformTiles(m, q8Path, o, tf, views, vol, st);
   }
 }
 
@@ -281,7 +373,7 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   vol.finestCellSize = h.cellSize(m.levels - 1);
   vol.finestCell = std::min({vol.finestCellSize.x, vol.finestCellSize.y, vol.finestCellSize.z});
   if (o.form == Form::kUniform) {
-    loadUniform(m, *mv, folder, o, &vol, &st);
+    loadUniform(m, *mv, folder, o, tf, views, &vol, &st);
   } else {
     loadAdaptive(m, *mv, folder, o, tf, views, &vol, &st);
   }

@@ -46,7 +46,8 @@ struct Volume {
   dataset::Quantizer quantizer;
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
-  Index3 uniformCells;                     // uniform form: cells of the whole lattice
+  Index3 uniformCells;   // uniform form: cells of the whole lattice
+  Index3 partitionGrid;  // uniform form: what the k-d partition splits (cells, or tiles)
   std::shared_ptr<dataset::Q8File> cache;  // keeps the mapping alive
 };
 

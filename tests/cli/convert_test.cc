@@ -8,6 +8,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "dataset/float_grids.h"
 #include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
 #include "flash/flash_file.h"
@@ -95,10 +96,30 @@ TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
             0);
   test::CommandResult r = convert(dir_ + "/r -o " + dir_ + "/ds --uniform-vdb --vars dens");
   ASSERT_EQ(r.exitCode, 0) << r.err;
+  // The 17³ lattice in 4 × 4 × 4 tiles of 4³ cells, each brick 5³ vertices sharing its faces'
+  // with its neighbours: every vertex is the quantized float vertex of uniform-dens.vdb.
   dataset::Q8File u(dir_ + "/ds/uniform-dens.q8");
-  EXPECT_TRUE(u.header().dense);
-  EXPECT_EQ(u.header().brickVerts, (Index3{17, 17, 17}));
-  EXPECT_TRUE(fs::exists(dir_ + "/ds/uniform-dens.vdb"));
+  const dataset::Q8Header& h = u.header();
+  EXPECT_FALSE(h.dense);
+  EXPECT_EQ(h.blockCells, (Index3{4, 4, 4}));
+  EXPECT_EQ(h.rootBlocks, (Index3{4, 4, 4}));
+  EXPECT_EQ(h.brickVerts, (Index3{5, 5, 5}));
+  ASSERT_EQ(u.blocks().size(), 64u);
+  ASSERT_TRUE(fs::exists(dir_ + "/ds/uniform-dens.vdb"));
+  std::vector<float> lattice(17 * 17 * 17);
+  dataset::openFloatGrids(dir_ + "/ds/uniform-dens.vdb", {"dens"})
+      ->floatBox("dens", {0, 0, 0}, {17, 17, 17}, lattice.data());
+  int wrong = 0;
+  for (std::size_t t = 0; t < u.blocks().size(); ++t) {
+    const Index3 c = u.blocks()[t].coord;
+    for (int k = 0; k < 5; ++k)
+      for (int j = 0; j < 5; ++j)
+        for (int i = 0; i < 5; ++i) {
+          const float v = lattice[((c.k * 4 + k) * 17 + c.j * 4 + j) * 17 + c.i * 4 + i];
+          wrong += u.brick(t)[(k * 5 + j) * 5 + i] != h.quantizer.quantize(v) ? 1 : 0;
+        }
+  }
+  EXPECT_EQ(wrong, 0) << "tile vertices that are not the lattice's";
   EXPECT_FALSE(fs::exists(dir_ + "/ds/pres.q8"));
   test::CommandResult p = test::run("vdb_print '" + dir_ + "/ds/uniform-dens.vdb'");
   EXPECT_EQ(p.exitCode, 0);

@@ -167,6 +167,33 @@ TEST(Raycaster, CullingIsExactAndCountsDrop) {
   EXPECT_GT(on.loadStats.culledView, 50);
 }
 
+// The uniform form's 8-bit mesh is stored in tiles; tiles the transfer function leaves
+// transparent are skipped (empty-space skipping), exactly.
+TEST(Raycaster, UniformFormSkipsTransparentTilesExactly) {
+  synth::BowShockOptions small;  // a 129³ mesh
+  small.levels = 5;
+  small.blocks = 161;
+  const std::string ds = test::makeDataset(synth::bowShock(small), "cull-uniform", true);
+  const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 64, 64);
+  const TransferFunction tf({{0.0, {0, 0, 0, 0}},
+                             {2.0, {0, 0, 0, 0}},
+                             {3.0, {0.2f, 0.8f, 0.4f, 0.01f}},
+                             {4.5, {1, 0.3f, 0.1f, 0.05f}}});
+  Scene on, off;
+  on.load.form = off.load.form = Form::kUniform;
+  on.render.sampling = off.render.sampling = Sampling::kUniform;
+  off.load.cull = false;
+  Image a = test::renderDataset(ds, "dens", cam, tf, on);
+  Image b = test::renderDataset(ds, "dens", cam, tf, off);
+  EXPECT_LE(test::maxAbsDiff(a, b), 1e-6);
+  EXPECT_EQ(off.loadStats.loaded, 64) << "the 129³ mesh in 4³ tiles of 32³ cells";
+  EXPECT_GT(on.loadStats.culledOpacity, 20);  // 28 of 64
+  EXPECT_LT(on.renderStats.samples, off.renderStats.samples * 6 / 10);  // 84 k of 161 k
+  double sum = 0;
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4) sum += a.rgba[i];
+  EXPECT_GT(sum, 50.0) << "the sheath is drawn";
+}
+
 // The hierarchy cut at level `cap` (0-based): finer blocks dropped, the parents at the cap leaves
 // holding their children's average.
 Hierarchy cutAt(const Hierarchy& full, int cap) {
