@@ -179,7 +179,7 @@ def main():
                                            a.repeat, a.threads, os.path.join(out, "vtk.png"))
         import vtk
         reader = vtk.vtkPNGReader()
-        reader.SetFileName(os.path.join(out, "a.png"))
+        reader.SetFileName(os.path.join(out, "a-0000.png"))  # a batch numbers its views
         reader.Update()
         from vtk.util import numpy_support
         pic = reader.GetOutput()
