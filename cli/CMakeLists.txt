@@ -18,6 +18,7 @@ set_target_properties(amrcast-convert amrcast-report PROPERTIES RUNTIME_OUTPUT_D
 add_executable(amrcast-render render_main.cc)
 target_link_libraries(amrcast-render PRIVATE amrcast_cli_util amrcast::render amrcast::render_mpi CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)
 set_target_properties(amrcast-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_dependencies(amrcast-render amrcast_plotfile)  # opened on demand for FLASH files
 
 add_executable(amrcast-synth synth_main.cc)
 target_link_libraries(amrcast-synth PRIVATE amrcast_cli_util amrcast::synth amrcast::flash CLI11::CLI11 amrcast::warnings)

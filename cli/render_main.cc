@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "cli/cli_util.h"
@@ -17,6 +18,7 @@
 #include "dataset/manifest.h"
 #include "render/comm/mpi_communicator.h"
 #include "render/parallel_render.h"
+#include "render/plotfile.h"
 #include "render/raycaster.h"
 #include "render/render_job.h"
 #include "render/run_record.h"
@@ -38,12 +40,16 @@ struct Options {
        stepGiven = false, half = false;
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
+  std::string plotfile;  // the FLASH file named in place of a dataset folder
   std::size_t segmentBuffer = 64 * 1024;
   std::string maxMemory;
 };
 
 void addOptions(CLI::App& app, Options& o) {
-  app.add_option("dataset", o.dataset, "dataset folder")->required();
+  app.add_option("dataset", o.dataset,
+                 "dataset folder, or a FLASH plot file (its variable converted for this render "
+                 "into a temporary folder, as amrcast-convert would)")
+      ->required();
   app.add_option("--var", o.var, "variable to render")->capture_default_str();
   app.add_option("--form", o.form, "adaptive | uniform")
       ->capture_default_str()
@@ -148,7 +154,7 @@ struct Scene {
 // The command line's strings as a typed job, checked once (every rank alike).
 render::RenderJob makeJob(const Options& o, int ranks) {
   render::RenderJob j;
-  j.dataset = o.dataset;
+  j.dataset = o.plotfile.empty() ? o.dataset : o.plotfile;
   j.var = o.var;
   j.tf = o.tf;
   j.form = render::parseForm(o.form);
@@ -357,6 +363,12 @@ int serialMain(int argc, char** argv) {
     return app.exit(e);
   }
   o.stepGiven = app.count("--step-factor") > 0;
+  std::optional<render::PlotfileDataset> converted;
+  if (render::isPlotfile(o.dataset)) {
+    converted.emplace(o.dataset, o.var, o.form == "uniform", o.threads);
+    o.plotfile = o.dataset;
+    o.dataset = converted->folder();
+  }
   Scene s = prepare(o, argc, argv, 1);
   render::LoadStats ls;
   render::Volume vol =
@@ -436,6 +448,11 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
     Scene s;
     std::string error;
     try {
+      if (render::isPlotfile(o.dataset)) {
+        throw UsageError(o.dataset +
+                         ": under mpirun, render a dataset folder (amrcast-convert it first); "
+                         "a FLASH file is rendered in one process");
+      }
       s = prepare(o, argc, argv, comm.size());
     } catch (const std::exception& e) {
       error = e.what();

@@ -3,3 +3,9 @@ amrcast_library(convert
   SOURCES conversion.cc uniform_mesh.cc vertex_field.cc
   PUBLIC amrcast::flash amrcast::dataset amrcast::dataset_vdb
   PRIVATE TBB::tbb ZLIB::ZLIB)
+
+# `amrcast-render PLOTFILE`: the converter behind one entry point, in a shared library that the
+# renderer opens on demand (render/plotfile.cc), so that only such renders load HDF5.
+amrcast_library(plotfile SHARED
+  SOURCES plotfile_dataset.cc
+  PRIVATE amrcast::convert)

@@ -69,6 +69,45 @@ TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
   EXPECT_LT(fs::file_size(d + "/half.exr"), fs::file_size(d + "/full.exr"));
 }
 
+// amrcast-render PLOTFILE: the variable converted as amrcast-convert converts it, into a
+// temporary folder that is gone afterwards; the image is the dataset's.
+TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
+  const std::string d = *dir_, tmp = test::scratchDir("render-cli-tmpdir");
+  for (const char* form : {"adaptive", "uniform"}) {
+    const std::string args = std::string("--size 64x48 --form ") + form;
+    ASSERT_EQ(render(args + " -o " + d + "/from-ds-" + form + ".exr --force").exitCode, 0);
+    test::CommandResult r =
+        test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d + "/bow " + args +
+                  " -o " + d + "/from-file-" + form + ".exr --force");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const Image a = readExr(d + "/from-ds-" + form + ".exr");
+    std::map<std::string, std::string> attrs;
+    const Image b = readExr(d + "/from-file-" + form + ".exr", &attrs);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.rgba.size(); ++i)
+      worst = std::max(worst, std::fabs(static_cast<double>(a.rgba[i]) - b.rgba[i]));
+    EXPECT_LE(worst, 1e-6) << form;
+    EXPECT_NE(attrs["amrcast:settings"].find("\"dataset\":\"" + d + "/bow\""), std::string::npos)
+        << "the settings name the FLASH file: " << attrs["amrcast:settings"];
+  }
+  EXPECT_TRUE(fs::is_empty(tmp)) << "nothing left in TMPDIR";
+  test::CommandResult bad = test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " +
+                                      d + "/bow --var nosuch -o " + d + "/x.exr");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find("nosuch"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find(d + "/bow"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(d + "/x.exr"));
+  {
+    std::ofstream junk(d + "/junk.txt");
+    junk << "not a FLASH file\n";
+  }
+  bad = test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d +
+                  "/junk.txt -o " + d + "/x.exr");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find(d + "/junk.txt"), std::string::npos) << bad.err;
+  EXPECT_TRUE(fs::is_empty(tmp)) << "nothing left after a failure either";
+}
+
 TEST_F(RenderCli, ComparesTheThreePaperCasesAgainstTheReference) {
   const std::string d = *dir_;
   ASSERT_EQ(
