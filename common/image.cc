@@ -39,7 +39,7 @@ void writeExr(const std::string& path, const Image& image,
     const std::size_t size = halfFloat ? sizeof(half) : sizeof(float);
     const std::size_t xs = 4 * size, ys = xs * static_cast<std::size_t>(image.width);
     char* base = halfFloat ? reinterpret_cast<char*>(halves.data())
-                      : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
+                           : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
     const char* names[4] = {"R", "G", "B", "A"};
     for (int c = 0; c < 4; ++c) fb.insert(names[c], Imf::Slice(type, base + c * size, xs, ys));
     file.setFrameBuffer(fb);

@@ -18,11 +18,11 @@ std::size_t pagesFor(std::size_t bytes) {
 }  // namespace
 
 void* allocateLarge(std::size_t bytes) {
-  if (bytes < kLargeBuffer) return ::operator new(bytes, std::align_val_t{64});
+  if (bytes < kLargeBuffer) return ::operator new (bytes, std::align_val_t{64});
   // Map a huge page more than needed, keep the 2 MiB-aligned part, and ask for huge pages.
   const std::size_t length = pagesFor(bytes);
-  void* raw = mmap(nullptr, length + kHugePage, PROT_READ | PROT_WRITE,
-                   MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  void* raw =
+      mmap(nullptr, length + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (raw == MAP_FAILED) throw std::bad_alloc();
   const auto begin = reinterpret_cast<std::uintptr_t>(raw);
   const std::uintptr_t aligned = (begin + kHugePage - 1) & ~(kHugePage - 1);
@@ -38,7 +38,7 @@ void* allocateLarge(std::size_t bytes) {
 void freeLarge(void* p, std::size_t bytes) noexcept {
   if (!p) return;
   if (bytes < kLargeBuffer) {
-    ::operator delete(p, std::align_val_t{64});
+    ::operator delete (p, std::align_val_t{64});
     return;
   }
   munmap(p, pagesFor(bytes));

@@ -360,10 +360,8 @@ void writeUniform(const ConvertOptions& o, const Plan& p, Q8Header head, const f
         std::uint8_t* d = bricks.data() + blocks.size() * brickBytes;
         for (std::int64_t k = 0; k < bv.k; ++k)
           for (std::int64_t j = 0; j < bv.j; ++j) {
-            const std::uint64_t src =
-                static_cast<std::uint64_t>(((tk * tile.k + k) * p.lattice.j + tj * tile.j + j) *
-                                               p.lattice.i +
-                                           ti * tile.i);
+            const std::uint64_t src = static_cast<std::uint64_t>(
+                ((tk * tile.k + k) * p.lattice.j + tj * tile.j + j) * p.lattice.i + ti * tile.i);
             std::memcpy(d + (k * bv.j + j) * bv.i, dense.data() + src,
                         static_cast<std::size_t>(bv.i));
           }

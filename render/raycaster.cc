@@ -165,8 +165,8 @@ class Tracer {
     const SegmentAccum seg = block(b, t0, t1);
     if (seg.a > 0) {
       out[n++] = {t0,
-                  {static_cast<float>(seg.r), static_cast<float>(seg.g),
-                   static_cast<float>(seg.b), static_cast<float>(seg.a)}};
+                  {static_cast<float>(seg.r), static_cast<float>(seg.g), static_cast<float>(seg.b),
+                   static_cast<float>(seg.a)}};
     }
     *segs += static_cast<std::uint64_t>(n);
     return n;
@@ -234,8 +234,9 @@ class Tracer {
     if (o_.shade) {
       const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
       if (g > 0)
-        shade = 0.25 +
-                0.75 * std::fabs((grad.x * pr_->ray.d.x + grad.y * pr_->ray.d.y + grad.z * pr_->ray.d.z) / g);
+        shade = 0.25 + 0.75 * std::fabs((grad.x * pr_->ray.d.x + grad.y * pr_->ray.d.y +
+                                         grad.z * pr_->ray.d.z) /
+                                        g);
     }
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
@@ -558,16 +559,16 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   Image img(camera.width, camera.height);
   const Tiles tiles = binBlocks(volume, camera, options);
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()), [&](const tbb::blocked_range<int>&
-                                                                        range) {
-    Tracer tr(volume, camera, tf, options);
-    std::uint64_t r = 0, s = 0, g = 0;
-    for (int t = range.begin(); t < range.end(); ++t)
-      castTile(tr, tiles, t, options, &img, &r, &s, &g);
-    rays += r;
-    samples += s;
-    segments += g;
-  });
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()),
+                    [&](const tbb::blocked_range<int>& range) {
+                      Tracer tr(volume, camera, tf, options);
+                      std::uint64_t r = 0, s = 0, g = 0;
+                      for (int t = range.begin(); t < range.end(); ++t)
+                        castTile(tr, tiles, t, options, &img, &r, &s, &g);
+                      rays += r;
+                      samples += s;
+                      segments += g;
+                    });
   if (stats) {
     stats->rays = rays.load();
     stats->samples = samples.load();

@@ -79,8 +79,8 @@ void takeSubdomain(const dataset::ManifestVariable& mv, const std::string& folde
 // The uniform form as one brick (float data, or a dense cache written before tiling), or under
 // mpirun this rank's subdomain of it.
 void loadUniformBrick(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
-                      const std::string& folder, const LoadOptions& o, Index3 lattice,
-                      Volume* vol, LoadStats* st) {
+                      const std::string& folder, const LoadOptions& o, Index3 lattice, Volume* vol,
+                      LoadStats* st) {
   VolumeBlock b;
   b.box = m.domain;
   b.cell = vol->finestCellSize;
@@ -243,9 +243,9 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
     for (int a = 0; a < 3; ++a) {
       const bool last = e.coord[a] + 1 == tiles[a];
       b.box.lo[a] = m.domain.lo[a] + static_cast<double>(e.coord[a] * tile[a]) * b.cell[a];
-      b.box.hi[a] = last ? m.domain.hi[a]
-                         : m.domain.lo[a] +
-                               static_cast<double>((e.coord[a] + 1) * tile[a]) * b.cell[a];
+      b.box.hi[a] =
+          last ? m.domain.hi[a]
+               : m.domain.lo[a] + static_cast<double>((e.coord[a] + 1) * tile[a]) * b.cell[a];
       b.upperClosed[a] = last;
     }
     b.qmin = e.qmin;

@@ -101,8 +101,8 @@ TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
     std::ofstream junk(d + "/junk.txt");
     junk << "not a FLASH file\n";
   }
-  bad = test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d +
-                  "/junk.txt -o " + d + "/x.exr");
+  bad = test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d + "/junk.txt -o " +
+                  d + "/x.exr");
   EXPECT_EQ(bad.exitCode, 1);
   EXPECT_NE(bad.err.find(d + "/junk.txt"), std::string::npos) << bad.err;
   EXPECT_TRUE(fs::is_empty(tmp)) << "nothing left after a failure either";

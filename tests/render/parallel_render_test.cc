@@ -47,8 +47,8 @@ const TransferFunction& tf() {
 
 // An opaque transfer function at the default early-termination threshold: most rays stop.
 const TransferFunction& opaque() {
-  static const TransferFunction t({{0.225, {0.9f, 0.5f, 0.2f, 0.35f}},
-                                   {4.37, {0.2f, 0.4f, 1.0f, 0.9f}}});
+  static const TransferFunction t(
+      {{0.225, {0.9f, 0.5f, 0.2f, 0.35f}}, {4.37, {0.2f, 0.4f, 1.0f, 0.9f}}});
   return t;
 }
 const TransferFunction* gTf = nullptr;  // instead of tf(), when set

@@ -187,7 +187,7 @@ TEST(Raycaster, UniformFormSkipsTransparentTilesExactly) {
   Image b = test::renderDataset(ds, "dens", cam, tf, off);
   EXPECT_LE(test::maxAbsDiff(a, b), 1e-6);
   EXPECT_EQ(off.loadStats.loaded, 64) << "the 129³ mesh in 4³ tiles of 32³ cells";
-  EXPECT_GT(on.loadStats.culledOpacity, 20);  // 28 of 64
+  EXPECT_GT(on.loadStats.culledOpacity, 20);                            // 28 of 64
   EXPECT_LT(on.renderStats.samples, off.renderStats.samples * 6 / 10);  // 84 k of 161 k
   double sum = 0;
   for (std::size_t i = 3; i < a.rgba.size(); i += 4) sum += a.rgba[i];

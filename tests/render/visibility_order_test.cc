@@ -94,7 +94,8 @@ TEST(VisibilityOrder, EveryRayMeetsBlocksInTheOrderGiven) {
   }
   for (const View& view : views) {
     SCOPED_TRACE(view.what);
-    const std::vector<int> order = frontToBack(v, view.cam, [](const VolumeBlock&) { return true; });
+    const std::vector<int> order =
+        frontToBack(v, view.cam, [](const VolumeBlock&) { return true; });
     int sampled = 0;
     for (const VolumeBlock& b : v.blocks) sampled += b.sampled ? 1 : 0;
     EXPECT_EQ(static_cast<int>(order.size()), sampled) << "every sampled block, once";
