@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # A run in which one rank cannot read its data (one damaged brick of the .q8 cache, held by one
-# rank) exits non-zero on all ranks within seconds, with one message naming the file.
+# rank) exits non-zero on all ranks within seconds, with one message naming the file; and a FLASH
+# file given in place of a dataset folder under mpirun is refused the same way, with the reason.
 # Usage: failure.sh BIN_DIR DATASET
 set -euo pipefail
 bin="$1" ds="$2"
@@ -33,11 +34,28 @@ set -e
 elapsed=$(( $(date +%s) - start ))
 cat "$work/err"
 lines=$(grep -c "amrcast-render:" "$work/err" || true)
+passed=0 failed=0
 if [[ $code -ne 0 && $code -ne 124 && $elapsed -lt 20 ]] && grep -q "dens.q8: block .*brick bytes disagree" "$work/err" \
    && [[ $lines -eq 1 ]] && [[ ! -e "$work/x.exr" ]]; then
-  echo "1 passed, 0 failed"
-  exit 0
+  passed=$((passed + 1))
+else
+  echo "FAIL damaged brick: exit code $code after ${elapsed}s, $lines message line(s)"
+  failed=$((failed + 1))
 fi
-echo "exit code $code after ${elapsed}s, $lines message line(s)"
-echo "0 passed, 1 failed"
-exit 1
+plotfile="$(dirname "$ds")/bow"
+set +e
+timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$plotfile" --size 64x64 -o "$work/y.exr" \
+  2>"$work/err2" >/dev/null </dev/null
+code=$?
+set -e
+cat "$work/err2"
+lines=$(grep -c "amrcast-render:" "$work/err2" || true)
+if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/y.exr" ]] \
+   && grep -q "$plotfile: under mpirun, render a dataset folder" "$work/err2"; then
+  passed=$((passed + 1))
+else
+  echo "FAIL FLASH file under mpirun: exit code $code, $lines message line(s)"
+  failed=$((failed + 1))
+fi
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 && $passed -eq 2 ]]

@@ -189,6 +189,27 @@ TEST(ParallelRender, UniformFormWithEarlyTerminationStaysWithinTheBound) {
   gEarlyTermination = 1;
 }
 
+// The uniform form is split on its tiles (64 for this tree): more ranks than tiles are refused
+// on every rank, rank 0 holding the reason, before anything is rendered.
+TEST(ParallelRender, MoreRanksThanUniformTilesAreRefused) {
+  gForm = Form::kUniform;
+  std::vector<std::string> messages(65);
+  runInProcess(65, [&](Communicator& comm) {
+    LoadOptions lo;
+    lo.form = Form::kUniform;
+    try {
+      loadShare(comm, dataset(), "dens", lo, tf(), {camera()}, nullptr);
+    } catch (const std::exception& e) {
+      messages[static_cast<std::size_t>(comm.rank())] = e.what();
+    }
+  });
+  EXPECT_NE(messages[0].find("uniform-dens.q8: the uniform mesh has 64 tiles, fewer than the 65 "
+                             "ranks"),
+            std::string::npos)
+      << messages[0];
+  for (const std::string& m : messages) EXPECT_FALSE(m.empty()) << "every rank stops";
+}
+
 TEST(ParallelRender, EachRankReadsAboutItsShare) {
   for (Form form : {Form::kUniform, Form::kAdaptive}) {
     const int P = 4;
