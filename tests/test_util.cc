@@ -9,9 +9,12 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace amrcast::test {
 namespace {
@@ -32,12 +35,34 @@ hid_t openRW(const std::string& file) {
 
 }  // namespace
 
+namespace {
+
+// The scratch folders this test process made: removed when it exits with every test passed, kept
+// for looking at when one failed. (1,853 of them had piled up in /tmp before.)
+std::mutex gScratchMutex;
+std::vector<std::string>* gScratch = nullptr;
+
+void removeScratch() {
+  if (::testing::UnitTest::GetInstance()->Failed()) return;
+  std::lock_guard<std::mutex> lock(gScratchMutex);
+  std::error_code ignored;
+  for (const std::string& d : *gScratch) std::filesystem::remove_all(d, ignored);
+}
+
+}  // namespace
+
 std::string scratchDir(const std::string& name) {
   static std::atomic<int> counter{0};
   std::string dir = ::testing::TempDir() + "amrcast-" + name + "-" + std::to_string(getpid()) +
                     "-" + std::to_string(counter++);
   std::string cmd = "rm -rf '" + dir + "' && mkdir -p '" + dir + "'";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("test: cannot make " + dir);
+  std::lock_guard<std::mutex> lock(gScratchMutex);
+  if (!gScratch) {
+    gScratch = new std::vector<std::string>;
+    std::atexit(removeScratch);
+  }
+  gScratch->push_back(dir);
   return dir;
 }
 
