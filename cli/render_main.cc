@@ -344,7 +344,7 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
 }
 
 const char* kAbout =
-    "Volume-renders a dataset folder written by amrcast-convert.\n"
+    "Volume-renders a dataset folder written by amrcast-convert, or a FLASH plot file directly.\n"
     "Forms: adaptive (the AMR blocks, from <var>.q8 or levels.vdb) or uniform (the uniform mesh,\n"
     "from uniform-<var>.q8 or .vdb). Sampling: uniform (one step, the finest cell x factor) or\n"
     "adaptive (each level's cell x factor). Only what the scene needs is loaded: that variable,\n"
