@@ -2,7 +2,7 @@
 amrcast_library(dataset
   SOURCES float_grids.cc manifest.cc q8_cache.cc
   PUBLIC amrcast::common
-  PRIVATE ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  PRIVATE ZLIB::ZLIB)
 
 # levels.vdb and the uniform .vdb: the only library that links OpenVDB. Always shared, beside
 # amrcast_dataset, so that a renderer can load it on demand (float_grids.h).

@@ -5,7 +5,7 @@ amrcast_library(render
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
           render_job.cc run_record.cc segment_exchange.cc transfer_function.cc visibility_order.cc volume.cc
   PUBLIC amrcast::dataset
-  PRIVATE TBB::tbb ${CMAKE_DL_LIBS})
+  PRIVATE TBB::tbb)
 
 # MPI stays in one small library behind the Communicator interface.
 amrcast_library(render_mpi

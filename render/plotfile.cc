@@ -1,13 +1,13 @@
 // Loading the plot-file converter on demand; see plotfile.h.
 #include "render/plotfile.h"
 
-#include <dlfcn.h>
 #include <sys/stat.h>
 
 #include <filesystem>
 #include <mutex>
 
 #include "common/error.h"
+#include "common/plugin.h"
 
 namespace amrcast::render {
 namespace {
@@ -15,32 +15,17 @@ namespace {
 using ConvertFn = bool (*)(const std::string&, const std::string&, bool, int, std::string*,
                            std::string*, std::string*);
 
-// libamrcast_plotfile.so is built into convert/, beside this library's folder render/.
+// libamrcast_plotfile.so is built into convert/, beside this library's folder render/ (or, when
+// installed, beside this library).
 ConvertFn loadEntry() {
   static std::once_flag once;
   static ConvertFn entry = nullptr;
   static std::string error;
   std::call_once(once, [] {
-    Dl_info self{};
-    std::string dir = ".";
-    if (dladdr(reinterpret_cast<void*>(&isPlotfile), &self) && self.dli_fname) {
-      const std::string me = self.dli_fname;
-      const std::size_t slash = me.rfind('/');
-      if (slash != std::string::npos) dir = me.substr(0, slash);
-    }
-    std::string lib = dir + "/../convert/libamrcast_plotfile.so";
-    void* h = dlopen(lib.c_str(), RTLD_NOW | RTLD_GLOBAL);
-    if (!h) {
-      lib = dir + "/libamrcast_plotfile.so";  // installed side by side
-      h = dlopen(lib.c_str(), RTLD_NOW | RTLD_GLOBAL);
-    }
-    if (!h) {
-      const char* why = dlerror();
-      error = lib + ": cannot load the FLASH converter (" + (why ? why : "unknown") + ")";
-      return;
-    }
-    entry = reinterpret_cast<ConvertFn>(dlsym(h, "amrcastConvertPlotfile"));
-    if (!entry) error = lib + ": has no amrcastConvertPlotfile";
+    entry = reinterpret_cast<ConvertFn>(
+        pluginSymbol(reinterpret_cast<const void*>(&isPlotfile),
+                     {"../convert/libamrcast_plotfile.so", "libamrcast_plotfile.so"},
+                     "amrcastConvertPlotfile", "the FLASH converter", &error));
   });
   if (!entry) throw Error(error);
   return entry;

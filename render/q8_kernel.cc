@@ -49,6 +49,14 @@ PacketStart packetStart(const Q8Ray& r, double k) {
            a);
 }
 
+// A sample at table position (i, f) standing for exactly one step: the table's opacity.
+[[gnu::always_inline]] inline void addStep(const Q8Ray& r, int i, float f, SegmentAccum* seg) {
+  const StepEntry &p = r.table[i], &q = r.table[i + 1];
+  const double a = p.a + f * (q.a - p.a);
+  seg->add(a * (p.r + f * (q.r - p.r)), a * (p.g + f * (q.g - p.g)), a * (p.b + f * (q.b - p.b)),
+           a);
+}
+
 // The lanes of a packet that are the run's first or last sample standing for a length other
 // than one step (−1: none), and that length.
 struct Ends {
@@ -73,12 +81,7 @@ Ends endsOf(double k, int n, double k0, double k1, double step, double wFirst, d
       if (seg->t <= r.stopT) return l + 1;
       continue;
     }
-    const StepEntry& p = r.table[ti[l]];
-    const StepEntry& q = r.table[ti[l] + 1];
-    const float f = tf[l];
-    const double a = p.a + f * (q.a - p.a);
-    seg->add(a * (p.r + f * (q.r - p.r)), a * (p.g + f * (q.g - p.g)), a * (p.b + f * (q.b - p.b)),
-             a);
+    addStep(r, ti[l], tf[l], seg);
     if (seg->t <= r.stopT) return l + 1;
   }
   return n;
@@ -310,10 +313,7 @@ std::int64_t castShort(const Q8Ray& r, double k0, double k1, double wFirst, doub
     if (w != r.step) {
       addEnd(r, i, f, w, seg);
     } else {
-      const StepEntry &a = r.table[i], &b = r.table[i + 1];
-      const double al = a.a + f * (b.a - a.a);
-      seg->add(al * (a.r + f * (b.r - a.r)), al * (a.g + f * (b.g - a.g)),
-               al * (a.b + f * (b.b - a.b)), al);
+      addStep(r, i, f, seg);
     }
     if (seg->t <= r.stopT) break;
   }

@@ -1,6 +1,7 @@
-// Ray casting (DESIGN §5): rays traverse the block tree front to back; each sampled block is
-// marched on its own into a ray segment (premultiplied RGBA and its depth), and the segments of
-// a ray are composited front to back ("over", paper §3.1.2). Uniform sampling uses one step for
+// Ray casting (DESIGN §5), in object order: the sampled blocks are walked front to back
+// (visibility_order.h); each is marched on its own, for every pixel of its footprint whose ray
+// crosses it, into a ray segment (premultiplied RGBA and its depth), and each pixel composites
+// its segments front to back ("over", paper §3.1.2). Uniform sampling uses one step for
 // the whole image, adaptive sampling h_ℓ × factor in a level-ℓ block; samples sit at t_k = k·Δ
 // along the ray and are weighted by the length they stand for, so that a constant field
 // integrates exactly at any step and any block layout.

@@ -12,15 +12,9 @@
 
 namespace amrcast::render {
 
-// The sampled blocks for which take(block) is true, front to back. A block that contains the
-// eye comes before every block it could hide; blocks behind the eye come wherever the tree puts
-// them (no ray of the image meets them).
-template <typename Take>
-std::vector<int> frontToBack(const Volume& volume, const Camera& camera, Take&& take);
-
-// The order in which to visit a node's eight children: child c (bit a set: the upper half on
-// axis a) at position p is order[p]. `upperFirst` has bit a set when the upper half of axis a
-// faces the eye.
+// The child (octant: bit a set for the upper half on axis a) a node visits at `position` 0–7,
+// when `upperFirst` has bit a set for the axes whose upper half faces the eye. Counting up from
+// the eye's own octant visits each child after every child that can hide it.
 inline int childAt(int position, int upperFirst) {
   return position ^ upperFirst;
 }
@@ -31,6 +25,9 @@ int upperFirst(const Camera& camera, const Vec3& plane);
 // The root blocks in k-d order (internal; frontToBack's first step).
 std::vector<int> orderRoots(const Volume& volume, const Camera& camera);
 
+// The sampled blocks for which take(block) is true, front to back. A block that contains the
+// eye comes before every block it could hide; blocks behind the eye come wherever the tree puts
+// them (no ray of the image meets them).
 template <typename Take>
 std::vector<int> frontToBack(const Volume& volume, const Camera& camera, Take&& take) {
   std::vector<int> order;
