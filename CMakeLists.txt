@@ -52,6 +52,8 @@ list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED)
+find_package(muparser CONFIG REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 
 # amrcast_library(NAME [SHARED] SOURCES … [PUBLIC …] [PRIVATE …]): the library of one folder,

@@ -31,6 +31,10 @@ int run(int argc, char** argv) {
   app.add_option("-o,--output", o.output, "dataset folder to write")->required();
   app.add_option("--vars", o.variables, "variables to convert, comma-separated (default: all)")
       ->delimiter(',');
+  app.add_option("--derive", o.derive,
+                 "add a variable computed from the file's cell variables, e.g. "
+                 "'vmag=sqrt(velx^2+vely^2+velz^2)' (muparser syntax: + - * / ^, sqrt, abs, "
+                 "exp, log (natural), log10, sin ..., min, max; repeatable)");
   app.add_flag("--uniform", o.uniform, "also write the uniform mesh uniform-<var>.q8");
   app.add_option("--uniform-vars", o.uniformVariables,
                  "variables for --uniform (default: all converted)")
@@ -60,11 +64,7 @@ int run(int argc, char** argv) {
   app.add_flag("--force", o.force, "replace an existing dataset folder");
   app.add_flag("-q,--quiet", quiet, "no progress display and no summary");
   app.add_flag("-v,--verbose", verbose, "echo the options as a command line");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
   if (o.uniformVdb) o.uniform = true;
   o.vertexMode =
       vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;

@@ -82,10 +82,11 @@ int describeDataset(const Options& o) {
                 m.domain.lo.y, m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
     std::printf("variables:     %zu\n", m.variables.size());
     for (const amrcast::dataset::ManifestVariable& v : m.variables) {
+      const std::string extra = (v.uniformQ8File.empty() ? "" : "  " + v.uniformQ8File) +
+                                (v.derived.empty() ? "" : "  derived: " + v.derived);
       std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
                   v.mapping.c_str(), v.q8File.c_str(),
-                  amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
-                  v.uniformQ8File.empty() ? "" : ("  " + v.uniformQ8File).c_str());
+                  amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(), extra.c_str());
     }
     std::printf(
         "storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
@@ -114,11 +115,7 @@ int run(int argc, char** argv) {
   app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
   app.add_option("--vars", o.vars, "variables to compute ranges for (default: all)")
       ->delimiter(',');
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int code = amrcast::cli::parse(app, argc, argv); code >= 0) return code;
   struct stat st {};
   if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return describeDataset(o);
 

@@ -3,11 +3,17 @@
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "cli/cli_util.h"
@@ -16,6 +22,8 @@
 #include "common/image.h"
 #include "common/progress.h"
 #include "dataset/manifest.h"
+#include "render/colorbar.h"
+#include "render/colormap.h"
 #include "render/comm/mpi_communicator.h"
 #include "render/parallel_render.h"
 #include "render/plotfile.h"
@@ -30,20 +38,34 @@ using namespace amrcast;
 using nlohmann::json;
 
 struct Options {
-  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8",
-                       tf = "density";
+  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf;
+  std::string cmap, opacity, scale = "linear", range;
   std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
-                                           background = "0,0,0";
-  double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0;
+                                           overlayColor, background = "0,0,0";
+  double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0,
+         overlayWidth = 1.5;
   int maxLevel = 0, threads = 0, orbit = 0;
   bool shade = false, reference = false, noCull = false, force = false, verbose = false,
-       stepGiven = false, half = false;
+       stepGiven = false, half = false, pngAlpha = false, colorbar = false;
+  std::set<std::string> given;  // the options on the command line (without dashes)
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
   std::string plotfile;  // the FLASH file named in place of a dataset folder
   std::size_t segmentBuffer = 64 * 1024;
   std::string maxMemory;
 };
+
+// The long names (without dashes) of the options given on the command line.
+std::set<std::string> givenOptions(const CLI::App& app) {
+  std::set<std::string> given;
+  for (const CLI::Option* opt : app.get_options()) {
+    if (opt->count() > 0 && !opt->get_lnames().empty()) given.insert(opt->get_lnames().front());
+  }
+  for (const CLI::App* group : app.get_subcommands([](const CLI::App*) { return true; })) {
+    for (const std::string& g : givenOptions(*group)) given.insert(g);
+  }
+  return given;
+}
 
 void addOptions(CLI::App& app, Options& o) {
   app.add_option("dataset", o.dataset,
@@ -75,13 +97,32 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--ortho", o.ortho, "orthographic view of this width");
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--tf", o.tf,
-                 "transfer function file, or a preset: density (Fig. 5), contrast (Fig. 6)")
-      ->capture_default_str();
+                 "transfer function: a preset, density (Fig. 5, the default) or contrast "
+                 "(Fig. 6), spread over --range; or a file of 'value r g b a' lines (FILE:log "
+                 "for log10 values)");
+  app.add_option("--cmap,--colormap", o.cmap,
+                 "colour map: viridis, magma, inferno, plasma, cividis, coolwarm (diverging), "
+                 "grey; placed on --range in --scale (opacity from --opacity)");
+  app.add_option("--opacity", o.opacity,
+                 "opacity per --reference-length: ramp[:A] (0 to A, default 0.02), flat:A, or "
+                 "peaks:V1,V2,...[@WIDTH] (tents of height 0.5 at data values, WIDTH a fraction "
+                 "of --range, default 0.02); default: the --tf's, else ramp");
+  app.add_option("--scale", o.scale, "linear | log: where --cmap, presets and --opacity sit")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"linear", "log"}));
+  app.add_option("--range", o.range,
+                 "LO,HI data values the map and presets span (default: the variable's cell "
+                 "range)");
   app.add_option("--reference-length", o.refLength,
                  "opacity is given per this length (default: finest cell)");
   app.add_flag("--shade", o.shade, "shade with the analytic trilinear gradient");
-  app.add_option("--overlay", o.overlay, "draw 'blocks' edges into the image")
-      ->check(CLI::IsMember({"blocks"}));
+  app.add_option("--overlay", o.overlay,
+                 "draw block edges: blocks (the blocks the transfer function shows), "
+                 "blocks:LMIN-LMAX (those refine levels), all (every block)");
+  app.add_option("--overlay-color", o.overlayColor,
+                 "overlay colour and opacity R,G,B,A in [0,1] (default 0.85,0.85,0.85,0.8)");
+  app.add_option("--overlay-width", o.overlayWidth, "overlay line width in pixels")
+      ->capture_default_str();
   app.add_option("--max-level", o.maxLevel,
                  "finest refine level to use (1 = root; parents stand in below)");
   app.add_option("--early-termination", o.earlyTermination, "stop rays at this opacity (1: never)")
@@ -90,13 +131,18 @@ void addOptions(CLI::App& app, Options& o) {
                "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early "
                "termination");
   app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
-  app.add_option("-o,--output", o.output, "EXR image to write")->required();
+  app.add_option("-o,--output", o.output,
+                 "image to write: NAME.exr (linear light, float RGBA) or NAME.png (8-bit sRGB)")
+      ->required();
   app.add_flag("--half", o.half,
                "write the EXR with 16-bit half-float channels (half the size; ~3 significant "
                "digits)");
-  app.add_option("--png", o.png, "also write a PNG over --background");
-  app.add_option("--background", o.background, "PNG background R,G,B in [0,1]")
+  app.add_option("--png", o.png, "also write a PNG beside the EXR");
+  app.add_option("--background", o.background, "PNG background R,G,B, sRGB display values in [0,1]")
       ->capture_default_str();
+  app.add_flag("--png-alpha", o.pngAlpha, "keep the alpha channel in the PNG (no background)");
+  app.add_flag("--colorbar", o.colorbar,
+               "add a colour bar to the PNG: the variable, its range and ticks in --scale");
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
   app.add_option("--max-memory", o.maxMemory,
                  "refuse a render needing more memory per rank (e.g. 4G; default: half of RAM)");
@@ -143,12 +189,92 @@ std::string numbered(const std::string& path, std::size_t view, std::size_t view
   return path.substr(0, dot) + n + path.substr(dot);
 }
 
+// The PNG background in linear light, from sRGB display values.
+std::array<float, 3> background(const Options& o) {
+  const Vec3 bg = parseVec(o.background, "--background");
+  std::array<float, 3> b{};
+  for (int c = 0; c < 3; ++c) {
+    if (!(bg[c] >= 0 && bg[c] <= 1))
+      throw UsageError("--background: '" + o.background +
+                       "' must be R,G,B with each in [0,1] (sRGB display values, not 0-255)");
+    b[static_cast<std::size_t>(c)] = render::srgbToLinear(static_cast<float>(bg[c]));
+  }
+  return b;
+}
+
+// What an output path writes, by its extension.
+enum class ImageKind { kExr, kPng };
+ImageKind imageKind(const std::string& path, const std::string& option) {
+  const std::size_t slash = path.rfind('/'), dot = path.rfind('.');
+  std::string ext = dot == std::string::npos || (slash != std::string::npos && dot < slash)
+                        ? ""
+                        : path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == "exr") return ImageKind::kExr;
+  if (ext == "png") return ImageKind::kPng;
+  throw UsageError(option + ": '" + path +
+                   "' has no known image extension (amrcast-render writes NAME.exr or NAME.png)");
+}
+
+// Options that would change nothing in the mode chosen are refused, with the reason.
+void refuseIneffective(const Options& o, bool underMpi) {
+  auto has = [&](const char* name) { return o.given.count(name) > 0; };
+  auto refuse = [](const std::string& option, const std::string& why) {
+    throw UsageError(option + ": has no effect " + why);
+  };
+  const bool uniform = o.form == "uniform";
+  if (has("fov") && has("ortho")) refuse("--fov", "with --ortho (an orthographic view)");
+  if (has("orbit") && o.orbit == 0) throw UsageError("--orbit must lie between 1 and 100000");
+  for (const char* p :
+       {"compositor", "radix", "distribution", "image-partition", "segment-buffer"}) {
+    if (has(p) && !underMpi) refuse(std::string("--") + p, "in one process (only under mpirun)");
+  }
+  for (const char* p : {"compositor", "radix"}) {
+    if (has(p) && !uniform)
+      refuse(std::string("--") + p,
+             "on the adaptive form, whose ray segments go to the pixels' owners "
+             "(--image-partition); it composites the uniform form's subdomains");
+  }
+  for (const char* p : {"distribution", "image-partition", "segment-buffer"}) {
+    if (has(p) && uniform)
+      refuse(std::string("--") + p,
+             "on the uniform form, which is split into k-d subdomains (see --compositor)");
+  }
+  if (has("radix") && o.compositor != "radix-k") refuse("--radix", "without --compositor radix-k");
+  if (o.reference) {
+    for (const char* p : {"data", "sampling", "early-termination"})
+      if (has(p)) refuse(std::string("--") + p, "with --reference, which sets it");
+  }
+  const ImageKind main = imageKind(o.output, "-o");
+  if (!o.png.empty()) {
+    if (imageKind(o.png, "--png") != ImageKind::kPng)
+      throw UsageError("--png: '" + o.png + "' must end in .png");
+    if (main == ImageKind::kPng) refuse("--png", "when -o already writes a PNG");
+  }
+  const bool pngOut = !o.png.empty() || main == ImageKind::kPng;
+  if (has("half") && main != ImageKind::kExr)
+    refuse("--half", "without an EXR output (-o NAME.exr)");
+  for (const char* p : {"background", "png-alpha", "colorbar"}) {
+    if (has(p) && !pngOut) refuse(std::string("--") + p, "without a PNG output");
+  }
+  if (has("background") && o.pngAlpha) refuse("--background", "with --png-alpha");
+  for (const char* p : {"overlay-color", "overlay-width"}) {
+    if (has(p) && o.overlay.empty()) refuse(std::string("--") + p, "without --overlay");
+  }
+  const bool tfFile = !o.tf.empty() && !render::TransferFunction::isPreset(o.tf);
+  if (has("range") && tfFile && o.cmap.empty() && o.opacity.empty())
+    refuse("--range", "on a transfer-function file, whose values are data values");
+}
+
 struct Scene {
   dataset::Manifest manifest;
   std::vector<render::Camera> views;
   render::TransferFunction tf;
   render::RenderJob job;
   std::string command;
+  std::string varName;
+  double cellMin = 0, cellMax = 0;  // of the variable
+  double rangeLo = 0, rangeHi = 0;  // what the transfer function spans (the colour bar's)
 };
 
 // The command line's strings as a typed job, checked once (every rank alike).
@@ -156,7 +282,11 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   render::RenderJob j;
   j.dataset = o.plotfile.empty() ? o.dataset : o.plotfile;
   j.var = o.var;
-  j.tf = o.tf;
+  j.tf = o.tf.empty() ? "density" : o.tf;
+  j.cmap = o.cmap;
+  j.opacity = o.opacity;
+  j.scale = o.scale;
+  j.range = o.range;
   j.form = render::parseForm(o.form);
   j.sampling = render::parseSampling(o.sampling);
   j.data = render::parseDataKind(o.data);
@@ -165,7 +295,7 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.referenceLength = o.refLength;
   j.maxLevel = o.maxLevel;
   j.shade = o.shade;
-  j.overlay = o.overlay == "blocks";
+  j.overlay = render::parseOverlay(o.overlay, o.overlayColor, o.overlayWidth);
   j.reference = o.reference;
   j.cull = !o.noCull;
   j.threads = o.threads;
@@ -211,7 +341,8 @@ void checkMemory(const Options& o, const dataset::Manifest& m, const render::Cam
   }
 }
 
-Scene prepare(Options& o, int argc, char** argv, int ranks) {
+Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
+  refuseIneffective(o, underMpi);
   if (o.reference) {
     o.data = "float";
     o.sampling = "uniform";
@@ -240,7 +371,7 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
     if (o.ortho > 0) c.orthoWidth = o.ortho, c.ortho = true;
     c.validate();
   }
-  if (o.orbit != 0) {
+  if (o.orbit != 0 || o.given.count("orbit")) {
     if (o.orbit < 1 || o.orbit > 100000) throw UsageError("--orbit must lie between 1 and 100000");
     if (views.size() > 1)
       throw UsageError("--orbit: " + o.cameraFile + " already holds several views");
@@ -250,6 +381,13 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   for (std::size_t v = 0; v < views.size(); ++v) {
     if (views[v].width != views[0].width || views[v].height != views[0].height)
       throw UsageError("--camera: " + o.cameraFile + ": every view must have the same size");
+  }
+  for (const std::string& out : {o.output, o.png, o.timings}) {
+    // A missing folder is found before the render, not after it.
+    const std::size_t slash = out.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : out.substr(0, slash + 1);
+    if (!out.empty() && access(dir.c_str(), W_OK) != 0)
+      throw UsageError(out + ": cannot write into " + dir + " (" + std::strerror(errno) + ")");
   }
   for (const std::string& out : {o.output, o.png}) {
     for (std::size_t v = 0; v < views.size() && !out.empty(); ++v) {
@@ -261,20 +399,56 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   cam = views.front();
   s.views = views;
   const dataset::ManifestVariable* mv = m.variable(o.var);
-  if (!mv) throw UsageError("--var: " + o.dataset + " has no variable '" + o.var + "'");
-  if (!render::TransferFunction::isPreset(o.tf) && access(o.tf.c_str(), R_OK) != 0 &&
-      o.tf.find('/') == std::string::npos && o.tf.find('.') == std::string::npos) {
-    throw UsageError("--tf: '" + o.tf +
-                     "' is neither a preset (density, contrast) nor a readable file");
+  if (!mv) {
+    std::string names;
+    for (const dataset::ManifestVariable& v : m.variables)
+      names += (names.empty() ? "" : ", ") + v.name;
+    throw UsageError("--var: " + (o.plotfile.empty() ? o.dataset : o.plotfile) +
+                     " has no variable '" + o.var + "' (it has: " + names + ")");
   }
-  s.tf = render::TransferFunction::isPreset(o.tf)
-             ? render::TransferFunction::preset(o.tf, mv->vertexMin, mv->vertexMax)
-             : render::TransferFunction::load(o.tf);
+  const std::string tfPath = o.tf.size() > 4 && o.tf.compare(o.tf.size() - 4, 4, ":log") == 0
+                                 ? o.tf.substr(0, o.tf.size() - 4)
+                                 : o.tf;
+  if (!o.tf.empty() && !render::TransferFunction::isPreset(o.tf) &&
+      access(tfPath.c_str(), F_OK) != 0 && tfPath.find('/') == std::string::npos &&
+      tfPath.find('.') == std::string::npos) {
+    throw UsageError("--tf: '" + o.tf +
+                     "' is neither a preset (density, contrast) nor a file (no such file)");
+  }
+  render::TransferFunctionSpec spec{o.tf, o.cmap, o.opacity, o.scale, std::nullopt};
+  if (!o.range.empty()) {
+    double lo = 0, hi = 0;
+    char comma = 0, extra = 0;
+    std::istringstream in(o.range);
+    if (!(in >> lo >> comma >> hi) || comma != ',' || (in >> extra))
+      throw UsageError("--range: '" + o.range + "' is not LO,HI");
+    spec.range = std::pair{lo, hi};
+  }
+  s.tf = render::buildTransferFunction(spec, o.var, mv->cellMin, mv->cellMax);
+  s.varName = o.var;
+  s.cellMin = mv->cellMin;
+  s.cellMax = mv->cellMax;
+  background(o);  // checked before the render
+  if (spec.range) {
+    std::tie(s.rangeLo, s.rangeHi) = *spec.range;
+  } else if (o.colorbar && !o.tf.empty() && !render::TransferFunction::isPreset(o.tf) &&
+             o.cmap.empty() && o.opacity.empty()) {
+    // A file's own span.
+    s.rangeLo = s.tf.fromScale(s.tf.points().front().value);
+    s.rangeHi = s.tf.fromScale(s.tf.points().back().value);
+  } else {
+    s.rangeLo = mv->cellMin;
+    s.rangeHi = mv->cellMax;
+  }
+  if (o.colorbar && !(s.rangeHi > s.rangeLo))
+    throw UsageError("--colorbar: the range [" + std::to_string(s.rangeLo) + ", " +
+                     std::to_string(s.rangeHi) + "] is empty (give --range LO,HI)");
   s.job = makeJob(o, ranks);
   if (o.maxLevel != 0 && (o.maxLevel < 1 || o.maxLevel > m.levels)) {
     throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
                      " (the refine levels)");
   }
+  if (s.job.maxLevel == 0) s.job.maxLevel = m.levels;  // levels count from 1 everywhere
   s.job.camera = cam.describe();
   s.job.views = views.size();
   s.job.vertexMode = m.vertexMode;
@@ -282,6 +456,64 @@ Scene prepare(Options& o, int argc, char** argv, int ranks) {
   s.command = "amrcast-render";
   for (int i = 1; i < argc; ++i) s.command += std::string(" ") + argv[i];
   return s;
+}
+
+// Warnings that save a wasted render (the picture would be empty, opaque or miss the data).
+std::vector<std::string> warnings(const Options& o, const Scene& s) {
+  std::vector<std::string> w;
+  const render::TransferFunction& tf = s.tf;
+  std::ostringstream range;
+  range << "the cell range of '" << s.varName << "', [" << s.cellMin << ", " << s.cellMax << "]";
+  const std::vector<render::ControlPoint>& pts = tf.points();
+  const double first = tf.fromScale(pts.front().value), last = tf.fromScale(pts.back().value);
+  const dataset::Manifest& m = s.manifest;
+  if (last < s.cellMin || first > s.cellMax) {
+    std::ostringstream msg;
+    msg << "the transfer function's points span [" << first << ", " << last << "], outside "
+        << range.str() << ": every sample takes its end colour (see --range)";
+    w.push_back(msg.str());
+  }
+  if (tf.maxOpacity(s.cellMin, s.cellMax) <= 0) {
+    w.push_back("the transfer function is transparent over " + range.str() +
+                ": the image will be empty");
+  } else {
+    // Opaque: even the least opacity on the data range stops every ray within the domain's
+    // thinnest extent.
+    const Vec3 ext = m.domain.hi - m.domain.lo;
+    double finest = 0;
+    for (int a = 0; a < 3; ++a) {
+      if (m.uniformLattice[a] > 1) {
+        const double h = ext[a] / static_cast<double>(m.uniformLattice[a] - 1);
+        finest = finest > 0 ? std::min(finest, h) : h;
+      }
+    }
+    const double ref = o.refLength > 0 ? o.refLength : finest;
+    const double thinnest = std::min({ext.x, ext.y, ext.z});
+    const double amin = std::min(1.0, static_cast<double>(tf.minOpacity(s.cellMin, s.cellMax)));
+    if (ref > 0 && amin > 0 &&
+        1 - std::pow(1.0 - amin, thinnest / ref) >= std::min(0.99, o.earlyTermination))
+      w.push_back("the transfer function is opaque over " + range.str() +
+                  ": only the domain's outer faces will show (lower --opacity)");
+  }
+  for (std::size_t v = 0; v < s.views.size(); ++v) {
+    const render::Camera& c = s.views[v];
+    const bool inside = c.eye.x >= m.domain.lo.x && c.eye.x <= m.domain.hi.x &&
+                        c.eye.y >= m.domain.lo.y && c.eye.y <= m.domain.hi.y &&
+                        c.eye.z >= m.domain.lo.z && c.eye.z <= m.domain.hi.z;
+    double x0, y0, x1, y1;
+    const int front = c.screenBounds(m.domain, &x0, &y0, &x1, &y1);
+    const bool outside = x1 < 0 || y1 < 0 || x0 > c.width || y0 > c.height;
+    if (!inside && (front == 0 || (front == 8 && outside))) {
+      w.push_back((s.views.size() > 1 ? "view " + std::to_string(v) + ": " : std::string()) +
+                  "the view misses the domain (check --eye, --look-at and --up)");
+    }
+  }
+  return w;
+}
+
+void printWarnings(const std::vector<std::string>& w) {
+  for (const std::string& line : w)
+    std::fprintf(stderr, "amrcast-render: warning: %s\n", line.c_str());
 }
 
 // One view's record in timings.json: its outputs, camera and per-rank timings.
@@ -299,18 +531,32 @@ render::ViewRecord viewRecord(const Options& o, const Scene& s, std::size_t v,
   return r;
 }
 
-void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& img) {
-  writeExr(numbered(o.output, v, s.views.size()), img,
-           {{"amrcast:command", s.command},
-            {"amrcast:settings", s.job.toJson().dump()},
-            {"amrcast:camera", s.views[v].describe()},
-            {"amrcast:transfer_function", s.tf.toText()}},
-           o.half);
-  if (!o.png.empty()) {
-    const Vec3 bg = parseVec(o.background, "--background");
-    const float b[3] = {static_cast<float>(bg.x), static_cast<float>(bg.y),
-                        static_cast<float>(bg.z)};
-    writePng(numbered(o.png, v, s.views.size()), img, b);
+// A view's images (the EXR and/or PNG) into `out`, committed by the caller with the rest.
+void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& img,
+                 AtomicFileSet& out) {
+  const std::string main = numbered(o.output, v, s.views.size());
+  std::string png = numbered(o.png, v, s.views.size());
+  if (imageKind(o.output, "-o") == ImageKind::kExr) {
+    writeExr(out.add(main, ".exr"), img,
+             {{"amrcast:command", s.command},
+              {"amrcast:settings", s.job.toJson().dump()},
+              {"amrcast:camera", s.views[v].describe()},
+              {"amrcast:transfer_function", s.tf.toText()}},
+             o.half);
+  } else {
+    png = main;
+  }
+  if (!png.empty()) {
+    const std::array<float, 3> bg = background(o);
+    Image8 display = toDisplay(img, bg.data(), o.pngAlpha);
+    if (o.colorbar) {
+      const Vec3 display8 = parseVec(o.background, "--background");
+      const unsigned char panel[3] = {static_cast<unsigned char>(std::lround(display8.x * 255)),
+                                      static_cast<unsigned char>(std::lround(display8.y * 255)),
+                                      static_cast<unsigned char>(std::lround(display8.z * 255))};
+      display = render::addColorbar(display, s.tf, s.rangeLo, s.rangeHi, s.varName, panel);
+    }
+    writePng(out.add(png, ".png"), display);
   }
 }
 
@@ -318,7 +564,7 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
 // model redistributes), then one record per view.
 void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
                   const render::LoadStats& ls, std::uint64_t bytesRead,
-                  std::vector<render::ViewRecord> views) {
+                  std::vector<render::ViewRecord> views, AtomicFileSet& out) {
   if (o.timings.empty()) return;
   const dataset::Manifest& m = s.manifest;
   render::RunRecord run;
@@ -340,7 +586,7 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
     }
   }
   run.views = std::move(views);
-  writeTextFile(o.timings, run.toText());
+  writeTextFile(out.add(o.timings), run.toText());
 }
 
 const char* kAbout =
@@ -357,25 +603,25 @@ int serialMain(int argc, char** argv) {
   Options o;
   CLI::App app{kAbout, "amrcast-render"};
   addOptions(app, o);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
   o.stepGiven = app.count("--step-factor") > 0;
+  o.given = givenOptions(app);
   std::optional<render::PlotfileDataset> converted;
   if (render::isPlotfile(o.dataset)) {
     converted.emplace(o.dataset, o.var, o.form == "uniform", o.threads);
     o.plotfile = o.dataset;
     o.dataset = converted->folder();
   }
-  Scene s = prepare(o, argc, argv, 1);
+  Scene s = prepare(o, argc, argv, 1, false);
+  printWarnings(warnings(o, s));
   render::LoadStats ls;
   render::Volume vol =
       render::loadVolume(o.dataset, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
   std::vector<render::ViewRecord> views;
   Progress progress(s.views.size() > 1);
   progress.begin("rendering views", s.views.size());
+  // One view's outputs appear together with the timings; a batch's views each on their own.
+  AtomicFileSet pending;
   for (std::size_t v = 0; v < s.views.size(); ++v) {
     render::RenderStats rs;
     const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
@@ -389,7 +635,8 @@ int serialMain(int argc, char** argv) {
     t.segments = rs.segments;
     t.bytesRead = ls.bytesRead;
     t.blocksHeld = ls.loaded;
-    writeImages(o, s, v, img);
+    writeImages(o, s, v, img, pending);
+    if (s.views.size() > 1) pending.commitAll();
     views.push_back(viewRecord(o, s, v, {t}));
     if (o.verbose) {
       std::fprintf(stderr, "view %zu: %llu samples, %llu segments, render %.3f s\n", v,
@@ -399,7 +646,8 @@ int serialMain(int argc, char** argv) {
     progress.update(v + 1);
   }
   progress.end();
-  writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views));
+  writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views), pending);
+  pending.commitAll();
   if (o.verbose) {
     std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     std::fprintf(stderr,
@@ -438,12 +686,9 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
   Options o;
   CLI::App app{kAbout, "amrcast-render"};
   addOptions(app, o);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return root ? app.exit(e) : e.get_exit_code();
-  }
+  if (const int code = cli::parse(app, argc, argv, root); code >= 0) return code;
   o.stepGiven = app.count("--step-factor") > 0;
+  o.given = givenOptions(app);
   try {
     Scene s;
     std::string error;
@@ -453,11 +698,12 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
                          ": under mpirun, render a dataset folder (amrcast-convert it first); "
                          "a FLASH file is rendered in one process");
       }
-      s = prepare(o, argc, argv, comm.size());
+      s = prepare(o, argc, argv, comm.size(), true);
     } catch (const std::exception& e) {
       error = e.what();
     }
     render::agree(comm, error);
+    if (root) printWarnings(warnings(o, s));
     if (root && o.verbose) std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     render::RankTimings loaded;
     const render::Volume vol =
@@ -484,9 +730,13 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
           ranks.push_back(
               render::rankFromJson(std::string(b.begin(), b.end()), "a rank's timings"));
         try {
-          writeImages(o, s, v, img);
+          AtomicFileSet pending;
+          writeImages(o, s, v, img, pending);
+          if (s.views.size() > 1) pending.commitAll();
           views.push_back(viewRecord(o, s, v, ranks));
-          if (v + 1 == s.views.size()) writeTimings(o, s, vol, loaded.load, bytesRead, views);
+          if (v + 1 == s.views.size())
+            writeTimings(o, s, vol, loaded.load, bytesRead, views, pending);
+          pending.commitAll();
         } catch (const std::exception& e) {
           error = e.what();
         }

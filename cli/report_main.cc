@@ -43,7 +43,7 @@ int run(int argc, char** argv) {
   // The timing reports share their inputs and outputs.
   std::vector<std::string> timings, calibration, predictFiles;
   std::string plot, machineFile, reference;
-  bool model = false;
+  bool model = false, allowMixed = false;
   int maxRanks = 4096, modelRanks = 256;
   auto outputs = [&](CLI::App* c) {
     c->add_option("timings", timings, "timings.json files written by amrcast-render --timings")
@@ -53,6 +53,9 @@ int run(int argc, char** argv) {
     c->add_option("--csv", csv, "also write the table as CSV to this file");
     c->add_option("--plot", plot,
                   "draw the figure into this PNG (its numbers go to NAME.plot.json beside it)");
+    c->add_flag("--allow-mixed", allowMixed,
+                "compare runs that differ in dataset, variable, camera or transfer function "
+                "(and, for scaling, in a setting other than P); refused otherwise");
   };
   auto modelOptions = [&](CLI::App* c) {
     c->add_flag("--model", model, "add the scaling model's predictions (needs --machine)");
@@ -91,16 +94,14 @@ int run(int argc, char** argv) {
   tradeoff->add_option("--reference", reference, "the reference renderer's EXR")
       ->required()
       ->check(CLI::ExistingFile);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  auto readAll = [](const std::vector<std::string>& files) {
+  if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
+  auto readAll = [&](const std::vector<std::string>& files,
+                     report::Comparison kind = report::Comparison::kSameScene) {
     std::vector<report::ViewRun> runs;
     for (const std::string& f : files) {
       for (report::ViewRun& r : report::readTimings(f)) runs.push_back(std::move(r));
     }
+    if (!allowMixed) report::checkComparable(runs, kind);
     return runs;
   };
   auto emit = [&](const report::Report& r) {
@@ -122,7 +123,7 @@ int run(int argc, char** argv) {
     for (const std::string& f : predictFiles) so.machines.push_back(report::readMachine(f));
     if (!so.machines.empty() && !model) throw UsageError("--predict needs --model");
     so.maxRanks = maxRanks;
-    emit(report::scalingReport(readAll(timings), so));
+    emit(report::scalingReport(readAll(timings, report::Comparison::kAllButRanks), so));
   }
   if (wait->parsed()) {
     report::WaitOptions wo;

@@ -62,11 +62,7 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({7, 8, 9}));
   app.add_flag("--force", o.force, "replace an existing output file");
   app.add_flag("-q,--quiet", o.quiet, "print nothing on success");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int code = amrcast::cli::parse(app, argc, argv); code >= 0) return code;
 
   amrcast::Index3 cells = amrcast::cli::parseTriple(o.blockSize, "--block-size");
   amrcast::Hierarchy h;

@@ -30,13 +30,36 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
+AtomicFile& AtomicFileSet::add(const std::string& path, const std::string& suffix) {
+  files_.push_back(std::make_unique<AtomicFile>(path, suffix));
+  return *files_.back();
+}
+
+void AtomicFileSet::commitAll() {
+  for (std::size_t i = 0; i < files_.size(); ++i) {
+    try {
+      files_[i]->commit();
+    } catch (const Error&) {
+      for (std::size_t j = 0; j < i; ++j) std::remove(files_[j]->path().c_str());
+      files_.clear();
+      throw;
+    }
+  }
+  files_.clear();
+}
+
 void writeTextFile(const std::string& path, const std::string& text) {
   AtomicFile file(path);
+  writeTextFile(file, text);
+  file.commit();
+}
+
+void writeTextFile(AtomicFile& file, const std::string& text) {
   std::ofstream out(file.temp());
+  if (!out) throw Error(file.path() + ": cannot create (" + std::strerror(errno) + ")");
   out << text;
   out.close();
-  if (!out) throw Error(path + ": cannot write (disk full?)");
-  file.commit();
+  if (!out) throw Error(file.path() + ": cannot write (disk full?)");
 }
 
 }  // namespace amrcast

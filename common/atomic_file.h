@@ -3,7 +3,9 @@
 // commit removes its temporary, so that a failed run leaves no half-written file.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace amrcast {
 
@@ -26,8 +28,23 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+// Outputs that appear together or not at all (an image's EXR, PNG and timings): each is written
+// to its temporary, then commitAll() renames every one; when a rename fails, those already in
+// place are removed. Destroyed without commitAll(), it removes every temporary.
+class AtomicFileSet {
+ public:
+  AtomicFile& add(const std::string& path, const std::string& suffix = "");
+  void commitAll();
+  bool empty() const { return files_.empty(); }
+
+ private:
+  std::vector<std::unique_ptr<AtomicFile>> files_;
+};
+
 // Writes text to path atomically; throws Error naming the path (and leaves nothing) when it
 // cannot.
 void writeTextFile(const std::string& path, const std::string& text);
+// The same into an uncommitted AtomicFile.
+void writeTextFile(AtomicFile& out, const std::string& text);
 
 }  // namespace amrcast

@@ -6,13 +6,16 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
 #include <half.h>
 #include <png.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
 #include "common/atomic_file.h"
@@ -20,14 +23,39 @@
 
 namespace amrcast {
 
+namespace {
+
+// A library's message about the temporary, naming the user's path instead.
+std::string naming(std::string message, const AtomicFile& out) {
+  for (std::size_t at; (at = message.find(out.temp())) != std::string::npos;)
+    message.replace(at, out.temp().size(), out.path());
+  return message;
+}
+
+}  // namespace
+
 void writeExr(const std::string& path, const Image& image,
               const std::map<std::string, std::string>& attributes, bool halfFloat) {
-  if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
   AtomicFile out(path, ".exr");
+  writeExr(out, image, attributes, halfFloat);
+  out.commit();
+}
+
+void writeExr(AtomicFile& out, const Image& image,
+              const std::map<std::string, std::string>& attributes, bool halfFloat) {
+  const std::string& path = out.path();
+  if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
   const std::string& tmp = out.temp();
   try {
     Imf::Header header(image.width, image.height);
     header.compression() = Imf::RLE_COMPRESSION;
+    // Linear light with the sRGB (Rec. 709) primaries, said in the standard attribute and in
+    // words.
+    Imf::addChromaticities(header, Imf::Chromaticities());
+    header.insert("amrcast:color_space",
+                  Imf::StringAttribute("linear light, Rec. 709 / sRGB primaries, premultiplied "
+                                       "alpha (transfer-function colours are sRGB display values, "
+                                       "linearized before compositing)"));
     const Imf::PixelType type = halfFloat ? Imf::HALF : Imf::FLOAT;
     for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(type));
     for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
@@ -45,9 +73,8 @@ void writeExr(const std::string& path, const Image& image,
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   } catch (const std::exception& e) {
-    throw Error(path + ": cannot write EXR (" + e.what() + ")");
+    throw Error(path + ": cannot write EXR (" + naming(e.what(), out) + ")");
   }
-  out.commit();
 }
 
 Image readExr(const std::string& path, std::map<std::string, std::string>* attributes) {
@@ -79,29 +106,40 @@ Image readExr(const std::string& path, std::map<std::string, std::string>* attri
   }
 }
 
-namespace {
+namespace {}  // namespace
 
-// The sRGB-encoded rows of the image over `background`, computed before libpng is involved.
-std::vector<unsigned char> pngRows(const Image& image, const float background[3]) {
-  std::vector<unsigned char> rows(static_cast<std::size_t>(image.width) * image.height * 3);
+Image8 toDisplay(const Image& image, const float background[3], bool alpha) {
+  Image8 out(image.width, image.height, alpha ? 4 : 3);
+  auto encode = [](double v) {
+    v = std::min(1.0, std::max(0.0, v));
+    v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;  // sRGB
+    return static_cast<unsigned char>(std::lround(v * 255));
+  };
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {
       const float* p = image.pixel(x, y);
-      for (int c = 0; c < 3; ++c) {
-        double v = p[c] + (1.0 - p[3]) * background[c];
-        v = std::min(1.0, std::max(0.0, v));
-        v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;  // sRGB
-        rows[(static_cast<std::size_t>(y) * image.width + x) * 3 + c] =
-            static_cast<unsigned char>(std::lround(v * 255));
+      unsigned char* q = out.pixel(x, y);
+      if (alpha) {
+        // Straight (not premultiplied) colour, as PNG stores it.
+        const double a = std::min(1.0f, std::max(0.0f, p[3]));
+        for (int c = 0; c < 3; ++c) q[c] = encode(a > 0 ? p[c] / a : 0.0);
+        q[3] = static_cast<unsigned char>(std::lround(a * 255));
+      } else {
+        for (int c = 0; c < 3; ++c) q[c] = encode(p[c] + (1.0 - p[3]) * background[c]);
       }
     }
   }
-  return rows;
+  return out;
 }
+
+namespace {
 
 // libpng reports errors by longjmp: nothing in this function changes after setjmp, so that
 // nothing can be clobbered.
-bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
+bool writePngFile(FILE* f, const Image8& image) {
+  const int width = image.width, height = image.height;
+  const unsigned char* rows = image.data.data();
+  const std::size_t rowBytes = static_cast<std::size_t>(width) * image.channels;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   if (!png) return false;
   png_infop info = png_create_info_struct(png);
@@ -111,13 +149,14 @@ bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
   }
   png_init_io(png, f);
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+               image.channels == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   // zlib's fastest level: a render's PNG is a preview, and level 6 took most of its write time.
   png_set_compression_level(png, 1);
+  png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   png_write_info(png, info);
   for (int y = 0; y < height; ++y) {
-    png_write_row(png, rows + static_cast<std::size_t>(y) * width * 3);
+    png_write_row(png, rows + static_cast<std::size_t>(y) * rowBytes);
   }
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
@@ -127,13 +166,35 @@ bool writePngFile(FILE* f, int width, int height, const unsigned char* rows) {
 }  // namespace
 
 void writePng(const std::string& path, const Image& image, const float background[3]) {
-  const std::vector<unsigned char> rows = pngRows(image, background);
+  const Image8 display = toDisplay(image, background, false);
   AtomicFile out(path, ".png");
-  FILE* f = std::fopen(out.temp().c_str(), "wb");
-  if (!f) throw Error(path + ": cannot create PNG");
-  const bool ok = writePngFile(f, image.width, image.height, rows.data());
-  if (std::fclose(f) != 0 || !ok) throw Error(path + ": cannot write PNG");
+  writePng(out, display);
   out.commit();
+}
+
+void writePng(AtomicFile& out, const Image8& image) {
+  const std::string& path = out.path();
+  if (image.width <= 0 || image.height <= 0) throw Error(path + ": empty image");
+  FILE* f = std::fopen(out.temp().c_str(), "wb");
+  if (!f) throw Error(path + ": cannot create PNG (" + std::strerror(errno) + ")");
+  const bool ok = writePngFile(f, image);
+  if (std::fclose(f) != 0 || !ok) throw Error(path + ": cannot write PNG (disk full?)");
+}
+
+Image8 readPng(const std::string& path) {
+  png_image im{};
+  im.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&im, path.c_str()))
+    throw FormatError(path + ": cannot read PNG (" + im.message + ")");
+  const bool alpha = (im.format & PNG_FORMAT_FLAG_ALPHA) != 0;
+  im.format = alpha ? PNG_FORMAT_RGBA : PNG_FORMAT_RGB;
+  Image8 out(static_cast<int>(im.width), static_cast<int>(im.height), alpha ? 4 : 3);
+  if (!png_image_finish_read(&im, nullptr, out.data.data(), 0, nullptr)) {
+    const std::string why = im.message;
+    png_image_free(&im);
+    throw FormatError(path + ": cannot read PNG (" + why + ")");
+  }
+  return out;
 }
 
 ImageMetrics compareImages(const Image& a, const Image& b) {

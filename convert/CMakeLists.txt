@@ -1,8 +1,8 @@
 # FLASH file → dataset folder: vertices, the uniform mesh, the conversion's stages.
 amrcast_library(convert
-  SOURCES conversion.cc uniform_mesh.cc vertex_field.cc
+  SOURCES conversion.cc derived.cc uniform_mesh.cc vertex_field.cc
   PUBLIC amrcast::flash amrcast::dataset amrcast::dataset_vdb
-  PRIVATE TBB::tbb ZLIB::ZLIB)
+  PRIVATE TBB::tbb ZLIB::ZLIB muparser::muparser)
 
 # `amrcast-render PLOTFILE`: the converter behind one entry point, in a shared library that the
 # renderer opens on demand (render/plotfile.cc), so that only such renders load HDF5.

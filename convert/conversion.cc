@@ -17,6 +17,7 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "convert/derived.h"
 #include "convert/uniform_mesh.h"
 #include "dataset/levels_vdb.h"
 #include "dataset/manifest.h"
@@ -131,6 +132,12 @@ void checkOutput(const ConvertOptions& o, const fs::path& out, const fs::path& i
 // hierarchy, and the memory it needs (refused before allocating).
 struct Plan {
   std::vector<std::string> vars, uniformVars;
+  std::vector<DerivedVariable> derived;
+  const DerivedVariable* derivedNamed(const std::string& name) const {
+    for (const DerivedVariable& d : derived)
+      if (d.name == name) return &d;
+    return nullptr;
+  }
   Hierarchy h;
   std::uint64_t maxMemory = 0;
   Index3 verts, lattice;
@@ -141,9 +148,17 @@ struct Plan {
 };
 
 std::vector<std::string> chooseVariables(const ConvertOptions& o, const FlashFile& file,
-                                         std::vector<std::string>* uniformVars) {
+                                         std::vector<std::string>* uniformVars,
+                                         std::vector<DerivedVariable>* derived) {
   const FlashInfo& info = file.info();
   std::vector<std::string> vars = o.variables.empty() ? info.variables : o.variables;
+  for (const std::string& spec : o.derive) {
+    derived->push_back(parseDerived(spec, info.variables));
+    for (const DerivedVariable& d : *derived) {
+      if (&d != &derived->back() && d.name == derived->back().name)
+        throw UsageError("--derive: '" + d.name + "' is derived twice");
+    }
+  }
   for (const std::string& v : vars) {
     if (!file.hasVariable(v)) {
       std::string known;
@@ -152,6 +167,7 @@ std::vector<std::string> chooseVariables(const ConvertOptions& o, const FlashFil
                        ")");
     }
   }
+  for (const DerivedVariable& d : *derived) vars.push_back(d.name);
   if (o.uniform) {
     *uniformVars = o.uniformVariables.empty() ? vars : o.uniformVariables;
     for (const std::string& v : *uniformVars) {
@@ -206,7 +222,7 @@ Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
                            std::to_string(file.info().dims) + "D)");
   }
   Plan p;
-  p.vars = chooseVariables(o, file, &p.uniformVars);
+  p.vars = chooseVariables(o, file, &p.uniformVars, &p.derived);
   p.h = validHierarchy(o, file);
   p.maxMemory = o.maxMemory ? o.maxMemory : physicalMemory() / 2;
   p.blocks = p.h.blocks.size();
@@ -230,7 +246,14 @@ struct VariablePass {
 void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, VariablePass* v) {
   const std::string& name = v->entry.name;
   v->h = p.h;
-  v->h.variables = {{name, file.readVariable(name)}};
+  if (const DerivedVariable* d = p.derivedNamed(name)) {
+    v->entry.derived = d->expression;
+    v->h.variables = {{name, evaluateDerived(*d, [&](const std::string& operand) {
+                         return file.readVariable(operand);
+                       })}};
+  } else {
+    v->h.variables = {{name, file.readVariable(name)}};
+  }
   std::vector<float>& data = v->h.variables[0].data;
   v->entry.nonFiniteRepaired =
       handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
@@ -488,7 +511,7 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   m.blocks = static_cast<std::int64_t>(p.blocks);
   for (const Block& b : h.blocks) m.leaves += b.leaf ? 1 : 0;
   for (int l = 0; l < m.levels; ++l) {
-    dataset::ManifestLevel level{l, 0, 0, h.cellSize(l)};
+    dataset::ManifestLevel level{l + 1, 0, 0, h.cellSize(l)};
     for (const Block& blk : h.blocks) {
       if (blk.level != l) continue;
       ++level.blocks;

@@ -16,6 +16,7 @@ struct ConvertOptions {
   std::string input;
   std::string output;
   std::vector<std::string> variables;         // empty: all
+  std::vector<std::string> derive;            // NAME=EXPRESSION, computed from cell variables
   bool uniform = false;                       // write uniform-<var>.q8
   std::vector<std::string> uniformVariables;  // empty: all converted variables
   bool uniformVdb = false;                    // and uniform-<var>.vdb

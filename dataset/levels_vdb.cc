@@ -105,7 +105,7 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
               hi = std::max(hi, v);
             }
       }
-      g->insertMeta("level", openvdb::Int32Metadata(l));
+      g->insertMeta("level", openvdb::Int32Metadata(l + 1));
       g->insertMeta("variable", openvdb::StringMetadata(name));
       g->insertMeta("block_size",
                     openvdb::Vec3IMetadata(openvdb::Vec3i(
@@ -129,7 +129,7 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
                                   static_cast<openvdb::Int32>(b.coord.k)),
                    b.leaf ? 1 : 2);
     }
-    t->insertMeta("level", openvdb::Int32Metadata(l));
+    t->insertMeta("level", openvdb::Int32Metadata(l + 1));
     t->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
     t->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
     grids.push_back(t);

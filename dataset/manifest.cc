@@ -71,7 +71,8 @@ json variableJson(const ManifestVariable& v) {
             {"max", v.quantMax},
             {"floor", v.quantFloor},
             {"step", v.quantStep}}},
-          {"files", files}};
+          {"files", files},
+          {"derived", v.derived}};
 }
 
 json storageJson(const StorageTable& s) {
@@ -119,6 +120,7 @@ std::string fileName(const JsonFields& f, const json& j, const char* key, const 
 ManifestVariable parseVariable(const JsonFields& f, const json& v, const std::string& p) {
   ManifestVariable mv;
   mv.name = f.text(v, "name", p);
+  if (f.has(v, "derived")) mv.derived = f.text(v, "derived", p);
   mv.vertexMin = f.number(v, "vertex_min", p);
   mv.vertexMax = f.number(v, "vertex_max", p);
   if (mv.vertexMin > mv.vertexMax) throw f.bad(p, "variable '" + mv.name + "' has min > max");
@@ -218,7 +220,7 @@ void parseRecord(const JsonFields& f, const json& j, Manifest* m) {
     const json& levels = f.array(j, "per_level", "");
     for (std::size_t l = 0; l < levels.size(); ++l) {
       const std::string p = JsonFields::item("per_level", l);
-      m->perLevel.push_back({static_cast<int>(f.integer(levels[l], "level", p, 0, 40)),
+      m->perLevel.push_back({static_cast<int>(f.integer(levels[l], "level", p, 1, 40)),
                              f.integer(levels[l], "blocks", p, 0, kBig),
                              f.integer(levels[l], "leaves", p, 0, kBig),
                              f.vec3(levels[l], "cell_size", p)});

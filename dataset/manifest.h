@@ -38,13 +38,14 @@ struct ManifestOptions {
 };
 
 struct ManifestLevel {
-  int level = 0;
+  int level = 1;  // the refine level, from 1 at the root (as FLASH counts)
   std::int64_t blocks = 0, leaves = 0;
   Vec3 cellSize;
 };
 
 struct ManifestVariable {
   std::string name;
+  std::string derived;                  // amrcast-convert --derive's expression; "" for the file's
   double cellMin = 0, cellMax = 0;      // over the leaves' cells
   double vertexMin = 0, vertexMax = 0;  // over every stored vertex
   std::uint64_t nonFiniteRepaired = 0;
@@ -100,7 +101,7 @@ struct Manifest {
 };
 
 // The version this build writes and reads; an older or newer file is refused with both named.
-constexpr int kManifestVersion = 1;
+constexpr int kManifestVersion = 2;  // 2: levels numbered from 1 (levels.vdb names, per_level)
 
 // The JSON text of a manifest (what writeManifest stores).
 std::string toJson(const Manifest& m);

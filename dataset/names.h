@@ -24,13 +24,14 @@ inline std::string uniformQ8FileName(const std::string& var) {
 inline std::string uniformVdbFileName(const std::string& var) {
   return "uniform-" + var + ".vdb";
 }
-// levels.vdb: the FloatGrid of a variable at a 0-based level (dens.L3), and the topology
-// Int32Grid of a level (blocks.L3).
+// levels.vdb: the FloatGrid of a variable at a 0-based level, named by its refine level (from 1
+// at the root, as FLASH counts: level 2 is dens.L3), and the topology Int32Grid of a level
+// (blocks.L3).
 inline std::string levelGridName(const std::string& var, int level) {
-  return var + ".L" + std::to_string(level);
+  return var + ".L" + std::to_string(level + 1);
 }
 inline std::string topologyGridName(int level) {
-  return "blocks.L" + std::to_string(level);
+  return "blocks.L" + std::to_string(level + 1);
 }
 
 }  // namespace amrcast::dataset

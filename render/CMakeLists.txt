@@ -1,11 +1,20 @@
+# The colour-map tables (data in colormaps/*.txt) as one generated source.
+file(GLOB colormap_tables CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/colormaps/*.txt)
+set(colormap_source ${CMAKE_CURRENT_BINARY_DIR}/colormap_tables.cc)
+add_custom_command(OUTPUT ${colormap_source}
+  COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/colormaps -DOUT=${colormap_source}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/colormaps/embed.cmake
+  DEPENDS ${colormap_tables} ${CMAKE_CURRENT_SOURCE_DIR}/colormaps/embed.cmake
+  COMMENT "Embedding the colour maps")
+
 # The renderer: job, camera, transfer function, loading, casting, compositing, timings.json.
 amrcast_library(render
-  SOURCES camera.cc comm/agree.cc comm/in_process.cc compositing/binary_swap.cc
+  SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc comm/agree.cc comm/in_process.cc compositing/binary_swap.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
           render_job.cc run_record.cc segment_exchange.cc transfer_function.cc visibility_order.cc volume.cc
   PUBLIC amrcast::dataset
-  PRIVATE TBB::tbb)
+  PRIVATE TBB::tbb Freetype::Freetype)
 
 # MPI stays in one small library behind the Communicator interface.
 amrcast_library(render_mpi

@@ -87,6 +87,10 @@ class Tracer {
       depth_[i] = a >= 1 ? std::numeric_limits<double>::max() : -std::log1p(-a) / ref_;
     }
     uniformStep_ = v.finestCell * o.stepFactor;
+    // The overlay's colour premultiplied, in linear light.
+    const float a = o.overlay.color[3];
+    for (int i = 0; i < 3; ++i) overlay_.rgba[i] = srgbToLinear(o.overlay.color[i]) * a;
+    overlay_.rgba[3] = a;
   }
 
   // The step a block is sampled with.
@@ -158,9 +162,9 @@ class Tracer {
     samples_ = samples;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
     int n = 0;
-    if (o_.overlay && t0 > pr_->T0 && onEdge(b, t0)) {
-      constexpr float a = 0.8f, c = 0.85f * 0.8f;  // light grey, 80% opaque
-      out[n++] = {t0, {c, c, c, a}};
+    if (o_.overlay.draws(b) && t0 > pr_->T0 && onEdge(b, t0)) {
+      out[n] = overlay_;
+      out[n++].depth = t0;
     }
     const SegmentAccum seg = block(b, t0, t1);
     if (seg.a > 0) {
@@ -173,10 +177,10 @@ class Tracer {
   }
 
  private:
-  // Whether the ray enters the block within 0.75 pixel of one of its edges (the overlay).
+  // Whether the ray enters the block within half the overlay's width of one of its edges.
   bool onEdge(const VolumeBlock& b, double t) const {
     const Vec3 p = pr_->ray.o + pr_->ray.d * t;
-    const double w = 0.75 * cam_.pixelWidth(t);
+    const double w = 0.5 * o_.overlay.width * cam_.pixelWidth(t);
     int near = 0;
     for (int a = 0; a < 3; ++a)
       near += (std::fabs(p[a] - b.box.lo[a]) < w || std::fabs(p[a] - b.box.hi[a]) < w) ? 1 : 0;
@@ -376,6 +380,7 @@ class Tracer {
   std::array<double, 256> depth_;  // optical depth per unit length of each table entry
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
+  RaySegment overlay_;
   const PixelRay* pr_ = nullptr;  // the current ray
   std::uint64_t* samples_ = nullptr;
 };
@@ -451,9 +456,9 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
   t.across = (camera.width + Tiles::kSize - 1) / Tiles::kSize;
   t.down = (camera.height + Tiles::kSize - 1) / Tiles::kSize;
   t.lists.resize(static_cast<std::size_t>(t.count()));
-  // Blocks not loaded (culled) still draw their edges under the overlay.
+  // Blocks not loaded (culled) may still draw their edges under the overlay.
   const std::vector<int> order = frontToBack(
-      volume, camera, [&](const VolumeBlock& b) { return b.loaded || options.overlay; });
+      volume, camera, [&](const VolumeBlock& b) { return b.loaded || options.overlay.draws(b); });
   for (int id : order) {
     Tiles::Entry e{id, 0, 0, 0, 0};
     footprint(camera, volume.blocks[static_cast<std::size_t>(id)].box, &e.x0, &e.y0, &e.x1, &e.y1);

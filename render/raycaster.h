@@ -20,13 +20,26 @@ namespace amrcast::render {
 
 enum class Sampling { kAdaptive, kUniform };
 
+// The block-edge overlay (the paper's Fig. 5): edges drawn depth-correct where a ray enters a
+// block near two of its faces.
+struct Overlay {
+  bool on = false;
+  bool all = false;                              // every sampled block, not only the visible ones
+  int minLevel = 0, maxLevel = 1 << 20;          // 0-based, inclusive
+  float color[4] = {0.85f, 0.85f, 0.85f, 0.8f};  // sRGB display colour, opacity
+  double width = 1.5;                            // pixels
+  bool draws(const VolumeBlock& b) const {
+    return on && (all ? b.sampled : b.visible) && b.level >= minLevel && b.level <= maxLevel;
+  }
+};
+
 struct RenderOptions {
   Sampling sampling = Sampling::kAdaptive;
   double stepFactor = 1.0;        // Δ = cell size × factor
   double earlyTermination = 1.0;  // stop a ray at this opacity; ≥ 1: never
   double referenceLength = 0;     // opacity is per this length; 0: the finest cell size
   bool shade = false;             // analytic trilinear gradient, headlight
-  bool overlay = false;           // block edges, depth-correct
+  Overlay overlay;                // block edges, depth-correct
   double maxSamples = 2e11;       // refuse renders that would take more samples
   int threads = 0;                // 0: all cores
   bool simd = true;               // the AVX2 inner loop for 8-bit bricks, where the CPU has it

@@ -41,7 +41,66 @@ std::string number(double v) {
   return s.str();
 }
 
+std::string colorText(const float c[4]) {
+  std::ostringstream s;
+  for (int i = 0; i < 4; ++i) s << (i ? "," : "") << c[i];
+  return s.str();
+}
+
 }  // namespace
+
+Overlay parseOverlay(const std::string& spec, const std::string& color, double width) {
+  Overlay o;
+  if (spec.empty()) return o;
+  o.on = true;
+  if (spec == "all") {
+    o.all = true;
+  } else if (spec.rfind("blocks:", 0) == 0) {
+    const std::string range = spec.substr(7);
+    int lo = 0, hi = 0;
+    char dash = 0, extra = 0;
+    std::istringstream in(range);
+    if (!(in >> lo >> dash >> hi) || dash != '-' || (in >> extra) || lo < 1 || hi < lo)
+      throw UsageError("--overlay: '" + spec +
+                       "' is not blocks:LMIN-LMAX (refine levels, 1 = root, LMIN <= LMAX)");
+    o.minLevel = lo - 1;
+    o.maxLevel = hi - 1;
+  } else if (spec != "blocks") {
+    throw UsageError("--overlay: '" + spec + "' is not blocks, blocks:LMIN-LMAX or all");
+  }
+  if (!color.empty()) {
+    std::istringstream in(color);
+    std::string part;
+    int n = 0;
+    while (std::getline(in, part, ',')) {
+      std::size_t used = 0;
+      double v = -1;
+      try {
+        v = std::stod(part, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (n >= 4 || used == 0 || used != part.size() || !(v >= 0 && v <= 1))
+        throw UsageError("--overlay-color: '" + color +
+                         "' is not R,G,B,A with each in [0, 1] (sRGB colour, opacity)");
+      o.color[n++] = static_cast<float>(v);
+    }
+    if (n != 4)
+      throw UsageError("--overlay-color: '" + color +
+                       "' is not R,G,B,A with each in [0, 1] (sRGB colour, opacity)");
+  }
+  if (!(width > 0 && width <= 100))
+    throw UsageError("--overlay-width: " + number(width) + " is not in (0, 100] pixels");
+  o.width = width;
+  return o;
+}
+
+std::string overlaySpec(const Overlay& o) {
+  if (!o.on) return "";
+  if (o.all) return "all";
+  if (o.minLevel == 0 && o.maxLevel >= (1 << 20)) return "blocks";
+  return "blocks:" + std::to_string(o.minLevel + 1) + "-" + std::to_string(o.maxLevel + 1);
+}
 
 Form parseForm(const std::string& name) {
   return kForms.parse(name);
@@ -85,12 +144,19 @@ std::string RenderJob::toCommandLine() const {
   std::string c = "amrcast-render " + word(dataset) + " --var " + word(var) + " --form " +
                   toString(form) + " --sampling " + toString(sampling) + " --step-factor " +
                   number(stepFactor) + " --data " + toString(data) + " --tf " + word(tf);
+  if (!cmap.empty()) c += " --cmap " + word(cmap);
+  if (!opacity.empty()) c += " --opacity " + word(opacity);
+  if (scale != "linear") c += " --scale " + word(scale);
+  if (!range.empty()) c += " --range " + word(range);
   if (!camera.empty()) c += " " + camera;
   if (maxLevel > 0) c += " --max-level " + std::to_string(maxLevel);
   c += " --early-termination " + number(earlyTermination);
   if (referenceLength > 0) c += " --reference-length " + number(referenceLength);
   if (shade) c += " --shade";
-  if (overlay) c += " --overlay blocks";
+  if (overlay.on) {
+    c += " --overlay " + overlaySpec(overlay) + " --overlay-color " + colorText(overlay.color) +
+         " --overlay-width " + number(overlay.width);
+  }
   if (!cull) c += " --no-cull";
   if (threads > 0) c += " --threads " + std::to_string(threads);
   if (ranks > 1) {
@@ -110,11 +176,17 @@ nlohmann::json RenderJob::toJson() const {
           {"step_factor", stepFactor},
           {"data", toString(data)},
           {"tf", tf},
+          {"cmap", cmap},
+          {"opacity", opacity},
+          {"scale", scale},
+          {"range", range},
           {"camera", camera},
           {"max_level", maxLevel},
           {"early_termination", earlyTermination},
           {"shade", shade},
-          {"overlay", overlay ? "blocks" : ""},
+          {"overlay", overlaySpec(overlay)},
+          {"overlay_color", colorText(overlay.color)},
+          {"overlay_width", overlay.width},
           {"reference", reference},
           {"cull", cull},
           {"ranks", ranks},
@@ -164,7 +236,20 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
   if (f.has(j, "max_level"))
     job.maxLevel = static_cast<int>(f.integer(j, "max_level", path, 0, 64));
   if (f.has(j, "shade")) job.shade = f.boolean(j, "shade", path);
-  if (f.has(j, "overlay")) job.overlay = f.text(j, "overlay", path) == "blocks";
+  for (auto [key, field] : {std::pair{"cmap", &job.cmap}, std::pair{"opacity", &job.opacity},
+                            std::pair{"scale", &job.scale}, std::pair{"range", &job.range}}) {
+    if (f.has(j, key)) *field = f.text(j, key, path);
+  }
+  if (f.has(j, "overlay")) {
+    try {
+      job.overlay = parseOverlay(
+          f.text(j, "overlay", path),
+          f.has(j, "overlay_color") ? f.text(j, "overlay_color", path) : "",
+          f.has(j, "overlay_width") ? f.number(j, "overlay_width", path, 0) : Overlay().width);
+    } catch (const UsageError& e) {
+      throw f.bad(JsonFields::join(path, "overlay"), e.what());
+    }
+  }
   if (f.has(j, "cull")) job.cull = f.boolean(j, "cull", path);
   if (f.has(j, "views")) job.views = f.count(j, "views", path);
   if (f.has(j, "radix") && !f.text(j, "radix", path).empty()) {

@@ -26,8 +26,15 @@ const char* toString(Sampling s);
 DataKind parseDataKind(const std::string& name);
 const char* toString(DataKind d);
 
+// --overlay blocks[:LMIN-LMAX] | all, --overlay-color R,G,B,A, --overlay-width W; levels are
+// refine levels (1 = root). Throws UsageError naming the option.
+Overlay parseOverlay(const std::string& spec, const std::string& color, double width);
+std::string overlaySpec(const Overlay& o);  // the --overlay text; "" when off
+
 struct RenderJob {
   std::string dataset, var = "dens", tf = "density";
+  // How the transfer function was composed (colormap.h): "" when not given.
+  std::string cmap, opacity, scale = "linear", range;
   Form form = Form::kAdaptive;
   Sampling sampling = Sampling::kAdaptive;
   DataKind data = DataKind::kQ8;
@@ -35,7 +42,8 @@ struct RenderJob {
   double earlyTermination = 0.99;  // ≥ 1: never
   double referenceLength = 0;      // 0: the finest cell
   int maxLevel = 0;                // 1-based refine level cap; 0: none
-  bool shade = false, overlay = false, reference = false, cull = true;
+  bool shade = false, reference = false, cull = true;
+  Overlay overlay;
   int threads = 0;  // 0: all cores (1 per rank under mpirun)
   // Parallel (under mpirun -np ranks).
   int ranks = 1;

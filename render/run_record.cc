@@ -128,7 +128,7 @@ std::vector<VisibleBlock> parseVisible(const JsonFields& f, const json& top, int
     }
     VisibleBlock b;
     b.index = v[0].get<int>();
-    b.level = v[1].get<int>();
+    b.level = v[1].get<int>() - 1;  // stored as the refine level, from 1 at the root
     if (b.index < 0 || b.level < 0 || b.level >= levels) throw f.bad(p, "out of range");
     b.coord = {v[2].get<std::int64_t>(), v[3].get<std::int64_t>(), v[4].get<std::int64_t>()};
     b.box = {{v[5].get<double>(), v[6].get<double>(), v[7].get<double>()},
@@ -179,9 +179,9 @@ void ViewRecord::summarize() {
 
 json RunRecord::toJson() const {
   const LoadStats& b = blocks;
-  json visibleJson = json::array();  // [index, level, i, j, k, lo x y z, hi x y z]
+  json visibleJson = json::array();  // [index, refine level, i, j, k, lo x y z, hi x y z]
   for (const VisibleBlock& v : visible) {
-    visibleJson.push_back({static_cast<std::size_t>(v.index), v.level, v.coord.i, v.coord.j,
+    visibleJson.push_back({static_cast<std::size_t>(v.index), v.level + 1, v.coord.i, v.coord.j,
                            v.coord.k, v.box.lo.x, v.box.lo.y, v.box.lo.z, v.box.hi.x, v.box.hi.y,
                            v.box.hi.z});
   }

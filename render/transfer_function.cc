@@ -1,18 +1,38 @@
 // Transfer functions; see transfer_function.h.
 #include "render/transfer_function.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "common/error.h"
 
 namespace amrcast::render {
 
-TransferFunction::TransferFunction(std::vector<ControlPoint> points) : points_(std::move(points)) {}
+float srgbToLinear(float c) {
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+float linearToSrgb(float c) {
+  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+TransferFunction::TransferFunction(std::vector<ControlPoint> points, ValueScale scale)
+    : points_(std::move(points)), linear_(points_), scale_(scale) {
+  for (ControlPoint& p : linear_) {
+    p.color.r = srgbToLinear(p.color.r);
+    p.color.g = srgbToLinear(p.color.g);
+    p.color.b = srgbToLinear(p.color.b);
+  }
+}
 
 TransferFunction TransferFunction::parse(const std::string& text, const std::string& where) {
   std::vector<ControlPoint> pts;
+  ValueScale scale = ValueScale::kLinear;
   std::istringstream in(text);
   std::string line;
   int lineNo = 0;
@@ -24,11 +44,16 @@ TransferFunction TransferFunction::parse(const std::string& text, const std::str
     ControlPoint p;
     double c[4];
     if (!(ls >> p.value)) {
-      std::string rest;
-      if (std::istringstream(line) >> rest) {
-        throw FormatError(where + ":" + std::to_string(lineNo) + ": expected 'value r g b a'");
+      std::string word, arg, extra;
+      std::istringstream ws(line);
+      if (!(ws >> word)) continue;  // blank or comment
+      if (word == "scale" && pts.empty() && ws >> arg && (arg == "log" || arg == "linear") &&
+          !(ws >> extra)) {
+        scale = arg == "log" ? ValueScale::kLog : ValueScale::kLinear;
+        continue;
       }
-      continue;  // blank or comment
+      throw FormatError(where + ":" + std::to_string(lineNo) +
+                        ": expected 'value r g b a' (or a first line 'scale log|linear')");
     }
     for (double& x : c) {
       if (!(ls >> x))
@@ -45,20 +70,27 @@ TransferFunction TransferFunction::parse(const std::string& text, const std::str
                           ": colour and opacity must lie in [0, 1]");
       }
     }
-    if (!pts.empty() && !(p.value > pts.back().value)) {
-      throw FormatError(where + ":" + std::to_string(lineNo) + ": values must increase");
+    if (!pts.empty() && p.value < pts.back().value) {
+      throw FormatError(where + ":" + std::to_string(lineNo) + ": values must not decrease");
+    }
+    if (pts.size() >= 2 && p.value == pts.back().value && pts[pts.size() - 2].value == p.value) {
+      throw FormatError(where + ":" + std::to_string(lineNo) +
+                        ": a step takes two points at one value, not three");
     }
     p.color = {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]),
                static_cast<float>(c[3])};
     pts.push_back(p);
   }
   if (pts.empty()) throw FormatError(where + ": no control points");
-  return TransferFunction(std::move(pts));
+  return TransferFunction(std::move(pts), scale);
 }
 
 TransferFunction TransferFunction::load(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw FormatError(path + ": cannot read the transfer function");
+  if (!in) {
+    throw FormatError(path + ": " + (errno == ENOENT ? "no such file" : std::strerror(errno)) +
+                      " (the transfer function)");
+  }
   std::ostringstream s;
   s << in.rdbuf();
   return parse(s.str(), path);
@@ -68,7 +100,8 @@ bool TransferFunction::isPreset(const std::string& name) {
   return name == "density" || name == "contrast";
 }
 
-TransferFunction TransferFunction::preset(const std::string& name, double lo, double hi) {
+TransferFunction TransferFunction::preset(const std::string& name, double lo, double hi,
+                                          ValueScale scale) {
   if (!(hi > lo)) hi = lo + 1;
   auto at = [&](double f) { return lo + f * (hi - lo); };
   // Opacities are per reference length (the finest cell by default), so they are small: a ray
@@ -79,7 +112,8 @@ TransferFunction TransferFunction::preset(const std::string& name, double lo, do
                              {at(0.30), {0.10f, 0.30f, 0.90f, 0.0000f}},
                              {at(0.55), {0.10f, 0.80f, 0.60f, 0.0008f}},
                              {at(0.80), {0.95f, 0.85f, 0.15f, 0.0030f}},
-                             {at(1.00), {0.95f, 0.20f, 0.10f, 0.0120f}}});
+                             {at(1.00), {0.95f, 0.20f, 0.10f, 0.0120f}}},
+                            scale);
   }
   if (name == "contrast") {
     // Fig. 6: the lowest and the highest values enhanced, everything between clear.
@@ -88,27 +122,65 @@ TransferFunction TransferFunction::preset(const std::string& name, double lo, do
                              {at(0.10), {0.50f, 0.50f, 0.50f, 0.000f}},
                              {at(0.85), {0.60f, 0.60f, 0.40f, 0.000f}},
                              {at(0.93), {1.00f, 0.60f, 0.10f, 0.004f}},
-                             {at(1.00), {1.00f, 0.20f, 0.05f, 0.040f}}});
+                             {at(1.00), {1.00f, 0.20f, 0.05f, 0.040f}}},
+                            scale);
   }
   throw UsageError("--tf: unknown preset '" + name + "' (density, contrast, or a file)");
 }
 
+double TransferFunction::toScale(double value) const {
+  if (scale_ == ValueScale::kLinear) return value;
+  return value > 0 ? std::log10(value) : -std::numeric_limits<double>::infinity();
+}
+
+double TransferFunction::fromScale(double x) const {
+  return scale_ == ValueScale::kLinear ? x : std::pow(10.0, x);
+}
+
 Rgba TransferFunction::evaluate(double v) const {
-  if (points_.empty()) return {};
-  if (!(v > points_.front().value)) return points_.front().color;  // also NaN
-  if (v >= points_.back().value) return points_.back().color;
+  return evaluateAt(toScale(v));
+}
+
+namespace {
+
+Rgba interpolate(const std::vector<ControlPoint>& pts, double x, bool fromAbove) {
+  if (pts.empty()) return {};
+  if (!(x > pts.front().value) && !(fromAbove && x == pts.front().value))
+    return pts.front().color;  // also NaN
+  if (x >= pts.back().value) return pts.back().color;
+  // The interval (p, q] holding x, or [p, q) from above; p < q, so steps never divide by zero.
   std::size_t i = 1;
-  while (points_[i].value < v) ++i;
-  const ControlPoint &p = points_[i - 1], &q = points_[i];
-  const float t = static_cast<float>((v - p.value) / (q.value - p.value));
+  while (fromAbove ? pts[i].value <= x : pts[i].value < x) ++i;
+  const ControlPoint &p = pts[i - 1], &q = pts[i];
+  const float t = static_cast<float>((x - p.value) / (q.value - p.value));
   return {p.color.r + t * (q.color.r - p.color.r), p.color.g + t * (q.color.g - p.color.g),
           p.color.b + t * (q.color.b - p.color.b), p.color.a + t * (q.color.a - p.color.a)};
 }
 
+}  // namespace
+
+Rgba TransferFunction::evaluateAt(double x, bool fromAbove) const {
+  return interpolate(linear_, x, fromAbove);
+}
+
+Rgba TransferFunction::displayColor(double value) const {
+  return interpolate(points_, toScale(value), false);
+}
+
 float TransferFunction::maxOpacity(double lo, double hi) const {
-  float m = std::max(evaluate(lo).a, evaluate(hi).a);
+  const double a = toScale(lo), b = toScale(hi);
+  float m = std::max(evaluateAt(a).a, evaluateAt(b).a);
   for (const ControlPoint& p : points_) {
-    if (p.value > lo && p.value < hi) m = std::max(m, p.color.a);
+    if (p.value > a && p.value < b) m = std::max(m, p.color.a);
+  }
+  return m;
+}
+
+float TransferFunction::minOpacity(double lo, double hi) const {
+  const double a = toScale(lo), b = toScale(hi);
+  float m = std::min(evaluateAt(a).a, evaluateAt(b).a);
+  for (const ControlPoint& p : points_) {
+    if (p.value > a && p.value < b) m = std::min(m, p.color.a);
   }
   return m;
 }
@@ -116,6 +188,7 @@ float TransferFunction::maxOpacity(double lo, double hi) const {
 std::string TransferFunction::toText() const {
   std::ostringstream s;
   s.precision(9);
+  if (scale_ == ValueScale::kLog) s << "scale log\n";
   for (const ControlPoint& p : points_) {
     s << p.value << " " << p.color.r << " " << p.color.g << " " << p.color.b << " " << p.color.a
       << "\n";

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -32,6 +33,32 @@ std::string ViewRun::settingName() const {
   return form + "/" + sampling + " step " + step + " " + data + " " + vertexMode;
 }
 
+void checkComparable(const std::vector<ViewRun>& runs, Comparison kind) {
+  using Field = std::string (*)(const ViewRun&);
+  const std::pair<const char*, Field> scene[] = {
+      {"dataset", [](const ViewRun& r) { return r.dataset; }},
+      {"variable", [](const ViewRun& r) { return r.var; }},
+      {"camera", [](const ViewRun& r) { return r.camera.describe(); }},
+      {"transfer function", [](const ViewRun& r) { return r.transferFunction; }},
+  };
+  auto differ = [](const ViewRun& a, const ViewRun& b, const char* name, Field f) {
+    if (f(a) == f(b)) return;
+    throw UsageError("the runs differ in their " + std::string(name) + ": " + a.file + " has '" +
+                     f(a) + "', " + b.file + " has '" + f(b) +
+                     "' (compare like with like, or pass --allow-mixed)");
+  };
+  for (const ViewRun& r : runs) {
+    for (const auto& [name, f] : scene) differ(runs.front(), r, name, f);
+  }
+  if (kind != Comparison::kAllButRanks) return;
+  std::map<std::string, const ViewRun*> firstOfCase;
+  for (const ViewRun& r : runs) {
+    const ViewRun*& first = firstOfCase[r.caseName() + (r.reference ? " reference" : "")];
+    if (!first) first = &r;
+    differ(*first, r, "settings (other than P)", [](const ViewRun& x) { return x.otherSettings; });
+  }
+}
+
 std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& where) {
   const render::RenderJob& s = run.settings;
   ViewRun base;
@@ -55,6 +82,30 @@ std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& w
   base.finestCell = run.dataset.finestCell;
   base.visible = run.visible;
   base.views = static_cast<int>(run.views.size());
+  {
+    const render::DatasetRecord& d = run.dataset;
+    std::ostringstream g;
+    g << "domain " << d.domain.lo.x << "," << d.domain.lo.y << "," << d.domain.lo.z << " to "
+      << d.domain.hi.x << "," << d.domain.hi.y << "," << d.domain.hi.z << ", " << d.levels
+      << " levels, " << d.blocks << " blocks of " << d.blockSize.i << "x" << d.blockSize.j << "x"
+      << d.blockSize.k;
+    base.dataset = g.str();
+  }
+  base.var = s.var;
+  base.transferFunction = "--tf " + s.tf + (s.cmap.empty() ? "" : " --cmap " + s.cmap) +
+                          (s.opacity.empty() ? "" : " --opacity " + s.opacity) + " --scale " +
+                          s.scale + (s.range.empty() ? "" : " --range " + s.range) +
+                          " --reference-length " + std::to_string(s.referenceLength);
+  {
+    std::ostringstream o;
+    o << "data " << base.data << ", step factor " << s.stepFactor << ", early termination "
+      << s.earlyTermination << ", shade " << s.shade << ", max level " << s.maxLevel << ", threads "
+      << s.threads << ", overlay '" << render::overlaySpec(s.overlay) << "', distribution "
+      << base.distribution << ", compositor " << base.compositor << ", image partition "
+      << base.imagePartition << ", segment buffer " << s.segmentBuffer << ", vertex mode "
+      << s.vertexMode;
+    base.otherSettings = o.str();
+  }
   std::vector<ViewRun> out;
   for (std::size_t v = 0; v < run.views.size(); ++v) {
     const render::ViewRecord& vr = run.views[v];

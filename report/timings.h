@@ -40,12 +40,23 @@ struct ViewRun {
   double renderSeconds = 0, compositeSeconds = 0, totalSeconds = 0;  // slowest rank
   std::uint64_t samples = 0, segments = 0;
   std::vector<RankRecord> rankRecords;
+  // What must agree between runs a report compares (checkComparable).
+  std::string dataset;  // the dataset's geometry (domain, levels, blocks, block size)
+  std::string var;
+  std::string transferFunction;  // --tf, --cmap, --opacity, --scale, --range, --reference-length
+  std::string otherSettings;     // shade, level cap, threads, overlay, parallel options
 
   // "uniform form, uniform sampling" — the paper's case names.
   std::string caseName() const;
   // Every setting that changes the image or its cost, for naming a point of a sweep.
   std::string settingName() const;
 };
+
+// Refuses (UsageError naming the field, its two values and their files) runs that do not share
+// dataset, variable, camera and transfer function; `allButRanks` (scaling) also every setting
+// but P within each case. A report of mixed runs would compare unlike things.
+enum class Comparison { kSameScene, kAllButRanks };
+void checkComparable(const std::vector<ViewRun>& runs, Comparison kind);
 
 // All views of one timings.json. Throws FormatError naming the file and the field.
 std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& where);

@@ -11,6 +11,7 @@ packages=(
   libcli11-dev libhdf5-dev libpng-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenvdb-tools openexr openimageio-tools hdf5-tools
+  libfreetype-dev fonts-dejavu-core libmuparser-dev
   python3-numpy python3-matplotlib python3-h5py
 )
 

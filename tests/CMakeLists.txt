@@ -38,9 +38,11 @@ amrcast_test(cli_tests
   cli/bad_input_test.cc
   cli/convert_test.cc
   cli/render_test.cc
+  cli/first_hour_test.cc
   cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
+target_link_libraries(cli_tests PRIVATE amrcast::render)
 amrcast_test(render_tests
   render/render_test_util.cc
   render/camera_test.cc
@@ -88,3 +90,10 @@ amrcast_test(pipeline_tests
   render/render_test_util.cc
   pipeline/extremes_test.cc)
 target_link_libraries(pipeline_tests PRIVATE amrcast::render)
+
+# docs/gallery.md's script, small: every picture's command must run.
+add_test(NAME gallery_smoke
+  COMMAND ${CMAKE_COMMAND} -E env AMRCAST_BUILD=${PROJECT_BINARY_DIR}
+          AMRCAST_OUT=${CMAKE_CURRENT_BINARY_DIR}/gallery-smoke
+          ${PROJECT_SOURCE_DIR}/scripts/gallery.sh --size 96 --out ${CMAKE_CURRENT_BINARY_DIR}/gallery-smoke/docs)
+set_tests_properties(gallery_smoke PROPERTIES TIMEOUT 300)

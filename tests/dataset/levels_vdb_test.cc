@@ -36,7 +36,7 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   std::vector<std::set<std::tuple<std::int64_t, std::int64_t, std::int64_t>>> unique(L);
   for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
     const Block& blk = h.blocks[b];
-    const std::string g = "dens.L" + std::to_string(blk.level);
+    const std::string g = "dens.L" + std::to_string(blk.level + 1);
     for (std::int64_t k = 0; k <= 4; ++k)
       for (std::int64_t j = 0; j <= 4; ++j)
         for (std::int64_t i = 0; i <= 4; ++i) {
@@ -44,18 +44,19 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
           bool active = false;
           ASSERT_EQ(file.floatValue(g, v, &active), dens.at(b, i, j, k));
           ASSERT_TRUE(active);
-          ASSERT_EQ(file.floatValue("pres.L" + std::to_string(blk.level), v), pres.at(b, i, j, k));
+          ASSERT_EQ(file.floatValue("pres.L" + std::to_string(blk.level + 1), v),
+                    pres.at(b, i, j, k));
           unique[blk.level].insert({v.i, v.j, v.k});
         }
     bool active = false;
-    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level), blk.coord, &active),
+    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level + 1), blk.coord, &active),
               blk.leaf ? 1 : 2);
     EXPECT_TRUE(active);
   }
   for (int l = 0; l < L; ++l) {
-    const std::string g = "dens.L" + std::to_string(l);
+    const std::string g = "dens.L" + std::to_string(l + 1);
     EXPECT_EQ(file.activeVoxels(g), static_cast<std::int64_t>(unique[l].size()));
-    EXPECT_EQ(file.metadata(g, "level"), std::to_string(l));
+    EXPECT_EQ(file.metadata(g, "level"), std::to_string(l + 1));
     EXPECT_EQ(file.metadata(g, "variable"), "dens");
     const Vec3 h0 = h.cellSize(l);
     EXPECT_DOUBLE_EQ(file.voxelSize(g).x, h0.x);
@@ -67,8 +68,8 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   // OpenVDB's own tool reads it.
   test::CommandResult r = test::run("vdb_print -l '" + path + "'");
   EXPECT_EQ(r.exitCode, 0) << r.err;
-  EXPECT_NE(r.out.find("dens.L0"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("blocks.L" + std::to_string(L - 1)), std::string::npos);
+  EXPECT_NE(r.out.find("dens.L1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("blocks.L" + std::to_string(L)), std::string::npos);
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ Manifest sample() {
   m.levels = 2;
   m.blocks = 10;
   m.leaves = 9;
-  m.perLevel = {{0, 2, 1, {1, 4, 6.5}}, {1, 8, 8, {0.5, 2, 3.25}}};
+  m.perLevel = {{1, 2, 1, {1, 4, 6.5}}, {2, 8, 8, {0.5, 2, 3.25}}};
   ManifestVariable v;
   v.name = "dens";
   v.cellMin = 0.5f, v.cellMax = 2.25f, v.vertexMin = 0.5f, v.vertexMax = 2.125f;
@@ -101,10 +101,10 @@ std::string messageOf(const nlohmann::json& j) {
 TEST(Manifest, RefusesDamageNamingTheField) {
   const nlohmann::json good = nlohmann::json::parse(toJson(sample()));
   nlohmann::json j = good;
-  j["version"] = 2;
+  j["version"] = 1;
   EXPECT_EQ(messageOf(j),
-            "ds: manifest.json: version: version 2 is not supported (this amrcast reads version "
-            "1)");
+            "ds: manifest.json: version: version 1 is not supported (this amrcast reads version "
+            "2)");
   j = good;
   j["variables"][1]["files"]["q8"] = "../elsewhere.q8";
   EXPECT_EQ(messageOf(j),

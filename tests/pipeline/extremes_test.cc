@@ -163,15 +163,15 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
     const dataset::Manifest m = dataset::readManifest(o.output);
     const dataset::ManifestVariable& v = *m.variable("dens");
     EXPECT_EQ(v.nonFiniteRepaired, 3u);
-    const dataset::VdbFile vdb(o.output + "/levels.vdb", {"dens.L0"});
+    const dataset::VdbFile vdb(o.output + "/levels.vdb", {"dens.L1"});
     if (p == dataset::NonFinitePolicy::kZero) {
       EXPECT_EQ(v.cellMin, 0);
       EXPECT_EQ(v.cellMax, 3);
-      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L0", at), vertexWith(0));
+      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L1", at), vertexWith(0));
     } else {
       EXPECT_EQ(v.cellMin, 2);
       EXPECT_EQ(v.cellMax, 3);
-      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L0", at), vertexWith(3));
+      EXPECT_FLOAT_EQ(vdb.floatValue("dens.L1", at), vertexWith(3));
     }
     test::Scene s;
     const Image img =

@@ -22,7 +22,8 @@ RunRecord sample() {
   j.stepFactor = 0.25;
   j.earlyTermination = 1;
   j.maxLevel = 4;
-  j.shade = j.overlay = true;
+  j.shade = true;
+  j.overlay = parseOverlay("blocks", "", 1.5);
   j.cull = false;
   j.ranks = 3;
   j.compositor = Compositor::kRadixK;
@@ -101,7 +102,9 @@ TEST(RenderJob, PrintsItselfBackAndValidatesOnce) {
   EXPECT_EQ(j.toCommandLine(),
             "amrcast-render ds --var pres --form uniform --sampling uniform --step-factor 0.25 "
             "--data float --tf 'my tf.txt' --eye 1,2,3 --look-at 0,0,0 --up 0,0,1 --fov 30 --size "
-            "64x32 --max-level 4 --early-termination 1 --shade --overlay blocks --no-cull "
+            "64x32 --max-level 4 --early-termination 1 --shade --overlay blocks --overlay-color "
+            "0.85,0.85,0.85,0.8 "
+            "--overlay-width 1.5 --no-cull "
             "--compositor radix-k --distribution cost --image-partition tile --segment-buffer "
             "1400 --radix 2");
   EXPECT_EQ(j.validate(), "");

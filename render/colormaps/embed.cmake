@@ -1,0 +1,17 @@
+# Writes OUT, a C++ source holding every render/colormaps/*.txt table as a string (the tables are
+# data; render/colormap.cc parses them once). Run at build time, so that editing a table rebuilds.
+file(GLOB tables "${DIR}/*.txt")
+list(SORT tables)
+set(body "// Generated from render/colormaps/*.txt by render/colormaps/embed.cmake; do not edit.\n")
+string(APPEND body "#include \"render/colormap.h\"\n\nnamespace amrcast::render {\n\n")
+string(APPEND body "const std::vector<ColormapTable>& colormapTables() {\n")
+string(APPEND body "  static const std::vector<ColormapTable> tables = {\n")
+foreach(t IN LISTS tables)
+  get_filename_component(name "${t}" NAME_WE)
+  file(READ "${t}" text)
+  string(APPEND body "      {\"${name}\", R\"amrcast(${text})amrcast\"},\n")
+endforeach()
+string(APPEND body "  };\n  return tables;\n}\n\n}  // namespace amrcast::render\n")
+file(WRITE "${OUT}.new" "${body}")
+file(COPY_FILE "${OUT}.new" "${OUT}" ONLY_IF_DIFFERENT)
+file(REMOVE "${OUT}.new")
