@@ -174,6 +174,11 @@ int run(int argc, char** argv) {
     j["flash_version"] = info.flashVersion;
     j["setup_call"] = info.setupCall;
     j["dimensionality"] = info.dims;
+    j["grid_unit"] = amrcast::flash::toString(info.gridUnit);
+    if (info.processorGrid.i > 0)
+      j["processor_grid"] = {info.processorGrid.i, info.processorGrid.j, info.processorGrid.k};
+    j["geometry"] = info.geometry();
+    j["stretching"] = info.stretching();
     j["precision"] = amrcast::flash::toString(info.precision);
     j["geometry_precision"] = amrcast::flash::toString(info.geometryPrecision);
     j["blocks"] = info.blockCount;
@@ -230,6 +235,19 @@ int run(int argc, char** argv) {
                 amrcast::flash::toString(info.precision));
     std::printf("dimensions:    %dD%s\n", info.dims,
                 info.dims == 3 ? "" : " (conversion and rendering need a 3D dataset)");
+    std::string grid = amrcast::flash::toString(info.gridUnit);
+    if (info.processorGrid.i > 0) {
+      grid += " (iprocs x jprocs x kprocs = " + std::to_string(info.processorGrid.i) + "x" +
+              std::to_string(info.processorGrid.j) + "x" + std::to_string(info.processorGrid.k) +
+              ")";
+    }
+    std::printf("grid unit:     %s\n", grid.c_str());
+    std::printf("geometry:      %s%s\n", info.geometry().c_str(),
+                info.geometry() == "cartesian" ? "" : " (conversion and rendering need Cartesian)");
+    if (!info.stretching().empty()) {
+      std::printf("stretched:     %s (conversion and rendering need uniform cells)\n",
+                  info.stretching().c_str());
+    }
     std::printf(
         "block size:    %lld x %lld x %lld cells\n", static_cast<long long>(info.blockCells.i),
         static_cast<long long>(info.blockCells.j), static_cast<long long>(info.blockCells.k));
@@ -243,8 +261,17 @@ int run(int argc, char** argv) {
       std::printf("  %-6s %8s %8s  %s\n", "level", "blocks", "leaves", "cell size");
       for (int l = 0; l < nLevels; ++l) {
         const auto [nb, nl] = levelCounts(h, l);
-        std::printf("  %-6d %8lld %8lld  %g\n", l + 1, static_cast<long long>(nb),
-                    static_cast<long long>(nl), h.cellSize(l).x);
+        const amrcast::Vec3 dx = h.cellSize(l);
+        char cell[96];
+        if (dx.x == dx.y && (info.dims < 3 || dx.y == dx.z)) {
+          std::snprintf(cell, sizeof cell, "%g", dx.x);
+        } else if (info.dims < 3) {
+          std::snprintf(cell, sizeof cell, "%g x %g", dx.x, dx.y);
+        } else {
+          std::snprintf(cell, sizeof cell, "%g x %g x %g", dx.x, dx.y, dx.z);
+        }
+        std::printf("  %-6d %8lld %8lld  %s\n", l + 1, static_cast<long long>(nb),
+                    static_cast<long long>(nl), cell);
       }
     } else {
       std::printf("blocks:        %lld (geometry unusable, see below)\n",

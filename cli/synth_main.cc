@@ -20,6 +20,7 @@ struct Options {
   int dims = 3;
   std::string roots = "1";
   std::string precision = "float32";
+  std::string grid = "paramesh";
   int formatVersion = 9;
   bool force = false;
   bool quiet = false;
@@ -60,11 +61,27 @@ int run(int argc, char** argv) {
                  "FLASH file format version: 9, 8 or 7 (FLASH 2)")
       ->capture_default_str()
       ->check(CLI::IsMember({7, 8, 9}));
+  app.add_option("--grid", o.grid,
+                 "paramesh, or uniform: FLASH's Uniform Grid layout (one level; --roots is the "
+                 "processor grid; kinds random, sedov, slab)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"paramesh", "uniform"}));
   app.add_flag("--force", o.force, "replace an existing output file");
   app.add_flag("-q,--quiet", o.quiet, "print nothing on success");
   if (const int code = amrcast::cli::parse(app, argc, argv); code >= 0) return code;
 
   amrcast::Index3 cells = amrcast::cli::parseTriple(o.blockSize, "--block-size");
+  const bool uniformGrid = o.grid == "uniform";
+  if (uniformGrid) {
+    if (o.kind == "bowshock")
+      throw amrcast::UsageError(
+          "--grid uniform: the bow shock is adaptive; use random, sedov "
+          "or slab");
+    if (o.levels > 1)
+      throw amrcast::UsageError("--grid uniform: a Uniform Grid has one level, not --levels " +
+                                std::to_string(o.levels));
+    o.levels = 1;
+  }
   amrcast::Hierarchy h;
   if (o.kind == "bowshock") {
     amrcast::synth::BowShockOptions b;
@@ -103,6 +120,7 @@ int run(int argc, char** argv) {
                                          : amrcast::flash::Precision::kFloat32;
   w.formatVersion = o.formatVersion;
   w.overwrite = o.force;
+  if (uniformGrid) w.grid = amrcast::flash::GridUnit::kUniformGrid;
   std::string call = "amrcast-synth";
   for (int i = 1; i < argc; ++i) call += std::string(" ") + argv[i];
   w.setupCall = call;

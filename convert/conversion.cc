@@ -221,6 +221,17 @@ Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
     throw UnsupportedError(o.input + ": needs a 3D dataset (this file is " +
                            std::to_string(file.info().dims) + "D)");
   }
+  const std::string geometry = file.info().geometry();
+  if (geometry != "cartesian") {
+    throw UnsupportedError(o.input + ": a 3D " + geometry +
+                           " geometry (the 'geometry' runtime parameter); amrcast converts "
+                           "Cartesian files only");
+  }
+  const std::string stretched = file.info().stretching();
+  if (!stretched.empty()) {
+    throw UnsupportedError(o.input + ": a stretched grid (" + stretched +
+                           "); amrcast converts uniform cell spacings only");
+  }
   Plan p;
   p.vars = chooseVariables(o, file, &p.uniformVars, &p.derived);
   p.h = validHierarchy(o, file);

@@ -231,10 +231,98 @@ void checkSizes(const BlockTable& t, const Hierarchy& h, BuildResult& r, const V
   }
 }
 
+// The Uniform Grid's gid: face entries are 0-based block ids (or boundary codes, < 0, or the
+// block across a periodic boundary), each axis's pair in either order (FLASH writes y as
+// (+y, -y)); the parent and child slots hold no link.
+void checkUniformGridGid(const BlockTable& t, const Hierarchy& h, BuildResult& r) {
+  const int nb = static_cast<int>(t.refineLevel.size());
+  const int gd = gidDims(t);
+  for (int b = 0; b < nb; ++b) {
+    const Block& blk = h.blocks[b];
+    const int* g = &t.gid[static_cast<std::size_t>(b) * t.gidWidth];
+    const Index3 n = h.levelBlocks(blk.level);
+    // What a face may hold: the neighbour's id, or across a boundary a code or the wrapped id.
+    auto allowed = [&](int f, int got) {
+      if (blk.neighbors[f] >= 0) return got == blk.neighbors[f];
+      if (got < 0) return true;
+      const int a = f / 2;
+      Index3 across = blk.coord;
+      across[a] = (f % 2) ? 0 : n[a] - 1;
+      return got == h.find(blk.level, across);
+    };
+    for (int a = 0; a < t.dims; ++a) {
+      const int lo = g[2 * a], hi = g[2 * a + 1];
+      if ((allowed(2 * a, lo) && allowed(2 * a + 1, hi)) ||
+          (allowed(2 * a, hi) && allowed(2 * a + 1, lo)))
+        continue;
+      const int want = blk.neighbors[2 * a + 1];
+      r.violations.push_back(blockViolation(
+          b, blk.level, blk.coord, "gid",
+          "gid (Uniform Grid, 0-based ids) names " + std::to_string(lo) + ", " +
+              std::to_string(hi) + " as its " + kAxis[a] + " neighbours, but the geometry says " +
+              std::to_string(blk.neighbors[2 * a]) + ", " + std::to_string(want)));
+      break;
+    }
+    for (int s = 2 * gd; s < t.gidWidth; ++s) {
+      if (g[s] > 0) {
+        r.violations.push_back(
+            blockViolation(b, blk.level, blk.coord, "gid",
+                           "gid (Uniform Grid) names block " + std::to_string(g[s]) +
+                               " as a parent or child, but a Uniform Grid has one level"));
+        break;
+      }
+    }
+  }
+  const Index3 p = t.processorGrid;
+  const Index3 n = h.rootBlocks;
+  if (p.i > 0 && (p.i != n.i || (t.dims > 1 && p.j != n.j) || (t.dims > 2 && p.k != n.k))) {
+    r.violations.push_back(fileViolation(
+        "processor-grid", "the blocks form a " + std::to_string(n.i) + "x" + std::to_string(n.j) +
+                              "x" + std::to_string(n.k) +
+                              " grid, but iprocs x jprocs x kprocs is " + std::to_string(p.i) +
+                              "x" + std::to_string(p.j) + "x" + std::to_string(p.k)));
+  }
+}
+
+}  // namespace
+
+const char* toString(GridUnit unit) {
+  return unit == GridUnit::kUniformGrid ? "Uniform Grid" : "PARAMESH";
+}
+
+GridUnit detectGridUnit(const BlockTable& t, bool hasLrefineMax, bool hasIprocs,
+                        const std::string& setupCall) {
+  for (int l : t.refineLevel) {
+    if (l != 1) return GridUnit::kParamesh;
+  }
+  if (hasLrefineMax) return GridUnit::kParamesh;
+  if (hasIprocs) return GridUnit::kUniformGrid;
+  if (setupCall.find("+ug") != std::string::npos ||
+      setupCall.find("GridMain/UG") != std::string::npos)
+    return GridUnit::kUniformGrid;
+  if (t.gid.empty() || t.refineLevel.empty()) return GridUnit::kParamesh;
+  const int gd = t.gidWidth == gidWidthFor(3) ? 3 : t.dims;
+  bool parameshParents = true;
+  for (std::size_t b = 0; b < t.refineLevel.size(); ++b) {
+    const int* g = &t.gid[b * static_cast<std::size_t>(t.gidWidth)];
+    for (int f = 0; f < 2 * t.dims; ++f) {
+      if (g[f] == 0) return GridUnit::kUniformGrid;
+    }
+    parameshParents = parameshParents && g[2 * gd] == -1;
+  }
+  return parameshParents ? GridUnit::kParamesh : GridUnit::kUniformGrid;
+}
+
+namespace {
+
 void checkGid(const BlockTable& t, const Hierarchy& h, BuildResult& r) {
   const int nb = static_cast<int>(t.refineLevel.size());
   // gid must agree with the links derived from the geometry.
   if (t.gid.empty()) return;
+  if (t.gridUnit == GridUnit::kUniformGrid) {
+    checkUniformGridGid(t, h, r);
+    return;
+  }
   const int dims = t.dims, nc = 1 << dims, gd = gidDims(t);
   {
     for (int b = 0; b < nb; ++b) {
@@ -302,13 +390,30 @@ BuildResult buildHierarchy(const BlockTable& t) {
     r.violations.push_back(fileViolation("no-blocks", "the file holds no blocks"));
     return r;
   }
-  for (int a = 0; a < t.dims; ++a) {
+  const bool paramesh = t.gridUnit == GridUnit::kParamesh;
+  for (int a = 0; a < t.dims && paramesh; ++a) {
     if (t.blockCells[a] < 2 || t.blockCells[a] % 2 != 0) {
       r.violations.push_back(fileViolation(
           "block-cells", std::string("block size along ") + kAxis[a] + " is " +
                              std::to_string(t.blockCells[a]) +
                              " cells; PARAMESH blocks need an even count of at least 2"));
       return r;
+    }
+  }
+  if (!paramesh) {
+    // A Uniform Grid of blocks of unequal size is a stretched grid, which amrcast cannot place.
+    for (int b = 1; b < nb; ++b) {
+      for (int a = 0; a < t.dims; ++a) {
+        const double e0 = t.bbox[0].hi[a] - t.bbox[0].lo[a], e = t.bbox[b].hi[a] - t.bbox[b].lo[a];
+        if (std::fabs(e - e0) > 1e-5 * std::fabs(e0)) {
+          r.violations.push_back(fileViolation(
+              "stretched-grid", std::string("blocks 1 and ") + std::to_string(b + 1) +
+                                    " differ in size along " + kAxis[a] + " (" + num(e0) + ", " +
+                                    num(e) +
+                                    "): a stretched grid, which amrcast does not support yet"));
+          return r;
+        }
+      }
     }
   }
   Vec3 tol;

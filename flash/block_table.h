@@ -2,11 +2,19 @@
 // into a linked Hierarchy while checking geometry and the file's own links (gid) against it.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "common/hierarchy.h"
 
 namespace amrcast::flash {
+
+// The FLASH grid unit that wrote a file (docs/flash-input.md): PARAMESH, the AMR one, whose gid
+// holds 1-based links; or the Uniform Grid (setups with +ug), one level-1 block per processor
+// on the iprocs x jprocs x kprocs grid, whose gid holds 0-based block ids, boundary codes on the
+// domain's faces and in the parent and child slots, and the y pair as (+y, -y).
+enum class GridUnit { kParamesh, kUniformGrid };
+const char* toString(GridUnit unit);
 
 struct BlockTable {
   int dims = 3;
@@ -20,6 +28,8 @@ struct BlockTable {
   // gidWidthFor(dims), or gidWidthFor(3) for writers that use the 3D layout in every run.
   std::vector<int> gid;
   int gidWidth = 0;
+  GridUnit gridUnit = GridUnit::kParamesh;
+  Index3 processorGrid{0, 0, 0};  // Uniform Grid: iprocs, jprocs, kprocs when the file says
   // Relative precision of the stored geometry: 2^-24 for float32 plot files, 2^-53 for float64.
   double geometryEpsilon = 0x1p-53;
 };
@@ -35,6 +45,13 @@ struct BuildResult {
 // table, "block size" and "coordinates" against that geometry. Structure rules (tiling,
 // balance) are left to validateStructure().
 BuildResult buildHierarchy(const BlockTable& table);
+
+// Which unit wrote the table: the Uniform Grid when every block is at refine level 1 and the
+// file has iprocs but no lrefine_max among its parameters, or (files without them) a setup
+// call naming +ug, or a gid of 0-based ids (a 0 among the face links) or without PARAMESH's -1
+// parent links.
+GridUnit detectGridUnit(const BlockTable& t, bool hasLrefineMax, bool hasIprocs,
+                        const std::string& setupCall);
 
 // Number of gid columns PARAMESH writes for a dimensionality: faces, parent, children.
 inline int gidWidthFor(int dims) {

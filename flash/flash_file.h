@@ -28,6 +28,15 @@ struct FlashInfo {
   Precision precision = Precision::kFloat32;          // of the variables
   Precision geometryPrecision = Precision::kFloat32;  // of the bounding boxes
   bool hasRuntimeParameters = false;
+  GridUnit gridUnit = GridUnit::kParamesh;  // which grid unit wrote the file (block_table.h)
+  Index3 processorGrid{0, 0, 0};            // Uniform Grid: iprocs, jprocs, kprocs if given
+  // The "geometry" runtime parameter (cartesian, cylindrical, spherical, polar), lower case;
+  // "cartesian" when the file does not say.
+  std::string geometry() const;
+  // How the grid is stretched, naming the parameter ("x_stretch = geometric"), or "" for a
+  // uniform one: a runtime parameter whose name holds "stretch" and whose value is not
+  // uniform, none, false or 0.
+  std::string stretching() const;
   std::vector<std::string> variables;            // trimmed names, in file order
   std::map<std::string, std::int64_t> integers;  // integer scalars and runtime parameters
   std::map<std::string, double> reals;           // real scalars and runtime parameters
@@ -83,6 +92,10 @@ struct WriteOptions {
   std::int64_t nstep = 0;
   std::string setupCall = "amrcast-synth";
   bool overwrite = false;  // replace an existing file
+  // kUniformGrid writes FLASH's Uniform Grid layout (block_table.h): one level only.
+  GridUnit grid = GridUnit::kParamesh;
+  // String runtime parameters (name, value); "geometry" is "cartesian" unless given here.
+  std::vector<std::pair<std::string, std::string>> stringParameters;
 };
 // Writes the FLASH layout of DESIGN §3 atomically (temporary name, then rename).
 // Node types: 1 leaf, 2 parent of a leaf, 3 other ancestor. Requires a linked hierarchy.

@@ -336,6 +336,19 @@ void FlashFile::Impl::readTable(FlashInfo& info, int version, hsize_t nb, BlockT
       table.gidWidth = gidWidthFor(3);
     table.gid = readInts("gid", {nb, static_cast<hsize_t>(table.gidWidth)});
   }
+  // The grid unit, and the Uniform Grid's processor grid.
+  const auto integer = [&](const char* k) {
+    const auto it = info.integers.find(k);
+    return it == info.integers.end() ? std::int64_t{0} : it->second;
+  };
+  table.gridUnit = detectGridUnit(table, info.integers.count("lrefine_max") > 0,
+                                  info.integers.count("iprocs") > 0, info.setupCall);
+  if (table.gridUnit == GridUnit::kUniformGrid && integer("iprocs") > 0) {
+    table.processorGrid = {integer("iprocs"), std::max<std::int64_t>(1, integer("jprocs")),
+                           std::max<std::int64_t>(1, integer("kprocs"))};
+  }
+  info.gridUnit = table.gridUnit;
+  info.processorGrid = table.processorGrid;
 }
 
 void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
@@ -378,6 +391,35 @@ void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
 }
 
 FlashFile::~FlashFile() = default;
+
+std::string FlashInfo::stretching() const {
+  auto lower = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::size_t end = s.find_last_not_of(' ');
+    s.resize(end == std::string::npos ? 0 : end + 1);
+    return s;
+  };
+  for (const auto& [k, v] : strings) {
+    const std::string value = lower(v);
+    if (lower(k).find("stretch") != std::string::npos && !value.empty() && value != "uniform" &&
+        value != "none" && value != "false" && value != ".false." && value != "0")
+      return k + " = " + v;
+  }
+  for (const auto& [k, v] : integers) {
+    if (lower(k).find("stretch") != std::string::npos && v != 0)
+      return k + " = " + std::to_string(v);
+  }
+  return "";
+}
+
+std::string FlashInfo::geometry() const {
+  const auto it = strings.find("geometry");
+  std::string g = it == strings.end() ? "cartesian" : it->second;
+  for (char& c : g) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::size_t end = g.find_last_not_of(' ');
+  g.resize(end == std::string::npos ? 0 : end + 1);
+  return g.empty() ? "cartesian" : g;
+}
 
 bool FlashFile::hasVariable(const std::string& name) const {
   return impl_->datasetName.count(name) > 0;

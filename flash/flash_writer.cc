@@ -164,6 +164,11 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
     w.write("unknown names", s4.get(), s4.get(), {h.variables.size(), 1}, names.data());
   }
 
+  const bool ug = o.grid == GridUnit::kUniformGrid;
+  if (ug && h.levelCount() != 1) {
+    throw UsageError(path + ": a Uniform Grid file has one level, this hierarchy has " +
+                     std::to_string(h.levelCount()));
+  }
   std::vector<int> level(nb), type(nb), which(nb), proc(nb, 0);
   const int gw = gidWidthFor(dims);
   std::vector<int> gid(nb * gw, -1);
@@ -174,6 +179,7 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
     level[b] = blk.level + 1;
     type[b] = nodeType(h, blk);
     which[b] = -1;
+    if (ug) proc[b] = static_cast<int>(b);  // one block per processor
     if (blk.parent >= 0) {
       for (int c = 0; c < h.childCount(); ++c) {
         if (h.blocks[blk.parent].children[c] == static_cast<int>(b)) which[b] = c + 1;
@@ -181,14 +187,23 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
     }
     int* g = &gid[b * gw];
     const Index3 n = h.levelBlocks(blk.level);
-    for (int f = 0; f < 2 * dims; ++f) {
-      const int a = f / 2;
-      const bool boundary = (f % 2) ? blk.coord[a] == n[a] - 1 : blk.coord[a] == 0;
-      g[f] = blk.neighbors[f] >= 0 ? blk.neighbors[f] + 1 : (boundary ? kBoundaryCode : -1);
-    }
-    g[2 * dims] = blk.parent >= 0 ? blk.parent + 1 : -1;
-    for (int c = 0; c < (1 << dims); ++c) {
-      g[2 * dims + 1 + c] = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
+    if (ug) {
+      // 0-based ids, boundary codes elsewhere, y as (+y, -y), as FLASH's Uniform Grid writes.
+      for (int f = 0; f < 2 * dims; ++f) {
+        const int from = f / 2 == 1 ? (f ^ 1) : f;
+        g[f] = blk.neighbors[from] >= 0 ? blk.neighbors[from] : kBoundaryCode;
+      }
+      for (int s = 2 * dims; s < gw; ++s) g[s] = kBoundaryCode;
+    } else {
+      for (int f = 0; f < 2 * dims; ++f) {
+        const int a = f / 2;
+        const bool boundary = (f % 2) ? blk.coord[a] == n[a] - 1 : blk.coord[a] == 0;
+        g[f] = blk.neighbors[f] >= 0 ? blk.neighbors[f] + 1 : (boundary ? kBoundaryCode : -1);
+      }
+      g[2 * dims] = blk.parent >= 0 ? blk.parent + 1 : -1;
+      for (int c = 0; c < (1 << dims); ++c) {
+        g[2 * dims + 1 + c] = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
+      }
     }
     const Box3 box = h.blockBox(blk);
     for (int a = 0; a < geomCols; ++a) {
@@ -263,18 +278,32 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
                                    {"splitnumparticles", 0}});
   w.table<double>("real scalars",
                   {{"time", o.time}, {"dt", o.dt}, {"dtold", o.dt}, {"redshift", 0.0}});
-  w.table<int>("integer runtime parameters", {{"nblockx", static_cast<int>(h.rootBlocks.i)},
-                                              {"nblocky", static_cast<int>(h.rootBlocks.j)},
-                                              {"nblockz", static_cast<int>(h.rootBlocks.k)},
-                                              {"lrefine_max", lmax},
-                                              {"lrefine_min", 1}});
+  if (ug) {
+    w.table<int>("integer runtime parameters",
+                 {{"iprocs", static_cast<int>(h.rootBlocks.i)},
+                  {"jprocs", static_cast<int>(h.rootBlocks.j)},
+                  {"kprocs", static_cast<int>(h.rootBlocks.k)},
+                  {"igridsize", static_cast<int>(h.rootBlocks.i * h.blockCells.i)},
+                  {"jgridsize", static_cast<int>(h.rootBlocks.j * h.blockCells.j)},
+                  {"kgridsize", static_cast<int>(h.rootBlocks.k * h.blockCells.k)}});
+  } else {
+    w.table<int>("integer runtime parameters", {{"nblockx", static_cast<int>(h.rootBlocks.i)},
+                                                {"nblocky", static_cast<int>(h.rootBlocks.j)},
+                                                {"nblockz", static_cast<int>(h.rootBlocks.k)},
+                                                {"lrefine_max", lmax},
+                                                {"lrefine_min", 1}});
+  }
   w.table<double>("real runtime parameters", {{"xmin", h.domain.lo.x},
                                               {"xmax", h.domain.hi.x},
                                               {"ymin", h.domain.lo.y},
                                               {"ymax", h.domain.hi.y},
                                               {"zmin", h.domain.lo.z},
                                               {"zmax", h.domain.hi.z}});
-  w.table<std::string>("string runtime parameters", {{"geometry", "cartesian"}});
+  std::vector<std::pair<std::string, std::string>> strings = o.stringParameters;
+  bool geometry = false;
+  for (const auto& [k, v] : strings) geometry = geometry || k == "geometry";
+  if (!geometry) strings.insert(strings.begin(), {"geometry", "cartesian"});
+  w.table<std::string>("string runtime parameters", strings);
   w.table<int>("logical runtime parameters", {{"useparticles", 0}});
   w.table<std::string>("string scalars", {{"file type", f64 ? "checkpoint" : "plot"}});
   w.table<int>("logical scalars", {{"restart", 0}});

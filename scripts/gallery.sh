@@ -76,14 +76,14 @@ picture pressure-log "Pressure on a log scale" \
   "Pressure spans three decades; a log scale places the map on them, and the bar's ticks too." \
   "${view[@]}" --var pres --cmap inferno --scale log --opacity ramp:0.04 --colorbar
 picture density-surfaces "Sharp peaks: density surfaces" \
-  "Two narrow opacity peaks make surfaces at density 1.5 and 3.2 (the shock and the stagnation region). The rings are the point-sampling artefact of such sharp peaks that issue #14 (pre-integration) removes; half the step factor halves them." \
-  "${view[@]}" --cmap plasma --opacity peaks:1.5,3.2@0.05 --step-factor 0.5 --shade --colorbar
+  "Two narrow opacity peaks make surfaces at density 1.5 and 3.2 (the shock and the stagnation region). Sharp peaks need fine samples: uniform sampling at the finest cell keeps the coarse blocks' point-sampling rings faint (pre-integration, issue #14, is to remove them)." \
+  "${view[@]}" --cmap plasma --opacity peaks:1.5,3.2@0.05 --sampling uniform --shade --colorbar
 picture overlay-finest "Blocks of the finest levels" \
   "The block overlay restricted to refine levels 5 to 7, over density: where the mesh resolves the shock." \
   "${view[@]}" --cmap cividis --opacity ramp:0.02 --overlay blocks:5-7 --overlay-color 1,0.3,0.2,0.9 --colorbar
 picture speed-derived "A derived variable" \
   "The speed, derived at conversion from the three velocity components, on the diverging map; opacity picks out the slowed flow behind the shock." \
-  "${view[@]}" --var speed --cmap coolwarm --opacity peaks:0.2,0.5@0.2 --colorbar
+  "${view[@]}" --var speed --cmap coolwarm --opacity peaks:0.35@0.3 --sampling uniform --colorbar
 
 mv "$md" "$docs/gallery.md"
 say "wrote $docs/gallery.md"

@@ -25,7 +25,9 @@ amrcast_test(flash_tests
   flash/flash_roundtrip_test.cc
   flash/flash_layout_test.cc
   flash/block_table_test.cc
+  flash/uniform_grid_test.cc
   flash/real_files_test.cc)
+add_dependencies(flash_tests amrcast-convert amrcast-render amrcast-info)
 amrcast_test(dataset_tests
   dataset/q8_cache_test.cc
   dataset/levels_vdb_test.cc
