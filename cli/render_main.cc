@@ -107,7 +107,9 @@ void addOptions(CLI::App& app, Options& o) {
                  "opacity per --reference-length: ramp[:A] (0 to A, default 0.02), flat:A, or "
                  "peaks:V1,V2,...[@WIDTH] (tents of height 0.5 at data values, WIDTH a fraction "
                  "of --range, default 0.02); default: the --tf's, else ramp");
-  app.add_option("--scale", o.scale, "linear | log: where --cmap, presets and --opacity sit")
+  app.add_option("--scale", o.scale,
+                 "linear | log: where --cmap, presets and --opacity sit (default: log for a "
+                 "variable converted with --quantize log, else linear)")
       ->capture_default_str()
       ->check(CLI::IsMember({"linear", "log"}));
   app.add_option("--range", o.range,
@@ -415,6 +417,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     throw UsageError("--tf: '" + o.tf +
                      "' is neither a preset (density, contrast) nor a file (no such file)");
   }
+  // A variable quantized on a log scale is coloured on one unless --scale says otherwise.
+  if (!o.given.count("scale") && mv->mapping == "log" && mv->cellMin > 0) o.scale = "log";
   render::TransferFunctionSpec spec{o.tf, o.cmap, o.opacity, o.scale, std::nullopt};
   if (!o.range.empty()) {
     double lo = 0, hi = 0;

@@ -199,6 +199,26 @@ TEST_F(FirstHour, PresetsSpanTheCellRangeNotTheExtrapolatedVertexRange) {
   EXPECT_NEAR(first, cellMin, 1e-6 * std::fabs(cellMin));
 }
 
+TEST_F(FirstHour, ALogQuantizedVariableIsColouredOnALogScale) {
+  const std::string d = *dir_;
+  ASSERT_EQ(test::run(test::tool("amrcast-convert") + " -q " + d + "/bow -o " + d +
+                      "/logds --vars dens --quantize log")
+                .exitCode,
+            0);
+  for (const std::string scale : {"", " --scale linear"}) {
+    ASSERT_EQ(test::run(test::tool("amrcast-render") + " " + d + "/logds --size 8x8 --force -o " +
+                        d + "/log.exr" + scale)
+                  .exitCode,
+              0);
+    std::map<std::string, std::string> attrs;
+    readExr(d + "/log.exr", &attrs);
+    EXPECT_EQ(attrs["amrcast:transfer_function"].rfind("scale log\n", 0) == 0, scale.empty())
+        << scale;
+  }
+  // --colormap is --cmap.
+  EXPECT_EQ(render("--colormap viridis --size 8x8 -o " + d + "/alias.png").exitCode, 0);
+}
+
 TEST_F(FirstHour, MessagesNameWhatIsWrongAndOptionsWithoutEffectAreRefused) {
   const std::string d = *dir_;
   const std::string o = " --size 8x8 -o " + d + "/m.png";

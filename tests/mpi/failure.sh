@@ -57,5 +57,20 @@ else
   echo "FAIL FLASH file under mpirun: exit code $code, $lines message line(s)"
   failed=$((failed + 1))
 fi
+# An option without effect in the mode chosen: refused by every rank, one message.
+set +e
+timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --compositor radix-k \
+  --size 64x64 -o "$work/z.exr" 2>"$work/err3" >/dev/null </dev/null
+code=$?
+set -e
+cat "$work/err3"
+lines=$(grep -c "amrcast-render:" "$work/err3" || true)
+if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
+   && grep -q -- "--compositor: has no effect on the adaptive form" "$work/err3"; then
+  passed=$((passed + 1))
+else
+  echo "FAIL --compositor on the adaptive form: exit code $code, $lines message line(s)"
+  failed=$((failed + 1))
+fi
 echo "$passed passed, $failed failed"
-[[ $failed -eq 0 && $passed -eq 2 ]]
+[[ $failed -eq 0 && $passed -eq 3 ]]
