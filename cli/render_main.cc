@@ -30,6 +30,7 @@
 #include "render/raycaster.h"
 #include "render/render_job.h"
 #include "render/run_record.h"
+#include "render/slice.h"
 #include "render/volume.h"
 
 namespace {
@@ -39,7 +40,7 @@ using nlohmann::json;
 
 struct Options {
   std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf;
-  std::string cmap, opacity, scale = "linear", range;
+  std::string cmap, opacity, scale = "linear", range, slice;
   std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
                                            overlayColor, background = "0,0,0";
   double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0,
@@ -115,6 +116,10 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--range", o.range,
                  "LO,HI data values the map and presets span (default: the variable's cell "
                  "range)");
+  app.add_option("--slice", o.slice,
+                 "x=V | y=V | z=V: a map of the field on that plane instead of a volume render "
+                 "(the transfer function's colours, opaque; the EXR keeps the values; only the "
+                 "cut blocks are loaded)");
   app.add_option("--reference-length", o.refLength,
                  "opacity is given per this length (default: finest cell)");
   app.add_flag("--shade", o.shade, "shade with the analytic trilinear gradient");
@@ -225,6 +230,14 @@ void refuseIneffective(const Options& o, bool underMpi) {
     throw UsageError(option + ": has no effect " + why);
   };
   const bool uniform = o.form == "uniform";
+  if (!o.slice.empty()) {
+    for (const char* p :
+         {"eye", "look-at", "up", "fov", "ortho", "orbit", "camera", "shade", "sampling",
+          "step-factor", "early-termination", "reference-length", "reference", "no-cull"}) {
+      if (has(p)) refuse(std::string("--") + p, "with --slice (a map, not a volume render)");
+    }
+    if (underMpi) throw UsageError("--slice: maps are drawn in one process, not under mpirun");
+  }
   if (has("fov") && has("ortho")) refuse("--fov", "with --ortho (an orthographic view)");
   if (has("orbit") && o.orbit == 0) throw UsageError("--orbit must lie between 1 and 100000");
   for (const char* p :
@@ -289,6 +302,7 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.opacity = o.opacity;
   j.scale = o.scale;
   j.range = o.range;
+  j.slice = o.slice;
   j.form = render::parseForm(o.form);
   j.sampling = render::parseSampling(o.sampling);
   j.data = render::parseDataKind(o.data);
@@ -603,6 +617,44 @@ const char* kAbout =
     "--compositor; the adaptive form's blocks are dealt by --distribution and their ray segments\n"
     "sent to the pixels' owners (--image-partition), buffered by --segment-buffer.";
 
+// --slice: a map of the field on a plane, drawn from the cut blocks only.
+int sliceMain(Options& o, Scene& s) {
+  const render::Slice slice = render::parseSlice(o.slice);
+  render::Camera& view = s.views.front();
+  if (!o.given.count("size")) {
+    std::tie(view.width, view.height) = render::sliceSize(s.manifest.domain, slice, view.width);
+  }
+  render::LoadOptions lo = s.job.loadOptions();
+  lo.sliceAxis = slice.axis;
+  lo.sliceValue = slice.value;
+  render::LoadStats ls;
+  const render::Volume vol = render::loadVolume(o.dataset, o.var, lo, s.tf, s.views, &ls);
+  const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+  render::SliceStats ss;
+  const Image img =
+      render::renderSlice(vol, slice, view.width, view.height, s.tf, o.var, s.job.overlay, &ss);
+  render::RankTimings t;
+  t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
+  t.loadSeconds = ls.seconds;
+  t.renderSeconds = t.totalSeconds = ss.seconds;
+  t.samples = ss.pixels;
+  t.bytesRead = ls.bytesRead;
+  t.blocksHeld = ls.loaded;
+  AtomicFileSet pending;
+  writeImages(o, s, 0, img, pending);
+  writeTimings(o, s, vol, ls, ls.bytesRead, {viewRecord(o, s, 0, {t})}, pending);
+  pending.commitAll();
+  if (o.verbose) {
+    std::fprintf(stderr,
+                 "slice %s: %dx%d, %lld of %lld blocks loaded (the cut ones), %llu pixels, "
+                 "%.3f s\n",
+                 o.slice.c_str(), view.width, view.height, static_cast<long long>(ls.loaded),
+                 static_cast<long long>(ls.blocks), static_cast<unsigned long long>(ss.pixels),
+                 ss.seconds);
+  }
+  return 0;
+}
+
 int serialMain(int argc, char** argv) {
   Options o;
   CLI::App app{kAbout, "amrcast-render"};
@@ -617,6 +669,7 @@ int serialMain(int argc, char** argv) {
     o.dataset = converted->folder();
   }
   Scene s = prepare(o, argc, argv, 1, false);
+  if (!o.slice.empty()) return sliceMain(o, s);
   printWarnings(warnings(o, s));
   render::LoadStats ls;
   render::Volume vol =

@@ -58,6 +58,8 @@ void writeExr(AtomicFile& out, const Image& image,
                                        "linearized before compositing)"));
     const Imf::PixelType type = halfFloat ? Imf::HALF : Imf::FLOAT;
     for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(type));
+    const bool values = !image.value.empty() && !image.valueName.empty();
+    if (values) header.channels().insert(image.valueName, Imf::Channel(Imf::FLOAT));
     for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
     Imf::OutputFile file(tmp.c_str(), header);
     // OpenEXR writes a channel only from a slice of its own type.
@@ -70,6 +72,12 @@ void writeExr(AtomicFile& out, const Image& image,
                            : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
     const char* names[4] = {"R", "G", "B", "A"};
     for (int c = 0; c < 4; ++c) fb.insert(names[c], Imf::Slice(type, base + c * size, xs, ys));
+    if (values) {
+      fb.insert(
+          image.valueName,
+          Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(image.value.data())),
+                     sizeof(float), sizeof(float) * static_cast<std::size_t>(image.width)));
+    }
     file.setFrameBuffer(fb);
     file.writePixels(image.height);
   } catch (const std::exception& e) {
@@ -91,6 +99,20 @@ Image readExr(const std::string& path, std::map<std::string, std::string>* attri
     for (int c = 0; c < 4; ++c) {
       fb.insert(names[c],
                 Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+    }
+    // One channel besides RGBA is a map's values.
+    for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
+      const std::string name = it.name();
+      if (name == "R" || name == "G" || name == "B" || name == "A" || !img.valueName.empty())
+        continue;
+      img.valueName = name;
+      img.value.assign(static_cast<std::size_t>(img.width) * img.height, 0.0f);
+      char* vbase =
+          reinterpret_cast<char*>(img.value.data()) -
+          (static_cast<std::ptrdiff_t>(dw.min.x) * static_cast<std::ptrdiff_t>(sizeof(float)) +
+           static_cast<std::ptrdiff_t>(dw.min.y) *
+               static_cast<std::ptrdiff_t>(sizeof(float) * img.width));
+      fb.insert(name, Imf::Slice(Imf::FLOAT, vbase, sizeof(float), sizeof(float) * img.width));
     }
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);

@@ -13,6 +13,10 @@ struct Image {
   int width = 0, height = 0;
   // width × height × 4, row 0 at the top, premultiplied
   std::vector<float, LargeBufferAllocator<float>> rgba;
+  // An optional channel of data values (maps: the field itself, width × height), written to the
+  // EXR as a 32-bit float channel named valueName.
+  std::vector<float> value;
+  std::string valueName;
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * h * 4, 0.0f) {}
   float* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }

@@ -12,7 +12,7 @@ amrcast_library(render
   SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc comm/agree.cc comm/in_process.cc compositing/binary_swap.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
-          render_job.cc run_record.cc segment_exchange.cc transfer_function.cc visibility_order.cc volume.cc
+          render_job.cc run_record.cc segment_exchange.cc slice.cc transfer_function.cc visibility_order.cc volume.cc
   PUBLIC amrcast::dataset
   PRIVATE TBB::tbb Freetype::Freetype)
 

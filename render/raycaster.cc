@@ -13,6 +13,7 @@
 
 #include "common/error.h"
 #include "common/trilinear.h"
+#include "render/block_sample.h"
 #include "render/over.h"
 #include "render/q8_kernel.h"
 #include "render/visibility_order.h"
@@ -188,34 +189,7 @@ class Tracer {
   }
 
   // Value (data units, or fractional quantized value for q8) and optional gradient at p.
-  double sample(const VolumeBlock& b, Vec3 p, Vec3* grad) const {
-    std::int64_t idx[3];
-    double t[3];
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t cells = b.verts[a] - 1;
-      double u = (p[a] - b.box.lo[a]) / b.cell[a];
-      u = std::min(std::max(u, 0.0), static_cast<double>(cells));
-      const std::int64_t i = std::min<std::int64_t>(static_cast<std::int64_t>(u), cells - 1);
-      idx[a] = i;
-      t[a] = u - static_cast<double>(i);
-    }
-    double c[8];
-    const std::int64_t base = (idx[2] * b.verts.j + idx[1]) * b.verts.i + idx[0];
-    const std::int64_t sy = b.verts.i, sz = b.verts.i * b.verts.j;
-    const std::int64_t off[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
-    if (b.q8) {
-      for (int k = 0; k < 8; ++k) c[k] = b.q8[base + off[k]];
-    } else {
-      for (int k = 0; k < 8; ++k) c[k] = b.values[static_cast<std::size_t>(base + off[k])];
-    }
-    if (!grad) return trilinear(c, t[0], t[1], t[2]);
-    double g[3];
-    const double value = trilinear(c, t[0], t[1], t[2], g);
-    grad->x = g[0] / b.cell.x;
-    grad->y = g[1] / b.cell.y;
-    grad->z = g[2] / b.cell.z;
-    return value;
-  }
+  static double sample(const VolumeBlock& b, Vec3 p, Vec3* grad) { return sampleBlock(b, p, grad); }
 
   Rgba classify(const VolumeBlock& b, double value) const {
     if (!b.q8) return tf_.evaluate(value);

@@ -148,6 +148,7 @@ std::string RenderJob::toCommandLine() const {
   if (!opacity.empty()) c += " --opacity " + word(opacity);
   if (scale != "linear") c += " --scale " + word(scale);
   if (!range.empty()) c += " --range " + word(range);
+  if (!slice.empty()) c += " --slice " + word(slice);
   if (!camera.empty()) c += " " + camera;
   if (maxLevel > 0) c += " --max-level " + std::to_string(maxLevel);
   c += " --early-termination " + number(earlyTermination);
@@ -180,6 +181,7 @@ nlohmann::json RenderJob::toJson() const {
           {"opacity", opacity},
           {"scale", scale},
           {"range", range},
+          {"slice", slice},
           {"camera", camera},
           {"max_level", maxLevel},
           {"early_termination", earlyTermination},
@@ -237,7 +239,8 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
     job.maxLevel = static_cast<int>(f.integer(j, "max_level", path, 0, 64));
   if (f.has(j, "shade")) job.shade = f.boolean(j, "shade", path);
   for (auto [key, field] : {std::pair{"cmap", &job.cmap}, std::pair{"opacity", &job.opacity},
-                            std::pair{"scale", &job.scale}, std::pair{"range", &job.range}}) {
+                            std::pair{"scale", &job.scale}, std::pair{"range", &job.range},
+                            std::pair{"slice", &job.slice}}) {
     if (f.has(j, key)) *field = f.text(j, key, path);
   }
   if (f.has(j, "overlay")) {

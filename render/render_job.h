@@ -35,6 +35,7 @@ struct RenderJob {
   std::string dataset, var = "dens", tf = "density";
   // How the transfer function was composed (colormap.h): "" when not given.
   std::string cmap, opacity, scale = "linear", range;
+  std::string slice;  // --slice x=V|y=V|z=V: a map; "" for a volume render
   Form form = Form::kAdaptive;
   Sampling sampling = Sampling::kAdaptive;
   DataKind data = DataKind::kQ8;

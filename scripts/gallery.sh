@@ -81,6 +81,9 @@ picture density-surfaces "Sharp peaks: density surfaces" \
 picture overlay-finest "Blocks of the finest levels" \
   "The block overlay restricted to refine levels 5 to 7, over density: where the mesh resolves the shock." \
   "${view[@]}" --cmap cividis --opacity ramp:0.02 --overlay blocks:5-7 --overlay-color 1,0.3,0.2,0.9 --colorbar
+picture slice-density "A slice with its blocks" \
+  "A map of density on the plane z = 0, the blocks the plane cuts outlined: only those were loaded." \
+  --slice z=0 --cmap viridis --overlay blocks --overlay-color 1,1,1,0.5 --colorbar
 picture speed-derived "A derived variable" \
   "The speed, derived at conversion from the three velocity components, on the diverging map; opacity picks out the slowed flow behind the shock." \
   "${view[@]}" --var speed --cmap coolwarm --opacity peaks:0.35@0.3 --sampling uniform --colorbar

@@ -41,6 +41,7 @@ amrcast_test(cli_tests
   cli/convert_test.cc
   cli/render_test.cc
   cli/first_hour_test.cc
+  cli/slice_test.cc
   cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
