@@ -82,6 +82,8 @@ int run(int argc, char** argv) {
   installInterruptHandlers();
   convert::ConvertResult r = convert::convertDataset(o);
   if (!quiet) {
+    for (const std::string& note : r.notes)
+      std::fprintf(stderr, "amrcast-convert: note: %s\n", note.c_str());
     dataset::Manifest m = dataset::parseManifest(r.manifestJson, o.output);
     std::printf("%s: %lld blocks (%lld leaves) in %d levels, %zu variable(s)\n", o.output.c_str(),
                 static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,

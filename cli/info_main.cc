@@ -178,6 +178,8 @@ int run(int argc, char** argv) {
     if (info.processorGrid.i > 0)
       j["processor_grid"] = {info.processorGrid.i, info.processorGrid.j, info.processorGrid.k};
     j["geometry"] = info.geometry();
+    j["face_variables"] = info.faceVariables;
+    j["particles"] = info.particles;
     j["stretching"] = info.stretching();
     j["precision"] = amrcast::flash::toString(info.precision);
     j["geometry_precision"] = amrcast::flash::toString(info.geometryPrecision);
@@ -281,6 +283,15 @@ int run(int argc, char** argv) {
     std::printf("variables:     %zu\n", info.variables.size());
     for (const Stats& s : stats)
       std::printf("  %-6s min %-14.7g max %.7g\n", s.name.c_str(), s.min, s.max);
+    auto list = [](const std::vector<std::string>& v) {
+      std::string s;
+      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+      return s;
+    };
+    if (!info.faceVariables.empty())
+      std::printf("face-centred:  %s (not converted)\n", list(info.faceVariables).c_str());
+    if (!info.particles.empty())
+      std::printf("particles:     %s (not converted)\n", list(info.particles).c_str());
     if (d.usable) {
       std::printf(
           "uniform mesh:  %lld x %lld x %lld cells at the finest level: %s as float32, %s as "

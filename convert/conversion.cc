@@ -606,7 +606,24 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   dataset::writeManifest(tmp.path.string(), m);
   checkInterrupted();
   commitFolder(o, tmp, out);
-  return {(out / dataset::kManifestFile).string(), dataset::toJson(m)};
+  ConvertResult result{(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
+  const FlashInfo& info = file.info();
+  if (!info.faceVariables.empty() || !info.particles.empty()) {
+    std::string what;
+    auto list = [](const std::vector<std::string>& v) {
+      std::string s;
+      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+      return s;
+    };
+    if (!info.faceVariables.empty())
+      what = "face-centred variables (" + list(info.faceVariables) + ")";
+    if (!info.particles.empty())
+      what +=
+          (what.empty() ? "" : " and ") + std::string("particles (") + list(info.particles) + ")";
+    result.notes.push_back(o.input + " also holds " + what +
+                           ": skipped; only cell-centred variables are converted");
+  }
+  return result;
 }
 
 }  // namespace amrcast::convert

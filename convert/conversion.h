@@ -35,6 +35,8 @@ struct ConvertOptions {
 struct ConvertResult {
   std::string manifestPath;
   std::string manifestJson;
+  // What the user should know but is no error: datasets of the file left out, said once.
+  std::vector<std::string> notes;
 };
 
 // Throws amrcast::Error subclasses naming the file, block or option; on any failure (or

@@ -37,7 +37,11 @@ struct FlashInfo {
   // uniform one: a runtime parameter whose name holds "stretch" and whose value is not
   // uniform, none, false or 0.
   std::string stretching() const;
-  std::vector<std::string> variables;            // trimmed names, in file order
+  std::vector<std::string> variables;  // trimmed names, in file order
+  // Datasets beside the cell data that amrcast does not convert: face-centred variables
+  // (fcx1, fcy1, fcz1 …, often float64), and particle datasets with their shape.
+  std::vector<std::string> faceVariables;
+  std::vector<std::string> particles;            // "tracer particles (1000 x 12)"
   std::map<std::string, std::int64_t> integers;  // integer scalars and runtime parameters
   std::map<std::string, double> reals;           // real scalars and runtime parameters
   std::map<std::string, std::string> strings;    // string scalars and runtime parameters

@@ -179,6 +179,18 @@ FlashFile::FlashFile(const std::string& path) : impl_(std::make_unique<Impl>()) 
   const hsize_t nb = m.readShape(info_, version);
   m.readTable(info_, version, nb, table_);
   m.readNames(info_, nb);
+  // What else the file holds, listed (not read).
+  for (const std::string& name : h5::datasetNames(m.file.get())) {
+    const bool face = name.size() >= 3 && name[0] == 'f' && name[1] == 'c' &&
+                      (name[2] == 'x' || name[2] == 'y' || name[2] == 'z');
+    if (face) {
+      info_.faceVariables.push_back(name);
+    } else if (name.find("particle") != std::string::npos && name != "particle names") {
+      h5::Id ds = h5::dataset(H5Dopen2(m.file.get(), name.c_str(), H5P_DEFAULT));
+      std::string shape = ds ? h5::shapeString(h5::shape(ds.get())) : "";
+      info_.particles.push_back(name + (shape.empty() ? "" : " " + shape));
+    }
+  }
 }
 
 // Read by the constructor, in this order; each throws FormatError naming the file.

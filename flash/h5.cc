@@ -16,6 +16,20 @@ bool exists(hid_t loc, const std::string& name) {
          H5Oexists_by_name(loc, name.c_str(), H5P_DEFAULT) > 0;
 }
 
+std::vector<std::string> datasetNames(hid_t group) {
+  std::vector<std::string> names;
+  // HDF5 1.10's API (Debian 12).
+  auto visit = [](hid_t loc, const char* name, const H5L_info_t*, void* data) -> herr_t {
+    H5O_info_t info;
+    if (H5Oget_info_by_name2(loc, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) >= 0 &&
+        info.type == H5O_TYPE_DATASET)
+      static_cast<std::vector<std::string>*>(data)->push_back(name);
+    return 0;
+  };
+  H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr, visit, &names);
+  return names;
+}
+
 std::vector<hsize_t> shape(hid_t ds) {
   Id sp = space(H5Dget_space(ds));
   if (!sp) return {};

@@ -58,6 +58,8 @@ inline constexpr Id (*attr)(hid_t) = &owned<H5Aclose>;
 void silenceErrors();
 
 bool exists(hid_t loc, const std::string& name);
+// The names of the datasets directly in a group, in the file's order.
+std::vector<std::string> datasetNames(hid_t group);
 std::vector<hsize_t> shape(hid_t ds);
 std::string shapeString(const std::vector<hsize_t>& s);
 H5T_class_t typeClass(hid_t ds);

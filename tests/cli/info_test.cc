@@ -97,6 +97,36 @@ TEST(InfoCli, RangesAreOverLeavesOnly) {
   EXPECT_EQ(j["ranges"][0]["min"], 0.0);
 }
 
+// Face-centred variables and particles beside the cell data: listed by info, skipped by convert
+// with one note.
+TEST(InfoCli, FaceCentredVariablesAndParticlesAreListedAndSkipped) {
+  const std::string d = test::scratchDir("extras");
+  const std::string file = d + "/extras";
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " random -q --levels 2 -o " + file).exitCode,
+            0);
+  std::vector<unsigned long long> shape = test::shapeOf(file, "dens");
+  shape.back() += 1;  // one more face than cells along x
+  std::size_t n = 1;
+  for (unsigned long long s : shape) n *= s;
+  for (const char* fc : {"fcx1", "fcy1", "fcz1"})
+    test::replaceDoubles(file, fc, shape, std::vector<double>(n, 0.5), false);
+  test::replaceDoubles(file, "tracer particles", {100, 12}, std::vector<double>(1200, 1.0), false);
+  test::CommandResult info = test::run(test::tool("amrcast-info") + " " + file);
+  ASSERT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("face-centred:  fcx1, fcy1, fcz1 (not converted)"), std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find("particles:     tracer particles (100, 12) (not converted)"),
+            std::string::npos)
+      << info.out;
+  test::CommandResult conv =
+      test::run(test::tool("amrcast-convert") + " " + file + " -o " + d + "/ds");
+  ASSERT_EQ(conv.exitCode, 0) << conv.err;
+  EXPECT_EQ(conv.err,
+            "amrcast-convert: note: " + file +
+                " also holds face-centred variables (fcx1, fcy1, fcz1) and particles (tracer "
+                "particles (100, 12)): skipped; only cell-centred variables are converted\n");
+}
+
 TEST(InfoCli, HelpExplainsTheOptions) {
   test::CommandResult r = test::run(test::tool("amrcast-info") + " --help");
   EXPECT_EQ(r.exitCode, 0);
