@@ -35,7 +35,7 @@ struct FlashInfo {
   std::string geometry() const;
   // How the grid is stretched, naming the parameter ("x_stretch = geometric"), or "" for a
   // uniform one: a runtime parameter whose name holds "stretch" and whose value is not
-  // uniform, none, false or 0.
+  // uniform, none, false or 0 (nor 1, for a real stretch factor).
   std::string stretching() const;
   std::vector<std::string> variables;  // trimmed names, in file order
   // Datasets beside the cell data that amrcast does not convert: face-centred variables

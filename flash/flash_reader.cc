@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <sstream>
 
 #include "common/error.h"
 #include "flash/flash_file.h"
@@ -420,6 +421,14 @@ std::string FlashInfo::stretching() const {
   for (const auto& [k, v] : integers) {
     if (lower(k).find("stretch") != std::string::npos && v != 0)
       return k + " = " + std::to_string(v);
+  }
+  // A stretch factor: 1 (or 0, unset) is a uniform grid.
+  for (const auto& [k, v] : reals) {
+    if (lower(k).find("stretch") != std::string::npos && v != 0 && v != 1) {
+      std::ostringstream s;
+      s << k << " = " << v;
+      return s.str();
+    }
   }
   return "";
 }
