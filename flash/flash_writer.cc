@@ -140,6 +140,30 @@ int nodeType(const Hierarchy& h, const Block& b) {
   return 3;
 }
 
+// One block's gid row: PARAMESH's 1-based links, or (ug) the Uniform Grid's 0-based ids with
+// boundary codes elsewhere and y as (+y, -y), as FLASH's Uniform Grid writes them.
+void gidRow(const Hierarchy& h, const Block& blk, bool ug, int* g) {
+  const int dims = h.dims, gw = gidWidthFor(dims);
+  if (ug) {
+    for (int f = 0; f < 2 * dims; ++f) {
+      const int from = f / 2 == 1 ? (f ^ 1) : f;
+      g[f] = blk.neighbors[from] >= 0 ? blk.neighbors[from] : kBoundaryCode;
+    }
+    for (int s = 2 * dims; s < gw; ++s) g[s] = kBoundaryCode;
+    return;
+  }
+  const Index3 n = h.levelBlocks(blk.level);
+  for (int f = 0; f < 2 * dims; ++f) {
+    const int a = f / 2;
+    const bool boundary = (f % 2) ? blk.coord[a] == n[a] - 1 : blk.coord[a] == 0;
+    g[f] = blk.neighbors[f] >= 0 ? blk.neighbors[f] + 1 : (boundary ? kBoundaryCode : -1);
+  }
+  g[2 * dims] = blk.parent >= 0 ? blk.parent + 1 : -1;
+  for (int c = 0; c < (1 << dims); ++c) {
+    g[2 * dims + 1 + c] = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
+  }
+}
+
 void writeContents(const std::string& path, hid_t file, const Hierarchy& h, const WriteOptions& o) {
   Writer w(path, file);
   const hsize_t nb = h.blocks.size();
@@ -185,26 +209,7 @@ void writeContents(const std::string& path, hid_t file, const Hierarchy& h, cons
         if (h.blocks[blk.parent].children[c] == static_cast<int>(b)) which[b] = c + 1;
       }
     }
-    int* g = &gid[b * gw];
-    const Index3 n = h.levelBlocks(blk.level);
-    if (ug) {
-      // 0-based ids, boundary codes elsewhere, y as (+y, -y), as FLASH's Uniform Grid writes.
-      for (int f = 0; f < 2 * dims; ++f) {
-        const int from = f / 2 == 1 ? (f ^ 1) : f;
-        g[f] = blk.neighbors[from] >= 0 ? blk.neighbors[from] : kBoundaryCode;
-      }
-      for (int s = 2 * dims; s < gw; ++s) g[s] = kBoundaryCode;
-    } else {
-      for (int f = 0; f < 2 * dims; ++f) {
-        const int a = f / 2;
-        const bool boundary = (f % 2) ? blk.coord[a] == n[a] - 1 : blk.coord[a] == 0;
-        g[f] = blk.neighbors[f] >= 0 ? blk.neighbors[f] + 1 : (boundary ? kBoundaryCode : -1);
-      }
-      g[2 * dims] = blk.parent >= 0 ? blk.parent + 1 : -1;
-      for (int c = 0; c < (1 << dims); ++c) {
-        g[2 * dims + 1 + c] = blk.children[c] >= 0 ? blk.children[c] + 1 : -1;
-      }
-    }
+    gidRow(h, blk, ug, &gid[b * gw]);
     const Box3 box = h.blockBox(blk);
     for (int a = 0; a < geomCols; ++a) {
       center[b * geomCols + a] = box.center()[a];
