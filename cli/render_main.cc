@@ -3,7 +3,6 @@
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
-#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -197,14 +196,20 @@ std::string numbered(const std::string& path, std::size_t view, std::size_t view
 }
 
 // The PNG background in linear light, from sRGB display values.
-std::array<float, 3> background(const Options& o) {
+// The PNG background: linear light for compositing, 8-bit display values for the colour bar.
+struct Background {
+  float linear[3];
+  unsigned char display[3];
+};
+Background background(const Options& o) {
   const Vec3 bg = parseVec(o.background, "--background");
-  std::array<float, 3> b{};
+  Background b{};
   for (int c = 0; c < 3; ++c) {
     if (!(bg[c] >= 0 && bg[c] <= 1))
       throw UsageError("--background: '" + o.background +
                        "' must be R,G,B with each in [0,1] (sRGB display values, not 0-255)");
-    b[static_cast<std::size_t>(c)] = render::srgbToLinear(static_cast<float>(bg[c]));
+    b.linear[c] = render::srgbToLinear(static_cast<float>(bg[c]));
+    b.display[c] = static_cast<unsigned char>(std::lround(bg[c] * 255));
   }
   return b;
 }
@@ -422,15 +427,6 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     throw UsageError("--var: " + (o.plotfile.empty() ? o.dataset : o.plotfile) +
                      " has no variable '" + o.var + "' (it has: " + names + ")");
   }
-  const std::string tfPath = o.tf.size() > 4 && o.tf.compare(o.tf.size() - 4, 4, ":log") == 0
-                                 ? o.tf.substr(0, o.tf.size() - 4)
-                                 : o.tf;
-  if (!o.tf.empty() && !render::TransferFunction::isPreset(o.tf) &&
-      access(tfPath.c_str(), F_OK) != 0 && tfPath.find('/') == std::string::npos &&
-      tfPath.find('.') == std::string::npos) {
-    throw UsageError("--tf: '" + o.tf +
-                     "' is neither a preset (density, contrast) nor a file (no such file)");
-  }
   // A variable quantized on a log scale is coloured on one unless --scale says otherwise.
   if (!o.given.count("scale") && mv->mapping == "log" && mv->cellMin > 0) o.scale = "log";
   render::TransferFunctionSpec spec{o.tf, o.cmap, o.opacity, o.scale, std::nullopt};
@@ -565,15 +561,10 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
     png = main;
   }
   if (!png.empty()) {
-    const std::array<float, 3> bg = background(o);
-    Image8 display = toDisplay(img, bg.data(), o.pngAlpha);
-    if (o.colorbar) {
-      const Vec3 display8 = parseVec(o.background, "--background");
-      const unsigned char panel[3] = {static_cast<unsigned char>(std::lround(display8.x * 255)),
-                                      static_cast<unsigned char>(std::lround(display8.y * 255)),
-                                      static_cast<unsigned char>(std::lround(display8.z * 255))};
-      display = render::addColorbar(display, s.tf, s.rangeLo, s.rangeHi, s.varName, panel);
-    }
+    const Background bg = background(o);
+    Image8 display = toDisplay(img, bg.linear, o.pngAlpha);
+    if (o.colorbar)
+      display = render::addColorbar(display, s.tf, s.rangeLo, s.rangeHi, s.varName, bg.display);
     writePng(out.add(png, ".png"), display);
   }
 }

@@ -301,7 +301,7 @@ GridUnit detectGridUnit(const BlockTable& t, bool hasLrefineMax, bool hasIprocs,
       setupCall.find("GridMain/UG") != std::string::npos)
     return GridUnit::kUniformGrid;
   if (t.gid.empty() || t.refineLevel.empty()) return GridUnit::kParamesh;
-  const int gd = t.gidWidth == gidWidthFor(3) ? 3 : t.dims;
+  const int gd = gidDims(t);
   bool parameshParents = true;
   for (std::size_t b = 0; b < t.refineLevel.size(); ++b) {
     const int* g = &t.gid[b * static_cast<std::size_t>(t.gidWidth)];

@@ -405,13 +405,19 @@ void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
 
 FlashFile::~FlashFile() = default;
 
+namespace {
+
+// A parameter's text as compared: lower case, trailing blanks (FLASH's padding) dropped.
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::size_t end = s.find_last_not_of(' ');
+  s.resize(end == std::string::npos ? 0 : end + 1);
+  return s;
+}
+
+}  // namespace
+
 std::string FlashInfo::stretching() const {
-  auto lower = [](std::string s) {
-    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    const std::size_t end = s.find_last_not_of(' ');
-    s.resize(end == std::string::npos ? 0 : end + 1);
-    return s;
-  };
   for (const auto& [k, v] : strings) {
     const std::string value = lower(v);
     if (lower(k).find("stretch") != std::string::npos && !value.empty() && value != "uniform" &&
@@ -435,10 +441,7 @@ std::string FlashInfo::stretching() const {
 
 std::string FlashInfo::geometry() const {
   const auto it = strings.find("geometry");
-  std::string g = it == strings.end() ? "cartesian" : it->second;
-  for (char& c : g) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  const std::size_t end = g.find_last_not_of(' ');
-  g.resize(end == std::string::npos ? 0 : end + 1);
+  const std::string g = it == strings.end() ? "" : lower(it->second);
   return g.empty() ? "cartesian" : g;
 }
 

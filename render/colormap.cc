@@ -1,6 +1,8 @@
 // Colour maps and composed transfer functions; see colormap.h.
 #include "render/colormap.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -144,6 +146,12 @@ TransferFunction baseFunction(const TransferFunctionSpec& spec, ValueScale scale
   if (path.size() > 4 && path.compare(path.size() - 4, 4, ":log") == 0) {
     path.resize(path.size() - 4);
     logValues = true;
+  }
+  // A bare word that is no file was meant as a preset.
+  if (access(path.c_str(), F_OK) != 0 && path.find('/') == std::string::npos &&
+      path.find('.') == std::string::npos) {
+    throw UsageError("--tf: '" + name +
+                     "' is neither a preset (density, contrast) nor a file (no such file)");
   }
   TransferFunction f = TransferFunction::load(path);
   if (logValues) {

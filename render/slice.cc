@@ -30,7 +30,7 @@ bool inside(double x, double lo, double hi, bool upperClosed) {
 }  // namespace
 
 bool Slice::cuts(const VolumeBlock& b) const {
-  return inside(value, b.box.lo[axis], b.box.hi[axis], b.upperClosed[axis]);
+  return cutsPlane(b, axis, value);
 }
 
 Slice parseSlice(const std::string& spec) {

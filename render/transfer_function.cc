@@ -167,22 +167,23 @@ Rgba TransferFunction::displayColor(double value) const {
   return interpolate(points_, toScale(value), false);
 }
 
-float TransferFunction::maxOpacity(double lo, double hi) const {
+// Opacity is piecewise linear: its extremes on [lo, hi] lie at the ends or at control points.
+template <typename Pick>
+float TransferFunction::extremeOpacity(double lo, double hi, Pick pick) const {
   const double a = toScale(lo), b = toScale(hi);
-  float m = std::max(evaluateAt(a).a, evaluateAt(b).a);
+  float m = pick(evaluateAt(a).a, evaluateAt(b).a);
   for (const ControlPoint& p : points_) {
-    if (p.value > a && p.value < b) m = std::max(m, p.color.a);
+    if (p.value > a && p.value < b) m = pick(m, p.color.a);
   }
   return m;
 }
 
+float TransferFunction::maxOpacity(double lo, double hi) const {
+  return extremeOpacity(lo, hi, [](float x, float y) { return std::max(x, y); });
+}
+
 float TransferFunction::minOpacity(double lo, double hi) const {
-  const double a = toScale(lo), b = toScale(hi);
-  float m = std::min(evaluateAt(a).a, evaluateAt(b).a);
-  for (const ControlPoint& p : points_) {
-    if (p.value > a && p.value < b) m = std::min(m, p.color.a);
-  }
-  return m;
+  return extremeOpacity(lo, hi, [](float x, float y) { return std::min(x, y); });
 }
 
 std::string TransferFunction::toText() const {

@@ -66,6 +66,9 @@ class TransferFunction {
   std::string toText() const;
 
  private:
+  template <typename Pick>
+  float extremeOpacity(double lo, double hi, Pick pick) const;
+
   std::vector<ControlPoint> points_;  // as given: sRGB
   std::vector<ControlPoint> linear_;  // the same, colours linearized
   ValueScale scale_ = ValueScale::kLinear;

@@ -116,10 +116,7 @@ bool shown(const VolumeBlock& b, const Volume& vol, const LoadOptions& o,
            const TransferFunction& tf, const std::array<Rgba, 256>& table,
            const std::vector<Camera>& views, LoadStats* st) {
   if (o.sliceAxis >= 0) {
-    const int a = o.sliceAxis;
-    const bool cut =
-        o.sliceValue >= b.box.lo[a] &&
-        (o.sliceValue < b.box.hi[a] || (b.upperClosed[a] && o.sliceValue == b.box.hi[a]));
+    const bool cut = cutsPlane(b, o.sliceAxis, o.sliceValue);
     if (!cut) ++st->culledView;
     return cut;
   }

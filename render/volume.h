@@ -38,6 +38,13 @@ struct VolumeBlock {
   std::vector<float> values;          // float data
 };
 
+// Whether the plane axis = value cuts the block: boxes are half-open, closed at the domain's
+// upper faces (the slice maps' rule, slice.h).
+inline bool cutsPlane(const VolumeBlock& b, int axis, double value) {
+  return value >= b.box.lo[axis] &&
+         (value < b.box.hi[axis] || (b.upperClosed[axis] && value == b.box.hi[axis]));
+}
+
 struct Volume {
   Box3 domain;
   double finestCell = 1;  // smallest cell edge of the dataset (the default reference length)
