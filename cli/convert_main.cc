@@ -97,8 +97,10 @@ int run(int argc, char** argv) {
                          formatBytes(static_cast<double>(v.uniformQ8Bytes)) + ")")
                             .c_str());
     }
-    std::printf("  8-bit cache vs. 8-bit uniform mesh: %.1fx smaller (amrcast-report storage %s)\n",
-                m.storage.ratioUniformU8ToQ8, o.output.c_str());
+    const double ratio = m.storage.ratioUniformU8ToQ8;
+    std::printf("  8-bit cache vs. 8-bit uniform %s: %.3gx %s (amrcast-report storage %s)\n",
+                m.dims == 2 ? "plane" : "mesh", ratio >= 1 ? ratio : 1 / ratio,
+                ratio >= 1 ? "smaller" : "larger", o.output.c_str());
   }
   return 0;
 }

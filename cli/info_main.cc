@@ -227,7 +227,9 @@ int run(int argc, char** argv) {
                    {"message", x.toString()}});
     }
     j["violations"] = v;
-    j["volume_tools"] = info.dims == 3 ? "ok" : "needs a 3D dataset";
+    j["volume_tools"] = info.dims == 3 ? (info.geometry() == "cartesian" ? "ok" : "needs Cartesian")
+                        : info.dims == 2 ? "maps"
+                                         : "needs a 2D or 3D dataset";
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("file:          %s\n", o.input.c_str());
@@ -236,7 +238,9 @@ int run(int argc, char** argv) {
                 info.flashVersion.empty() ? "" : ", written by ", info.flashVersion.c_str(),
                 amrcast::flash::toString(info.precision));
     std::printf("dimensions:    %dD%s\n", info.dims,
-                info.dims == 3 ? "" : " (conversion and rendering need a 3D dataset)");
+                info.dims == 3   ? ""
+                : info.dims == 2 ? " (converted, and rendered as maps)"
+                                 : " (conversion and rendering need a 2D or 3D dataset)");
     std::string grid = amrcast::flash::toString(info.gridUnit);
     if (info.processorGrid.i > 0) {
       grid += " (iprocs x jprocs x kprocs = " + std::to_string(info.processorGrid.i) + "x" +
@@ -244,8 +248,18 @@ int run(int argc, char** argv) {
               ")";
     }
     std::printf("grid unit:     %s\n", grid.c_str());
-    std::printf("geometry:      %s%s\n", info.geometry().c_str(),
-                info.geometry() == "cartesian" ? "" : " (conversion and rendering need Cartesian)");
+    std::string coords;
+    if (info.dims == 2 && info.geometry() != "cartesian") {
+      try {
+        const auto names = amrcast::dataset::coordinateNames(info.geometry());
+        coords = " (a map in " + names[0] + ", " + names[1] + ")";
+      } catch (const amrcast::Error&) {
+        coords = " (unknown: conversion refuses it)";
+      }
+    } else if (info.geometry() != "cartesian") {
+      coords = " (conversion and rendering need Cartesian in 3D)";
+    }
+    std::printf("geometry:      %s%s\n", info.geometry().c_str(), coords.c_str());
     if (!info.stretching().empty()) {
       std::printf("stretched:     %s (conversion and rendering need uniform cells)\n",
                   info.stretching().c_str());

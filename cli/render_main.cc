@@ -46,7 +46,7 @@ struct Options {
          overlayWidth = 1.5;
   int maxLevel = 0, threads = 0, orbit = 0;
   bool shade = false, reference = false, noCull = false, force = false, verbose = false,
-       stepGiven = false, half = false, pngAlpha = false, colorbar = false;
+       stepGiven = false, half = false, pngAlpha = false, colorbar = false, axes = false;
   std::set<std::string> given;  // the options on the command line (without dashes)
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
@@ -149,6 +149,9 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_flag("--png-alpha", o.pngAlpha, "keep the alpha channel in the PNG (no background)");
   app.add_flag("--colorbar", o.colorbar,
                "add a colour bar to the PNG: the variable, its range and ticks in --scale");
+  app.add_flag("--axes", o.axes,
+               "maps only: add axes with ticks to the PNG, named by the dataset's coordinates "
+               "(x, y; r, z when cylindrical; r, phi when polar; r, theta when spherical)");
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
   app.add_option("--max-memory", o.maxMemory,
                  "refuse a render needing more memory per rank (e.g. 4G; default: half of RAM)");
@@ -229,19 +232,30 @@ ImageKind imageKind(const std::string& path, const std::string& option) {
 }
 
 // Options that would change nothing in the mode chosen are refused, with the reason.
-void refuseIneffective(const Options& o, bool underMpi) {
+// A 2D dataset (twoD) is drawn as a map of its plane, like a --slice of a 3D one.
+void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
   auto has = [&](const char* name) { return o.given.count(name) > 0; };
   auto refuse = [](const std::string& option, const std::string& why) {
     throw UsageError(option + ": has no effect " + why);
   };
   const bool uniform = o.form == "uniform";
-  if (!o.slice.empty()) {
+  if (twoD && !o.slice.empty()) {
+    throw UsageError("--slice: " + (o.plotfile.empty() ? o.dataset : o.plotfile) +
+                     " is a 2D dataset, drawn as a map of its plane without --slice");
+  }
+  if (has("axes") && o.slice.empty() && !twoD)
+    refuse("--axes", "on a volume render (it labels maps: a 2D dataset, or --slice)");
+  if (!o.slice.empty() || twoD) {
+    const std::string why = twoD ? "on a 2D dataset (a map, not a volume render)"
+                                 : "with --slice (a map, not a volume render)";
     for (const char* p :
          {"eye", "look-at", "up", "fov", "ortho", "orbit", "camera", "shade", "sampling",
           "step-factor", "early-termination", "reference-length", "reference", "no-cull"}) {
-      if (has(p)) refuse(std::string("--") + p, "with --slice (a map, not a volume render)");
+      if (has(p)) refuse(std::string("--") + p, why);
     }
-    if (underMpi) throw UsageError("--slice: maps are drawn in one process, not under mpirun");
+    if (underMpi)
+      throw UsageError(std::string(twoD ? "a 2D dataset: " : "--slice: ") +
+                       "maps are drawn in one process, not under mpirun");
   }
   if (has("fov") && has("ortho")) refuse("--fov", "with --ortho (an orthographic view)");
   if (has("orbit") && o.orbit == 0) throw UsageError("--orbit must lie between 1 and 100000");
@@ -274,7 +288,7 @@ void refuseIneffective(const Options& o, bool underMpi) {
   const bool pngOut = !o.png.empty() || main == ImageKind::kPng;
   if (has("half") && main != ImageKind::kExr)
     refuse("--half", "without an EXR output (-o NAME.exr)");
-  for (const char* p : {"background", "png-alpha", "colorbar"}) {
+  for (const char* p : {"background", "png-alpha", "colorbar", "axes"}) {
     if (has(p) && !pngOut) refuse(std::string("--") + p, "without a PNG output");
   }
   if (has("background") && o.pngAlpha) refuse("--background", "with --png-alpha");
@@ -293,8 +307,9 @@ struct Scene {
   render::RenderJob job;
   std::string command;
   std::string varName;
-  double cellMin = 0, cellMax = 0;  // of the variable
-  double rangeLo = 0, rangeHi = 0;  // what the transfer function spans (the colour bar's)
+  double cellMin = 0, cellMax = 0;      // of the variable
+  double rangeLo = 0, rangeHi = 0;      // what the transfer function spans (the colour bar's)
+  std::optional<render::MapAxes> axes;  // a map's coordinates (drawn with --axes)
 };
 
 // The command line's strings as a typed job, checked once (every rank alike).
@@ -363,7 +378,9 @@ void checkMemory(const Options& o, const dataset::Manifest& m, const render::Cam
 }
 
 Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
-  refuseIneffective(o, underMpi);
+  Scene s;
+  s.manifest = dataset::readManifest(o.dataset);
+  refuseIneffective(o, underMpi, s.manifest.dims == 2);
   if (o.reference) {
     o.data = "float";
     o.sampling = "uniform";
@@ -372,8 +389,6 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
   }
   if (!o.timings.empty() && !o.force && access(o.timings.c_str(), F_OK) == 0)
     throw UsageError(o.timings + ": exists (use --force to replace it)");
-  Scene s;
-  s.manifest = dataset::readManifest(o.dataset);
   const dataset::Manifest& m = s.manifest;
   render::Camera cam = render::Camera::frame(m.domain, 512, 512);
   Index3 sz = cli::parseTriple(o.size, "--size");
@@ -551,18 +566,26 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
   const std::string main = numbered(o.output, v, s.views.size());
   std::string png = numbered(o.png, v, s.views.size());
   if (imageKind(o.output, "-o") == ImageKind::kExr) {
-    writeExr(out.add(main, ".exr"), img,
-             {{"amrcast:command", s.command},
-              {"amrcast:settings", s.job.toJson().dump()},
-              {"amrcast:camera", s.views[v].describe()},
-              {"amrcast:transfer_function", s.tf.toText()}},
-             o.half);
+    std::map<std::string, std::string> attributes = {{"amrcast:command", s.command},
+                                                     {"amrcast:settings", s.job.toJson().dump()},
+                                                     {"amrcast:camera", s.views[v].describe()},
+                                                     {"amrcast:transfer_function", s.tf.toText()}};
+    if (s.axes) {
+      // A map: its coordinates, left to right and bottom to top.
+      std::ostringstream a;
+      a.precision(17);
+      a << s.axes->uName << " " << s.axes->u0 << " " << s.axes->u1 << "; " << s.axes->vName << " "
+        << s.axes->v0 << " " << s.axes->v1;
+      attributes["amrcast:map_axes"] = a.str();
+    }
+    writeExr(out.add(main, ".exr"), img, attributes, o.half);
   } else {
     png = main;
   }
   if (!png.empty()) {
     const Background bg = background(o);
     Image8 display = toDisplay(img, bg.linear, o.pngAlpha);
+    if (o.axes) display = render::addAxes(display, *s.axes, bg.display);
     if (o.colorbar)
       display = render::addColorbar(display, s.tf, s.rangeLo, s.rangeHi, s.varName, bg.display);
     writePng(out.add(png, ".png"), display);
@@ -583,10 +606,10 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
   run.bytesRead = bytesRead;
   run.loadSeconds = ls.seconds;
   // Cells of the uniform mesh (the manifest counts its vertices).
-  const Index3 lattice =
-      vol.form == render::Form::kUniform
-          ? vol.uniformCells
-          : Index3{m.uniformLattice.i - 1, m.uniformLattice.j - 1, m.uniformLattice.k - 1};
+  const Index3 lattice = vol.form == render::Form::kUniform
+                             ? vol.uniformCells
+                             : Index3{m.uniformLattice.i - 1, m.uniformLattice.j - 1,
+                                      std::max<std::int64_t>(1, m.uniformLattice.k - 1)};
   run.dataset = {m.domain, m.levels, m.blocks, m.blockSize, lattice, vol.finestCell, m.vertexMode};
   if (vol.form == render::Form::kAdaptive) {
     for (std::size_t i = 0; i < vol.blocks.size(); ++i) {
@@ -608,12 +631,25 @@ const char* kAbout =
     "--compositor; the adaptive form's blocks are dealt by --distribution and their ray segments\n"
     "sent to the pixels' owners (--image-partition), buffered by --segment-buffer.";
 
-// --slice: a map of the field on a plane, drawn from the cut blocks only.
+// --slice: a map of the field on a plane, drawn from the cut blocks only; a 2D dataset: the map
+// of its one layer.
 int sliceMain(Options& o, Scene& s) {
-  const render::Slice slice = render::parseSlice(o.slice);
+  const bool twoD = s.manifest.dims == 2;
+  render::Slice slice;
+  if (twoD) {
+    slice.value = s.manifest.domain.lo.z;
+  } else {
+    slice = render::parseSlice(o.slice);
+  }
   render::Camera& view = s.views.front();
   if (!o.given.count("size")) {
     std::tie(view.width, view.height) = render::sliceSize(s.manifest.domain, slice, view.width);
+  }
+  {
+    const std::array<std::string, 3> names = dataset::coordinateNames(s.manifest.geometry);
+    const Box3& d = s.manifest.domain;
+    const int u = slice.u(), v = slice.v();
+    s.axes = render::MapAxes{names[u], names[v], d.lo[u], d.hi[u], d.lo[v], d.hi[v]};
   }
   render::LoadOptions lo = s.job.loadOptions();
   lo.sliceAxis = slice.axis;
@@ -637,11 +673,11 @@ int sliceMain(Options& o, Scene& s) {
   pending.commitAll();
   if (o.verbose) {
     std::fprintf(stderr,
-                 "slice %s: %dx%d, %lld of %lld blocks loaded (the cut ones), %llu pixels, "
+                 "%s%s: %dx%d, %lld of %lld blocks loaded (the cut ones), %llu pixels, "
                  "%.3f s\n",
-                 o.slice.c_str(), view.width, view.height, static_cast<long long>(ls.loaded),
-                 static_cast<long long>(ls.blocks), static_cast<unsigned long long>(ss.pixels),
-                 ss.seconds);
+                 twoD ? "map" : "slice ", o.slice.c_str(), view.width, view.height,
+                 static_cast<long long>(ls.loaded), static_cast<long long>(ls.blocks),
+                 static_cast<unsigned long long>(ss.pixels), ss.seconds);
   }
   return 0;
 }
@@ -660,7 +696,7 @@ int serialMain(int argc, char** argv) {
     o.dataset = converted->folder();
   }
   Scene s = prepare(o, argc, argv, 1, false);
-  if (!o.slice.empty()) return sliceMain(o, s);
+  if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
   printWarnings(warnings(o, s));
   render::LoadStats ls;
   render::Volume vol =

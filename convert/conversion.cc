@@ -217,12 +217,20 @@ void checkBudget(const ConvertOptions& o, const Plan& p) {
 }
 
 Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
-  if (file.info().dims != 3) {
-    throw UnsupportedError(o.input + ": needs a 3D dataset (this file is " +
-                           std::to_string(file.info().dims) + "D)");
+  const int dims = file.info().dims;
+  if (dims < 2) {
+    throw UnsupportedError(o.input + ": a 1D file; amrcast converts 2D and 3D files only");
   }
+  // A 2D file in any geometry is a map in its own coordinates (x, y; r, z; r, phi; r, theta).
   const std::string geometry = file.info().geometry();
-  if (geometry != "cartesian") {
+  try {
+    dataset::coordinateNames(geometry);
+  } catch (const FormatError&) {
+    throw UnsupportedError(o.input + ": an unknown geometry '" + geometry +
+                           "' (the 'geometry' runtime parameter); amrcast knows cartesian, "
+                           "cylindrical, polar and spherical");
+  }
+  if (dims == 3 && geometry != "cartesian") {
     throw UnsupportedError(o.input + ": a 3D " + geometry +
                            " geometry (the 'geometry' runtime parameter); amrcast converts "
                            "Cartesian files only");
@@ -238,7 +246,7 @@ Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
   p.maxMemory = o.maxMemory ? o.maxMemory : physicalMemory() / 2;
   p.blocks = p.h.blocks.size();
   p.cells = static_cast<std::uint64_t>(p.h.cellsPerBlock());
-  p.verts = {p.h.blockCells.i + 1, p.h.blockCells.j + 1, p.h.blockCells.k + 1};
+  p.verts = {p.h.blockCells.i + 1, p.h.blockCells.j + 1, dims == 3 ? p.h.blockCells.k + 1 : 1};
   p.vertsPerBlock = static_cast<std::uint64_t>(p.verts.i * p.verts.j * p.verts.k);
   p.lattice = uniformLattice(p.h);
   checkBudget(o, p);
@@ -348,10 +356,13 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, Variab
 // lattice into at least 4 tiles (or 1 cell). 64³ cells (a 275 KiB brick, cache-sized) rendered
 // the default bow shock fastest: 0.083 s against 0.102 s for 32³ and 0.119 s for 16³ (512²,
 // 2 threads): fewer tiles mean fewer segments, more tiles more empty space skipped.
+// A 2D lattice's one layer is one tile of one vertex layer (blockCells 1, brickVerts 1 along z,
+// as in the 2D block cache).
 Index3 uniformTile(Index3 lattice) {
-  Index3 t;
+  Index3 t{1, 1, 1};
   for (int a = 0; a < 3; ++a) {
     const std::int64_t cells = lattice[a] - 1;
+    if (cells == 0) continue;
     t[a] = 64;
     while (t[a] > 1 && (cells % t[a] != 0 || cells / t[a] < 4)) t[a] /= 2;
   }
@@ -381,8 +392,11 @@ void writeUniform(const ConvertOptions& o, const Plan& p, Q8Header head, const f
   head.dense = false;
   head.levelCount = 1;
   head.blockCells = tile;
-  head.brickVerts = {tile.i + 1, tile.j + 1, tile.k + 1};
-  for (int a = 0; a < 3; ++a) head.rootBlocks[a] = (p.lattice[a] - 1) / tile[a];
+  for (int a = 0; a < 3; ++a) {
+    const bool flat = p.lattice[a] == 1;
+    head.brickVerts[a] = flat ? 1 : tile[a] + 1;
+    head.rootBlocks[a] = flat ? 1 : (p.lattice[a] - 1) / tile[a];
+  }
   const Index3 n = head.rootBlocks, bv = head.brickVerts;
   const std::uint64_t brickBytes = static_cast<std::uint64_t>(bv.i * bv.j * bv.k);
   std::vector<std::uint8_t> bricks(static_cast<std::size_t>(n.i * n.j * n.k) * brickBytes);
@@ -466,7 +480,9 @@ dataset::StorageTable storageTable(const Plan& p,
   s.levels = p.h.levelCount();
   s.blockCells = p.cells;
   s.blockVertices = p.vertsPerBlock;
-  s.uniformCells = static_cast<double>(u.i - 1) * (u.j - 1) * (u.k - 1);
+  // A 2D mesh's one layer of vertices spans one layer of cells.
+  auto cellsAlong = [](std::int64_t vertices) { return vertices > 1 ? vertices - 1 : 1; };
+  s.uniformCells = static_cast<double>(cellsAlong(u.i)) * cellsAlong(u.j) * cellsAlong(u.k);
   s.uniformVertices = static_cast<double>(u.i) * u.j * u.k;
   s.cellFloatBytes = static_cast<double>(p.blocks * p.cells * 4);
   s.leafCellFloatBytes = static_cast<double>(leaves * p.cells * 4);
@@ -514,6 +530,8 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   m.options = {
       p.vars,       dataset::toString(o.quantize),  o.logFloor,        o.uniform,   p.uniformVars,
       o.uniformVdb, dataset::toString(o.nonFinite), o.allowUnbalanced, p.maxMemory, o.threads};
+  m.dims = h.dims;
+  m.geometry = info.geometry();
   m.domain = h.domain;
   m.rootBlocks = h.rootBlocks;
   m.blockSize = h.blockCells;

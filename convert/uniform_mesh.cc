@@ -9,7 +9,7 @@ namespace amrcast::convert {
 
 Index3 uniformLattice(const Hierarchy& h) {
   Index3 n = h.levelBlocks(h.levelCount() - 1);
-  for (int a = 0; a < 3; ++a) n[a] = n[a] * h.blockCells[a] + 1;
+  for (int a = 0; a < 3; ++a) n[a] = a < h.dims ? n[a] * h.blockCells[a] + 1 : 1;
   return n;
 }
 
@@ -37,12 +37,21 @@ void resampleUniform(const Hierarchy& h, const VertexField& f, const RowSink& st
     // local index m lies at u = m / r cells into the block (exact: r is a power of two).
     std::int64_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     for (int a = 0; a < 3; ++a) {
+      if (lattice[a] == 1) {  // a 2D mesh's one layer
+        hi[a] = 1;
+        continue;
+      }
       lo[a] = blk.coord[a] * h.blockCells[a] * r;
       hi[a] = lo[a] + h.blockCells[a] * r;
       if (hi[a] == lattice[a] - 1) hi[a] = lattice[a];
     }
     auto split = [&](int a, std::int64_t m, std::int64_t* idx, double* t) {
       const std::int64_t cells = f.verts[a] - 1;
+      if (cells == 0) {
+        *idx = 0;
+        *t = 0;
+        return;
+      }
       const double u = static_cast<double>(m) / static_cast<double>(r);
       *idx = std::min<std::int64_t>(m / r, cells - 1);
       *t = u - static_cast<double>(*idx);

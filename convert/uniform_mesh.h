@@ -10,7 +10,7 @@
 
 namespace amrcast::convert {
 
-// Vertices per axis of the finest level's lattice.
+// Vertices per axis of the finest level's lattice (1 along z for a 2D hierarchy: one layer).
 Index3 uniformLattice(const Hierarchy& h);
 // Bytes that uniform resampling allocates: one byte per lattice point, plus four when float
 // values are kept too (for a VDB export).

@@ -101,7 +101,8 @@ struct Converter {
     return interpolateBlock(h, out, f, cellCenter(level, c));
   }
 
-  // Vertex at level-ℓ lattice index v from its incident cells, one axis at a time. An interior
+  // Vertex at level-ℓ lattice index v from its incident cells, one axis at a time (the first
+  // `dims` axes: a 2D vertex has four incident cells in its layer). An interior
   // axis weighs cells v−1 and v by ½. On the domain boundary, average mode takes the inside
   // cell (DESIGN §4's plain mean), conforming mode extrapolates from the inside cells:
   // s0 + ½·minmod(s0 − s1, s1 − s2), exact for linear data (both slopes agree) and, at a jump
@@ -130,15 +131,15 @@ struct Converter {
   }
 
   double vertexValue(int level, Index3 v, const Index3& cells) const {
-    const double value = axisStencil(level, 2, v, v, cells);
+    const double value = axisStencil(level, h.dims - 1, v, v, cells);
     if (mode == VertexMode::kAverage || value > 0) return value;
     // Extrapolation must not invent a sign that a positive quantity (density, pressure) never
     // has: fall back to the mean of the touching cells.
     double mean = 0;
     int terms = 0;
     bool positive = true;
-    for (int s = 0; s < 8; ++s) {
-      Index3 c{v.i - ((s & 1) ? 0 : 1), v.j - ((s & 2) ? 0 : 1), v.k - ((s & 4) ? 0 : 1)};
+    for (int s = 0; s < corners(); ++s) {
+      const Index3 c = incidentCell(v, s);
       bool inside = true;
       for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
       if (!inside) continue;
@@ -150,6 +151,15 @@ struct Converter {
     return positive && terms > 0 ? mean / terms : value;
   }
 
+  // Cells incident to a vertex: 2^dims (a 2D vertex's cells lie in its layer, k = 0).
+  int corners() const { return 1 << h.dims; }
+  // Incident cell s < corners() of vertex v: bit a of s picks the cell above (1) or below (0)
+  // it along axis a.
+  Index3 incidentCell(Index3 v, int s) const {
+    for (int a = 0; a < h.dims; ++a) v[a] -= (s >> a) & 1 ? 0 : 1;
+    return v;
+  }
+
   void convertBlock(int b) {
     const Block& blk = h.blocks[b];
     const int level = blk.level;
@@ -157,16 +167,18 @@ struct Converter {
     const Index3 cells = levelCells(level);
     const Vec3 dx = h.cellSize(level);
     float* brick = out.data.data() + b * out.perBlock();
-    for (std::int64_t k = 0; k <= n.k; ++k)
+    const bool flat = h.dims == 2;
+    for (std::int64_t k = 0; k < out.verts.k; ++k)
       for (std::int64_t j = 0; j <= n.j; ++j)
         for (std::int64_t i = 0; i <= n.i; ++i) {
           const Index3 v{blk.coord.i * n.i + i, blk.coord.j * n.j + j, blk.coord.k * n.k + k};
-          const bool boundary = i == 0 || j == 0 || k == 0 || i == n.i || j == n.j || k == n.k;
+          const bool boundary =
+              i == 0 || j == 0 || i == n.i || j == n.j || (!flat && (k == 0 || k == n.k));
           double value = std::numeric_limits<double>::quiet_NaN();
           if (boundary && mode == VertexMode::kConforming && level > 0) {
             // On a coarser leaf's surface: take that leaf's interpolant (crack-free).
-            for (int s = 0; s < 8 && std::isnan(value); ++s) {
-              Index3 c{v.i - ((s & 1) ? 0 : 1), v.j - ((s & 2) ? 0 : 1), v.k - ((s & 4) ? 0 : 1)};
+            for (int s = 0; s < corners() && std::isnan(value); ++s) {
+              const Index3 c = incidentCell(v, s);
               bool inside = true;
               for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
               if (!inside) continue;
@@ -181,15 +193,14 @@ struct Converter {
             }
           }
           if (std::isnan(value) && !boundary) {
-            // All eight incident cells are this block's own.
+            // All incident cells are this block's own.
             const float* d = var.data.data() + b * h.cellsPerBlock();
             double sum = 0;
-            for (int s = 0; s < 8; ++s) {
-              const std::int64_t ci = i - ((s & 1) ? 0 : 1), cj = j - ((s & 2) ? 0 : 1),
-                                 ck = k - ((s & 4) ? 0 : 1);
-              sum += d[(ck * n.j + cj) * n.i + ci];
+            for (int s = 0; s < corners(); ++s) {
+              const Index3 c = incidentCell({i, j, k}, s);
+              sum += d[(c.k * n.j + c.j) * n.i + c.i];
             }
-            value = sum * 0.125;
+            value = sum / corners();
           }
           if (std::isnan(value)) value = vertexValue(level, v, cells);
           brick[(k * out.verts.j + j) * out.verts.i + i] = static_cast<float>(value);
@@ -203,12 +214,12 @@ thread_local Converter::Around Converter::around;
 
 VertexField computeVertexField(const Hierarchy& h, const Variable& v,
                                const VertexOptions& options) {
-  if (h.dims != 3) throw UnsupportedError("cell-to-vertex conversion needs a 3D dataset");
+  if (h.dims < 2) throw UnsupportedError("cell-to-vertex conversion needs a 2D or 3D dataset");
   if (v.data.size() != h.blocks.size() * static_cast<std::size_t>(h.cellsPerBlock())) {
     throw Error("variable '" + v.name + "' is not loaded for every block");
   }
   VertexField out;
-  out.verts = {h.blockCells.i + 1, h.blockCells.j + 1, h.blockCells.k + 1};
+  out.verts = {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
   out.data.assign(h.blocks.size() * out.perBlock(), 0.0f);
   Converter conv{h, v, options.mode, out, h.blockCells};
   std::unique_ptr<tbb::global_control> limit;
@@ -270,6 +281,11 @@ double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec
   for (int a = 0; a < 3; ++a) {
     const double lo = h.domain.lo[a] + static_cast<double>(blk.coord[a]) * e[a];
     const std::int64_t cells = f.verts[a] - 1;
+    if (cells == 0) {  // a 2D brick's one layer
+      idx[a] = 0;
+      t[a] = 0;
+      continue;
+    }
     double u = (p[a] - lo) / dx[a];
     u = std::min(std::max(u, 0.0), static_cast<double>(cells));
     std::int64_t i = std::min<std::int64_t>(static_cast<std::int64_t>(u), cells - 1);

@@ -18,6 +18,7 @@ enum class VertexMode {
 // One variable's vertex values for every block, leaves and parents alike. A level-ℓ block at
 // block coordinate b owns the level-ℓ lattice vertices b·n … b·n+n on each axis (x fastest,
 // (nx+1)(ny+1)(nz+1) per block); same-level neighbours hold identical copies of shared vertices.
+// A 2D hierarchy has one layer of vertices per block, (nx+1)(ny+1): verts.k is 1.
 struct VertexField {
   Index3 verts{9, 9, 9};  // vertices per block edge: cells + 1
   std::vector<float> data;
@@ -34,7 +35,7 @@ struct VertexOptions {
   int threads = 0;  // 0: all cores
 };
 
-// Requires a valid, linked 3D hierarchy whose parents already hold their children's average.
+// Requires a valid, linked 2D or 3D hierarchy whose parents already hold their children's average.
 // Conforming mode (the default) is exact for linear fields everywhere, domain boundary
 // included: see docs/conversion.md for the boundary rule and why it departs from a plain mean.
 VertexField computeVertexField(const Hierarchy& h, const Variable& v,
@@ -46,11 +47,13 @@ int findLeaf(const Hierarchy& h, Vec3 p);
 // The block at level ≤ maxLevel covering p: a leaf, or the parent standing in for it at the cap.
 int findBlock(const Hierarchy& h, Vec3 p, int maxLevel);
 
-// Trilinear interpolation inside one cell of a brick: cell idx (lower vertex), fractions t.
+// Trilinear interpolation inside one cell of a brick: cell idx (lower vertex), fractions t. A
+// flat axis (one vertex layer, a 2D brick) has idx 0 and t 0, and its stride is 0, so that the
+// corners it reads are the layer's own: bilinear.
 inline double trilinear(const float* b, const Index3& verts, const std::int64_t idx[3],
                         const double t[3]) {
   const std::int64_t base = (idx[2] * verts.j + idx[1]) * verts.i + idx[0];
-  const std::int64_t sy = verts.i, sz = verts.i * verts.j;
+  const std::int64_t sy = verts.j > 1 ? verts.i : 0, sz = verts.k > 1 ? verts.i * verts.j : 0;
   const double c[8] = {b[base],      b[base + 1],      b[base + sy],      b[base + sy + 1],
                        b[base + sz], b[base + sz + 1], b[base + sz + sy], b[base + sz + sy + 1]};
   return amrcast::trilinear(c, t[0], t[1], t[2]);

@@ -93,9 +93,10 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
         const Block& blk = h.blocks[b];
         if (blk.level != l) continue;
         const float* brick = f.data + static_cast<std::int64_t>(b) * perBlock;
-        for (std::int64_t k = 0; k <= n.k; ++k)
-          for (std::int64_t j = 0; j <= n.j; ++j)
-            for (std::int64_t i = 0; i <= n.i; ++i) {
+        // A 2D brick is one layer (f.verts.k is 1).
+        for (std::int64_t k = 0; k < f.verts.k; ++k)
+          for (std::int64_t j = 0; j < f.verts.j; ++j)
+            for (std::int64_t i = 0; i < f.verts.i; ++i) {
               const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
               acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
                                           static_cast<openvdb::Int32>(blk.coord.j * n.j + j),

@@ -278,6 +278,8 @@ std::string toJson(const Manifest& m) {
       {"command", m.command},
       {"input", inputJson(m.input)},
       {"options", optionsJson(m)},
+      {"dimensionality", m.dims},
+      {"geometry", m.geometry},
       {"domain", {{"lo", triple(m.domain.lo)}, {"hi", triple(m.domain.hi)}}},
       {"root_blocks", triple(m.rootBlocks)},
       {"block_size", triple(m.blockSize)},
@@ -297,6 +299,14 @@ std::string toJson(const Manifest& m) {
 
 void writeManifest(const std::string& folder, const Manifest& m) {
   writeTextFile(inFolder(folder, kManifestFile), toJson(m));
+}
+
+std::array<std::string, 3> coordinateNames(const std::string& geometry) {
+  if (geometry == "cartesian") return {"x", "y", "z"};
+  if (geometry == "cylindrical") return {"r", "z", "phi"};
+  if (geometry == "polar") return {"r", "phi", "z"};
+  if (geometry == "spherical") return {"r", "theta", "phi"};
+  throw FormatError("unknown geometry '" + geometry + "'");
 }
 
 Manifest parseManifest(const std::string& text, const std::string& where) {
@@ -327,7 +337,25 @@ Manifest parseManifest(const std::string& text, const std::string& where) {
   }
   m.rootBlocks = f.index3(j, "root_blocks", "", 1, 1 << 20);
   m.blockSize = f.index3(j, "block_size", "", 1, 1 << 20);
-  m.uniformLattice = f.index3(j, "uniform_lattice", "", 2, std::int64_t(1) << 40);
+  if (f.has(j, "dimensionality"))
+    m.dims = static_cast<int>(f.integer(j, "dimensionality", "", 2, 3));
+  if (f.has(j, "geometry")) {
+    m.geometry = f.text(j, "geometry", "");
+    try {
+      coordinateNames(m.geometry);
+    } catch (const FormatError&) {
+      throw f.bad("geometry",
+                  "'" + m.geometry + "' is not cartesian, cylindrical, polar or spherical");
+    }
+    if (m.dims == 3 && m.geometry != "cartesian")
+      throw f.bad("geometry", "a 3D dataset must be cartesian");
+  }
+  m.uniformLattice = f.index3(j, "uniform_lattice", "", 1, std::int64_t(1) << 40);
+  for (int a = 0; a < 3; ++a) {
+    const bool flat = a >= m.dims;
+    if (flat ? m.uniformLattice[a] != 1 || m.blockSize[a] != 1 : m.uniformLattice[a] < 2)
+      throw f.bad("uniform_lattice", "does not fit a " + std::to_string(m.dims) + "D dataset");
+  }
   parseRecord(f, j, &m);
   const json& vars = f.array(j, "variables", "");
   if (vars.empty()) throw f.bad("variables", "not a non-empty list");

@@ -3,6 +3,7 @@
 // keys are spelled in manifest.cc only.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -86,6 +87,12 @@ struct Manifest {
   ManifestInput input;
   ManifestOptions options;
   std::string vertexMode = "conforming";  // options.vertex_mode
+  // 2: a 2D dataset, one vertex layer per block (block_size and uniform_lattice have 1 along
+  // z). Absent in the file: 3.
+  int dims = 3;
+  // FLASH's geometry: cartesian, or for a 2D dataset cylindrical (r, z), polar (r, phi) or
+  // spherical (r, theta); its domain is then in those coordinates. Absent in the file: cartesian.
+  std::string geometry = "cartesian";
   Box3 domain;
   Index3 rootBlocks, blockSize, uniformLattice;
   int levels = 0;
@@ -99,6 +106,10 @@ struct Manifest {
 
   const ManifestVariable* variable(const std::string& name) const;
 };
+
+// The names of a geometry's coordinates, in axis order: x y z; r z phi; r phi z; r theta phi.
+// Throws FormatError for an unknown geometry.
+std::array<std::string, 3> coordinateNames(const std::string& geometry);
 
 // The version this build writes and reads; an older or newer file is refused with both named.
 constexpr int kManifestVersion = 2;  // 2: levels numbered from 1 (levels.vdb names, per_level)

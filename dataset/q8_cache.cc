@@ -249,7 +249,10 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       }
       if (h.blockCells[a] < 1 || h.blockCells[a] > kMaxVerts) fail("bad block size");
       if (h.rootBlocks[a] < 1 || h.rootBlocks[a] > kMaxVerts) fail("bad root block count");
-      if (h.brickVerts[a] < 2 || h.brickVerts[a] > kMaxVerts) fail("bad brick size");
+      // One vertex layer along z is a 2D cache: one cell and one root block deep.
+      const bool flat =
+          a == 2 && h.brickVerts[a] == 1 && h.blockCells[a] == 1 && h.rootBlocks[a] == 1;
+      if ((h.brickVerts[a] < 2 && !flat) || h.brickVerts[a] > kMaxVerts) fail("bad brick size");
     }
     h.levelCount = get<std::uint32_t>(b, 108);
     if (h.levelCount < 1 || h.levelCount > 40)

@@ -127,6 +127,68 @@ std::vector<double> colorbarTicks(double lo, double hi, ValueScale scale) {
   return ticks;
 }
 
+AxesLayout axesLayout(int width, int height, const MapAxes& axes) {
+  AxesLayout l;
+  l.fontPixels = std::clamp(std::min(width, height) / 28, 10, 32);
+  l.tick = std::max(3, l.fontPixels / 3);
+  Font font(l.fontPixels);
+  int labels = 0;
+  for (double v : colorbarTicks(axes.v0, axes.v1, ValueScale::kLinear))
+    labels = std::max(labels, font.width(tickLabel(v)));
+  const int pad = l.fontPixels / 2;
+  l.left = font.width(axes.vName) + labels + l.tick + 3 * pad;
+  l.top = l.fontPixels;
+  l.right = l.fontPixels * 2;  // room for the last tick label's right half
+  l.bottom = l.tick + l.fontPixels * 3;
+  (void)height;
+  return l;
+}
+
+Image8 addAxes(const Image8& image, const MapAxes& axes, const unsigned char background[3]) {
+  const AxesLayout l = axesLayout(image.width, image.height, axes);
+  Image8 out(image.width + l.left + l.right, image.height + l.top + l.bottom, image.channels);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      unsigned char* q = out.pixel(x, y);
+      for (int k = 0; k < 3; ++k) q[k] = background[k];
+      if (out.channels == 4) q[3] = 0;
+    }
+  for (int y = 0; y < image.height; ++y)
+    std::copy(image.pixel(0, y), image.pixel(0, y) + image.width * image.channels,
+              out.pixel(l.left, l.top + y));
+  const double luminance = 0.2126 * background[0] + 0.7152 * background[1] + 0.0722 * background[2];
+  const unsigned char c = luminance > 128 ? 0 : 255, ink[3] = {c, c, c};
+  auto dot = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= out.width || y >= out.height) return;
+    unsigned char* q = out.pixel(x, y);
+    for (int k = 0; k < 3; ++k) q[k] = ink[k];
+    if (out.channels == 4) q[3] = 255;
+  };
+  const int x0 = l.left, y1 = l.top + image.height;  // the map's left column, the row below it
+  for (int y = l.top; y < y1; ++y) dot(x0 - 1, y);
+  for (int x = x0 - 1; x < x0 + image.width; ++x) dot(x, y1);
+  Font font(l.fontPixels);
+  const double du = (axes.u1 - axes.u0) / image.width, dv = (axes.v1 - axes.v0) / image.height;
+  for (double u : colorbarTicks(axes.u0, axes.u1, ValueScale::kLinear)) {
+    const int x = x0 + static_cast<int>(std::floor((u - axes.u0) / du));
+    for (int t = 1; t <= l.tick; ++t) dot(std::min(x, x0 + image.width - 1), y1 + t);
+    const std::string s = tickLabel(u);
+    font.draw(out, s, x - font.width(s) / 2, y1 + l.tick + l.fontPixels * 5 / 4, ink);
+  }
+  font.draw(out, axes.uName, x0 + (image.width - font.width(axes.uName)) / 2,
+            y1 + l.tick + l.fontPixels * 5 / 2, ink);
+  const int pad = l.fontPixels / 2;
+  for (double v : colorbarTicks(axes.v0, axes.v1, ValueScale::kLinear)) {
+    const int y =
+        l.top + std::min(image.height - 1, static_cast<int>(std::floor((axes.v1 - v) / dv)));
+    for (int t = 2; t <= l.tick + 1; ++t) dot(x0 - t, y);
+    const std::string s = tickLabel(v);
+    font.draw(out, s, x0 - l.tick - pad - font.width(s), y + l.fontPixels * 3 / 8, ink);
+  }
+  font.draw(out, axes.vName, pad, l.top + image.height / 2 + l.fontPixels * 3 / 8, ink);
+  return out;
+}
+
 Image8 addColorbar(const Image8& image, const TransferFunction& tf, double lo, double hi,
                    const std::string& title, const unsigned char background[3]) {
   const ColorbarLayout l = colorbarLayout(image.width, image.height);

@@ -26,6 +26,22 @@ ColorbarLayout colorbarLayout(int width, int height);
 Image8 addColorbar(const Image8& image, const TransferFunction& tf, double lo, double hi,
                    const std::string& title, const unsigned char background[3]);
 
+// Axes around a map (amrcast-render --axes): margins to the left of and below the image with
+// ticks at nice coordinates and the coordinates' names. The image spans [u0, u1] left to right
+// and [v0, v1] bottom to top; column x shows u = u0 + (x + ½)·(u1 − u0)/width, as the map's pixel
+// centres do. Text as the colour bar's, in ink that stands out from `background`.
+struct MapAxes {
+  std::string uName, vName;
+  double u0 = 0, u1 = 1, v0 = 0, v1 = 1;
+};
+// Where the map lies in the annotated image: columns [left, left + width), rows [top, top +
+// height).
+struct AxesLayout {
+  int left = 0, top = 0, right = 0, bottom = 0, fontPixels = 0, tick = 0;
+};
+AxesLayout axesLayout(int width, int height, const MapAxes& axes);
+Image8 addAxes(const Image8& image, const MapAxes& axes, const unsigned char background[3]);
+
 // The tick values for [lo, hi]: "nice" numbers (1, 2, 5 × 10^k) on a linear scale, decades
 // (with 2 and 5 between when fewer than three fit) on a log scale.
 std::vector<double> colorbarTicks(double lo, double hi, ValueScale scale);

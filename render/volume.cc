@@ -150,7 +150,7 @@ Hierarchy placeBlocks(const dataset::Manifest& m, const std::string& q8Path, con
                       Volume* vol, std::vector<bool>* visible, LoadStats* st) {
   const dataset::Q8File& q8 = *vol->cache;
   Hierarchy h;
-  h.dims = 3;
+  h.dims = m.dims;
   h.domain = m.domain;
   h.rootBlocks = m.rootBlocks;
   h.blockCells = m.blockSize;
@@ -371,12 +371,13 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   vol.domain = m.domain;
   vol.form = o.form;
   Hierarchy h;
-  h.dims = 3;
+  h.dims = m.dims;
   h.domain = m.domain;
   h.rootBlocks = m.rootBlocks;
   h.blockCells = m.blockSize;
   vol.finestCellSize = h.cellSize(m.levels - 1);
-  vol.finestCell = std::min({vol.finestCellSize.x, vol.finestCellSize.y, vol.finestCellSize.z});
+  vol.finestCell = std::min({vol.finestCellSize.x, vol.finestCellSize.y,
+                             m.dims == 3 ? vol.finestCellSize.z : vol.finestCellSize.x});
   if (o.form == Form::kUniform) {
     loadUniform(m, *mv, folder, o, tf, views, &vol, &st);
   } else {

@@ -18,10 +18,18 @@ StorageReport storageReport(const dataset::Manifest& m) {
   char nb[64], cellsF[64], vertsF[64], latticeF[96];
   std::snprintf(nb, sizeof nb, "%lld", static_cast<long long>(m.blocks));
   std::snprintf(cellsF, sizeof cellsF, "%lld", static_cast<long long>(n.i * n.j * n.k));
+  // A 2D block stores one layer of vertices, and the uniform mesh is a plane.
+  const bool twoD = m.dims == 2;
   std::snprintf(vertsF, sizeof vertsF, "%lld",
-                static_cast<long long>((n.i + 1) * (n.j + 1) * (n.k + 1)));
-  std::snprintf(latticeF, sizeof latticeF, "%lld×%lld×%lld", static_cast<long long>(u.i),
-                static_cast<long long>(u.j), static_cast<long long>(u.k));
+                static_cast<long long>((n.i + 1) * (n.j + 1) * (twoD ? 1 : n.k + 1)));
+  if (twoD) {
+    std::snprintf(latticeF, sizeof latticeF, "%lld×%lld", static_cast<long long>(u.i),
+                  static_cast<long long>(u.j));
+  } else {
+    std::snprintf(latticeF, sizeof latticeF, "%lld×%lld×%lld", static_cast<long long>(u.i),
+                  static_cast<long long>(u.j), static_cast<long long>(u.k));
+  }
+  const char* mesh = twoD ? "uniform plane" : "uniform mesh";
   struct Row {
     std::string form, formula;
     double formulaBytes;
@@ -30,9 +38,9 @@ StorageReport storageReport(const dataset::Manifest& m) {
   const double measuredUniformQ8 = t.uniformQ8Bytes.value_or(-1);
   const double measuredUniformVdb = t.uniformVdbBytes.value_or(-1);
   std::vector<Row> rows = {
-      {"uniform mesh, float32 vertices", std::string(latticeF) + " · 4", t.uniformFloatBytes,
-       measuredUniformVdb},
-      {"uniform mesh, uint8 vertices", latticeF, uniformU8, measuredUniformQ8},
+      {std::string(mesh) + ", float32 vertices", std::string(latticeF) + " · 4",
+       t.uniformFloatBytes, measuredUniformVdb},
+      {std::string(mesh) + ", uint8 vertices", latticeF, uniformU8, measuredUniformQ8},
       {"AMR blocks, float32 cells", std::string(nb) + " · " + cellsF + " · 4", t.cellFloatBytes,
        -1},
       {"AMR blocks, float32 vertices", std::string(nb) + " · " + vertsF + " · 4",
@@ -43,8 +51,10 @@ StorageReport storageReport(const dataset::Manifest& m) {
   std::ostringstream md, csv;
   md << "# Storage: " << m.folder << "\n\n"
      << m.blocks << " blocks (" << m.leaves << " leaves) in " << m.levels << " levels of " << n.i
-     << "×" << n.j << "×" << n.k << " cells; the uniform mesh at the finest level has " << latticeF
-     << " vertices. "
+     << "×" << n.j;
+  if (!twoD) md << "×" << n.k;
+  md << " cells" << (twoD ? " (2D)" : "") << "; the " << mesh << " at the finest level has "
+     << latticeF << " vertices. "
      << "Sizes are per variable. Measured: the uniform float row is `uniform-<var>.vdb` (OpenVDB, "
      << "compressed) when written, the AMR float-vertex row is `levels.vdb` per variable (OpenVDB, "
         "with "
@@ -69,12 +79,11 @@ StorageReport storageReport(const dataset::Manifest& m) {
   }
   const double q8 = t.q8Bytes;
   char summary[512];
-  std::snprintf(
-      summary, sizeof summary,
-      "\nThe 8-bit brick cache is %.3f%% of the 8-bit uniform mesh: storage reduced %.0f× "
-      "(paper: about 800× for its 361-block, 7-level bow shock). In cells, the uniform mesh holds "
-      "%.0f× as many as the AMR blocks.\n",
-      100.0 * q8 / uniformU8, uniformU8 / q8, t.ratioUniformCellsToAmrCells);
+  std::snprintf(summary, sizeof summary,
+                "\nThe 8-bit brick cache is %.3f%% of the 8-bit %s: storage reduced %.3g× "
+                "(paper: about 800× for its 361-block, 7-level bow shock). In cells, the %s holds "
+                "%.3g× as many as the AMR blocks.\n",
+                100.0 * q8 / uniformU8, mesh, uniformU8 / q8, mesh, t.ratioUniformCellsToAmrCells);
   md << summary;
   return {md.str(), csv.str()};
 }

@@ -28,6 +28,7 @@ amrcast_test(flash_tests
   flash/uniform_grid_test.cc
   flash/real_files_test.cc)
 add_dependencies(flash_tests amrcast-convert amrcast-render amrcast-info)
+target_link_libraries(flash_tests PRIVATE amrcast::render)
 amrcast_test(dataset_tests
   dataset/q8_cache_test.cc
   dataset/levels_vdb_test.cc
@@ -42,6 +43,7 @@ amrcast_test(cli_tests
   cli/render_test.cc
   cli/first_hour_test.cc
   cli/slice_test.cc
+  cli/map2d_test.cc
   cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)

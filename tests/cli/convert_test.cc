@@ -129,11 +129,12 @@ TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {
   EXPECT_GT(*m.storage.uniformQ8Bytes, 17.0 * 17 * 17);
 }
 
-TEST_F(ConvertCli, RefusesTwoDimensionalData) {
-  test::CommandResult r =
-      convert(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005") + " -o " + dir_ + "/ds");
+TEST_F(ConvertCli, RefusesOneDimensionalData) {
+  const std::string file = test::dataFile("neitest1d_flash31_hdf5_chk_0014");
+  test::CommandResult r = convert(file + " -o " + dir_ + "/ds");
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.err.find("needs a 3D dataset (this file is 2D)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err,
+            "amrcast-convert: " + file + ": a 1D file; amrcast converts 2D and 3D files only\n");
   EXPECT_FALSE(fs::exists(dir_ + "/ds"));
 }
 

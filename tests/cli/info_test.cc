@@ -34,7 +34,7 @@ TEST(InfoCli, Flash44SedovPlotFile) {
   EXPECT_EQ(j["format_version"], 9);
   EXPECT_EQ(j["flash_version"], "FLASH 4.4");
   EXPECT_EQ(j["valid"], true);
-  EXPECT_EQ(j["volume_tools"], "needs a 3D dataset");
+  EXPECT_EQ(j["volume_tools"], "maps");
 }
 
 TEST(InfoCli, Flash31NeiTestCheckpoint) {
@@ -50,6 +50,7 @@ TEST(InfoCli, Flash31NeiTestCheckpoint) {
   EXPECT_EQ(j["precision"], "float64");
   EXPECT_EQ(j["file_type"], "checkpoint");
   EXPECT_EQ(j["valid"], true);
+  EXPECT_EQ(j["volume_tools"], "needs a 2D or 3D dataset");
   // The densities are tiny (2e-16 .. 1.4e-14): ranges must survive.
   const double lo = j["ranges"][0]["min"], hi = j["ranges"][0]["max"];
   EXPECT_GT(lo, 1e-16);

@@ -1,5 +1,6 @@
 // Cell → vertex conversion: linear fields are exact at every vertex (domain boundary included),
-// and the conforming field is continuous across every coarse–fine face, edge and corner.
+// and the conforming field is continuous across every coarse–fine face, edge and corner, in 3D
+// and in 2D (one vertex layer per block).
 #include "convert/vertex_field.h"
 
 #include <gtest/gtest.h>
@@ -15,28 +16,33 @@
 namespace amrcast::convert {
 namespace {
 
-synth::RandomOptions randomOptions(std::uint64_t seed) {
+synth::RandomOptions randomOptions(std::uint64_t seed, int dims = 3) {
   synth::RandomOptions o;
   o.seed = seed;
-  o.levels = 3 + static_cast<int>(seed % 3);
+  o.dims = dims;
+  o.levels = 3 + static_cast<int>(seed % 3) + (dims == 2 ? 1 : 0);
   o.maxBlocks = 400;
   o.rootBlocks = {1 + static_cast<std::int64_t>(seed % 2), 1,
                   1 + static_cast<std::int64_t>((seed / 2) % 2)};
   const std::int64_t n[3][3] = {{4, 4, 4}, {8, 8, 8}, {6, 4, 2}};
   o.blockCells = {n[seed % 3][0], n[seed % 3][1], n[seed % 3][2]};
+  if (dims == 2) o.blockCells.k = o.rootBlocks.k = 1;
   return o;
 }
 
 TEST(VertexField, LinearFieldsAreExactAtEveryVertex) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-2, 2);
-  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    Hierarchy h = synth::randomTree(randomOptions(seed));
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    const int dims = seed <= 12 ? 3 : 2;
+    Hierarchy h = synth::randomTree(randomOptions(seed, dims));
+    ASSERT_EQ(h.dims, dims);
     h.variables.clear();
-    const double a = u(rng), b = u(rng), c = u(rng), d = 10 + u(rng);
+    const double a = u(rng), b = u(rng), c = dims == 3 ? u(rng) : 0, d = 10 + u(rng);
     auto f = [&](Vec3 p) { return a * p.x + b * p.y + c * p.z + d; };
     synth::addField(h, "lin", f);
     VertexField vf = computeVertexField(h, h.variables[0]);
+    EXPECT_EQ(vf.verts.k, dims == 3 ? h.blockCells.k + 1 : 1);
     double scale = 0;
     for (int k = 0; k < 8; ++k) {
       Vec3 p;
@@ -67,7 +73,7 @@ double largestJump(const Hierarchy& h, const VertexField& vf) {
     if (!h.blocks[b].leaf) continue;
     const Box3 box = h.blockBox(h.blocks[b]);
     const Vec3 e = box.extent();
-    for (int axis = 0; axis < 3; ++axis)
+    for (int axis = 0; axis < h.dims; ++axis)
       for (int side = 0; side < 2; ++side)
         for (double s : fractions)
           for (double t : fractions) {
@@ -76,10 +82,10 @@ double largestJump(const Hierarchy& h, const VertexField& vf) {
             p[(axis + 1) % 3] = box.lo[(axis + 1) % 3] + s * e[(axis + 1) % 3];
             p[(axis + 2) % 3] = box.lo[(axis + 2) % 3] + t * e[(axis + 2) % 3];
             const double mine = interpolateBlock(h, vf, b, p);
-            for (int o = 0; o < 8; ++o) {
+            for (int o = 0; o < h.childCount(); ++o) {
               Vec3 q = p;
               const double eps = 1e-7 * e.x;
-              for (int a = 0; a < 3; ++a) q[a] += ((o >> a) & 1 ? eps : -eps);
+              for (int a = 0; a < h.dims; ++a) q[a] += ((o >> a) & 1 ? eps : -eps);
               const int other = findLeaf(h, q);
               if (other < 0 || other == b) continue;
               worst = std::max(worst, std::fabs(interpolateBlock(h, vf, other, p) - mine));
@@ -95,7 +101,8 @@ TEST(VertexField, ConformingIsContinuousAcrossLevelJumpsAverageIsNot) {
   double worstConforming = 0, worstAverage = 0;
   int cracked = 0;
   for (std::uint64_t seed = 1; seed <= 50; ++seed) {
-    Hierarchy h = synth::randomTree(randomOptions(seed));
+    // Every fifth tree is 2D.
+    Hierarchy h = synth::randomTree(randomOptions(seed, seed % 5 == 0 ? 2 : 3));
     h.variables.clear();
     const double kx = 1 + 4 * u(rng), ky = 1 + 4 * u(rng), kz = 1 + 4 * u(rng), ph = 6 * u(rng);
     synth::addField(h, "wave", [&](Vec3 p) {
@@ -134,11 +141,13 @@ TEST(VertexField, ConstantFieldStaysConstantAndPositiveFieldsStayPositive) {
   EXPECT_GT(s.min, 0.0f);
 }
 
-TEST(VertexField, RefusesNon3D) {
-  synth::RandomOptions o = randomOptions(1);
-  o.dims = 2;
-  o.blockCells = {4, 4, 1};
-  Hierarchy h = synth::randomTree(o);
+TEST(VertexField, Refuses1D) {
+  Hierarchy h;
+  h.dims = 1;
+  h.blockCells = {4, 1, 1};
+  h.blocks.resize(1);
+  h.link();
+  h.variables = {{"x", std::vector<float>(4, 1.0f)}};
   EXPECT_THROW(computeVertexField(h, h.variables[0]), UnsupportedError);
 }
 

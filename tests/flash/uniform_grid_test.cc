@@ -5,9 +5,13 @@
 #include <cmath>
 #include <filesystem>
 
+#include <map>
+#include <sstream>
+
 #include "common/image.h"
 #include "flash/block_table.h"
 #include "flash/flash_file.h"
+#include "render/colorbar.h"
 #include "synth/datasets.h"
 #include "tests/test_util.h"
 
@@ -116,14 +120,32 @@ TEST(UniformGrid, RendersLikeTheSameFieldFromParamesh) {
     const ImageMetrics m = compareImages(readExr(ug + ".exr"), readExr(pm + ".exr"));
     EXPECT_LE(m.maxError, 1e-6);
   }
+  // 2D: the maps of the same field agree too.
   for (const Index3 roots : {Index3{3, 5, 1}, Index3{1, 1, 1}}) {
     const std::string ug = writeGrid(dir, "ug2d", roots, 2, GridUnit::kUniformGrid);
+    const std::string pm = writeGrid(dir, "pm2d", roots, 2, GridUnit::kParamesh);
     test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + ug);
     EXPECT_EQ(info.exitCode, 0) << info.out << info.err;
     EXPECT_NE(info.out.find("grid unit:     Uniform Grid (iprocs x jprocs x kprocs = " +
                             std::to_string(roots.i) + "x" + std::to_string(roots.j) + "x1)"),
               std::string::npos)
         << info.out;
+    for (const std::string& f : {ug, pm}) {
+      test::CommandResult c =
+          test::run(test::tool("amrcast-convert") + " -q --force " + f + " -o " + f + ".ds");
+      ASSERT_EQ(c.exitCode, 0) << c.err;
+      test::CommandResult r = test::run(test::tool("amrcast-render") + " " + f +
+                                        ".ds --size 48 --force -o " + f + ".exr");
+      ASSERT_EQ(r.exitCode, 0) << r.err;
+    }
+    const Image a = readExr(ug + ".exr"), b = readExr(pm + ".exr");
+    EXPECT_GT(a.height, 0);
+    const ImageMetrics m = compareImages(a, b);
+    EXPECT_LE(m.maxError, 1e-6);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.value.size(); ++i)
+      worst = std::max(worst, static_cast<double>(std::fabs(a.value[i] - b.value[i])));
+    EXPECT_LE(worst, 1e-6);
   }
 }
 
@@ -143,7 +165,8 @@ TEST(UniformGrid, NonCartesianAndStretchedFilesAreDescribedAndRefused) {
   struct Case {
     std::string name, value, described, refused;
   } cases[] = {
-      {"geometry", "cylindrical", "geometry:      cylindrical (conversion and rendering need",
+      {"geometry", "cylindrical",
+       "geometry:      cylindrical (conversion and rendering need Cartesian in 3D)",
        "a 3D cylindrical geometry (the 'geometry' runtime parameter); amrcast converts "
        "Cartesian files only"},
       {"x_stretch", "geometric", "stretched:     x_stretch = geometric",
@@ -168,6 +191,68 @@ TEST(UniformGrid, NonCartesianAndStretchedFilesAreDescribedAndRefused) {
       EXPECT_FALSE(fs::exists(file + ".ds"));
       EXPECT_FALSE(fs::exists(file + ".exr"));
     }
+  }
+}
+
+}  // namespace
+}  // namespace amrcast::flash
+
+namespace amrcast::flash {
+namespace {
+
+// 2D files in any of FLASH's geometries are maps in their own coordinates: the EXR names them
+// and their ranges, and --axes adds them to the PNG around the unchanged map.
+TEST(UniformGrid, TwoDimensionalFilesAreMapsInTheirOwnCoordinates) {
+  const std::string dir = test::scratchDir("geometry-2d");
+  synth::SedovOptions so;
+  so.dims = 2;
+  so.levels = 3;
+  so.blockCells = {8, 8, 1};
+  Hierarchy h = synth::sedov(so);
+  struct Case {
+    std::string geometry, names, described;
+  } cases[] = {{"cylindrical", "r z", "geometry:      cylindrical (a map in r, z)"},
+               {"polar", "r phi", "geometry:      polar (a map in r, phi)"},
+               {"cartesian", "x y", "geometry:      cartesian\n"}};
+  for (const Case& c : cases) {
+    WriteOptions w;
+    w.overwrite = true;
+    w.stringParameters = {{"geometry", c.geometry}};
+    const std::string file = dir + "/" + c.geometry;
+    writeFlash(file, h, w);
+    test::CommandResult info = test::run(test::tool("amrcast-info") + " " + file);
+    EXPECT_NE(info.out.find(c.described), std::string::npos) << info.out;
+    test::CommandResult cv = test::run(test::tool("amrcast-convert") + " -q " + file + " -o " +
+                                       file + ".ds --vars dens");
+    ASSERT_EQ(cv.exitCode, 0) << cv.err;
+    const std::string render = test::tool("amrcast-render") + " " + file + ".ds --size 120 ";
+    test::CommandResult r = test::run(render + "-o " + file + ".exr --png " + file + ".png");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    r = test::run(render + "-o " + file + "-axes.png --axes");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    std::map<std::string, std::string> attributes;
+    readExr(file + ".exr", &attributes);
+    const std::size_t space = c.names.find(' ');
+    const std::string u = c.names.substr(0, space), v = c.names.substr(space + 1);
+    std::ostringstream want;
+    want << u << " " << h.domain.lo.x << " " << h.domain.hi.x << "; " << v << " " << h.domain.lo.y
+         << " " << h.domain.hi.y;
+    EXPECT_EQ(attributes["amrcast:map_axes"], want.str());
+    const Image8 plain = readPng(file + ".png"), axes = readPng(file + "-axes.png");
+    const render::AxesLayout l =
+        render::axesLayout(plain.width, plain.height,
+                           {u, v, h.domain.lo.x, h.domain.hi.x, h.domain.lo.y, h.domain.hi.y});
+    ASSERT_EQ(axes.width, plain.width + l.left + l.right);
+    ASSERT_EQ(axes.height, plain.height + l.top + l.bottom);
+    int differ = 0, ink = 0;
+    for (int y = 0; y < plain.height; ++y)
+      for (int x = 0; x < plain.width; ++x)
+        for (int k = 0; k < plain.channels; ++k)
+          differ += plain.pixel(x, y)[k] != axes.pixel(x + l.left, y + l.top)[k];
+    for (int y = 0; y < axes.height; ++y)
+      for (int x = 0; x < l.left; ++x) ink += axes.pixel(x, y)[0] > 128;  // white on black
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(ink, plain.height);  // the axis line, its ticks and labels
   }
 }
 
