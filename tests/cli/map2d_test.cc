@@ -33,6 +33,13 @@ TEST(Map2D, TheSedovFileConvertsAndItsMapIsTheConformingField) {
   const dataset::Q8File q8(d + "/ds/dens.q8");
   EXPECT_EQ(q8.header().brickVerts, (Index3{9, 9, 1}));
   EXPECT_EQ(q8.blocks().size(), 517u);
+  // levels.vdb: the same grids, one voxel deep.
+  test::CommandResult listing = test::run("vdb_print '" + d + "/ds/levels.vdb'");
+  ASSERT_EQ(listing.exitCode, 0);
+  EXPECT_NE(listing.out.find("dens.L1      float (0,0,0)->(8,8,0)"), std::string::npos)
+      << listing.out;
+  EXPECT_NE(listing.out.find("dens.L6      float"), std::string::npos) << listing.out;
+  EXPECT_EQ(listing.out.find(",1) "), std::string::npos) << listing.out;
   // The storage report counts one vertex layer per block and the uniform plane.
   test::CommandResult s = test::run(test::tool("amrcast-report") + " storage " + d + "/ds");
   ASSERT_EQ(s.exitCode, 0) << s.err;
@@ -101,14 +108,17 @@ TEST(Map2D, VolumeOptionsAreRefused) {
   } bad[] = {
       {"--slice z=0", d + "/ds is a 2D dataset, drawn as a map of its plane without --slice"},
       {"--eye 1,1,1", "--eye: has no effect on a 2D dataset (a map, not a volume render)"},
-      {"--step-factor 2", "--step-factor: has no effect on a 2D dataset"}};
+      {"--step-factor 2", "--step-factor: has no effect on a 2D dataset"},
+      {"--axes -o " + d + "/bad.exr", "--axes: has no effect without a PNG output"}};
   for (const Bad& b : bad) {
-    test::CommandResult r = test::run(test::tool("amrcast-render") + " " + d + "/ds " + b.args +
-                                      " -o " + d + "/bad.png");
+    const std::string out = b.args.find(" -o ") == std::string::npos ? " -o " + d + "/bad.png" : "";
+    test::CommandResult r =
+        test::run(test::tool("amrcast-render") + " " + d + "/ds " + b.args + out);
     EXPECT_EQ(r.exitCode, 1) << b.args;
     EXPECT_NE(r.err.find(b.message), std::string::npos) << b.args << " -> " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(d + "/bad.png"));
+    EXPECT_FALSE(fs::exists(d + "/bad.exr"));
   }
 }
 

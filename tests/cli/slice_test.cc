@@ -95,7 +95,8 @@ TEST(SliceCli, TheMapIsTheFieldOnThePlaneFromTheCutBlocksOnly) {
     std::string args, message;
   } bad[] = {{"--slice z=3", "--slice: z=3 lies outside the domain [-1, 1]"},
              {"--slice z=0 --eye 1,1,1", "--eye: has no effect with --slice"},
-             {"--slice w=0", "--slice: 'w=0' is not x=V, y=V or z=V"}};
+             {"--slice w=0", "--slice: 'w=0' is not x=V, y=V or z=V"},
+             {"--axes", "--axes: has no effect on a volume render"}};
   for (const Bad& b : bad) {
     test::CommandResult r = test::run(test::tool("amrcast-render") + " " + d + "/ds " + b.args +
                                       " -o " + d + "/bad.png");

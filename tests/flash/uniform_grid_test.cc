@@ -254,6 +254,19 @@ TEST(UniformGrid, TwoDimensionalFilesAreMapsInTheirOwnCoordinates) {
     EXPECT_EQ(differ, 0);
     EXPECT_GT(ink, plain.height);  // the axis line, its ticks and labels
   }
+  // A geometry FLASH does not have is refused by name.
+  WriteOptions w;
+  w.overwrite = true;
+  w.stringParameters = {{"geometry", "toroidal"}};
+  const std::string odd = dir + "/toroidal";
+  writeFlash(odd, h, w);
+  test::CommandResult r =
+      test::run(test::tool("amrcast-convert") + " -q " + odd + " -o " + odd + ".ds");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_EQ(r.err, "amrcast-convert: " + odd +
+                       ": an unknown geometry 'toroidal' (the 'geometry' runtime parameter); "
+                       "amrcast knows cartesian, cylindrical, polar and spherical\n");
+  EXPECT_FALSE(fs::exists(odd + ".ds"));
 }
 
 }  // namespace

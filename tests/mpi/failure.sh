@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A run in which one rank cannot read its data (one damaged brick of the .q8 cache, held by one
 # rank) exits non-zero on all ranks within seconds, with one message naming the file; and a FLASH
-# file given in place of a dataset folder under mpirun is refused the same way, with the reason.
+# file given in place of a dataset folder under mpirun is refused the same way, with the reason,
+# and so are an option without effect and a 2D dataset (a map).
 # Usage: failure.sh BIN_DIR DATASET
 set -euo pipefail
 bin="$1" ds="$2"
@@ -72,5 +73,22 @@ else
   echo "FAIL --compositor on the adaptive form: exit code $code, $lines message line(s)"
   failed=$((failed + 1))
 fi
+# A 2D dataset is a map, drawn in one process: refused by every rank, one message.
+"$bin/amrcast-synth" sedov --dims 2 --levels 3 -q -o "$work/s2d"
+"$bin/amrcast-convert" -q "$work/s2d" -o "$work/ds2d" --vars dens
+set +e
+timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$work/ds2d" \
+  -o "$work/m.exr" 2>"$work/err4" >/dev/null </dev/null
+code=$?
+set -e
+cat "$work/err4"
+lines=$(grep -c "amrcast-render:" "$work/err4" || true)
+if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/m.exr" ]] \
+   && grep -q -- "a 2D dataset: maps are drawn in one process, not under mpirun" "$work/err4"; then
+  passed=$((passed + 1))
+else
+  echo "FAIL a 2D dataset under mpirun: exit code $code, $lines message line(s)"
+  failed=$((failed + 1))
+fi
 echo "$passed passed, $failed failed"
-[[ $failed -eq 0 && $passed -eq 3 ]]
+[[ $failed -eq 0 && $passed -eq 4 ]]
