@@ -7,28 +7,66 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "convert/conversion.h"
+#include "convert/series.h"
 #include "dataset/manifest.h"
 
 namespace {
 
 using namespace amrcast;
 
+// Several files into a series folder: a summary, one line per failed file, exit 1 if any.
+int seriesMain(const convert::SeriesOptions& s, bool quiet) {
+  const convert::SeriesResult r = convert::convertSeries(s);
+  for (const std::string& f : r.failures) std::fprintf(stderr, "amrcast-convert: %s\n", f.c_str());
+  if (!quiet) {
+    std::printf(
+        "%s: %zu steps (%d converted in %.2f s, %d already there; %d requantized to the "
+        "series' range in %.2f s), %.2f s in all\n",
+        s.output.c_str(), r.series.steps.size(), r.converted, r.convertSeconds, r.reused,
+        r.requantized, r.requantizeSeconds, r.seconds);
+    for (const dataset::SeriesVariable& v : r.series.variables)
+      std::printf("  %-6s cells [%g, %g], vertices [%g, %g]\n", v.name.c_str(), v.cellMin,
+                  v.cellMax, v.vertexMin, v.vertexMax);
+  }
+  if (!r.failures.empty()) {
+    std::fprintf(stderr, "amrcast-convert: %zu of %zu files failed; the series holds the others\n",
+                 r.failures.size(), s.inputs.size());
+    return 1;
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   convert::ConvertOptions o;
+  convert::SeriesOptions series;
+  std::vector<std::string> inputs;
   std::string vertexMode = "conforming", quantize = "linear", nonfinite = "error", maxMemory;
   bool quiet = false, verbose = false;
   CLI::App app{
-      "Converts a 3D FLASH/PARAMESH HDF5 file into an amrcast dataset folder:\n"
+      "Converts a FLASH/PARAMESH HDF5 file (3D, or 2D in any geometry) into an amrcast dataset\n"
+      "folder, or several plot files of one run into a series folder (below):\n"
       "  manifest.json  provenance, options, levels, value ranges, output sizes, storage table\n"
       "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology Int32Grids "
       "blocks.L<level>\n"
       "  <var>.q8       the 8-bit brick cache ((n+1)^3 bytes per block; docs/formats.md)\n"
       "  uniform-<var>.q8 / .vdb  with --uniform / --uniform-vdb: the field on the finest lattice\n"
       "The folder is written under a temporary name and renamed when complete; an existing\n"
-      "dataset is replaced only with --force.",
+      "dataset is replaced only with --force.\n"
+      "Several files (or -o an existing series folder) make a series: SERIES/series.json lists\n"
+      "the steps in time order with their files, times and step numbers, and per variable the\n"
+      "range over the whole series; SERIES/<file name>/ is each step's dataset. Every step is\n"
+      "quantized over the series' range (the same byte is the same value in every frame)\n"
+      "unless --range-per-file. Files already in the series are not converted again.",
       "amrcast-convert"};
-  app.add_option("input", o.input, "FLASH HDF5 file (3D)")->required();
-  app.add_option("-o,--output", o.output, "dataset folder to write")->required();
+  app.add_option("input", inputs, "FLASH HDF5 file(s): 3D, or 2D in any geometry")->required();
+  app.add_option("-o,--output", o.output, "dataset folder (or series folder) to write")->required();
+  app.add_option("--jobs", series.jobs,
+                 "series: files converted at once (default: the cores; --max-memory is the "
+                 "budget of them all)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--range-per-file", series.rangePerFile,
+               "series: quantize each file over its own range (the same byte then means "
+               "different values in different frames)");
   app.add_option("--vars", o.variables, "variables to convert, comma-separated (default: all)")
       ->delimiter(',');
   app.add_option("--derive", o.derive,
@@ -80,6 +118,18 @@ int run(int argc, char** argv) {
   o.commandLine = cmd;
   if (verbose) std::fprintf(stderr, "%s\n", app.config_to_str(true, false).c_str());
   installInterruptHandlers();
+  if (inputs.size() > 1 || dataset::isSeriesFolder(o.output)) {
+    series.convert = o;
+    series.inputs = inputs;
+    series.output = o.output;
+    series.progress = !quiet;
+    return seriesMain(series, quiet);
+  }
+  for (const char* p : {"--jobs", "--range-per-file"}) {
+    if (app.count(p))
+      throw UsageError(std::string(p) + ": has no effect on one file (it applies to a series)");
+  }
+  o.input = inputs.front();
   convert::ConvertResult r = convert::convertDataset(o);
   if (!quiet) {
     for (const std::string& note : r.notes)

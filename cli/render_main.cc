@@ -21,6 +21,7 @@
 #include "common/image.h"
 #include "common/progress.h"
 #include "dataset/manifest.h"
+#include "dataset/series.h"
 #include "render/colorbar.h"
 #include "render/colormap.h"
 #include "render/comm/mpi_communicator.h"
@@ -51,6 +52,11 @@ struct Options {
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
   std::string plotfile;  // the FLASH file named in place of a dataset folder
+  std::string steps;     // a series' frames, A:B[:S]
+  // A series' frame: the series' cell range of the variable and the domain all its steps share
+  // the camera over (one picture's scale and view for every frame).
+  std::optional<std::pair<double, double>> seriesRange;
+  std::optional<Box3> seriesDomain;
   std::size_t segmentBuffer = 64 * 1024;
   std::string maxMemory;
 };
@@ -153,6 +159,10 @@ void addOptions(CLI::App& app, Options& o) {
                "maps only: add axes with ticks to the PNG, named by the dataset's coordinates "
                "(x, y; r, z when cylindrical; r, phi when polar; r, theta when spherical)");
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
+  app.add_option("--steps", o.steps,
+                 "a series folder: render steps A to B (inclusive, positions in series.json), "
+                 "every S-th: A, A:B or A:B:S (default: all); frames are numbered by step, "
+                 "f-0000.exr");
   app.add_option("--max-memory", o.maxMemory,
                  "refuse a render needing more memory per rank (e.g. 4G; default: half of RAM)");
   app.add_option("--threads", o.threads,
@@ -390,7 +400,7 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
   if (!o.timings.empty() && !o.force && access(o.timings.c_str(), F_OK) == 0)
     throw UsageError(o.timings + ": exists (use --force to replace it)");
   const dataset::Manifest& m = s.manifest;
-  render::Camera cam = render::Camera::frame(m.domain, 512, 512);
+  render::Camera cam = render::Camera::frame(o.seriesDomain ? *o.seriesDomain : m.domain, 512, 512);
   Index3 sz = cli::parseTriple(o.size, "--size");
   if (o.size.find('x') == o.size.rfind('x')) sz.k = 1;
   if (sz.i < 1 || sz.j < 1 || sz.i > 100000 || sz.j > 100000)
@@ -453,10 +463,10 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
       throw UsageError("--range: '" + o.range + "' is not LO,HI");
     spec.range = std::pair{lo, hi};
   }
-  s.tf = render::buildTransferFunction(spec, o.var, mv->cellMin, mv->cellMax);
   s.varName = o.var;
-  s.cellMin = mv->cellMin;
-  s.cellMax = mv->cellMax;
+  s.cellMin = o.seriesRange ? o.seriesRange->first : mv->cellMin;
+  s.cellMax = o.seriesRange ? o.seriesRange->second : mv->cellMax;
+  s.tf = render::buildTransferFunction(spec, o.var, s.cellMin, s.cellMax);
   background(o);  // checked before the render
   if (spec.range) {
     std::tie(s.rangeLo, s.rangeHi) = *spec.range;
@@ -466,8 +476,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     s.rangeLo = s.tf.fromScale(s.tf.points().front().value);
     s.rangeHi = s.tf.fromScale(s.tf.points().back().value);
   } else {
-    s.rangeLo = mv->cellMin;
-    s.rangeHi = mv->cellMax;
+    s.rangeLo = s.cellMin;
+    s.rangeHi = s.cellMax;
   }
   if (o.colorbar && !(s.rangeHi > s.rangeLo))
     throw UsageError("--colorbar: the range [" + std::to_string(s.rangeLo) + ", " +
@@ -682,19 +692,8 @@ int sliceMain(Options& o, Scene& s) {
   return 0;
 }
 
-int serialMain(int argc, char** argv) {
-  Options o;
-  CLI::App app{kAbout, "amrcast-render"};
-  addOptions(app, o);
-  if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
-  o.stepGiven = app.count("--step-factor") > 0;
-  o.given = givenOptions(app);
-  std::optional<render::PlotfileDataset> converted;
-  if (render::isPlotfile(o.dataset)) {
-    converted.emplace(o.dataset, o.var, o.form == "uniform", o.threads);
-    o.plotfile = o.dataset;
-    o.dataset = converted->folder();
-  }
+// One dataset folder in one process: its views, images and timings.
+int renderOne(Options& o, int argc, char** argv) {
   Scene s = prepare(o, argc, argv, 1, false);
   if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
   printWarnings(warnings(o, s));
@@ -746,6 +745,105 @@ int serialMain(int argc, char** argv) {
   return 0;
 }
 
+// --steps A:B[:S] (inclusive, positions in series.json) over n steps; all of them when empty.
+std::vector<std::size_t> seriesFrames(const std::string& spec, std::size_t n) {
+  std::vector<std::size_t> frames;
+  long long a = 0, b = static_cast<long long>(n) - 1, step = 1;
+  if (!spec.empty()) {
+    char c1 = 0, c2 = 0, extra = 0;
+    std::istringstream in(spec);
+    bool ok = static_cast<bool>(in >> a);
+    if (ok && (in >> c1)) {
+      ok = c1 == ':' && static_cast<bool>(in >> b);
+      if (ok && (in >> c2)) ok = c2 == ':' && static_cast<bool>(in >> step) && !(in >> extra);
+    } else {
+      b = a;
+    }
+    if (!ok || step < 1)
+      throw UsageError("--steps: '" + spec + "' is not A, A:B or A:B:S (S >= 1)");
+    if (a < 0 || b < a || b >= static_cast<long long>(n))
+      throw UsageError("--steps: '" + spec + "' is not within the series' steps 0.." +
+                       std::to_string(n - 1));
+  }
+  for (long long i = a; i <= b; i += step) frames.push_back(static_cast<std::size_t>(i));
+  return frames;
+}
+
+// A series folder: each chosen step rendered as a frame, numbered by its position in the series
+// (f-0000.exr, and the PNG and timings alike), with one camera over all steps' domains, the
+// series' cell range of the variable and one reference length (the series' finest cell), so
+// that colour and opacity do not flicker as the mesh regrids. Under mpirun the frames are dealt
+// to the ranks, each rendering its own in one process. A failed frame is reported and the others
+// are still written; the exit code is then 1.
+int seriesMain(Options& o, int argc, char** argv, render::Communicator* comm) {
+  const dataset::Series series = dataset::readSeries(o.dataset);
+  if (series.steps.empty()) throw UsageError(o.dataset + ": the series has no steps");
+  if (o.given.count("orbit"))
+    throw UsageError("--orbit: has no effect on a series (one view per step)");
+  const dataset::SeriesVariable* sv = series.variable(o.var);
+  if (!sv) throw UsageError("--var: the series " + o.dataset + " has no variable '" + o.var + "'");
+  const std::vector<std::size_t> frames = seriesFrames(o.steps, series.steps.size());
+  Box3 domain;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const Box3 d = dataset::readManifest(series.stepFolder(frames[k])).domain;
+    for (int a = 0; a < 3; ++a) {
+      domain.lo[a] = k == 0 ? d.lo[a] : std::min(domain.lo[a], d.lo[a]);
+      domain.hi[a] = k == 0 ? d.hi[a] : std::max(domain.hi[a], d.hi[a]);
+    }
+  }
+  const int rank = comm ? comm->rank() : 0, ranks = comm ? comm->size() : 1;
+  Progress progress(rank == 0 && frames.size() > 1 && !o.verbose);
+  progress.begin("rendering frames", frames.size());
+  int failed = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    if (static_cast<int>(k % static_cast<std::size_t>(ranks)) != rank) continue;
+    const std::size_t i = frames[k];
+    Options f = o;
+    f.dataset = series.stepFolder(i);
+    f.seriesRange = std::pair{sv->cellMin, sv->cellMax};
+    f.seriesDomain = domain;
+    if (!o.given.count("reference-length")) f.refLength = series.finestCell;
+    if (comm && !o.given.count("threads")) f.threads = 1;
+    f.output = numbered(o.output, i, 2);
+    f.png = numbered(o.png, i, 2);
+    f.timings = numbered(o.timings, i, 2);
+    try {
+      renderOne(f, argc, argv);
+      if (o.verbose) std::fprintf(stderr, "frame %zu: %s\n", i, f.output.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "amrcast-render: frame %zu (%s): %s\n", i,
+                   series.steps[i].dataset.c_str(), e.what());
+      ++failed;
+    }
+    if (rank == 0) progress.update(k + 1);
+  }
+  progress.end();
+  const double anyFailed = comm ? comm->allreduceMax(failed) : failed;
+  if (failed > 0)
+    std::fprintf(stderr, "amrcast-render: %d of %zu frames failed; the others are written\n",
+                 failed, frames.size());
+  return anyFailed > 0 ? 1 : 0;
+}
+
+int serialMain(int argc, char** argv) {
+  Options o;
+  CLI::App app{kAbout, "amrcast-render"};
+  addOptions(app, o);
+  if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
+  o.stepGiven = app.count("--step-factor") > 0;
+  o.given = givenOptions(app);
+  if (dataset::isSeriesFolder(o.dataset)) return seriesMain(o, argc, argv, nullptr);
+  if (o.given.count("steps"))
+    throw UsageError("--steps: has no effect on a dataset folder (it picks a series' frames)");
+  std::optional<render::PlotfileDataset> converted;
+  if (render::isPlotfile(o.dataset)) {
+    converted.emplace(o.dataset, o.var, o.form == "uniform", o.threads);
+    o.plotfile = o.dataset;
+    o.dataset = converted->folder();
+  }
+  return renderOne(o, argc, argv);
+}
+
 void printRankTable(const std::vector<render::RankTimings>& ranks) {
   std::printf(
       "| rank | read s | render s | composite s | wait s | CPU s | sent MB | msgs sent | "
@@ -773,6 +871,14 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
   if (const int code = cli::parse(app, argc, argv, root); code >= 0) return code;
   o.stepGiven = app.count("--step-factor") > 0;
   o.given = givenOptions(app);
+  if (dataset::isSeriesFolder(o.dataset)) {
+    try {
+      return seriesMain(o, argc, argv, &comm);
+    } catch (const std::exception& e) {  // before any frame: every rank fails alike
+      if (root) std::fprintf(stderr, "amrcast-render: %s\n", e.what());
+      return 1;
+    }
+  }
   try {
     Scene s;
     std::string error;

@@ -1,6 +1,8 @@
 // amrcast-synth: writes synthetic FLASH files (bow shock, Sedov, slab, random trees).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "cli/cli_util.h"
@@ -14,6 +16,7 @@ struct Options {
   std::string kind;
   std::string output;
   int levels = -1;  // -1: the kind's default
+  int series = 0;   // sedov: that many files in time
   std::int64_t blocks = -1;
   std::string blockSize = "8";
   std::uint64_t seed = 0;
@@ -25,6 +28,25 @@ struct Options {
   bool force = false;
   bool quiet = false;
 };
+
+amrcast::Hierarchy sedov(const Options& o, amrcast::Index3 cells, double radius, double strength) {
+  amrcast::synth::SedovOptions s;
+  s.dims = o.dims;
+  for (int a = o.dims; a < 3; ++a) cells[a] = 1;
+  s.blockCells = cells;
+  if (o.levels > 0) s.levels = o.levels;
+  if (o.blocks > 0) s.maxBlocks = o.blocks;
+  s.shellRadius = radius;
+  s.shellStrength = strength;
+  return amrcast::synth::sedov(s);
+}
+
+void report(const Options& o, const std::string& path, const amrcast::Hierarchy& h) {
+  if (o.quiet) return;
+  std::printf("%s: %s, %zu blocks (%lld leaves) in %d levels, %zu variables\n", path.c_str(),
+              o.kind.c_str(), h.blocks.size(), static_cast<long long>(h.leafCount()),
+              h.levelCount(), h.variables.size());
+}
 
 int run(int argc, char** argv) {
   Options o;
@@ -66,10 +88,17 @@ int run(int argc, char** argv) {
                  "processor grid; kinds random, sedov, slab)")
       ->capture_default_str()
       ->check(CLI::IsMember({"paramesh", "uniform"}));
+  app.add_option("--series", o.series,
+                 "sedov: write N plot files of the blast wave growing in time, named "
+                 "OUTPUT_hdf5_plt_cnt_0000 ... (FLASH's names): the shell's radius grows as "
+                 "t^0.4, its strength falls, and the mesh follows it")
+      ->check(CLI::Range(1, 100000));
   app.add_flag("--force", o.force, "replace an existing output file");
   app.add_flag("-q,--quiet", o.quiet, "print nothing on success");
   if (const int code = amrcast::cli::parse(app, argc, argv); code >= 0) return code;
 
+  if (o.series > 0 && o.kind != "sedov")
+    throw amrcast::UsageError("--series: only the sedov kind evolves in time, not " + o.kind);
   amrcast::Index3 cells = amrcast::cli::parseTriple(o.blockSize, "--block-size");
   const bool uniformGrid = o.grid == "uniform";
   if (uniformGrid) {
@@ -91,13 +120,7 @@ int run(int argc, char** argv) {
     b.seed = o.seed;
     h = amrcast::synth::bowShock(b);
   } else if (o.kind == "sedov") {
-    amrcast::synth::SedovOptions s;
-    s.dims = o.dims;
-    for (int a = o.dims; a < 3; ++a) cells[a] = 1;
-    s.blockCells = cells;
-    if (o.levels > 0) s.levels = o.levels;
-    if (o.blocks > 0) s.maxBlocks = o.blocks;
-    h = amrcast::synth::sedov(s);
+    h = sedov(o, cells, 0.35, 1);
   } else if (o.kind == "slab") {
     amrcast::synth::SlabOptions s;
     s.blockCells = cells;
@@ -124,11 +147,24 @@ int run(int argc, char** argv) {
   std::string call = "amrcast-synth";
   for (int i = 1; i < argc; ++i) call += std::string(" ") + argv[i];
   w.setupCall = call;
-  amrcast::flash::writeFlash(o.output, h, w);
-  if (!o.quiet) {
-    std::printf("%s: %s, %zu blocks (%lld leaves) in %d levels, %zu variables\n", o.output.c_str(),
-                o.kind.c_str(), h.blocks.size(), static_cast<long long>(h.leafCount()),
-                h.levelCount(), h.variables.size());
+  if (o.series == 0) {
+    amrcast::flash::writeFlash(o.output, h, w);
+    report(o, o.output, h);
+    return 0;
+  }
+  // The blast wave in time: radius ∝ t^0.4 (Sedov–Taylor), its excess falling as the shell
+  // sweeps up more volume; the mesh refines around the shell, so it regrids every step.
+  for (int s = 0; s < o.series; ++s) {
+    const double f = static_cast<double>(s + 1) / o.series;
+    const double radius = std::max(0.1, 0.7 * std::pow(f, 0.4));
+    w.time = 0.05 * f;
+    w.nstep = 10 * (s + 1);
+    h = sedov(o, cells, radius, std::pow(0.35 / radius, 1.5));
+    char name[32];
+    std::snprintf(name, sizeof name, "_hdf5_plt_cnt_%04d", s);
+    const std::string path = o.output + name;
+    amrcast::flash::writeFlash(path, h, w);
+    report(o, path, h);
   }
   return 0;
 }

@@ -1,6 +1,6 @@
 # FLASH file → dataset folder: vertices, the uniform mesh, the conversion's stages.
 amrcast_library(convert
-  SOURCES conversion.cc derived.cc uniform_mesh.cc vertex_field.cc
+  SOURCES conversion.cc derived.cc series.cc uniform_mesh.cc vertex_field.cc
   PUBLIC amrcast::flash amrcast::dataset amrcast::dataset_vdb
   PRIVATE TBB::tbb ZLIB::ZLIB muparser::muparser)
 

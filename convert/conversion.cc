@@ -1,10 +1,12 @@
 // The conversion pipeline; see dataset.h.
 #include "convert/conversion.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include "common/progress.h"
 #include "convert/derived.h"
 #include "convert/uniform_mesh.h"
+#include "dataset/float_grids.h"
 #include "dataset/levels_vdb.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
@@ -42,7 +45,9 @@ double seconds(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-std::uint32_t fileCrc(const std::string& path, std::uint64_t* size) {
+}  // namespace
+
+std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size) {
   std::ifstream in(path, std::ios::binary);
   std::vector<char> buf(1 << 20);
   uLong c = crc32(0L, Z_NULL, 0);
@@ -56,6 +61,8 @@ std::uint32_t fileCrc(const std::string& path, std::uint64_t* size) {
   }
   return static_cast<std::uint32_t>(c);
 }
+
+namespace {
 
 std::uint64_t fileSize(const fs::path& p) {
   std::error_code ec;
@@ -506,7 +513,7 @@ dataset::StorageTable storageTable(const Plan& p,
 dataset::ManifestInput describeInput(const ConvertOptions& o, const FlashInfo& info) {
   dataset::ManifestInput in;
   in.path = fs::absolute(o.input).string();
-  in.crc32 = fileCrc(o.input, &in.bytes);
+  in.crc32 = fileCrc32(o.input, &in.bytes);
   in.formatVersion = info.formatVersion;
   in.flashVersion = info.flashVersion;
   in.fileType = info.fileType();
@@ -642,6 +649,111 @@ ConvertResult convertDataset(const ConvertOptions& o) {
                            ": skipped; only cell-centred variables are converted");
   }
   return result;
+}
+
+}  // namespace amrcast::convert
+
+namespace amrcast::convert {
+namespace {
+
+bool sameQuantizer(const Quantizer& a, const Quantizer& b) {
+  return a.mapping == b.mapping && a.min == b.min && a.max == b.max &&
+         (a.mapping == Mapping::kLinear || a.floor == b.floor);
+}
+
+// The plan of a converted dataset, rebuilt from its manifest and a .q8 block table (the blocks
+// in the conversion's order).
+Plan planOf(const dataset::Manifest& m, const dataset::Q8File& cache) {
+  Plan p;
+  Hierarchy& h = p.h;
+  h.dims = m.dims;
+  h.domain = m.domain;
+  h.rootBlocks = m.rootBlocks;
+  h.blockCells = m.blockSize;
+  for (const Q8Block& e : cache.blocks()) {
+    Block b;
+    b.level = e.level;
+    b.coord = e.coord;
+    b.leaf = e.leaf;
+    h.blocks.push_back(b);
+  }
+  if (!h.link().empty()) throw FormatError(m.folder + ": duplicate blocks in the .q8 table");
+  p.blocks = h.blocks.size();
+  p.cells = static_cast<std::uint64_t>(h.cellsPerBlock());
+  p.verts = cache.header().brickVerts;
+  p.vertsPerBlock = static_cast<std::uint64_t>(p.verts.i * p.verts.j * p.verts.k);
+  p.lattice = uniformLattice(h);
+  return p;
+}
+
+// One variable's vertex field as levels.vdb holds it (exactly the floats the conversion wrote).
+VertexField vertexFieldOf(const fs::path& dir, const Plan& p, const dataset::ManifestVariable& e,
+                          int levels) {
+  std::vector<std::string> grids;
+  for (int l = 0; l < levels; ++l) grids.push_back(dataset::levelGridName(e.name, l));
+  const auto vdb = dataset::openFloatGrids((dir / dataset::kLevelsVdbFile).string(), grids);
+  VertexField f;
+  f.verts = p.verts;
+  f.data.resize(p.blocks * p.vertsPerBlock);
+  for (std::size_t b = 0; b < p.blocks; ++b) {
+    const Block& blk = p.h.blocks[b];
+    const Index3 origin{blk.coord.i * p.h.blockCells.i, blk.coord.j * p.h.blockCells.j,
+                        p.h.dims == 3 ? blk.coord.k * p.h.blockCells.k : 0};
+    vdb->floatBox(dataset::levelGridName(e.name, blk.level), origin, f.verts,
+                  f.data.data() + b * p.vertsPerBlock);
+  }
+  f.min = static_cast<float>(e.vertexMin);
+  f.max = static_cast<float>(e.vertexMax);
+  return f;
+}
+
+}  // namespace
+
+int requantizeDataset(const std::string& folder,
+                      const std::map<std::string, Quantizer>& quantizers) {
+  const fs::path dir = fs::absolute(folder).lexically_normal();
+  dataset::Manifest m = dataset::readManifest(dir.string());
+  std::vector<dataset::ManifestVariable*> todo;
+  for (dataset::ManifestVariable& e : m.variables) {
+    const auto it = quantizers.find(e.name);
+    if (it == quantizers.end()) continue;
+    const dataset::Q8File cache((dir / e.q8File).string(), dataset::Q8File::Verify::kStructure);
+    if (!sameQuantizer(cache.header().quantizer, it->second)) todo.push_back(&e);
+  }
+  if (todo.empty()) return 0;
+  TempDir tmp;
+  tmp.path =
+      dir.parent_path() / (dir.filename().string() + ".requantize-" + std::to_string(getpid()));
+  std::error_code ec;
+  fs::remove_all(tmp.path, ec);
+  if (!fs::create_directory(tmp.path, ec))
+    throw Error(folder + ": cannot create a folder beside it (" + ec.message() + ")");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const fs::path to = tmp.path / entry.path().filename();
+    fs::create_hard_link(entry.path(), to, ec);
+    if (ec) fs::copy_file(entry.path(), to);  // another file system: copy
+  }
+  ConvertOptions o;  // what writeUniform reads: no float mesh (uniform-<var>.vdb is unchanged)
+  Progress progress(false);
+  for (dataset::ManifestVariable* e : todo) {
+    const dataset::Q8File cache((dir / e->q8File).string(), dataset::Q8File::Verify::kStructure);
+    const Plan p = planOf(m, cache);
+    VariablePass v;
+    v.entry = *e;
+    v.h = p.h;
+    v.field = vertexFieldOf(dir, p, *e, m.levels);
+    Q8Header head = cache.header();
+    head.quantizer = quantizers.at(e->name);
+    writeCache(p, head, tmp.path, &v);
+    if (!e->uniformQ8File.empty()) writeUniform(o, p, head, tmp.path, progress, &v);
+    checkInterrupted();
+    *e = v.entry;
+  }
+  dataset::writeManifest(tmp.path.string(), m);
+  // One atomic swap: the folder holds the old dataset or the new one, never neither.
+  if (renameat2(AT_FDCWD, tmp.path.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) != 0)
+    throw Error(folder + ": cannot swap in the requantized dataset (" + std::strerror(errno) + ")");
+  return static_cast<int>(todo.size());
 }
 
 }  // namespace amrcast::convert

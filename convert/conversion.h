@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,5 +43,17 @@ struct ConvertResult {
 // Throws amrcast::Error subclasses naming the file, block or option; on any failure (or
 // SIGINT/SIGTERM once installInterruptHandlers() ran) the output is left as it was before.
 ConvertResult convertDataset(const ConvertOptions& options);
+
+// The CRC-32 (zlib's) and size of a file, as the manifest records its input.
+std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size);
+
+// Rewrites a dataset's 8-bit caches (<var>.q8 and uniform-<var>.q8) and manifest with the given
+// quantizers, from the float vertex values in its levels.vdb, so that the bytes equal those of a
+// conversion that had used them (a series' one range: series.h). Variables whose quantizer is
+// already that one are left alone. The new folder is built beside the old one (hard links for
+// the files that do not change) and swapped in with one atomic rename: a killed run leaves the
+// old dataset or the new one. Returns the number of variables rewritten.
+int requantizeDataset(const std::string& folder,
+                      const std::map<std::string, dataset::Quantizer>& quantizers);
 
 }  // namespace amrcast::convert

@@ -1,6 +1,6 @@
 # The dataset folder: its names, manifest.json, the quantizer and the .q8 cache.
 amrcast_library(dataset
-  SOURCES float_grids.cc manifest.cc q8_cache.cc
+  SOURCES float_grids.cc manifest.cc q8_cache.cc series.cc
   PUBLIC amrcast::common
   PRIVATE ZLIB::ZLIB)
 

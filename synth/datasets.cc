@@ -180,11 +180,13 @@ Hierarchy sedov(const SedovOptions& o) {
       o.levels, o.maxBlocks);
   sortDepthFirst(h);
   auto shell = [&](Vec3 p) { return std::exp(-std::pow((radius(p) - rs) / w, 2)); };
+  const double s = o.shellStrength;
   addField(h, "dens", [&](Vec3 p) {
-    return (radius(p) < rs ? 0.2 + 0.8 * std::pow(radius(p) / rs, 4) : 1.0) + 3.0 * shell(p);
+    return (radius(p) < rs ? 0.2 + 0.8 * std::pow(radius(p) / rs, 4) : 1.0) + 3.0 * s * shell(p);
   });
-  addField(h, "pres",
-           [&](Vec3 p) { return radius(p) < rs ? 2.0 + 3.0 * shell(p) : 1e-5 + 5.0 * shell(p); });
+  addField(h, "pres", [&](Vec3 p) {
+    return radius(p) < rs ? 2.0 + 3.0 * s * shell(p) : 1e-5 + 5.0 * s * shell(p);
+  });
   addField(h, "temp",
            [&](Vec3 p) { return radius(p) < rs ? 1e4 / (0.2 + radius(p)) : 1e2 + 1e3 * shell(p); });
   return h;

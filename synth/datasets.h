@@ -35,6 +35,7 @@ struct SedovOptions : TreeShape {
     maxBlocks = 5000;
   }
   double shellRadius = 0.35;
+  double shellStrength = 1;  // scales the shell's density and pressure excess
 };
 // A spherical blast wave: a dense thin shell around a hot rarefied interior; dens pres temp.
 Hierarchy sedov(const SedovOptions& o);
