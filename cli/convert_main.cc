@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "cli/cli_util.h"
 #include "common/error.h"
@@ -9,16 +10,22 @@
 #include "convert/conversion.h"
 #include "convert/series.h"
 #include "dataset/manifest.h"
+#include "render/comm/mpi_communicator.h"
 
 namespace {
 
 using namespace amrcast;
 
 // Several files into a series folder: a summary, one line per failed file, exit 1 if any.
+// Under mpirun (s.comm) each rank reports its own files' failures and rank 0 the summary.
 int seriesMain(const convert::SeriesOptions& s, bool quiet) {
   const convert::SeriesResult r = convert::convertSeries(s);
   for (const std::string& f : r.failures) std::fprintf(stderr, "amrcast-convert: %s\n", f.c_str());
-  if (!quiet) {
+  const bool root = !s.comm || s.comm->rank() == 0;
+  const int failed =
+      s.comm ? static_cast<int>(s.comm->allreduceMax(static_cast<double>(r.failures.size())))
+             : static_cast<int>(r.failures.size());
+  if (!quiet && root) {
     std::printf(
         "%s: %zu steps (%d converted in %.2f s, %d already there; %d requantized to the "
         "series' range in %.2f s), %.2f s in all\n",
@@ -28,12 +35,20 @@ int seriesMain(const convert::SeriesOptions& s, bool quiet) {
       std::printf("  %-6s cells [%g, %g], vertices [%g, %g]\n", v.name.c_str(), v.cellMin,
                   v.cellMax, v.vertexMin, v.vertexMax);
   }
-  if (!r.failures.empty()) {
-    std::fprintf(stderr, "amrcast-convert: %zu of %zu files failed; the series holds the others\n",
-                 r.failures.size(), s.inputs.size());
+  if (failed > 0) {
+    if (root)
+      std::fprintf(stderr, "amrcast-convert: files failed; the series holds the %zu others\n",
+                   r.series.steps.size());
     return 1;
   }
   return 0;
+}
+
+bool launchedByMpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"}) {
+    if (std::getenv(v)) return true;
+  }
+  return false;
 }
 
 int run(int argc, char** argv) {
@@ -118,7 +133,35 @@ int run(int argc, char** argv) {
   o.commandLine = cmd;
   if (verbose) std::fprintf(stderr, "%s\n", app.config_to_str(true, false).c_str());
   installInterruptHandlers();
-  if (inputs.size() > 1 || dataset::isSeriesFolder(o.output)) {
+  const bool isSeries = inputs.size() > 1 || dataset::isSeriesFolder(o.output);
+  if (launchedByMpi()) {
+    // Under mpirun a series' files are dealt to the ranks; one file is converted in one process.
+    render::MpiSession mpi(&argc, &argv);
+    render::Communicator& comm = mpi.world();
+    if (!isSeries) {
+      if (comm.rank() == 0)
+        std::fprintf(stderr,
+                     "amrcast-convert: under mpirun, amrcast-convert converts a series (several "
+                     "files, dealt to the ranks); convert one file in one process\n");
+      return 1;
+    }
+    series.convert = o;
+    series.inputs = inputs;
+    series.output = o.output;
+    series.progress = !quiet;
+    series.comm = &comm;
+    try {
+      return seriesMain(series, quiet);
+    } catch (const render::AgreedFailure& f) {
+      if (f.reporter()) std::fprintf(stderr, "amrcast-convert: %s\n", f.what());
+      return 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "amrcast-convert: rank %d: %s\n", comm.rank(), e.what());
+      std::fflush(stderr);
+      render::MpiSession::abort(1);
+    }
+  }
+  if (isSeries) {
     series.convert = o;
     series.inputs = inputs;
     series.output = o.output;

@@ -1,7 +1,7 @@
 # FLASH file → dataset folder: vertices, the uniform mesh, the conversion's stages.
 amrcast_library(convert
   SOURCES conversion.cc derived.cc series.cc uniform_mesh.cc vertex_field.cc
-  PUBLIC amrcast::flash amrcast::dataset amrcast::dataset_vdb
+  PUBLIC amrcast::flash amrcast::dataset amrcast::dataset_vdb amrcast::comm
   PRIVATE TBB::tbb ZLIB::ZLIB muparser::muparser)
 
 # `amrcast-render PLOTFILE`: the converter behind one entry point, in a shared library that the

@@ -84,6 +84,16 @@ std::vector<Input> describeInputs(const SeriesOptions& o, const Series* existing
   return in;
 }
 
+// Whether a step's dataset is there, converted from this very file.
+bool complete(const Input& x, const fs::path& folder) {
+  try {
+    const dataset::Manifest m = dataset::readManifest(folder.string());
+    return m.input.bytes == x.step.inputBytes && m.input.crc32 == x.step.inputCrc32;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 // Whether a step's dataset is already there from the same file and the same options.
 bool reusable(const Input& x, const fs::path& folder, const ConvertOptions& c) {
   if (!dataset::isSeriesFolder(folder.parent_path().string())) return false;
@@ -137,6 +147,15 @@ void sortSteps(Series* s) {
   });
 }
 
+// The sum over the ranks of a count, on rank 0 (its own count elsewhere).
+int sumOnRoot(render::Communicator& comm, int mine) {
+  const std::string text = std::to_string(mine);
+  int sum = 0;
+  for (const render::Bytes& r : comm.gather(render::Bytes(text.begin(), text.end()), 0))
+    sum += std::stoi(std::string(r.begin(), r.end()));
+  return comm.rank() == 0 ? sum : mine;
+}
+
 // Runs fn(i) for i < n on `jobs` threads; returns when all are done.
 template <typename Fn>
 void forEachJob(std::size_t n, int jobs, Fn fn) {
@@ -159,33 +178,45 @@ SeriesResult convertSeries(const SeriesOptions& o) {
   std::error_code ec;
   Series series;
   bool existing = false;
-  if (dataset::isSeriesFolder(out.string())) {
-    series = dataset::readSeries(out.string());
-    existing = true;
-    if (series.rangePerFile != o.rangePerFile)
-      throw UsageError(o.output + ": the series was converted " +
-                       (series.rangePerFile ? "with" : "without") +
-                       " --range-per-file; add files to it the same way");
-  } else if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec))) {
-    throw UsageError(o.output + ": exists and is not a series folder (no series.json)");
-  } else if (!fs::is_directory(out.parent_path(), ec)) {
-    throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
-                     " does not exist");
+  std::vector<Input> inputs;
+  std::string error;  // under mpirun: the checks fail on every rank alike, reported once
+  try {
+    if (dataset::isSeriesFolder(out.string())) {
+      series = dataset::readSeries(out.string());
+      existing = true;
+      if (series.rangePerFile != o.rangePerFile)
+        throw UsageError(o.output + ": the series was converted " +
+                         (series.rangePerFile ? "with" : "without") +
+                         " --range-per-file; add files to it the same way");
+    } else if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec))) {
+      throw UsageError(o.output + ": exists and is not a series folder (no series.json)");
+    } else if (!fs::is_directory(out.parent_path(), ec)) {
+      throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
+                       " does not exist");
+    }
+    inputs = describeInputs(o, existing ? &series : nullptr);
+  } catch (const std::exception& e) {
+    if (!o.comm) throw;
+    error = e.what();
   }
-  std::vector<Input> inputs = describeInputs(o, existing ? &series : nullptr);
+  if (o.comm) render::agree(*o.comm, error);
   series.folder = out.string();
   series.rangePerFile = o.rangePerFile;
   if (!existing) {
     series.dims = inputs.front().dims;
     series.blockSize = inputs.front().blockCells;
   }
-  fs::create_directories(out, ec);
-  // A killed run's temporaries (a dataset being written, or being requantized) are removed.
-  for (const auto& e : fs::directory_iterator(out, ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.find(".tmp-") != std::string::npos || n.find(".requantize-") != std::string::npos)
-      fs::remove_all(e.path(), ec);
+  const int rank = o.comm ? o.comm->rank() : 0, ranks = o.comm ? o.comm->size() : 1;
+  if (rank == 0) {
+    fs::create_directories(out, ec);
+    // A killed run's temporaries (a dataset being written, or being requantized) are removed.
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.find(".tmp-") != std::string::npos || n.find(".requantize-") != std::string::npos)
+        fs::remove_all(e.path(), ec);
+    }
   }
+  if (o.comm) o.comm->allreduceMax(0);  // every rank sees the folder before deciding reuse
   SeriesResult r;
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
@@ -208,17 +239,23 @@ SeriesResult convertSeries(const SeriesOptions& o) {
   for (const Input& x : inputs)
     if (!x.convert) list(x);
 
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs =
-      std::max(1, std::min<int>(o.jobs > 0 ? o.jobs : cores, static_cast<int>(todo.size())));
-  const std::uint64_t budget = o.convert.maxMemory ? o.convert.maxMemory : physicalMemory() / 2;
+  // Under mpirun, this rank's share: file k of the work to rank k mod P.
+  std::vector<std::size_t> mine;
+  for (std::size_t k = 0; k < todo.size(); ++k)
+    if (static_cast<int>(k % static_cast<std::size_t>(ranks)) == rank) mine.push_back(todo[k]);
+  const int cores =
+      std::max(1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) / ranks);
+  const int jobs = std::max(
+      1, std::min<int>(o.jobs > 0 ? o.jobs : (o.comm ? 1 : cores), static_cast<int>(mine.size())));
+  const std::uint64_t budget =
+      (o.convert.maxMemory ? o.convert.maxMemory : physicalMemory() / 2) / ranks;
   std::mutex mu;
-  Progress progress(o.progress);
-  progress.begin("converting " + std::to_string(todo.size()) + " files", todo.size());
+  Progress progress(o.progress && rank == 0);
+  progress.begin("converting " + std::to_string(todo.size()) + " files", mine.size());
   std::size_t done = 0;
   const auto tc = Clock::now();
-  forEachJob(todo.size(), jobs, [&](std::size_t k) {
-    const Input& x = inputs[todo[k]];
+  forEachJob(mine.size(), jobs, [&](std::size_t k) {
+    const Input& x = inputs[mine[k]];
     ConvertOptions c = o.convert;
     c.input = x.path;
     c.output = (out / x.name).string();
@@ -240,15 +277,31 @@ SeriesResult convertSeries(const SeriesOptions& o) {
       list(x);
       ++r.converted;
       series.oneQuantization = false;
-      dataset::writeSeries(out.string(), series);  // a killed run keeps what is finished
+      // A killed run keeps what is finished, with its ranges (the steps' own quantizers hold
+      // until the requantization below). Under mpirun only rank 0 writes, at the end.
+      if (!o.comm) {
+        gatherRanges(&series, o.convert);
+        dataset::writeSeries(out.string(), series);
+      }
     }
     progress.update(++done);
   });
   progress.end();
   checkInterrupted();
+  if (o.comm) {
+    // Every rank's files are done (the barrier): each lists every dataset complete now.
+    o.comm->allreduceMax(0);
+    r.converted = 0;
+    for (std::size_t i : todo) {
+      if (complete(inputs[i], out / inputs[i].name)) {
+        list(inputs[i]);
+        ++r.converted;
+      }
+    }
+  }
   r.convertSeconds = since(tc);
   if (series.steps.empty()) {
-    dataset::writeSeries(out.string(), series);
+    if (rank == 0) dataset::writeSeries(out.string(), series);
     r.series = series;
     r.seconds = since(t0);
     return r;
@@ -270,6 +323,7 @@ SeriesResult convertSeries(const SeriesOptions& o) {
     std::vector<std::string> errors(series.steps.size());
     forEachJob(series.steps.size(), std::min<int>(cores, static_cast<int>(series.steps.size())),
                [&](std::size_t i) {
+                 if (static_cast<int>(i % static_cast<std::size_t>(ranks)) != rank) return;
                  try {
                    if (!interruptRequested() && requantizeDataset(series.stepFolder(i), q) > 0)
                      ++rewritten;
@@ -281,13 +335,19 @@ SeriesResult convertSeries(const SeriesOptions& o) {
                });
     progress.end();
     checkInterrupted();
+    error.clear();
     for (const std::string& e : errors)
-      if (!e.empty()) throw Error(e);
-    r.requantized = rewritten;
+      if (error.empty() && !e.empty()) error = e;
+    if (o.comm) {
+      render::agree(*o.comm, error);  // every rank fails alike, rank 0 names the dataset
+    } else if (!error.empty()) {
+      throw Error(error);
+    }
+    r.requantized = o.comm ? sumOnRoot(*o.comm, rewritten) : rewritten.load();
     series.oneQuantization = true;
   }
   r.requantizeSeconds = since(tq);
-  dataset::writeSeries(out.string(), series);
+  if (rank == 0) dataset::writeSeries(out.string(), series);
   r.series = series;
   r.seconds = since(t0);
   return r;

@@ -8,6 +8,7 @@
 
 #include "convert/conversion.h"
 #include "dataset/series.h"
+#include "render/comm/communicator.h"
 
 namespace amrcast::convert {
 
@@ -18,6 +19,9 @@ struct SeriesOptions {
   bool rangePerFile = false;  // keep each file's own quantization
   int jobs = 0;               // files converted at once; 0: the cores
   bool progress = true;
+  // Under mpirun: the files are dealt to the ranks (file k to rank k mod P), each converting
+  // its own; rank 0 writes series.json. Null: one process.
+  render::Communicator* comm = nullptr;
 };
 
 struct SeriesResult {
@@ -33,7 +37,8 @@ struct SeriesResult {
 // checksum, is reused), then rewrites the datasets whose quantizer differs from the series' one
 // (only those: when new files do not widen the range, old frames are left alone), then writes
 // series.json. series.json is rewritten after each file, so a killed run leaves a valid series
-// of the files finished so far. Files that fail are reported in `failures`; the others are kept.
+// of the files finished so far (under mpirun only at the end). Files that fail are reported in
+// `failures` (each rank its own); the others are kept. Under mpirun every rank must call it.
 SeriesResult convertSeries(const SeriesOptions& options);
 
 }  // namespace amrcast::convert

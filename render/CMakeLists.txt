@@ -7,17 +7,23 @@ add_custom_command(OUTPUT ${colormap_source}
   DEPENDS ${colormap_tables} ${CMAKE_CURRENT_SOURCE_DIR}/colormaps/embed.cmake
   COMMENT "Embedding the colour maps")
 
+# The Communicator interface (render/comm/communicator.h) and its in-process implementation:
+# what the parallel renderer and the series converter talk through.
+amrcast_library(comm
+  SOURCES comm/agree.cc comm/in_process.cc
+  PUBLIC amrcast::common)
+
 # The renderer: job, camera, transfer function, loading, casting, compositing, timings.json.
 amrcast_library(render
-  SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc comm/agree.cc comm/in_process.cc compositing/binary_swap.cc
+  SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc compositing/binary_swap.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
           render_job.cc run_record.cc segment_exchange.cc slice.cc transfer_function.cc visibility_order.cc volume.cc
-  PUBLIC amrcast::dataset
+  PUBLIC amrcast::dataset amrcast::comm
   PRIVATE TBB::tbb Freetype::Freetype)
 
 # MPI stays in one small library behind the Communicator interface.
 amrcast_library(render_mpi
   SOURCES comm/mpi_communicator.cc
-  PUBLIC amrcast::render
+  PUBLIC amrcast::comm
   PRIVATE MPI::MPI_CXX)

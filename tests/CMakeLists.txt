@@ -44,6 +44,7 @@ amrcast_test(cli_tests
   cli/first_hour_test.cc
   cli/slice_test.cc
   cli/map2d_test.cc
+  cli/series_test.cc
   cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
@@ -83,6 +84,8 @@ foreach(P 1 2 3 4 5 6 7 8)
 endforeach()
 add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
 set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)
+add_test(NAME mpi_series_frames COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/series.sh ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(mpi_series_frames PROPERTIES TIMEOUT 180)
 # The whole study, small: scripts/reproduce-paper.sh at 64x64 and P <= 2.
 if(AMRCAST_BUILD_BENCH)  # it needs bench/machine_probe
   add_test(NAME mpi_reproduce_paper_smoke
