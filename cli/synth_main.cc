@@ -72,7 +72,8 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", o.seed, "random seed (bowshock: 0 = the smooth reference shock)")
       ->capture_default_str();
-  app.add_option("--dims", o.dims, "dimensionality for sedov and random")
+  app.add_option("--dims", o.dims,
+                 "dimensionality: 3, or 2 for bowshock (its z = 0 plane), sedov and random")
       ->capture_default_str()
       ->check(CLI::Range(1, 3));
   app.add_option("--roots", o.roots, "random: root blocks, N or NXxNYxNZ")->capture_default_str();
@@ -114,6 +115,8 @@ int run(int argc, char** argv) {
   amrcast::Hierarchy h;
   if (o.kind == "bowshock") {
     amrcast::synth::BowShockOptions b;
+    b.dims = o.dims;
+    for (int a = o.dims; a < 3; ++a) cells[a] = 1;
     if (o.levels > 0) b.levels = o.levels;
     if (o.blocks > 0) b.blocks = o.blocks;
     b.blockCells = cells;

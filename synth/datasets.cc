@@ -56,11 +56,12 @@ double shockPriority(const BowShock& s, const Hierarchy& h, int b) {
   const Vec3 e = box.extent();
   double lo = 1e300, hi = -1e300;
   constexpr int kN = 5;
-  for (int k = 0; k < kN; ++k)
+  const bool flat = h.dims == 2;  // 2D: the plane through the box's centre
+  for (int k = 0; k < (flat ? 1 : kN); ++k)
     for (int j = 0; j < kN; ++j)
       for (int i = 0; i < kN; ++i) {
         const Vec3 p{box.lo.x + e.x * i / (kN - 1), box.lo.y + e.y * j / (kN - 1),
-                     box.lo.z + e.z * k / (kN - 1)};
+                     flat ? box.center().z : box.lo.z + e.z * k / (kN - 1)};
         const double f = s.shock(p);
         lo = std::min(lo, f);
         hi = std::max(hi, f);
@@ -84,10 +85,14 @@ void checkBlockCells(const Index3& n, int dims) {
 }  // namespace
 
 Hierarchy bowShock(const BowShockOptions& o) {
-  checkBlockCells(o.blockCells, 3);
+  if (o.dims != 2 && o.dims != 3) throw UsageError("--dims: the bow shock is 2D or 3D");
+  checkBlockCells(o.blockCells, o.dims);
   if (o.levels < 1 || o.levels > 20) throw UsageError("--levels must be between 1 and 20");
-  if (o.blocks < 1 || (o.blocks - 1) % 8 != 0) {
-    throw UsageError("--blocks must be 1 + 8k (one root block, each refinement adds 8 children)");
+  const int children = 1 << o.dims;
+  if (o.blocks < 1 || (o.blocks - 1) % children != 0) {
+    throw UsageError("--blocks must be 1 + " + std::to_string(children) +
+                     "k (one root block, each refinement adds " + std::to_string(children) +
+                     " children)");
   }
   BowShock s;
   if (o.seed != 0) {
@@ -97,7 +102,7 @@ Hierarchy bowShock(const BowShockOptions& o) {
     s.ripplePhase = 6.283185307179586 * u(rng);
     s.nose += 0.04 * (u(rng) - 0.5);
   }
-  Hierarchy h = makeRoots(3, kUnitDomain, {1, 1, 1}, o.blockCells);
+  Hierarchy h = makeRoots(o.dims, kUnitDomain, {1, 1, 1}, o.blockCells);
   refineByPriority(
       h, [&](const Hierarchy& hh, int b) { return shockPriority(s, hh, b); }, o.levels, o.blocks);
   // Too few shock blocks for the budget: spend the rest nearest the shock, coarse first.

@@ -10,8 +10,9 @@
 namespace amrcast::synth {
 
 struct BowShockOptions {
+  int dims = 3;               // 2: the shock's cross-section z = 0 (blocks one cell deep)
   int levels = 7;             // refinement levels, root included
-  std::int64_t blocks = 361;  // exact block count, parents included (1 + 8 × refinements)
+  std::int64_t blocks = 361;  // exact block count, parents included (1 + 2^dims × refinements)
   Index3 blockCells{8, 8, 8};
   std::uint64_t seed = 0;  // 0: the smooth reference shock; otherwise a rippled one
 };

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "common/error.h"
+
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
 
@@ -91,6 +93,36 @@ TEST(Hierarchy, DefaultBowShockIsThePapersDataset) {
   EXPECT_NEAR(lo, 1.0f, 1e-3);
   EXPECT_GT(hi / lo, 3.5f);
   EXPECT_LT(hi / lo, 5.0f);
+}
+
+// The 2D bow shock: the same shock's z = 0 plane, 361 blocks of 8×8×1 in 7 levels.
+TEST(Hierarchy, TwoDimensionalBowShockIsTheShocksPlane) {
+  synth::BowShockOptions o;
+  o.dims = 2;
+  o.blockCells = {8, 8, 1};
+  Hierarchy h = synth::bowShock(o);
+  EXPECT_EQ(h.dims, 2);
+  EXPECT_EQ(h.blocks.size(), 361u);
+  EXPECT_EQ(h.levelCount(), 7);
+  EXPECT_TRUE(validateStructure(h).empty());
+  // The finest leaves lie mostly across the shock, where the density jumps (the rest are there
+  // for balance, or spend the block budget nearest the shock).
+  const Variable* dens = h.variable("dens");
+  int finest = 0, alongTheShock = 0;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    if (!h.blocks[b].leaf || h.blocks[b].level != 6) continue;
+    ++finest;
+    float lo = 1e30f, hi = -1e30f;
+    for (int i = 0; i < 64; ++i) {
+      lo = std::min(lo, dens->data[b * 64 + i]);
+      hi = std::max(hi, dens->data[b * 64 + i]);
+    }
+    alongTheShock += hi > 1.05f * lo;
+  }
+  EXPECT_GT(finest, 10);
+  EXPECT_GT(alongTheShock, finest / 2);
+  o.blocks = 362;
+  EXPECT_THROW(synth::bowShock(o), UsageError);  // 1 + 4k blocks in 2D
 }
 
 TEST(Hierarchy, UnbalancedTreeIsReportedAcrossFacesEdgesAndCorners) {
