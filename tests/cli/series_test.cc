@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "common/image.h"
 #include "dataset/float_grids.h"
@@ -13,6 +14,7 @@
 #include "dataset/names.h"
 #include "dataset/q8_cache.h"
 #include "dataset/series.h"
+#include "flash/flash_file.h"
 #include "tests/test_util.h"
 
 namespace amrcast {
@@ -137,6 +139,32 @@ TEST(Series, FortyFilesConvertWithOneQuantizationAndRenderAsFortyFrames) {
   EXPECT_NE(r.err.find("1 of 3 frames failed; the others are written"), std::string::npos);
   EXPECT_TRUE(fs::exists(d + "/h-0004.exr") && fs::exists(d + "/h-0006.exr"));
   EXPECT_FALSE(fs::exists(d + "/h-0005.exr"));
+}
+
+// A file that fails to convert is named; the others make the series; exit 1.
+TEST(Series, AFileThatFailsIsNamedAndTheOthersAreKept) {
+  const std::string d = test::scratchDir("series-fail");
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-synth") + " sedov --series 3 --levels 2 -q -o " + d + "/run")
+          .exitCode,
+      0);
+  flash::FlashData fd = flash::readFlash(d + "/run_hdf5_plt_cnt_0002");
+  fd.hierarchy.variable("dens")->data[5] = std::numeric_limits<float>::quiet_NaN();
+  flash::WriteOptions w;
+  w.time = 1;  // the last step
+  flash::writeFlash(d + "/run_nan", fd.hierarchy, w);
+  test::CommandResult c = test::run(test::tool("amrcast-convert") + " -q" +
+                                    files(d + "/run", 0, 3) + " " + d + "/run_nan -o " + d + "/S");
+  EXPECT_EQ(c.exitCode, 1);
+  EXPECT_NE(
+      c.err.find("amrcast-convert: " + d + "/run_nan: block 1: variable 'dens' has 1 NaN/Inf"),
+      std::string::npos)
+      << c.err;
+  EXPECT_NE(c.err.find("files failed; the series holds the 3 others"), std::string::npos) << c.err;
+  const dataset::Series s = dataset::readSeries(d + "/S");
+  EXPECT_EQ(s.steps.size(), 3u);
+  EXPECT_TRUE(s.oneQuantization);
+  EXPECT_FALSE(fs::exists(d + "/S/run_nan"));
 }
 
 // --range-per-file keeps each file's own quantizer.
