@@ -171,146 +171,154 @@ void forEachJob(std::size_t n, int jobs, Fn fn) {
 
 }  // namespace
 
-SeriesResult convertSeries(const SeriesOptions& o) {
-  const auto t0 = Clock::now();
-  if (o.inputs.empty()) throw UsageError("no input files");
-  const fs::path out = fs::absolute(o.output).lexically_normal();
-  std::error_code ec;
+namespace {
+
+// One run of convertSeries: the series folder checked and opened, the files converted (this
+// rank's share), then one quantization.
+struct SeriesRun {
+  const SeriesOptions& o;
+  fs::path out;
   Series series;
-  bool existing = false;
   std::vector<Input> inputs;
-  std::string error;  // under mpirun: the checks fail on every rank alike, reported once
-  try {
-    if (dataset::isSeriesFolder(out.string())) {
-      series = dataset::readSeries(out.string());
-      existing = true;
-      if (series.rangePerFile != o.rangePerFile)
-        throw UsageError(o.output + ": the series was converted " +
-                         (series.rangePerFile ? "with" : "without") +
-                         " --range-per-file; add files to it the same way");
-    } else if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec))) {
-      throw UsageError(o.output + ": exists and is not a series folder (no series.json)");
-    } else if (!fs::is_directory(out.parent_path(), ec)) {
-      throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
-                       " does not exist");
-    }
-    inputs = describeInputs(o, existing ? &series : nullptr);
-  } catch (const std::exception& e) {
-    if (!o.comm) throw;
-    error = e.what();
-  }
-  if (o.comm) render::agree(*o.comm, error);
-  series.folder = out.string();
-  series.rangePerFile = o.rangePerFile;
-  if (!existing) {
-    series.dims = inputs.front().dims;
-    series.blockSize = inputs.front().blockCells;
-  }
-  const int rank = o.comm ? o.comm->rank() : 0, ranks = o.comm ? o.comm->size() : 1;
-  if (rank == 0) {
-    fs::create_directories(out, ec);
-    // A killed run's temporaries (a dataset being written, or being requantized) are removed.
-    for (const auto& e : fs::directory_iterator(out, ec)) {
-      const std::string n = e.path().filename().string();
-      if (n.find(".tmp-") != std::string::npos || n.find(".requantize-") != std::string::npos)
-        fs::remove_all(e.path(), ec);
-    }
-  }
-  if (o.comm) o.comm->allreduceMax(0);  // every rank sees the folder before deciding reuse
+  std::vector<std::size_t> todo;  // inputs to convert
+  int rank = 0, ranks = 1, cores = 1;
   SeriesResult r;
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    inputs[i].convert = !reusable(inputs[i], out / inputs[i].name, o.convert);
-    if (inputs[i].convert) {
-      todo.push_back(i);
-    } else {
-      ++r.reused;
+  std::mutex mu;
+
+  explicit SeriesRun(const SeriesOptions& options) : o(options) {
+    out = fs::absolute(o.output).lexically_normal();
+    rank = o.comm ? o.comm->rank() : 0;
+    ranks = o.comm ? o.comm->size() : 1;
+    cores =
+        std::max(1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) / ranks);
+  }
+
+  // The checks, before anything is written; under mpirun they fail on every rank alike and are
+  // reported once.
+  void open() {
+    std::error_code ec;
+    bool existing = false;
+    std::string error;
+    try {
+      if (dataset::isSeriesFolder(out.string())) {
+        series = dataset::readSeries(out.string());
+        existing = true;
+        if (series.rangePerFile != o.rangePerFile)
+          throw UsageError(o.output + ": the series was converted " +
+                           (series.rangePerFile ? "with" : "without") +
+                           " --range-per-file; add files to it the same way");
+      } else if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec))) {
+        throw UsageError(o.output + ": exists and is not a series folder (no series.json)");
+      } else if (!fs::is_directory(out.parent_path(), ec)) {
+        throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
+                         " does not exist");
+      }
+      inputs = describeInputs(o, existing ? &series : nullptr);
+    } catch (const std::exception& e) {
+      if (!o.comm) throw;
+      error = e.what();
+    }
+    if (o.comm) render::agree(*o.comm, error);
+    series.folder = out.string();
+    series.rangePerFile = o.rangePerFile;
+    if (!existing) {
+      series.dims = inputs.front().dims;
+      series.blockSize = inputs.front().blockCells;
+    }
+    if (rank == 0) {
+      fs::create_directories(out, ec);
+      // A killed run's temporaries (a dataset being written, or being requantized) are removed.
+      for (const auto& e : fs::directory_iterator(out, ec)) {
+        const std::string n = e.path().filename().string();
+        if (n.find(".tmp-") != std::string::npos || n.find(".requantize-") != std::string::npos)
+          fs::remove_all(e.path(), ec);
+      }
+    }
+    if (o.comm) o.comm->allreduceMax(0);  // every rank sees the folder before deciding reuse
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      inputs[i].convert = !reusable(inputs[i], out / inputs[i].name, o.convert);
+      if (inputs[i].convert) {
+        todo.push_back(i);
+      } else {
+        ++r.reused;
+        list(inputs[i]);  // unlisted reused datasets (a killed run's) join the series
+      }
     }
   }
-  // A step already listed under its name is replaced by this run's; unlisted reused datasets
-  // (a killed run's) join the series.
-  auto list = [&](const Input& x) {
+
+  // A step already listed under its name is replaced by this run's.
+  void list(const Input& x) {
     series.steps.erase(std::remove_if(series.steps.begin(), series.steps.end(),
                                       [&](const SeriesStep& s) { return s.dataset == x.name; }),
                        series.steps.end());
     series.steps.push_back(x.step);
     sortSteps(&series);
-  };
-  for (const Input& x : inputs)
-    if (!x.convert) list(x);
-
-  // Under mpirun, this rank's share: file k of the work to rank k mod P.
-  std::vector<std::size_t> mine;
-  for (std::size_t k = 0; k < todo.size(); ++k)
-    if (static_cast<int>(k % static_cast<std::size_t>(ranks)) == rank) mine.push_back(todo[k]);
-  const int cores =
-      std::max(1, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) / ranks);
-  const int jobs = std::max(
-      1, std::min<int>(o.jobs > 0 ? o.jobs : (o.comm ? 1 : cores), static_cast<int>(mine.size())));
-  const std::uint64_t budget =
-      (o.convert.maxMemory ? o.convert.maxMemory : physicalMemory() / 2) / ranks;
-  std::mutex mu;
-  Progress progress(o.progress && rank == 0);
-  progress.begin("converting " + std::to_string(todo.size()) + " files", mine.size());
-  std::size_t done = 0;
-  const auto tc = Clock::now();
-  forEachJob(mine.size(), jobs, [&](std::size_t k) {
-    const Input& x = inputs[mine[k]];
-    ConvertOptions c = o.convert;
-    c.input = x.path;
-    c.output = (out / x.name).string();
-    c.force = true;  // a stale dataset of the same name (another file, other options)
-    c.progress = false;
-    c.threads = std::max(1, (o.convert.threads > 0 ? o.convert.threads : cores) / jobs);
-    c.maxMemory = budget / static_cast<std::uint64_t>(jobs);  // the whole run's budget, shared
-    std::string failure;
-    try {
-      if (!interruptRequested()) convertDataset(c);
-    } catch (const std::exception& e) {
-      failure = e.what();
-      if (failure.rfind(x.path, 0) != 0) failure = x.path + ": " + failure;
-    }
-    std::lock_guard<std::mutex> lock(mu);
-    if (!failure.empty()) {
-      r.failures.push_back(failure);
-    } else if (!interruptRequested()) {
-      list(x);
-      ++r.converted;
-      series.oneQuantization = false;
-      // A killed run keeps what is finished, with its ranges (the steps' own quantizers hold
-      // until the requantization below). Under mpirun only rank 0 writes, at the end.
-      if (!o.comm) {
-        gatherRanges(&series, o.convert);
-        dataset::writeSeries(out.string(), series);
-      }
-    }
-    progress.update(++done);
-  });
-  progress.end();
-  checkInterrupted();
-  if (o.comm) {
-    // Every rank's files are done (the barrier): each lists every dataset complete now.
-    o.comm->allreduceMax(0);
-    r.converted = 0;
-    for (std::size_t i : todo) {
-      if (complete(inputs[i], out / inputs[i].name)) {
-        list(inputs[i]);
-        ++r.converted;
-      }
-    }
   }
-  r.convertSeconds = since(tc);
-  if (series.steps.empty()) {
-    if (rank == 0) dataset::writeSeries(out.string(), series);
-    r.series = series;
-    r.seconds = since(t0);
-    return r;
+
+  // This rank's files, `jobs` at a time; series.json after each (one process).
+  void convertFiles() {
+    // Under mpirun, this rank's share: file k of the work to rank k mod P.
+    std::vector<std::size_t> mine;
+    for (std::size_t k = 0; k < todo.size(); ++k)
+      if (static_cast<int>(k % static_cast<std::size_t>(ranks)) == rank) mine.push_back(todo[k]);
+    const int jobs = std::max(1, std::min<int>(o.jobs > 0 ? o.jobs : (o.comm ? 1 : cores),
+                                               static_cast<int>(mine.size())));
+    const std::uint64_t budget =
+        (o.convert.maxMemory ? o.convert.maxMemory : physicalMemory() / 2) / ranks;
+    Progress progress(o.progress && rank == 0);
+    progress.begin("converting " + std::to_string(todo.size()) + " files", mine.size());
+    std::size_t done = 0;
+    const auto tc = Clock::now();
+    forEachJob(mine.size(), jobs, [&](std::size_t k) {
+      const Input& x = inputs[mine[k]];
+      ConvertOptions c = o.convert;
+      c.input = x.path;
+      c.output = (out / x.name).string();
+      c.force = true;  // a stale dataset of the same name (another file, other options)
+      c.progress = false;
+      c.threads = std::max(1, (o.convert.threads > 0 ? o.convert.threads : cores) / jobs);
+      c.maxMemory = budget / static_cast<std::uint64_t>(jobs);  // the whole run's budget, shared
+      std::string failure;
+      try {
+        if (!interruptRequested()) convertDataset(c);
+      } catch (const std::exception& e) {
+        failure = e.what();
+        if (failure.rfind(x.path, 0) != 0) failure = x.path + ": " + failure;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure.empty()) {
+        r.failures.push_back(failure);
+      } else if (!interruptRequested()) {
+        list(x);
+        ++r.converted;
+        series.oneQuantization = false;
+        // A killed run keeps what is finished, with its ranges (the steps' own quantizers hold
+        // until the requantization). Under mpirun only rank 0 writes, at the end.
+        if (!o.comm) {
+          gatherRanges(&series, o.convert);
+          dataset::writeSeries(out.string(), series);
+        }
+      }
+      progress.update(++done);
+    });
+    progress.end();
+    checkInterrupted();
+    if (o.comm) {
+      // Every rank's files are done (the barrier): each lists every dataset complete now.
+      o.comm->allreduceMax(0);
+      r.converted = 0;
+      for (std::size_t i : todo) {
+        if (complete(inputs[i], out / inputs[i].name)) {
+          list(inputs[i]);
+          ++r.converted;
+        }
+      }
+    }
+    r.convertSeconds = since(tc);
   }
 
   // One quantizer per variable over the whole series; only datasets that differ are rewritten.
-  const auto tq = Clock::now();
-  gatherRanges(&series, o.convert);
-  if (!o.rangePerFile) {
+  void requantize() {
     std::map<std::string, dataset::Quantizer> q;
     for (const dataset::SeriesVariable& v : series.variables) {
       q[v.name] = dataset::Quantizer::make(
@@ -318,6 +326,7 @@ SeriesResult convertSeries(const SeriesOptions& o) {
           v.vertexMax, v.floor);
     }
     std::atomic<int> rewritten{0};
+    Progress progress(o.progress && rank == 0);
     progress.begin("one quantization", series.steps.size());
     std::atomic<std::size_t> finished{0};
     std::vector<std::string> errors(series.steps.size());
@@ -335,7 +344,7 @@ SeriesResult convertSeries(const SeriesOptions& o) {
                });
     progress.end();
     checkInterrupted();
-    error.clear();
+    std::string error;
     for (const std::string& e : errors)
       if (error.empty() && !e.empty()) error = e;
     if (o.comm) {
@@ -346,11 +355,26 @@ SeriesResult convertSeries(const SeriesOptions& o) {
     r.requantized = o.comm ? sumOnRoot(*o.comm, rewritten) : rewritten.load();
     series.oneQuantization = true;
   }
-  r.requantizeSeconds = since(tq);
-  if (rank == 0) dataset::writeSeries(out.string(), series);
-  r.series = series;
-  r.seconds = since(t0);
-  return r;
+};
+
+}  // namespace
+
+SeriesResult convertSeries(const SeriesOptions& o) {
+  const auto t0 = Clock::now();
+  if (o.inputs.empty()) throw UsageError("no input files");
+  SeriesRun run(o);
+  run.open();
+  run.convertFiles();
+  if (!run.series.steps.empty()) {
+    const auto tq = Clock::now();
+    gatherRanges(&run.series, o.convert);
+    if (!o.rangePerFile) run.requantize();
+    run.r.requantizeSeconds = since(tq);
+  }
+  if (run.rank == 0) dataset::writeSeries(run.out.string(), run.series);
+  run.r.series = run.series;
+  run.r.seconds = since(t0);
+  return run.r;
 }
 
 }  // namespace amrcast::convert
