@@ -61,7 +61,7 @@ int run(int argc, char** argv) {
       "Converts a FLASH/PARAMESH HDF5 file (3D, or 2D in any geometry) into an amrcast dataset\n"
       "folder, or several plot files of one run into a series folder (below):\n"
       "  manifest.json  provenance, options, levels, value ranges, output sizes, storage table\n"
-      "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology Int32Grids "
+      "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology FloatGrids "
       "blocks.L<level>\n"
       "  <var>.q8       the 8-bit brick cache ((n+1)^3 bytes per block; docs/formats.md)\n"
       "  uniform-<var>.q8 / .vdb  with --uniform / --uniform-vdb: the field on the finest lattice\n"

@@ -117,7 +117,9 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       g->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
       grids.push_back(g);
     }
-    openvdb::Int32Grid::Ptr t = openvdb::Int32Grid::create(0);
+    // A FloatGrid, not an Int32Grid: Debian's pyopenvdb reads Float, Bool and Vec3S grids only,
+    // and 1 and 2 are exact in float.
+    openvdb::FloatGrid::Ptr t = openvdb::FloatGrid::create(0.0f);
     t->setName(topologyGridName(l));
     const Vec3 e = h.blockExtent(l);
     t->setTransform(transform(e, h.domain.lo + e * 0.5));
@@ -128,8 +130,9 @@ void writeLevelsVdb(const std::string& path, const Hierarchy& h,
       acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i),
                                   static_cast<openvdb::Int32>(b.coord.j),
                                   static_cast<openvdb::Int32>(b.coord.k)),
-                   b.leaf ? 1 : 2);
+                   b.leaf ? 1.0f : 2.0f);
     }
+    t->insertMeta("values", openvdb::StringMetadata("1 = leaf, 2 = parent"));
     t->insertMeta("level", openvdb::Int32Metadata(l + 1));
     t->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
     t->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
@@ -210,13 +213,8 @@ float VdbFile::floatValue(const std::string& grid, Index3 c, bool* active) const
   return acc.getValue(ijk);
 }
 
-int VdbFile::intValue(const std::string& grid, Index3 c, bool* active) const {
-  auto g = openvdb::gridPtrCast<openvdb::Int32Grid>(impl_->grid(grid));
-  if (!g) throw Error("grid '" + grid + "' is not an Int32Grid");
-  openvdb::Coord ijk(static_cast<int>(c.i), static_cast<int>(c.j), static_cast<int>(c.k));
-  auto acc = g->getConstAccessor();
-  if (active) *active = acc.isValueOn(ijk);
-  return acc.getValue(ijk);
+int VdbFile::blockKind(const std::string& grid, Index3 c, bool* active) const {
+  return static_cast<int>(floatValue(grid, c, active));
 }
 
 std::int64_t VdbFile::activeVoxels(const std::string& grid) const {

@@ -1,8 +1,8 @@
 // Per-level OpenVDB grids (DESIGN §4): `<var>.L<ℓ>` FloatGrids whose index coordinates are the
-// level-ℓ vertex indices (voxel size h_ℓ, origin domain.lo), and `blocks.L<ℓ>` Int32Grids with
-// one voxel per block (1 leaf, 2 parent). OpenVDB stays behind this header, in a library of its
-// own (amrcast_dataset_vdb) that a renderer loads only when it reads float data
-// (float_grids.h).
+// level-ℓ vertex indices (voxel size h_ℓ, origin domain.lo), and `blocks.L<ℓ>` FloatGrids with
+// one voxel per block (1 leaf, 2 parent): grid types Debian's pyopenvdb reads. OpenVDB stays behind
+// this header, in a library of its own (amrcast_dataset_vdb) that a renderer loads only when it
+// reads float data (float_grids.h).
 #pragma once
 
 #include <memory>
@@ -40,7 +40,8 @@ class VdbFile {
   std::vector<std::string> gridNames() const;
   // Value and activity of a voxel; throws Error for an unknown grid.
   float floatValue(const std::string& grid, Index3 ijk, bool* active = nullptr) const;
-  int intValue(const std::string& grid, Index3 ijk, bool* active = nullptr) const;
+  // A topology grid's value at a block: 1 leaf, 2 parent, 0 none.
+  int blockKind(const std::string& grid, Index3 ijk, bool* active = nullptr) const;
   std::int64_t activeVoxels(const std::string& grid) const;
   // Copies the FloatGrid values of the box [origin, origin + size) into out (x fastest).
   void floatBox(const std::string& grid, Index3 origin, Index3 size, float* out) const;

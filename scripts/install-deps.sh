@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenvdb-tools openexr openimageio-tools hdf5-tools
   libfreetype-dev fonts-dejavu-core libmuparser-dev
-  python3-numpy python3-matplotlib python3-h5py
+  python3-numpy python3-matplotlib python3-h5py python3-openvdb
 )
 
 missing=()

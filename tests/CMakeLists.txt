@@ -84,6 +84,10 @@ foreach(P 1 2 3 4 5 6 7 8)
 endforeach()
 add_test(NAME mpi_failure_on_one_rank COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/failure.sh ${PROJECT_BINARY_DIR}/bin ${AMRCAST_MPI_DATA}/ds)
 set_tests_properties(mpi_failure_on_one_rank PROPERTIES FIXTURES_REQUIRED mpi_data TIMEOUT 120)
+# Debian's pyopenvdb (python3-openvdb) lists and reads levels.vdb.
+add_test(NAME pyopenvdb_reads_levels_vdb
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/pyopenvdb_reads_levels.py ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(pyopenvdb_reads_levels_vdb PROPERTIES TIMEOUT 120)
 add_test(NAME mpi_series_frames COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/series.sh ${PROJECT_BINARY_DIR}/bin)
 set_tests_properties(mpi_series_frames PROPERTIES TIMEOUT 180)
 # The whole study, small: scripts/reproduce-paper.sh at 64x64 and P <= 2.

@@ -49,7 +49,7 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
           unique[blk.level].insert({v.i, v.j, v.k});
         }
     bool active = false;
-    EXPECT_EQ(file.intValue("blocks.L" + std::to_string(blk.level + 1), blk.coord, &active),
+    EXPECT_EQ(file.blockKind("blocks.L" + std::to_string(blk.level + 1), blk.coord, &active),
               blk.leaf ? 1 : 2);
     EXPECT_TRUE(active);
   }
