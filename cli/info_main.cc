@@ -9,10 +9,12 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
+#include "common/json_fields.h"
 #include "common/progress.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
 #include "dataset/q8_cache.h"
+#include "dataset/series.h"
 #include "flash/flash_file.h"
 
 namespace {
@@ -45,29 +47,81 @@ std::pair<std::int64_t, std::int64_t> levelCounts(const Hierarchy& h, int level)
   return {nb, nl};
 }
 
+// What --check finds wrong in a dataset folder: every .q8 file fully validated, levels.vdb there.
+std::vector<std::string> checkDataset(const std::string& folder,
+                                      const amrcast::dataset::Manifest& m) {
+  std::vector<std::string> problems;
+  for (const amrcast::dataset::ManifestVariable& v : m.variables) {
+    for (const std::string& f : {v.q8File, v.uniformQ8File}) {
+      if (f.empty()) continue;
+      try {
+        amrcast::dataset::Q8File q(folder + "/" + f);
+        if (q.header().variable != v.name)
+          problems.push_back(folder + "/" + f + ": holds variable '" + q.header().variable + "'");
+      } catch (const amrcast::Error& e) {
+        problems.push_back(e.what());
+      }
+    }
+  }
+  struct stat vs {};
+  if (stat(amrcast::dataset::inFolder(folder, amrcast::dataset::kLevelsVdbFile).c_str(), &vs) != 0)
+    problems.push_back(folder + ": levels.vdb is missing");
+  return problems;
+}
+
+// A series folder: its steps and ranges; with --check every step's dataset as above.
+int describeSeries(const Options& o) {
+  const amrcast::dataset::Series s = amrcast::dataset::readSeries(o.input);
+  std::vector<std::string> problems;
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < s.steps.size(); ++i) {
+    const amrcast::dataset::SeriesStep& t = s.steps[i];
+    try {
+      const amrcast::dataset::Manifest m = amrcast::dataset::readManifest(s.stepFolder(i));
+      char line[512];
+      std::snprintf(line, sizeof line, "  %-5zu %-12g %-8lld %-6lld %s\n", i, t.time,
+                    static_cast<long long>(t.nstep), static_cast<long long>(m.blocks),
+                    t.dataset.c_str());
+      lines.push_back(line);
+      if (o.check)
+        for (std::string& p : checkDataset(s.stepFolder(i), m)) problems.push_back(std::move(p));
+    } catch (const amrcast::Error& e) {
+      problems.push_back(e.what());
+    }
+  }
+  if (o.json) {
+    std::printf(
+        "%s", amrcast::readTextFile(
+                  amrcast::dataset::inFolder(o.input, amrcast::dataset::kSeriesFile), "series.json")
+                  .c_str());
+  } else {
+    std::printf("series:        %s\n", o.input.c_str());
+    std::printf("steps:         %zu, %dD, blocks of %lldx%lldx%lld cells, finest cell %g\n",
+                s.steps.size(), s.dims, static_cast<long long>(s.blockSize.i),
+                static_cast<long long>(s.blockSize.j), static_cast<long long>(s.blockSize.k),
+                s.finestCell);
+    if (!s.steps.empty())
+      std::printf("time:          %g to %g\n", s.steps.front().time, s.steps.back().time);
+    std::printf("quantization:  %s\n",
+                s.oneQuantization ? "one over the whole series"
+                : s.rangePerFile  ? "each file's own (--range-per-file)"
+                                  : "not yet one (a conversion is under way or was stopped)");
+    std::printf("variables:     %zu (ranges over the whole series)\n", s.variables.size());
+    for (const amrcast::dataset::SeriesVariable& v : s.variables)
+      std::printf("  %-6s cells [%g, %g], vertices [%g, %g] %s\n", v.name.c_str(), v.cellMin,
+                  v.cellMax, v.vertexMin, v.vertexMax, v.mapping.c_str());
+    std::printf("  step  time         nstep    blocks dataset\n");
+    for (const std::string& l : lines) std::printf("%s", l.c_str());
+  }
+  for (const std::string& p : problems) std::fprintf(stderr, "amrcast-info: %s\n", p.c_str());
+  return problems.empty() ? 0 : 1;
+}
+
 // A dataset folder: its manifest, and with --check every .q8 file fully validated.
 int describeDataset(const Options& o) {
   const amrcast::dataset::Manifest m = amrcast::dataset::readManifest(o.input);
   std::vector<std::string> problems;
-  if (o.check) {
-    for (const amrcast::dataset::ManifestVariable& v : m.variables) {
-      for (const std::string& f : {v.q8File, v.uniformQ8File}) {
-        if (f.empty()) continue;
-        try {
-          amrcast::dataset::Q8File q(o.input + "/" + f);
-          if (q.header().variable != v.name)
-            problems.push_back(o.input + "/" + f + ": holds variable '" + q.header().variable +
-                               "'");
-        } catch (const amrcast::Error& e) {
-          problems.push_back(e.what());
-        }
-      }
-    }
-    struct stat vs {};
-    if (stat(amrcast::dataset::inFolder(o.input, amrcast::dataset::kLevelsVdbFile).c_str(), &vs) !=
-        0)
-      problems.push_back(o.input + ": levels.vdb is missing");
-  }
+  if (o.check) problems = checkDataset(o.input, m);
   if (o.json) {
     std::printf("%s", m.text.c_str());
   } else {
@@ -80,6 +134,8 @@ int describeDataset(const Options& o) {
         static_cast<long long>(m.blockSize.k), m.vertexMode.c_str());
     std::printf("domain:        [%g, %g] x [%g, %g] x [%g, %g]\n", m.domain.lo.x, m.domain.hi.x,
                 m.domain.lo.y, m.domain.hi.y, m.domain.lo.z, m.domain.hi.z);
+    if (m.dims == 2)
+      std::printf("dimensions:    2D, %s geometry (rendered as a map)\n", m.geometry.c_str());
     std::printf("variables:     %zu\n", m.variables.size());
     for (const amrcast::dataset::ManifestVariable& v : m.variables) {
       const std::string extra = (v.uniformQ8File.empty() ? "" : "  " + v.uniformQ8File) +
@@ -89,8 +145,8 @@ int describeDataset(const Options& o) {
                   amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(), extra.c_str());
     }
     std::printf(
-        "storage:       8-bit cache is %.3f%% of the 8-bit uniform mesh (amrcast-report storage)\n",
-        100.0 / m.storage.ratioUniformU8ToQ8);
+        "storage:       8-bit cache is %.3f%% of the 8-bit uniform %s (amrcast-report storage)\n",
+        100.0 / m.storage.ratioUniformU8ToQ8, m.dims == 2 ? "plane" : "mesh");
   }
   for (const std::string& p : problems) std::fprintf(stderr, "amrcast-info: %s\n", p.c_str());
   return problems.empty() ? 0 : 1;
@@ -105,10 +161,13 @@ int run(int argc, char** argv) {
       "root), as in the file. --check validates every rule of the AMR hierarchy (geometry,\n"
       "gid links, tiling, 2:1 balance, finite values) and exits 1 listing each violation.\n"
       "For a dataset folder written by amrcast-convert it prints the manifest (--json: as is);\n"
-      "--check then validates every .q8 file (sizes, offsets, checksum).",
+      "--check then validates every .q8 file (sizes, offsets, checksum). For a series folder it\n"
+      "prints the steps and the series' ranges (--json: series.json), and --check validates\n"
+      "every step's dataset.",
       "amrcast-info"};
-  app.add_option("input", o.input,
-                 "FLASH HDF5 file (plot or checkpoint, format 7-9), or a dataset folder")
+  app.add_option(
+         "input", o.input,
+         "FLASH HDF5 file (plot or checkpoint, format 7-9), a dataset folder or a series folder")
       ->required();
   app.add_flag("--json", o.json, "print one JSON object instead of text");
   app.add_flag("--check", o.check, "validate; exit 1 and list the violations if any");
@@ -117,7 +176,8 @@ int run(int argc, char** argv) {
       ->delimiter(',');
   if (const int code = amrcast::cli::parse(app, argc, argv); code >= 0) return code;
   struct stat st {};
-  if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return describeDataset(o);
+  if (stat(o.input.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    return amrcast::dataset::isSeriesFolder(o.input) ? describeSeries(o) : describeDataset(o);
 
   amrcast::flash::ReadOptions ro;
   ro.variables = o.vars;

@@ -129,8 +129,17 @@ TEST(Series, FortyFilesConvertWithOneQuantizationAndRenderAsFortyFrames) {
   EXPECT_EQ(written, 3);
   EXPECT_TRUE(fs::exists(d + "/g-0020.exr"));
 
+  // amrcast-info describes the series, and --check checks every step.
+  test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + d + "/S");
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("steps:         40, 3D, blocks of 8x8x8 cells"), std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find("quantization:  one over the whole series"), std::string::npos);
   // A damaged frame is reported; the others are written; exit 1.
   fs::resize_file(s.stepFolder(5) + "/dens.q8", 1000);
+  info = test::run(test::tool("amrcast-info") + " --check " + d + "/S");
+  EXPECT_EQ(info.exitCode, 1);
+  EXPECT_NE(info.err.find("run_hdf5_plt_cnt_0005/dens.q8"), std::string::npos) << info.err;
   r = test::run(test::tool("amrcast-render") + " " + d + "/S --size 40 --steps 4:6 -o " + d +
                 "/h.exr");
   EXPECT_EQ(r.exitCode, 1);
