@@ -78,7 +78,8 @@ TEST(Series, FortyFilesConvertWithOneQuantizationAndRenderAsFortyFrames) {
     }
     EXPECT_EQ(s.steps[i].dataset,
               files("run", static_cast<int>(i), static_cast<int>(i) + 1).substr(1));
-    const dataset::ManifestVariable& v = *dataset::readManifest(s.stepFolder(i)).variable("dens");
+    const dataset::Manifest m = dataset::readManifest(s.stepFolder(i));
+    const dataset::ManifestVariable& v = *m.variable("dens");
     cellMin = std::min(cellMin, v.cellMin);
     cellMax = std::max(cellMax, v.cellMax);
   }
