@@ -1,6 +1,7 @@
 // Cell → vertex conversion; see vertex_field.h and docs/conversion.md.
 #include "convert/vertex_field.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -35,13 +36,91 @@ struct Converter {
   }
 
   // The same-level blocks around the block being converted (offsets −1..1 per axis), so that
-  // most cell lookups need no hash probe. One per thread.
+  // most cell lookups need no hash probe.
   struct Around {
     int level = -1;
     Index3 coord;
     int block[27];
   };
-  static thread_local Around around;
+  // Per task, not thread_local: in a shared library every thread_local access is a call to
+  // __tls_get_addr, 12% of the vertex pass (perf).
+  mutable Around around;
+
+  // The block being converted: its level-ℓ cells and a halo of one cell around them, indexed
+  // by local cell (i, j, k) in [-1, n] per axis (x fastest). Whether a level-ℓ block holds a
+  // cell comes from `around`, with no lookup; its value is cellValue()'s, taken once and only
+  // when a stencil asks (a missing cell's value is a coarse reconstruction). The same numbers
+  // as calling cellValue() each time, computed once per cell instead of once per use.
+  struct Padded {
+    Index3 origin;  // level-ℓ cell index of local (0, 0, 0)
+    Index3 dim;     // n + 2 per axis (1 along a 2D block's z)
+    std::vector<double> value;
+    std::vector<std::uint8_t> state;  // 0 outside the domain, 1 held, 2 missing; +4 once valued
+  };
+  mutable Padded pad;
+
+  std::int64_t padIndex(Index3 c) const {
+    const std::int64_t i = c.i - pad.origin.i + 1, j = c.j - pad.origin.j + 1,
+                       k = h.dims == 3 ? c.k - pad.origin.k + 1 : 0;
+    if (i < 0 || j < 0 || k < 0 || i >= pad.dim.i || j >= pad.dim.j || k >= pad.dim.k) return -1;
+    return (k * pad.dim.j + j) * pad.dim.i + i;
+  }
+
+  void fillPadded(int b, const Index3& cells) const {
+    const Block& blk = h.blocks[b];
+    for (int a = 0; a < 3; ++a) {
+      pad.origin[a] = blk.coord[a] * n[a];
+      pad.dim[a] = a < h.dims ? n[a] + 2 : 1;
+    }
+    const std::size_t size = static_cast<std::size_t>(pad.dim.i * pad.dim.j * pad.dim.k);
+    pad.value.assign(size, 0.0);
+    pad.state.assign(size, 0);
+    const std::int64_t k0 = h.dims == 3 ? -1 : 0, k1 = h.dims == 3 ? n.k : 0;
+    std::size_t at = 0;
+    for (std::int64_t k = k0; k <= k1; ++k)
+      for (std::int64_t j = -1; j <= n.j; ++j)
+        for (std::int64_t i = -1; i <= n.i; ++i, ++at) {
+          const Index3 local{i, j, k}, c = pad.origin + local;
+          bool inside = true;
+          int d = 0;
+          Index3 wrapped;
+          for (int a = 0; a < 3; ++a) {
+            inside = inside && c[a] >= 0 && c[a] < cells[a];
+            const int side = local[a] < 0 ? -1 : local[a] >= n[a] ? 1 : 0;
+            d += (side + 1) * (a == 0 ? 1 : a == 1 ? 3 : 9);
+            wrapped[a] = local[a] - side * n[a];
+          }
+          if (!inside) continue;
+          const int holder = d == 13 ? b : around.block[d];
+          if (holder < 0) {
+            pad.state[at] = 2;
+            continue;
+          }
+          pad.state[at] = 1 | 4;
+          pad.value[at] = cellData(holder, wrapped);
+        }
+  }
+
+  // Whether a level-ℓ block holds cell c (inside the domain).
+  bool held(int level, Index3 c) const {
+    const std::int64_t at = padIndex(c);
+    if (at < 0) {
+      Index3 local;
+      return blockOfCell(level, c, &local) >= 0;
+    }
+    return (pad.state[at] & 3) == 1;
+  }
+
+  // cellValue(level, c), from the padded block when it lies there.
+  double cell(int level, Index3 c) const {
+    const std::int64_t at = padIndex(c);
+    if (at < 0) return cellValue(level, c);
+    if (!(pad.state[at] & 4)) {
+      pad.value[at] = cellValue(level, c);
+      pad.state[at] |= 4;
+    }
+    return pad.value[at];
+  }
 
   void setAround(int level, Index3 coord) const {
     around.level = level;
@@ -109,7 +188,7 @@ struct Converter {
   // next to the boundary, no steeper than the gentler slope, so that overshoots stay small.
   // Applied axis by axis it is exact for (multi)linear fields at faces, edges and corners.
   double axisStencil(int level, int axis, Index3 v, Index3 c, const Index3& cells) const {
-    if (axis < 0) return cellValue(level, c);
+    if (axis < 0) return cell(level, c);
     auto at = [&](std::int64_t i) {
       c[axis] = i;
       return axisStencil(level, axis - 1, v, c, cells);
@@ -130,6 +209,21 @@ struct Converter {
     return s0 + 0.5 * limited;
   }
 
+  // axisStencil() for a vertex inside the domain on every axis, without the recursion: the same
+  // halvings in the same order (z outermost), so the same bits. NaN for a vertex on the domain
+  // boundary, or when the result is not positive (vertexValue's fallback decides).
+  double interiorStencil(int level, Index3 v, const Index3& cells) const {
+    for (int a = 0; a < h.dims; ++a)
+      if (v[a] <= 0 || v[a] >= cells[a]) return std::numeric_limits<double>::quiet_NaN();
+    auto x = [&](std::int64_t j, std::int64_t k) {
+      return 0.5 * (cell(level, {v.i - 1, j, k}) + cell(level, {v.i, j, k}));
+    };
+    auto y = [&](std::int64_t k) { return 0.5 * (x(v.j - 1, k) + x(v.j, k)); };
+    const double value = h.dims == 3 ? 0.5 * (y(v.k - 1) + y(v.k)) : y(v.k);
+    return mode == VertexMode::kAverage || value > 0 ? value
+                                                     : std::numeric_limits<double>::quiet_NaN();
+  }
+
   double vertexValue(int level, Index3 v, const Index3& cells) const {
     const double value = axisStencil(level, h.dims - 1, v, v, cells);
     if (mode == VertexMode::kAverage || value > 0) return value;
@@ -143,7 +237,7 @@ struct Converter {
       bool inside = true;
       for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
       if (!inside) continue;
-      const double x = cellValue(level, c);
+      const double x = cell(level, c);
       positive = positive && x > 0;
       mean += x;
       ++terms;
@@ -165,6 +259,7 @@ struct Converter {
     const int level = blk.level;
     setAround(level, blk.coord);
     const Index3 cells = levelCells(level);
+    fillPadded(b, cells);
     const Vec3 dx = h.cellSize(level);
     float* brick = out.data.data() + b * out.perBlock();
     const bool flat = h.dims == 2;
@@ -182,8 +277,7 @@ struct Converter {
               bool inside = true;
               for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < cells[a];
               if (!inside) continue;
-              Index3 local;
-              if (blockOfCell(level, c, &local) >= 0) continue;
+              if (held(level, c)) continue;
               Index3 coarse;
               const int f = coarserCover(level, c, &coarse);
               if (f < 0) continue;
@@ -202,13 +296,12 @@ struct Converter {
             }
             value = sum / corners();
           }
+          if (std::isnan(value)) value = interiorStencil(level, v, cells);
           if (std::isnan(value)) value = vertexValue(level, v, cells);
           brick[(k * out.verts.j + j) * out.verts.i + i] = static_cast<float>(value);
         }
   }
 };
-
-thread_local Converter::Around Converter::around;
 
 }  // namespace
 
@@ -221,7 +314,7 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
   VertexField out;
   out.verts = {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
   out.data.assign(h.blocks.size() * out.perBlock(), 0.0f);
-  Converter conv{h, v, options.mode, out, h.blockCells};
+  Converter conv{h, v, options.mode, out, h.blockCells, {}, {}};
   std::unique_ptr<tbb::global_control> limit;
   if (options.threads > 0) {
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
@@ -234,8 +327,13 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
     for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
       if (h.blocks[b].level == l) blocks.push_back(b);
     }
-    tbb::parallel_for(std::size_t(0), blocks.size(),
-                      [&](std::size_t i) { conv.convertBlock(blocks[i]); });
+    // One converter (its neighbourhood and padded block) per task.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size()),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        Converter task = conv;
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          task.convertBlock(blocks[i]);
+                      });
   }
   out.min = std::numeric_limits<float>::infinity();
   out.max = -out.min;
