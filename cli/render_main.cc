@@ -75,8 +75,9 @@ std::set<std::string> givenOptions(const CLI::App& app) {
 
 void addOptions(CLI::App& app, Options& o) {
   app.add_option("dataset", o.dataset,
-                 "dataset folder, or a FLASH plot file (its variable converted for this render "
-                 "into a temporary folder, as amrcast-convert would)")
+                 "dataset folder, a series folder (every step a frame), or a FLASH plot file (its "
+                 "variable converted for this render into a temporary folder, as amrcast-convert "
+                 "would)")
       ->required();
   app.add_option("--var", o.var, "variable to render")->capture_default_str();
   app.add_option("--form", o.form, "adaptive | uniform")
@@ -632,7 +633,9 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
 }
 
 const char* kAbout =
-    "Volume-renders a dataset folder written by amrcast-convert, or a FLASH plot file directly.\n"
+    "Volume-renders a dataset folder written by amrcast-convert, or a FLASH plot file directly,\n"
+    "or every step of a series folder as numbered frames (--steps). A 2D dataset, or --slice\n"
+    "of a 3D one, is drawn as a map of the field (--axes labels its coordinates).\n"
     "Forms: adaptive (the AMR blocks, from <var>.q8 or levels.vdb) or uniform (the uniform mesh,\n"
     "from uniform-<var>.q8 or .vdb). Sampling: uniform (one step, the finest cell x factor) or\n"
     "adaptive (each level's cell x factor). Only what the scene needs is loaded: that variable,\n"
