@@ -561,24 +561,22 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   return m;
 }
 
-// Swaps the finished folder into place: the old dataset (with --force) is removed only once the
-// new one is there.
+// Swaps the finished folder into place. An old dataset (with --force) is exchanged with the new
+// one in one renameat2(RENAME_EXCHANGE), so that the path always names a whole dataset, the old
+// or the new, and is removed afterwards from the temporary name.
 void commitFolder(const ConvertOptions& o, TempDir& tmp, const fs::path& out) {
   std::error_code ec;
-  fs::path old;
-  if (fs::exists(out)) {
-    old = out.parent_path() / (out.filename().string() + ".old-" + std::to_string(getpid()));
-    fs::rename(out, old, ec);
-    if (ec)
-      throw Error(o.output + ": cannot move the previous dataset aside (" + ec.message() + ")");
+  if (!fs::exists(out)) {
+    fs::rename(tmp.path, out, ec);
+    if (ec) throw Error(o.output + ": cannot rename the finished dataset into place");
+    tmp.keep = true;
+    return;
   }
-  fs::rename(tmp.path, out, ec);
-  if (ec) {
-    if (!old.empty()) fs::rename(old, out, ec);
-    throw Error(o.output + ": cannot rename the finished dataset into place");
+  if (renameat2(AT_FDCWD, tmp.path.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) != 0) {
+    throw Error(o.output + ": cannot swap the finished dataset into place (" +
+                std::strerror(errno) + ")");
   }
-  tmp.keep = true;
-  if (!old.empty()) fs::remove_all(old, ec);
+  // tmp.path now holds the previous dataset; TempDir removes it.
 }
 
 void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
