@@ -156,9 +156,10 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_flag("--png-alpha", o.pngAlpha, "keep the alpha channel in the PNG (no background)");
   app.add_flag("--colorbar", o.colorbar,
                "add a colour bar to the PNG: the variable, its range and ticks in --scale");
-  app.add_flag("--axes", o.axes,
+  app.add_flag("--axes,!--no-axes", o.axes,
                "maps only: add axes with ticks to the PNG, named by the dataset's coordinates "
-               "(x, y; r, z when cylindrical; r, phi when polar; r, theta when spherical)");
+               "(x, y; r, z when cylindrical; r, phi when polar; r, theta when spherical). A map "
+               "in a non-Cartesian geometry has them unless --no-axes");
   app.add_option("--timings", o.timings, "write timings and block counts (per rank) as JSON");
   app.add_option("--steps", o.steps,
                  "a series folder: render steps A to B (inclusive, positions in series.json), "
@@ -663,6 +664,9 @@ int sliceMain(Options& o, Scene& s) {
     const Box3& d = s.manifest.domain;
     const int u = slice.u(), v = slice.v();
     s.axes = render::MapAxes{names[u], names[v], d.lo[u], d.hi[u], d.lo[v], d.hi[v]};
+    // A map in r, z (or r, phi ...) is labelled unless asked not to be: unlabelled, it reads as
+    // x, y.
+    if (s.manifest.geometry != "cartesian" && !o.given.count("axes")) o.axes = true;
   }
   render::LoadOptions lo = s.job.loadOptions();
   lo.sliceAxis = slice.axis;

@@ -226,9 +226,12 @@ TEST(UniformGrid, TwoDimensionalFilesAreMapsInTheirOwnCoordinates) {
                                        file + ".ds --vars dens");
     ASSERT_EQ(cv.exitCode, 0) << cv.err;
     const std::string render = test::tool("amrcast-render") + " " + file + ".ds --size 120 ";
-    test::CommandResult r = test::run(render + "-o " + file + ".exr --png " + file + ".png");
+    test::CommandResult r =
+        test::run(render + "-o " + file + ".exr --png " + file + ".png --no-axes");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     r = test::run(render + "-o " + file + "-axes.png --axes");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    r = test::run(render + "-o " + file + "-default.png");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     std::map<std::string, std::string> attributes;
     readExr(file + ".exr", &attributes);
@@ -253,6 +256,11 @@ TEST(UniformGrid, TwoDimensionalFilesAreMapsInTheirOwnCoordinates) {
       for (int x = 0; x < l.left; ++x) ink += axes.pixel(x, y)[0] > 128;  // white on black
     EXPECT_EQ(differ, 0);
     EXPECT_GT(ink, plain.height);  // the axis line, its ticks and labels
+    // By default a non-Cartesian map is labelled, a Cartesian one is not.
+    const Image8 byDefault = readPng(file + "-default.png");
+    const Image8& expected = c.geometry == "cartesian" ? plain : axes;
+    EXPECT_EQ(byDefault.width, expected.width) << c.geometry;
+    EXPECT_TRUE(byDefault.data == expected.data) << c.geometry;
   }
   // A geometry FLASH does not have is refused by name.
   WriteOptions w;
