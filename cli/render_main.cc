@@ -826,9 +826,21 @@ int seriesMain(Options& o, int argc, char** argv, render::Communicator* comm) {
   }
   progress.end();
   const double anyFailed = comm ? comm->allreduceMax(failed) : failed;
-  if (failed > 0)
-    std::fprintf(stderr, "amrcast-render: %d of %zu frames failed; the others are written\n",
-                 failed, frames.size());
+  // Under mpirun each rank counts the frames it was dealt.
+  std::size_t dealt = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    dealt += static_cast<int>(k % static_cast<std::size_t>(ranks)) == rank;
+  const std::string whose = comm ? "rank " + std::to_string(rank) + ": " : "";
+  if (failed > 0 && static_cast<std::size_t>(failed) == dealt) {
+    if (dealt == 1) {
+      std::fprintf(stderr, "amrcast-render: %sthe one frame failed\n", whose.c_str());
+    } else {
+      std::fprintf(stderr, "amrcast-render: %sall %zu frames failed\n", whose.c_str(), dealt);
+    }
+  } else if (failed > 0) {
+    std::fprintf(stderr, "amrcast-render: %s%d of %zu frames failed; the others are written\n",
+                 whose.c_str(), failed, dealt);
+  }
   return anyFailed > 0 ? 1 : 0;
 }
 

@@ -149,6 +149,10 @@ TEST(Series, FortyFilesConvertWithOneQuantizationAndRenderAsFortyFrames) {
   EXPECT_NE(r.err.find("1 of 3 frames failed; the others are written"), std::string::npos);
   EXPECT_TRUE(fs::exists(d + "/h-0004.exr") && fs::exists(d + "/h-0006.exr"));
   EXPECT_FALSE(fs::exists(d + "/h-0005.exr"));
+  r = test::run(test::tool("amrcast-render") + " " + d + "/S --size 40 --steps 5 -o " + d +
+                "/i.exr");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("amrcast-render: the one frame failed\n"), std::string::npos) << r.err;
 }
 
 // A file that fails to convert is named; the others make the series; exit 1.
