@@ -856,7 +856,8 @@ int serialMain(int argc, char** argv) {
     throw UsageError("--steps: has no effect on a dataset folder (it picks a series' frames)");
   std::optional<render::PlotfileDataset> converted;
   if (render::isPlotfile(o.dataset)) {
-    converted.emplace(o.dataset, o.var, o.form == "uniform", o.threads);
+    converted.emplace(o.dataset, o.var, o.form == "uniform", o.data == "float" || o.reference,
+                      o.threads);
     o.plotfile = o.dataset;
     o.dataset = converted->folder();
   }

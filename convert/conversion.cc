@@ -22,7 +22,6 @@
 #include "convert/derived.h"
 #include "convert/uniform_mesh.h"
 #include "dataset/float_grids.h"
-#include "dataset/levels_vdb.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
 #include "flash/flash_file.h"
@@ -431,8 +430,8 @@ void writeUniform(const ConvertOptions& o, const Plan& p, Q8Header head, const f
   e.uniformQ8Bytes = fileSize(dir / e.uniformQ8File);
   if (!o.uniformVdb) return;
   e.uniformVdbFile = dataset::uniformVdbFileName(e.name);
-  dataset::writeDenseVdb((dir / e.uniformVdbFile).string(), e.name, denseFloat.data(), p.lattice,
-                         p.h.cellSize(p.h.levelCount() - 1), p.h.domain.lo);
+  dataset::writeDenseVdbOnDemand((dir / e.uniformVdbFile).string(), e.name, denseFloat.data(),
+                                 p.lattice, p.h.cellSize(p.h.levelCount() - 1), p.h.domain.lo);
   e.uniformVdbBytes = fileSize(dir / e.uniformVdbFile);
 }
 
@@ -503,7 +502,7 @@ dataset::StorageTable storageTable(const Plan& p,
   s.ratioUniformU8ToQ8 = s.uniformVertices / s.q8Bytes;
   s.ratioUniformFloatToVertexFloat = s.uniformVertices * 4 / s.vertexFloatBytes;
   s.ratioUniformCellsToAmrCells = s.uniformCells / static_cast<double>(p.blocks * p.cells);
-  s.ratioUniformFloatToVdb = s.uniformVertices * 4 / s.vdbBytes;
+  s.ratioUniformFloatToVdb = s.vdbBytes > 0 ? s.uniformVertices * 4 / s.vdbBytes : 0;  // 0: none
   const double nu = static_cast<double>(p.uniformVars.size());
   if (uniformQ8Bytes) s.uniformQ8Bytes = static_cast<double>(uniformQ8Bytes) / nu;
   if (uniformVdbBytes) s.uniformVdbBytes = static_cast<double>(uniformVdbBytes) / nu;
@@ -613,12 +612,14 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   }
 
   const auto tv = Clock::now();
-  progress.begin(dataset::kLevelsVdbFile, 1);
-  std::vector<dataset::VertexBricks> bricks;
-  for (std::size_t i = 0; i < plan.vars.size(); ++i)
-    bricks.push_back({plan.vars[i], fields[i].verts, fields[i].data.data()});
-  dataset::writeLevelsVdb((tmp.path / dataset::kLevelsVdbFile).string(), plan.h, bricks);
-  progress.end();
+  if (o.levelsVdb) {
+    progress.begin(dataset::kLevelsVdbFile, 1);
+    std::vector<dataset::VertexBricks> bricks;
+    for (std::size_t i = 0; i < plan.vars.size(); ++i)
+      bricks.push_back({plan.vars[i], fields[i].verts, fields[i].data.data()});
+    dataset::writeLevelsVdbOnDemand((tmp.path / dataset::kLevelsVdbFile).string(), plan.h, bricks);
+    progress.end();
+  }
   timings.vdb = seconds(tv);
 
   dataset::Manifest m = makeManifest(o, plan, file.info(), std::move(entries), tmp.path);

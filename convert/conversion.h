@@ -30,6 +30,9 @@ struct ConvertOptions {
   dataset::NonFinitePolicy nonFinite = dataset::NonFinitePolicy::kError;
   bool allowUnbalanced = false;
   bool progress = true;
+  // false: no levels.vdb (nor OpenVDB loaded): for amrcast-render PLOTFILE of 8-bit data, whose
+  // private dataset is read from its .q8 cache only.
+  bool levelsVdb = true;
   std::string commandLine;
 };
 

@@ -17,8 +17,8 @@ namespace fs = std::filesystem;
 // in *folder (inside a new temporary directory *scratch, which the caller removes); on failure
 // returns false with the message in *error and leaves nothing behind.
 extern "C" __attribute__((visibility("default"))) bool amrcastConvertPlotfile(
-    const std::string& plotfile, const std::string& variable, bool uniform, int threads,
-    std::string* scratch, std::string* folder, std::string* error) {
+    const std::string& plotfile, const std::string& variable, bool uniform, bool floatData,
+    int threads, std::string* scratch, std::string* folder, std::string* error) {
   const char* base = getenv("TMPDIR");
   std::string tmpl = std::string(base && *base ? base : "/tmp") + "/amrcast-render-XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
@@ -34,6 +34,8 @@ extern "C" __attribute__((visibility("default"))) bool amrcastConvertPlotfile(
     o.output = *scratch + "/dataset";
     o.variables = {variable};
     o.uniform = uniform;
+    o.uniformVdb = uniform && floatData;
+    o.levelsVdb = floatData;  // 8-bit renders read the .q8 cache only: OpenVDB is never loaded
     o.threads = threads;
     o.progress = false;
     o.commandLine = "amrcast-render " + plotfile + " (converted for this render)";

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "common/geometry.h"
+#include "common/hierarchy.h"
+#include "dataset/levels_vdb.h"
 
 namespace amrcast::dataset {
 
@@ -23,6 +25,14 @@ class FloatGrids {
 // when the OpenVDB library cannot be loaded.
 std::unique_ptr<FloatGrids> openFloatGrids(const std::string& path,
                                            const std::vector<std::string>& grids);
+
+// The writers of levels_vdb.h through the same library loaded on demand, so that a conversion
+// that writes no .vdb file (amrcast-render PLOTFILE of 8-bit data) never loads OpenVDB, about
+// 70 ms of start-up. They throw Error with the writer's message.
+void writeLevelsVdbOnDemand(const std::string& path, const Hierarchy& h,
+                            const std::vector<VertexBricks>& fields);
+void writeDenseVdbOnDemand(const std::string& path, const std::string& name, const float* values,
+                           Index3 verts, Vec3 voxel, Vec3 origin);
 
 // The entry point amrcast_dataset_vdb exports for openFloatGrids: on failure returns null and
 // sets *error.

@@ -266,6 +266,29 @@ class VdbFloatGrids : public FloatGrids {
 
 }  // namespace
 
+extern "C" bool amrcastWriteLevelsVdb(const std::string& path, const Hierarchy& h,
+                                      const std::vector<VertexBricks>& fields, std::string* error) {
+  try {
+    writeLevelsVdb(path, h, fields);
+    return true;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+}
+
+extern "C" bool amrcastWriteDenseVdb(const std::string& path, const std::string& name,
+                                     const float* values, Index3 verts, Vec3 voxel, Vec3 origin,
+                                     std::string* error) {
+  try {
+    writeDenseVdb(path, name, values, verts, voxel, origin);
+    return true;
+  } catch (const std::exception& e) {
+    *error = e.what();
+    return false;
+  }
+}
+
 extern "C" FloatGrids* amrcastOpenFloatGrids(const std::string& path,
                                              const std::vector<std::string>& grids,
                                              std::string* error) {

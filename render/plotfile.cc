@@ -12,7 +12,7 @@
 namespace amrcast::render {
 namespace {
 
-using ConvertFn = bool (*)(const std::string&, const std::string&, bool, int, std::string*,
+using ConvertFn = bool (*)(const std::string&, const std::string&, bool, bool, int, std::string*,
                            std::string*, std::string*);
 
 // libamrcast_plotfile.so is built into convert/, beside this library's folder render/ (or, when
@@ -39,9 +39,9 @@ bool isPlotfile(const std::string& path) {
 }
 
 PlotfileDataset::PlotfileDataset(const std::string& plotfile, const std::string& variable,
-                                 bool uniform, int threads) {
+                                 bool uniform, bool floatData, int threads) {
   std::string error;
-  if (!loadEntry()(plotfile, variable, uniform, threads, &scratch_, &folder_, &error))
+  if (!loadEntry()(plotfile, variable, uniform, floatData, threads, &scratch_, &folder_, &error))
     throw Error(error);
 }
 

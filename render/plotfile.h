@@ -13,10 +13,11 @@ bool isPlotfile(const std::string& path);
 
 class PlotfileDataset {
  public:
-  // Converts `variable` of `plotfile` (with the uniform mesh if asked for). Throws the converter's
-  // error, naming the file.
+  // Converts `variable` of `plotfile` (with the uniform mesh if asked for; levels.vdb, and the
+  // uniform .vdb, only for float data, so that an 8-bit render never loads OpenVDB). Throws the
+  // converter's error, naming the file.
   PlotfileDataset(const std::string& plotfile, const std::string& variable, bool uniform,
-                  int threads);
+                  bool floatData, int threads);
   ~PlotfileDataset();
   PlotfileDataset(const PlotfileDataset&) = delete;
   PlotfileDataset& operator=(const PlotfileDataset&) = delete;

@@ -73,8 +73,10 @@ TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
 // temporary folder that is gone afterwards; the image is the dataset's.
 TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
   const std::string d = *dir_, tmp = test::scratchDir("render-cli-tmpdir");
-  for (const char* form : {"adaptive", "uniform"}) {
-    const std::string args = std::string("--size 64x48 --form ") + form;
+  for (const std::string choice : {"adaptive", "uniform", "adaptive --data float"}) {
+    const std::string args = "--size 64x48 --form " + choice;
+    const std::string form = choice.substr(0, choice.find(' ')) +
+                             (choice.find("float") != std::string::npos ? "-float" : "");
     ASSERT_EQ(render(args + " -o " + d + "/from-ds-" + form + ".exr --force").exitCode, 0);
     test::CommandResult r =
         test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d + "/bow " + args +
