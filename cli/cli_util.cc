@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <new>
 #include <sstream>
@@ -92,6 +93,13 @@ int parse(CLI::App& app, int argc, char** argv, bool report) {
   } catch (const CLI::ParseError& e) {
     return report ? app.exit(e) : e.get_exit_code();
   }
+}
+
+bool launchedByMpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"}) {
+    if (std::getenv(v)) return true;
+  }
+  return false;
 }
 
 int runTool(const char* tool, int (*fn)(int, char**), int argc, char** argv) {

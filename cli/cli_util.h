@@ -22,6 +22,10 @@ std::string closest(const std::string& word, const std::vector<std::string>& nam
 // Parses "8" (cube) or "16x8x4" into a block size; throws UsageError naming `option`.
 Index3 parseTriple(const std::string& text, const std::string& option);
 
+// Whether mpirun (or another MPI launcher) started this process, from its environment: a tool
+// initializes MPI only then.
+bool launchedByMpi();
+
 // Runs fn, turning any amrcast::Error or std::exception into one line "tool: message" on
 // stderr and exit code 1 (CLI11 parse errors keep CLI11's own codes).
 int runTool(const char* tool, int (*fn)(int, char**), int argc, char** argv);

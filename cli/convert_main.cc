@@ -44,13 +44,6 @@ int seriesMain(const convert::SeriesOptions& s, bool quiet) {
   return 0;
 }
 
-bool launchedByMpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"}) {
-    if (std::getenv(v)) return true;
-  }
-  return false;
-}
-
 int run(int argc, char** argv) {
   convert::ConvertOptions o;
   convert::SeriesOptions series;
@@ -134,7 +127,7 @@ int run(int argc, char** argv) {
   if (verbose) std::fprintf(stderr, "%s\n", app.config_to_str(true, false).c_str());
   installInterruptHandlers();
   const bool isSeries = inputs.size() > 1 || dataset::isSeriesFolder(o.output);
-  if (launchedByMpi()) {
+  if (cli::launchedByMpi()) {
     // Under mpirun a series' files are dealt to the ranks; one file is converted in one process.
     render::MpiSession mpi(&argc, &argv);
     render::Communicator& comm = mpi.world();

@@ -968,19 +968,13 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
   return 0;
 }
 
-bool launchedByMpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"}) {
-    if (std::getenv(v)) return true;
-  }
-  return false;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   // Without mpirun this is the one-process (multithreaded) renderer and MPI is never
   // initialized.
-  if (!launchedByMpi()) return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
+  if (!amrcast::cli::launchedByMpi())
+    return amrcast::cli::runTool("amrcast-render", serialMain, argc, argv);
   amrcast::render::MpiSession mpi(&argc, &argv);
   amrcast::render::Communicator& comm = mpi.world();
   // P = 1 under mpirun takes the parallel path too (blocks cast one by one, per-block costs in

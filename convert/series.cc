@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "common/error.h"
@@ -84,59 +85,55 @@ std::vector<Input> describeInputs(const SeriesOptions& o, const Series* existing
   return in;
 }
 
-// Whether a step's dataset is there, converted from this very file.
-bool complete(const Input& x, const fs::path& folder) {
+// The manifest of a step's dataset when it was converted from this very file (same size and
+// CRC-32); none when it is missing, damaged or from another file.
+std::optional<dataset::Manifest> sameInput(const Input& x, const fs::path& folder) {
   try {
-    const dataset::Manifest m = dataset::readManifest(folder.string());
-    return m.input.bytes == x.step.inputBytes && m.input.crc32 == x.step.inputCrc32;
+    dataset::Manifest m = dataset::readManifest(folder.string());
+    if (m.input.bytes == x.step.inputBytes && m.input.crc32 == x.step.inputCrc32) return m;
   } catch (const Error&) {
-    return false;
   }
+  return std::nullopt;
 }
 
 // Whether a step's dataset is already there from the same file and the same options.
 bool reusable(const Input& x, const fs::path& folder, const ConvertOptions& c) {
   if (!dataset::isSeriesFolder(folder.parent_path().string())) return false;
-  std::error_code ec;
-  if (!fs::exists(folder / dataset::kManifestFile, ec)) return false;
-  try {
-    const dataset::Manifest m = dataset::readManifest(folder.string());
-    return m.input.bytes == x.step.inputBytes && m.input.crc32 == x.step.inputCrc32 &&
-           (c.variables.empty() || m.options.variables == c.variables) &&
-           m.options.quantize == dataset::toString(c.quantize) && m.options.uniform == c.uniform;
-  } catch (const Error&) {
-    return false;  // damaged: converted again
+  const std::optional<dataset::Manifest> m = sameInput(x, folder);
+  return m && (c.variables.empty() || m->options.variables == c.variables) &&
+         m->options.quantize == dataset::toString(c.quantize) && m->options.uniform == c.uniform;
+}
+
+// One step's manifest into the series' ranges: the union of the cell and vertex ranges, the
+// smallest log floor, and the smallest cell.
+void addRanges(Series* s, const dataset::Manifest& m, const ConvertOptions& c) {
+  const Vec3 cell = m.perLevel.back().cellSize;
+  s->finestCell = std::min({s->finestCell, cell.x, cell.y, m.dims == 3 ? cell.z : cell.x});
+  for (const dataset::ManifestVariable& v : m.variables) {
+    dataset::SeriesVariable* sv = nullptr;
+    for (dataset::SeriesVariable& x : s->variables)
+      if (x.name == v.name) sv = &x;
+    if (!sv) {
+      s->variables.push_back(
+          {v.name, v.cellMin, v.cellMax, v.vertexMin, v.vertexMax, v.mapping, v.quantFloor});
+      sv = &s->variables.back();
+    }
+    sv->cellMin = std::min(sv->cellMin, v.cellMin);
+    sv->cellMax = std::max(sv->cellMax, v.cellMax);
+    sv->vertexMin = std::min(sv->vertexMin, v.vertexMin);
+    sv->vertexMax = std::max(sv->vertexMax, v.vertexMax);
+    if (v.mapping == "log" && v.quantFloor > 0)
+      sv->floor = sv->floor > 0 ? std::min(sv->floor, v.quantFloor) : v.quantFloor;
+    if (c.logFloor > 0) sv->floor = c.logFloor;
   }
 }
 
-// The series' ranges from its steps' manifests: the union of the cell and vertex ranges, the
-// smallest log floor, and the smallest cell.
+// The series' ranges over all its steps, from their manifests.
 void gatherRanges(Series* s, const ConvertOptions& c) {
   s->variables.clear();
   s->finestCell = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < s->steps.size(); ++i) {
-    const dataset::Manifest m = dataset::readManifest(s->stepFolder(i));
-    const Vec3 cell = m.perLevel.back().cellSize;
-    s->finestCell = std::min({s->finestCell, cell.x, cell.y, m.dims == 3 ? cell.z : cell.x});
-    for (const dataset::ManifestVariable& v : m.variables) {
-      dataset::SeriesVariable* sv = nullptr;
-      for (dataset::SeriesVariable& x : s->variables)
-        if (x.name == v.name) sv = &x;
-      if (!sv) {
-        s->variables.push_back(
-            {v.name, v.cellMin, v.cellMax, v.vertexMin, v.vertexMax, v.mapping, v.quantFloor});
-        continue;
-      }
-      sv->cellMin = std::min(sv->cellMin, v.cellMin);
-      sv->cellMax = std::max(sv->cellMax, v.cellMax);
-      sv->vertexMin = std::min(sv->vertexMin, v.vertexMin);
-      sv->vertexMax = std::max(sv->vertexMax, v.vertexMax);
-      if (v.mapping == "log" && v.quantFloor > 0)
-        sv->floor = sv->floor > 0 ? std::min(sv->floor, v.quantFloor) : v.quantFloor;
-    }
-  }
-  if (c.logFloor > 0)
-    for (dataset::SeriesVariable& v : s->variables) v.floor = c.logFloor;
+  for (std::size_t i = 0; i < s->steps.size(); ++i)
+    addRanges(s, dataset::readManifest(s->stepFolder(i)), c);
 }
 
 void sortSteps(Series* s) {
@@ -244,6 +241,7 @@ struct SeriesRun {
         list(inputs[i]);  // unlisted reused datasets (a killed run's) join the series
       }
     }
+    if (!series.steps.empty()) gatherRanges(&series, o.convert);
   }
 
   // A step already listed under its name is replaced by this run's.
@@ -295,7 +293,10 @@ struct SeriesRun {
         // A killed run keeps what is finished, with its ranges (the steps' own quantizers hold
         // until the requantization). Under mpirun only rank 0 writes, at the end.
         if (!o.comm) {
-          gatherRanges(&series, o.convert);
+          // This step into the ranges (gathering every step's manifest after each file would
+          // read n²/2 of them); the complete gathering follows the conversions.
+          if (series.steps.size() == 1) series.finestCell = std::numeric_limits<double>::infinity();
+          addRanges(&series, dataset::readManifest(c.output), o.convert);
           dataset::writeSeries(out.string(), series);
         }
       }
@@ -308,7 +309,7 @@ struct SeriesRun {
       o.comm->allreduceMax(0);
       r.converted = 0;
       for (std::size_t i : todo) {
-        if (complete(inputs[i], out / inputs[i].name)) {
+        if (sameInput(inputs[i], out / inputs[i].name)) {
           list(inputs[i]);
           ++r.converted;
         }
