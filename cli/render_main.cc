@@ -39,7 +39,8 @@ using namespace amrcast;
 using nlohmann::json;
 
 struct Options {
-  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf;
+  std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf,
+                       integration = "auto";
   std::string cmap, opacity, scale = "linear", range, slice;
   std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
                                            overlayColor, background = "0,0,0";
@@ -88,6 +89,14 @@ void addOptions(CLI::App& app, Options& o) {
       ->check(CLI::IsMember({"adaptive", "uniform"}));
   app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")
       ->capture_default_str();
+  app.add_option("--integration", o.integration,
+                 "point (each sample stands for the length around it) | preintegrated (each "
+                 "interval between samples integrated over the values it crosses, chords from "
+                 "their exact entry to their exact exit) | auto (preintegrated when the "
+                 "opacity changes by more than 0.01 between neighbouring 8-bit values, else "
+                 "point)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "point", "preintegrated"}));
   app.add_option("--data", o.data, "q8 (8-bit cache) | float (levels.vdb)")
       ->capture_default_str()
       ->check(CLI::IsMember({"q8", "float"}));
@@ -141,7 +150,8 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--early-termination", o.earlyTermination, "stop rays at this opacity (1: never)")
       ->capture_default_str();
   app.add_flag("--reference", o.reference,
-               "the reference renderer: float data, uniform step 0.1 (or --step-factor), no early "
+               "the reference renderer: float data, uniform step 0.1 (or --step-factor), point "
+               "integration, no early "
                "termination");
   app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
   app.add_option("-o,--output", o.output,
@@ -260,9 +270,9 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
   if (!o.slice.empty() || twoD) {
     const std::string why = twoD ? "on a 2D dataset (a map, not a volume render)"
                                  : "with --slice (a map, not a volume render)";
-    for (const char* p :
-         {"eye", "look-at", "up", "fov", "ortho", "orbit", "camera", "shade", "sampling",
-          "step-factor", "early-termination", "reference-length", "reference", "no-cull"}) {
+    for (const char* p : {"eye", "look-at", "up", "fov", "ortho", "orbit", "camera", "shade",
+                          "sampling", "step-factor", "integration", "early-termination",
+                          "reference-length", "reference", "no-cull"}) {
       if (has(p)) refuse(std::string("--") + p, why);
     }
     if (underMpi)
@@ -288,7 +298,7 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
   }
   if (has("radix") && o.compositor != "radix-k") refuse("--radix", "without --compositor radix-k");
   if (o.reference) {
-    for (const char* p : {"data", "sampling", "early-termination"})
+    for (const char* p : {"data", "sampling", "integration", "early-termination"})
       if (has(p)) refuse(std::string("--") + p, "with --reference, which sets it");
   }
   const ImageKind main = imageKind(o.output, "-o");
@@ -339,6 +349,9 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.sampling = render::parseSampling(o.sampling);
   j.data = render::parseDataKind(o.data);
   j.stepFactor = o.stepFactor;
+  // auto is resolved once the transfer function is known (prepare).
+  j.integration = o.integration == "auto" ? render::Integration::kPoint
+                                          : render::parseIntegration(o.integration);
   j.earlyTermination = o.earlyTermination;
   j.referenceLength = o.refLength;
   j.maxLevel = o.maxLevel;
@@ -396,6 +409,7 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
   if (o.reference) {
     o.data = "float";
     o.sampling = "uniform";
+    o.integration = "point";
     o.earlyTermination = 1.0;
     if (!o.stepGiven) o.stepFactor = 0.1;
   }
@@ -485,6 +499,12 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     throw UsageError("--colorbar: the range [" + std::to_string(s.rangeLo) + ", " +
                      std::to_string(s.rangeHi) + "] is empty (give --range LO,HI)");
   s.job = makeJob(o, ranks);
+  if (o.integration == "auto") {
+    const dataset::Quantizer q = dataset::Quantizer::make(
+        mv->mapping == "log" ? dataset::Mapping::kLog : dataset::Mapping::kLinear, mv->quantMin,
+        mv->quantMax, mv->quantFloor);
+    if (render::sharpOpacity(s.tf, q)) s.job.integration = render::Integration::kPreintegrated;
+  }
   if (o.maxLevel != 0 && (o.maxLevel < 1 || o.maxLevel > m.levels)) {
     throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
                      " (the refine levels)");

@@ -15,7 +15,7 @@ amrcast_library(comm
 
 # The renderer: job, camera, transfer function, loading, casting, compositing, timings.json.
 amrcast_library(render
-  SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc compositing/binary_swap.cc
+  SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc compositing/binary_swap.cc preintegration.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
           render_job.cc run_record.cc segment_exchange.cc slice.cc transfer_function.cc visibility_order.cc volume.cc

@@ -212,18 +212,44 @@ class Avx2Classifier {
   }
 
   __attribute__((target("avx2,fma"))) void operator()(double k, int* ti, float* tf) const {
+    const __m256 q = values(k);
+    const __m256i qi = _mm256_min_epi32(_mm256_cvttps_epi32(q), _mm256_set1_epi32(254));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ti), qi);
+    _mm256_store_ps(tf, _mm256_sub_ps(q, _mm256_cvtepi32_ps(qi)));
+  }
+
+  // The trilinear values (quantized units) at t = (k + lane)·step.
+  __attribute__((target("avx2,fma"))) __m256 values(double k) const {
     const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
     const PacketStart s = packetStart(r_, k);
+    return valuesAt(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)),
+                    _mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)),
+                    _mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)));
+  }
+
+  // The values at the ray parameters t[0 … n) (n ≤ 8), stored in q[0 … n).
+  __attribute__((target("avx2,fma"))) void storeAt(const double* t, int n, float* q) const {
+    alignas(32) float u[kPacket], v[kPacket], w[kPacket];
+    for (int l = 0; l < kPacket; ++l) {
+      const double tl = t[l < n ? l : n - 1];
+      u[l] = static_cast<float>(r_.ox + tl * r_.dx);
+      v[l] = static_cast<float>(r_.oy + tl * r_.dy);
+      w[l] = static_cast<float>(r_.oz + tl * r_.dz);
+    }
+    alignas(32) float out[kPacket];
+    _mm256_store_ps(out, valuesAt(_mm256_load_ps(u), _mm256_load_ps(v), _mm256_load_ps(w)));
+    for (int l = 0; l < n; ++l) q[l] = out[l];
+  }
+
+  // The values at block-local positions (cell units).
+  __attribute__((target("avx2,fma"))) __m256 valuesAt(__m256 pu, __m256 pv, __m256 pw) const {
     __m256i i, j, kk;
     const __m256 fu =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)),
-               _mm256_set1_ps(static_cast<float>(r_.nx - 1)), _mm256_set1_epi32(r_.nx - 2), &i);
+        cellOf(pu, _mm256_set1_ps(static_cast<float>(r_.nx - 1)), _mm256_set1_epi32(r_.nx - 2), &i);
     const __m256 fv =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)),
-               _mm256_set1_ps(static_cast<float>(r_.ny - 1)), _mm256_set1_epi32(r_.ny - 2), &j);
-    const __m256 fw =
-        cellOf(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)),
-               _mm256_set1_ps(static_cast<float>(r_.nz - 1)), _mm256_set1_epi32(r_.nz - 2), &kk);
+        cellOf(pv, _mm256_set1_ps(static_cast<float>(r_.ny - 1)), _mm256_set1_epi32(r_.ny - 2), &j);
+    const __m256 fw = cellOf(pw, _mm256_set1_ps(static_cast<float>(r_.nz - 1)),
+                             _mm256_set1_epi32(r_.nz - 2), &kk);
     const __m256i at = _mm256_add_epi32(
         _mm256_add_epi32(_mm256_mullo_epi32(kk, sz_), _mm256_mullo_epi32(j, sy_)), i);
     const __m256i g00 = _mm256_i32gather_epi32(row00_, at, 1);
@@ -234,10 +260,7 @@ class Avx2Classifier {
     const __m256 x1 = lerp(byteOf<0>(g01), byteOf<1>(g01), fu);
     const __m256 x2 = lerp(byteOf<0>(g10), byteOf<1>(g10), fu);
     const __m256 x3 = lerp(byteOf<2>(g11), byteOf<3>(g11), fu);
-    const __m256 q = lerp(lerp(x0, x1, fv), lerp(x2, x3, fv), fw);
-    const __m256i qi = _mm256_min_epi32(_mm256_cvttps_epi32(q), _mm256_set1_epi32(254));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ti), qi);
-    _mm256_store_ps(tf, _mm256_sub_ps(q, _mm256_cvtepi32_ps(qi)));
+    return lerp(lerp(x0, x1, fv), lerp(x2, x3, fv), fw);
   }
 
  private:
@@ -269,6 +292,59 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
   return count;
 }
 
+#endif
+
+// The value (quantized units) at t.
+[[gnu::always_inline]] inline float valueAt(const Q8Ray& r, double t) {
+  return trilinear(
+      r, cellAt(r, static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
+                static_cast<float>(r.oz + t * r.dz)));
+}
+
+// castQ8Preintegrated, with `values(t, n, q)` filling q[0 … n) with the values at the ray
+// parameters t[0 … n), n ≤ 8: the chord's entry, its t_k and its exit, in packets of eight.
+template <typename Values>
+[[gnu::always_inline]] inline std::int64_t preintegrate(const Q8Ray& r, const Preintegration& table,
+                                                        double t0, double t1, double k0, double k1,
+                                                        double invRef, SegmentAccum* seg,
+                                                        Values&& values) {
+  double t[kPacket];
+  float q[kPacket];
+  Preintegration::Pos prev;
+  double prevT = t0;
+  std::int64_t count = 0;
+  const double total = k1 - k0 + 2;  // entry, t_k, exit
+  for (double i = 0; i < total; i += kPacket) {
+    const int n = static_cast<int>(std::min<double>(kPacket, total - i));
+    for (int l = 0; l < n; ++l) {
+      const double m = i + l;
+      t[l] = m == 0 ? t0 : m + 1 == total ? t1 : (k0 + m - 1) * r.step;
+    }
+    values(t, n, q);
+    for (int l = 0; l < n; ++l) {
+      const Preintegration::Pos cur = table.locate(q[l]);
+      ++count;
+      if (count > 1) {
+        table.addInterval(prev, cur, (t[l] - prevT) * invRef, seg);
+        if (seg->t <= r.stopT) return count;
+      }
+      prev = cur;
+      prevT = t[l];
+    }
+  }
+  return count;
+}
+
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+__attribute__((target("avx2,fma"))) std::int64_t preintegrateAvx2(const Q8Ray& r,
+                                                                  const Preintegration& table,
+                                                                  double t0, double t1, double k0,
+                                                                  double k1, double invRef,
+                                                                  SegmentAccum* seg) {
+  const Avx2Classifier classify(r);
+  return preintegrate(r, table, t0, t1, k0, k1, invRef, seg,
+                      [&](const double* t, int n, float* q) { classify.storeAt(t, n, q); });
+}
 #endif
 
 // The gathers index with 32-bit offsets.
@@ -321,6 +397,20 @@ std::int64_t castShort(const Q8Ray& r, double k0, double k1, double wFirst, doub
 }
 
 }  // namespace
+
+std::int64_t castQ8Preintegrated(const Q8Ray& r, const Preintegration& table, double t0, double t1,
+                                 double k0, double k1, double invRef, SegmentAccum* seg,
+                                 bool simd) {
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+  if (simd && q8KernelSimd() && fitsInt32(r))
+    return preintegrateAvx2(r, table, t0, t1, k0, k1, invRef, seg);
+#else
+  (void)simd;
+#endif
+  return preintegrate(r, table, t0, t1, k0, k1, invRef, seg, [&](const double* t, int n, float* q) {
+    for (int l = 0; l < n; ++l) q[l] = valueAt(r, t[l]);
+  });
+}
 
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
                     SegmentAccum* seg, bool simd) {

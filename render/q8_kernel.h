@@ -6,23 +6,15 @@
 
 #include <cstdint>
 
+#include "render/over.h"
+#include "render/preintegration.h"
+
 namespace amrcast::render {
 
 // Transfer function table entry q (0–255): colour at quantized value q, and the opacity of a
 // sample standing for exactly one step. Values between entries interpolate linearly.
 struct StepEntry {
   float r, g, b, a;
-};
-
-// A ray segment composited front to back: premultiplied colour and opacity, and the
-// transmittance left. The transmittance is kept as its own product (not 1 − a) so that a long
-// run of faint samples keeps its relative precision.
-struct SegmentAccum {
-  double r = 0, g = 0, b = 0, a = 0, t = 1;
-  void add(double sr, double sg, double sb, double sa) {  // sample behind, premultiplied
-    r += t * sr, g += t * sg, b += t * sb, a += t * sa;
-    t -= t * sa;
-  }
 };
 
 // One ray through one brick.
@@ -47,6 +39,15 @@ std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, doubl
 // One sample at t standing for length w (a chord's first or last, w ≠ step), with opacity
 // 1 − exp(−depth·w) from the optical depth table.
 void sampleQ8(const Q8Ray& ray, double t, double w, SegmentAccum* seg);
+
+// Pre-integration (preintegration.h) of the chord [t0, t1) with the samples t = k·step,
+// k0 ≤ k < k1, between: the value at t0, at each t_k and at t1, and each interval between them
+// integrated through `table` over its length in reference lengths (× invRef); stops after the
+// interval that leaves seg->t ≤ ray.stopT. Returns the values taken. The AVX2 version computes
+// the values eight at a time.
+std::int64_t castQ8Preintegrated(const Q8Ray& ray, const Preintegration& table, double t0,
+                                 double t1, double k0, double k1, double invRef, SegmentAccum* seg,
+                                 bool simd);
 
 // Whether castQ8(…, simd = true) runs the AVX2 kernel on this CPU.
 bool q8KernelSimd();

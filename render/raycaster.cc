@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include "common/error.h"
 #include "common/trilinear.h"
@@ -78,10 +79,39 @@ struct PixelRay {
   bool hit = false, midpointOnly = false;
 };
 
+// The pre-integration tables of a render (none for point integration), built once and shared
+// by its tracers: the 8-bit one if any loaded block is 8-bit, the float one if any is float.
+struct Tables {
+  std::optional<Preintegration> q8, flt;
+};
+
+Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOptions& o) {
+  Tables t;
+  if (o.integration != Integration::kPreintegrated) return t;
+  bool q8 = false, flt = false;
+  for (const VolumeBlock& b : v.blocks) {
+    if (b.loaded) (b.q8 ? q8 : flt) = true;
+  }
+  if (q8) t.q8.emplace(Preintegration::forQ8(tableFor(tf, v.quantizer)));
+  const bool known = v.valueMin <= v.valueMax;
+  const double inf = std::numeric_limits<double>::infinity();
+  if (flt)
+    t.flt.emplace(
+        Preintegration::forFloat(tf, known ? v.valueMin : -inf, known ? v.valueMax : inf));
+  return t;
+}
+
 class Tracer {
  public:
-  Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o)
-      : v_(v), cam_(c), rays_(c), tf_(tf), o_(o), table_(tableFor(tf, v.quantizer)) {
+  Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o,
+         const Tables& tables)
+      : v_(v),
+        cam_(c),
+        rays_(c),
+        tf_(tf),
+        o_(o),
+        tables_(tables),
+        table_(tableFor(tf, v.quantizer)) {
     ref_ = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
     for (int i = 0; i < 256; ++i) {
       const double a = table_[i].a;
@@ -208,14 +238,7 @@ class Tracer {
     const Rgba c = classify(b, value);
     const double a = correctOpacity(c.a, w, ref_);
     if (a <= 0) return;
-    double shade = 1;
-    if (o_.shade) {
-      const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
-      if (g > 0)
-        shade = 0.25 + 0.75 * std::fabs((grad.x * pr_->ray.d.x + grad.y * pr_->ray.d.y +
-                                         grad.z * pr_->ray.d.z) /
-                                        g);
-    }
+    const double shade = o_.shade ? shadeFactor(grad) : 1;
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
 
@@ -232,13 +255,8 @@ class Tracer {
       if (tm >= t0 && tm < t1) single(tm, pr_->T1 - pr_->T0);
       return;
     }
-    // [kBegin, kEnd): the t_k in [t0, t1), decided with the same products as the positions.
-    double kBegin = std::ceil(t0 / step);
-    while (kBegin * step < t0) kBegin += 1;
-    while (kBegin > 0 && (kBegin - 1) * step >= t0) kBegin -= 1;
-    double kEnd = std::max(kBegin, std::ceil(t1 / step));
-    while (kEnd * step < t1) kEnd += 1;
-    while (kEnd > kBegin && (kEnd - 1) * step >= t1) kEnd -= 1;
+    double kBegin, kEnd;
+    samplesIn(t0, t1, step, &kBegin, &kEnd);
     if (!(kEnd > kBegin)) {
       // Adaptive sampling: a chord holding no t_k is sampled once, at its midpoint.
       if (!uniform) single(0.5 * (t0 + t1), t1 - t0);
@@ -276,6 +294,21 @@ class Tracer {
     return bc_;
   }
 
+  // The current ray in the 8-bit brick's cell coordinates.
+  Q8Ray q8Ray(const VolumeBlock& b, const BlockConstants& bk, double stopT) const {
+    Q8Ray r;
+    r.brick = b.q8;
+    r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
+    r.nz = static_cast<int>(b.verts.k);
+    const Vec3& inv = bk.inverseCell;
+    r.ox = (pr_->ray.o.x - b.box.lo.x) * inv.x, r.dx = pr_->ray.d.x * inv.x;
+    r.oy = (pr_->ray.o.y - b.box.lo.y) * inv.y, r.dy = pr_->ray.d.y * inv.y;
+    r.oz = (pr_->ray.o.z - b.box.lo.z) * inv.z, r.dz = pr_->ray.d.z * inv.z;
+    r.step = bk.step;
+    r.stopT = stopT;
+    return r;
+  }
+
   // The block's own segment of the current ray over [t0, t1).
   SegmentAccum block(const VolumeBlock& b, double t0, double t1) {
     SegmentAccum seg;
@@ -286,19 +319,21 @@ class Tracer {
     // it is the compositor's business, so that every path gives the same segments).
     const double et = o_.earlyTermination;
     const double stopT = et < 1 ? 1 - et : -1;
+    if (o_.integration == Integration::kPreintegrated) {
+      if (b.q8 && !o_.shade) {
+        double kBegin, kEnd;
+        samplesIn(t0, t1, step, &kBegin, &kEnd);
+        *samples_ += static_cast<std::uint64_t>(castQ8Preintegrated(
+            q8Ray(b, bk, stopT), *tables_.q8, t0, t1, kBegin, kEnd, 1 / ref_, &seg, o_.simd));
+      } else {
+        preintegrated(b, t0, t1, step, stopT, &seg);
+      }
+      return seg;
+    }
     if (const StepEntry* table = bk.table) {
-      Q8Ray r;
-      r.brick = b.q8;
-      r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
-      r.nz = static_cast<int>(b.verts.k);
-      const Vec3& inv = bk.inverseCell;
-      r.ox = (pr_->ray.o.x - b.box.lo.x) * inv.x, r.dx = pr_->ray.d.x * inv.x;
-      r.oy = (pr_->ray.o.y - b.box.lo.y) * inv.y, r.dy = pr_->ray.d.y * inv.y;
-      r.oz = (pr_->ray.o.z - b.box.lo.z) * inv.z, r.dz = pr_->ray.d.z * inv.z;
-      r.step = step;
+      Q8Ray r = q8Ray(b, bk, stopT);
       r.table = table;
       r.depth = depth_.data();
-      r.stopT = stopT;
       std::uint64_t count = 0;
       forEachSample(
           t0, t1, step,
@@ -328,6 +363,59 @@ class Tracer {
     return seg;
   }
 
+  // The t_k = k·step in [t0, t1): k in [*kBegin, *kEnd), decided with the same products as the
+  // positions.
+  static void samplesIn(double t0, double t1, double step, double* kBegin, double* kEnd) {
+    double b = std::ceil(t0 / step);
+    while (b * step < t0) b += 1;
+    while (b > 0 && (b - 1) * step >= t0) b -= 1;
+    double e = std::max(b, std::ceil(t1 / step));
+    while (e * step < t1) e += 1;
+    while (e > b && (e - 1) * step >= t1) e -= 1;
+    *kBegin = b, *kEnd = e;
+  }
+
+  // Pre-integration over the chord [t0, t1): the field at t0, at every t_k inside and at t1,
+  // and each interval between them integrated (preintegration.h), so that the chord is covered
+  // exactly and no sample stands for any length outside it.
+  void preintegrated(const VolumeBlock& b, double t0, double t1, double step, double stopT,
+                     SegmentAccum* seg) {
+    const Preintegration& table = b.q8 ? *tables_.q8 : *tables_.flt;
+    const double invRef = 1 / ref_;
+    double shade = 1;
+    auto at = [&](double t) {
+      Vec3 grad;
+      const Vec3 p = pr_->ray.o + pr_->ray.d * t;
+      const double value = sample(b, p, o_.shade ? &grad : nullptr);
+      if (o_.shade) shade = shadeFactor(grad);
+      return table.locate(b.q8 ? value : tf_.toScale(value));
+    };
+    double kBegin, kEnd;
+    samplesIn(t0, t1, step, &kBegin, &kEnd);
+    Preintegration::Pos prev = at(t0);
+    double prevT = t0, prevShade = shade;
+    std::uint64_t count = 1;
+    for (double k = kBegin;; k += 1) {
+      const bool last = !(k < kEnd);
+      const double t = last ? t1 : k * step;
+      const Preintegration::Pos cur = at(t);
+      ++count;
+      table.addInterval(prev, cur, (t - prevT) * invRef, seg, 0.5 * (prevShade + shade));
+      if (last || seg->t <= stopT) break;
+      prev = cur, prevT = t, prevShade = shade;
+    }
+    *samples_ += count;
+  }
+
+  // The headlight's factor for a gradient: 1 where the field does not change.
+  double shadeFactor(Vec3 grad) const {
+    const double g = std::sqrt(grad.x * grad.x + grad.y * grad.y + grad.z * grad.z);
+    if (!(g > 0)) return 1;
+    return 0.25 +
+           0.75 * std::fabs(
+                      (grad.x * pr_->ray.d.x + grad.y * pr_->ray.d.y + grad.z * pr_->ray.d.z) / g);
+  }
+
   // The transfer function table with opacities corrected for a sample standing for exactly
   // `step` (one per step: adaptive sampling has one per level).
   const StepEntry* stepTable(double step) {
@@ -350,6 +438,7 @@ class Tracer {
   RayGenerator rays_;
   const TransferFunction& tf_;
   const RenderOptions& o_;
+  const Tables& tables_;
   std::array<Rgba, 256> table_;
   std::array<double, 256> depth_;  // optical depth per unit length of each table entry
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
@@ -378,7 +467,8 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
                 const std::function<void()>& poll, RenderStats* stats) {
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  Tracer tr(volume, camera, tf, options);
+  const Tables tables = tablesFor(volume, tf, options);
+  Tracer tr(volume, camera, tf, options, tables);
   std::uint64_t samples = 0, segs = 0, produced = 0;
   RaySegment out[2];
   std::vector<BlockCost> costs;
@@ -537,10 +627,11 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   const Tiles tiles = binBlocks(volume, camera, options);
+  const Tables tables = tablesFor(volume, tf, options);
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()),
                     [&](const tbb::blocked_range<int>& range) {
-                      Tracer tr(volume, camera, tf, options);
+                      Tracer tr(volume, camera, tf, options, tables);
                       std::uint64_t r = 0, s = 0, g = 0;
                       for (int t = range.begin(); t < range.end(); ++t)
                         castTile(tr, tiles, t, options, &img, &r, &s, &g);

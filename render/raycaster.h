@@ -13,6 +13,7 @@
 
 #include "common/image.h"
 #include "render/camera.h"
+#include "render/preintegration.h"
 #include "render/transfer_function.h"
 #include "render/volume.h"
 
@@ -35,7 +36,10 @@ struct Overlay {
 
 struct RenderOptions {
   Sampling sampling = Sampling::kAdaptive;
-  double stepFactor = 1.0;        // Δ = cell size × factor
+  double stepFactor = 1.0;  // Δ = cell size × factor
+  // Point: each sample stands for the length around it. Preintegrated (preintegration.h): each
+  // interval between samples, and a block's chord from its exact entry to its exact exit.
+  Integration integration = Integration::kPoint;
   double earlyTermination = 1.0;  // stop a ray at this opacity; ≥ 1: never
   double referenceLength = 0;     // opacity is per this length; 0: the finest cell size
   bool shade = false;             // analytic trilinear gradient, headlight

@@ -143,7 +143,8 @@ std::string RenderJob::validate() const {
 std::string RenderJob::toCommandLine() const {
   std::string c = "amrcast-render " + word(dataset) + " --var " + word(var) + " --form " +
                   toString(form) + " --sampling " + toString(sampling) + " --step-factor " +
-                  number(stepFactor) + " --data " + toString(data) + " --tf " + word(tf);
+                  number(stepFactor) + " --integration " + render::toString(integration) +
+                  " --data " + toString(data) + " --tf " + word(tf);
   if (!cmap.empty()) c += " --cmap " + word(cmap);
   if (!opacity.empty()) c += " --opacity " + word(opacity);
   if (scale != "linear") c += " --scale " + word(scale);
@@ -175,6 +176,7 @@ nlohmann::json RenderJob::toJson() const {
           {"form", toString(form)},
           {"sampling", toString(sampling)},
           {"step_factor", stepFactor},
+          {"integration", render::toString(integration)},
           {"data", toString(data)},
           {"tf", tf},
           {"cmap", cmap},
@@ -238,6 +240,7 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
   if (f.has(j, "max_level"))
     job.maxLevel = static_cast<int>(f.integer(j, "max_level", path, 0, 64));
   if (f.has(j, "shade")) job.shade = f.boolean(j, "shade", path);
+  if (f.has(j, "integration")) job.integration = named("integration", parseIntegration);
   for (auto [key, field] : {std::pair{"cmap", &job.cmap}, std::pair{"opacity", &job.opacity},
                             std::pair{"scale", &job.scale}, std::pair{"range", &job.range},
                             std::pair{"slice", &job.slice}}) {
@@ -269,7 +272,8 @@ LoadOptions RenderJob::loadOptions() const {
 }
 
 RenderOptions RenderJob::renderOptions() const {
-  RenderOptions r{sampling, stepFactor, earlyTermination, referenceLength, shade, overlay};
+  RenderOptions r{sampling,        stepFactor, integration, earlyTermination,
+                  referenceLength, shade,      overlay};
   r.threads = ranks > 1 && threads == 0 ? 1 : threads;
   return r;
 }

@@ -40,6 +40,7 @@ struct RenderJob {
   Sampling sampling = Sampling::kAdaptive;
   DataKind data = DataKind::kQ8;
   double stepFactor = 1.0;
+  Integration integration = Integration::kPoint;
   double earlyTermination = 0.99;  // ≥ 1: never
   double referenceLength = 0;      // 0: the finest cell
   int maxLevel = 0;                // 1-based refine level cap; 0: none

@@ -383,6 +383,7 @@ Volume loadVolume(const std::string& folder, const std::string& variable, const 
   } else {
     loadAdaptive(m, *mv, folder, o, tf, views, &vol, &st);
   }
+  if (o.data == DataKind::kFloat) vol.valueMin = mv->vertexMin, vol.valueMax = mv->vertexMax;
   st.seconds = since(t0);
   if (stats) *stats = st;
   return vol;

@@ -51,6 +51,7 @@ struct Volume {
   Vec3 finestCellSize;    // the finest level's cell
   Form form = Form::kAdaptive;
   dataset::Quantizer quantizer;
+  double valueMin = 0, valueMax = -1;  // float data: the range of its vertex values; else empty
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
   Index3 uniformCells;   // uniform form: cells of the whole lattice

@@ -20,6 +20,7 @@ RunRecord sample() {
   j.sampling = Sampling::kUniform;
   j.data = DataKind::kFloat;
   j.stepFactor = 0.25;
+  j.integration = Integration::kPreintegrated;
   j.earlyTermination = 1;
   j.maxLevel = 4;
   j.shade = true;
@@ -86,6 +87,7 @@ TEST(RunRecord, RoundTripsEveryField) {
   EXPECT_EQ(back.blocks.belowCap, 45);
   EXPECT_EQ(back.settings.radices, std::vector<int>{2});
   EXPECT_EQ(back.settings.partition, ImagePartition::kTile);
+  EXPECT_EQ(back.settings.integration, Integration::kPreintegrated);
 }
 
 TEST(RunRecord, ASingleViewIsMergedAtTheTopLevel) {
@@ -101,7 +103,7 @@ TEST(RenderJob, PrintsItselfBackAndValidatesOnce) {
   RenderJob j = sample().settings;
   EXPECT_EQ(j.toCommandLine(),
             "amrcast-render ds --var pres --form uniform --sampling uniform --step-factor 0.25 "
-            "--data float --tf 'my tf.txt' --eye 1,2,3 --look-at 0,0,0 --up 0,0,1 --fov 30 --size "
+            "--integration preintegrated --data float --tf 'my tf.txt' --eye 1,2,3 --look-at 0,0,0 --up 0,0,1 --fov 30 --size "
             "64x32 --max-level 4 --early-termination 1 --shade --overlay blocks --overlay-color "
             "0.85,0.85,0.85,0.8 "
             "--overlay-width 1.5 --no-cull "
