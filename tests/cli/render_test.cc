@@ -54,6 +54,29 @@ TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
   EXPECT_GT(t["bytes_read"].get<double>(), 0);
 }
 
+// --integration auto pre-integrates a sharp transfer function and point-samples a smooth one, and
+// says which in the EXR header and timings.json; a wrong name is refused by name.
+TEST_F(RenderCli, AutoIntegrationPreintegratesSharpTransferFunctions) {
+  const std::string d = *dir_;
+  for (auto [opacity, method] :
+       {std::pair{"ramp", "point"}, std::pair{"peaks:1.5,3.0", "preintegrated"}}) {
+    const std::string out = d + "/auto-" + method;
+    test::CommandResult r = render("--size 32x32 --cmap viridis --opacity " + std::string(opacity) +
+                                   " -o " + out + ".exr --timings " + out + ".json --force");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    std::ifstream in(out + ".json");
+    EXPECT_EQ(json::parse(in)["settings"]["integration"], method) << opacity;
+    std::map<std::string, std::string> attrs;
+    readExr(out + ".exr", &attrs);
+    EXPECT_NE(attrs["amrcast:settings"].find("\"integration\":\"" + std::string(method) + "\""),
+              std::string::npos)
+        << attrs["amrcast:settings"];
+  }
+  test::CommandResult bad = render("--integration simpson -o " + d + "/x.exr");
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.err.find("--integration"), std::string::npos) << bad.err;
+}
+
 // --half: the same image in half-float channels, within half's precision and smaller.
 TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
   const std::string d = *dir_;

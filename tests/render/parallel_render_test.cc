@@ -53,6 +53,7 @@ const TransferFunction& opaque() {
 }
 const TransferFunction* gTf = nullptr;  // instead of tf(), when set
 double gEarlyTermination = 1;
+Integration gIntegration = Integration::kPoint;
 
 const TransferFunction& sceneTf() {
   return gTf ? *gTf : tf();
@@ -66,6 +67,7 @@ Image serialImage(Form form, Sampling sampling, RenderStats* stats = nullptr) {
   RenderOptions ro;
   ro.sampling = sampling;
   ro.earlyTermination = gEarlyTermination;
+  ro.integration = gIntegration;
   return renderVolume(v, camera(), sceneTf(), ro, stats);
 }
 
@@ -93,6 +95,8 @@ RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& p
     ro.sampling = sampling;
     ro.threads = 1;
     ro.earlyTermination = gEarlyTermination;
+    ro.integration = gIntegration;
+    ro.integration = gIntegration;
     Image img = renderParallel(comm, dataset(), "dens", lo, sceneTf(), camera(), ro, po,
                                &run.timings[comm.rank()]);
     if (comm.rank() == 0) run.image = std::move(img);
@@ -164,6 +168,30 @@ TEST(ParallelRender, AdaptiveFormWithEarlyTerminationEqualsSerial) {
   }
   gTf = nullptr;
   gEarlyTermination = 1;
+}
+
+// Pre-integrated segments too: each block's chord is integrated on its own, entry to exit.
+TEST(ParallelRender, AdaptiveFormPreintegratedEqualsSerial) {
+  gTf = &opaque();
+  gEarlyTermination = 0.99;
+  gIntegration = Integration::kPreintegrated;
+  RenderStats st;
+  const Image serial = serialImage(Form::kAdaptive, Sampling::kAdaptive, &st);
+  gIntegration = Integration::kPoint;
+  const Image point = serialImage(Form::kAdaptive, Sampling::kAdaptive, &st);
+  gIntegration = Integration::kPreintegrated;
+  EXPECT_GT(test::maxAbsDiff(point, serial), 1e-4) << "pre-integration changes the image";
+  for (ImagePartition ip : {ImagePartition::kPixel, ImagePartition::kTile}) {
+    for (int P : {1, 3, 8}) {
+      ParallelOptions po;
+      po.partition = ip;
+      RunResult r = parallel(P, Form::kAdaptive, Sampling::kAdaptive, po, Distribution::kCost);
+      EXPECT_LE(test::maxAbsDiff(r.image, serial), 1e-6) << "partition " << int(ip) << " P " << P;
+    }
+  }
+  gTf = nullptr;
+  gEarlyTermination = 1;
+  gIntegration = Integration::kPoint;
 }
 
 // The uniform form's subdomain images cannot know the opacity in front of them, so with early

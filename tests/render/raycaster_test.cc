@@ -37,19 +37,23 @@ TEST(Raycaster, AnalyticSlabAtEveryStepFactorBothSamplingsSingleBlockAndDeepTree
   for (const std::string& ds : {single, deep}) {
     for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
       for (double f : {0.001, 0.01, 0.1, 0.37, 1.0, 2.5, 10.0}) {
-        Scene sc;
-        sc.render.sampling = s;
-        sc.render.stepFactor = f;
-        sc.render.referenceLength = ref;
-        Image img = test::renderDataset(ds, "dens", cam, tf, sc);
-        // Pixels whose rays stay in the slab's constant interior (|x|, |y| < 0.25).
-        double worst = 0;
-        for (int y = 6; y < 10; ++y)
-          for (int x = 6; x < 10; ++x)
-            worst = std::max(worst, std::fabs(img.pixel(x, y)[3] - expected));
-        EXPECT_LT(worst, 1e-4) << ds << " sampling " << int(s) << " factor " << f;
-        // Outside the slab the density is 0: transparent.
-        EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
+        for (Integration in : {Integration::kPoint, Integration::kPreintegrated}) {
+          Scene sc;
+          sc.render.integration = in;
+          sc.render.sampling = s;
+          sc.render.stepFactor = f;
+          sc.render.referenceLength = ref;
+          Image img = test::renderDataset(ds, "dens", cam, tf, sc);
+          // Pixels whose rays stay in the slab's constant interior (|x|, |y| < 0.25).
+          double worst = 0;
+          for (int y = 6; y < 10; ++y)
+            for (int x = 6; x < 10; ++x)
+              worst = std::max(worst, std::fabs(img.pixel(x, y)[3] - expected));
+          EXPECT_LT(worst, 1e-4) << ds << " sampling " << int(s) << " factor " << f
+                                 << " integration " << toString(in);
+          // Outside the slab the density is 0: transparent.
+          EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
+        }
       }
     }
   }
@@ -94,16 +98,18 @@ TEST(Raycaster, NoSeamsOnADeepTreeAlongFacesEdgesCornersAndFromInside) {
   inside.width = inside.height = 24;
   cams.push_back(inside);
   for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
-    for (std::size_t i = 0; i < cams.size(); ++i) {
+    for (std::size_t i = 0; i < 2 * cams.size(); ++i) {
       Scene sa, sb;
+      sa.render.integration = sb.render.integration =
+          i < cams.size() ? Integration::kPoint : Integration::kPreintegrated;
       sa.render.sampling = sb.render.sampling = s;
       sa.render.stepFactor = sb.render.stepFactor = 0.8;
       sa.render.referenceLength = sb.render.referenceLength = 0.01;
-      Image ia = test::renderDataset(a, "dens", cams[i], tf, sa);
-      Image ib = test::renderDataset(b, "dens", cams[i], tf, sb);
+      Image ia = test::renderDataset(a, "dens", cams[i % cams.size()], tf, sa);
+      Image ib = test::renderDataset(b, "dens", cams[i % cams.size()], tf, sb);
       ASSERT_TRUE(test::allFinite(ia));
       EXPECT_LT(test::maxAbsDiff(ia, ib), 1e-5) << "camera " << i << " sampling " << int(s);
-      if (i == 1) {
+      if (i % cams.size() == 1) {
         EXPECT_GT(ia.pixel(8, 8)[3], 0.1f);
       }
     }
