@@ -52,6 +52,27 @@ TEST(Preintegration, EqualAndNearlyEqualEndsUseTheLimit) {
   EXPECT_NEAR(one(p, node - 1e-15, node + 1e-15, 1).a, one(p, node, node, 1).a, 1e-12);
 }
 
+// The table's model exactly, on a coarse table: τ = −ln(1 − a) at the nodes and linear between
+// them, integrated here independently (midpoint rule, 10⁶ steps) over partial and whole cells.
+TEST(Preintegration, IntervalsIntegrateTheTablesModelExactly) {
+  const std::vector<Rgba> nodes = {
+      {1, 1, 1, 0.1f}, {1, 1, 1, 0.6f}, {1, 1, 1, 0.2f}, {1, 1, 1, 0.9f}, {1, 1, 1, 0.05f}};
+  const Preintegration p(0, 4, nodes, std::vector<Rgba>(4));
+  auto tau = [&](double x) {
+    const int c = std::min(static_cast<int>(x), 3);
+    const double f = x - c, t0 = -std::log1p(-nodes[c].a), t1 = -std::log1p(-nodes[c + 1].a);
+    return t0 + f * (t1 - t0);
+  };
+  for (auto [xa, xb] : {std::pair{0.3, 2.6}, std::pair{3.9, 0.05}, std::pair{1.2, 1.7},
+                        std::pair{0.5, 1.5}, std::pair{2.0, 3.0}}) {
+    const int n = 1000000;
+    double integral = 0;
+    for (int i = 0; i < n; ++i) integral += tau(xa + (xb - xa) * (i + 0.5) / n);
+    const double expected = 1 - std::exp(-0.7 * integral / n);  // 0.7 reference lengths
+    EXPECT_NEAR(one(p, xa, xb, 0.7).a, expected, 1e-7) << xa << " " << xb;
+  }
+}
+
 TEST(Preintegration, TablesStayFiniteAndMonotoneForTwoAndTenThousandPoints) {
   std::vector<ControlPoint> many;
   for (int i = 0; i < 10000; ++i) {
