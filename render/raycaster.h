@@ -4,7 +4,9 @@
 // its segments front to back ("over", paper §3.1.2). Uniform sampling uses one step for
 // the whole image, adaptive sampling h_ℓ × factor in a level-ℓ block; samples sit at t_k = k·Δ
 // along the ray and are weighted by the length they stand for, so that a constant field
-// integrates exactly at any step and any block layout.
+// integrates exactly at any step and any block layout. Under pre-integration (preintegration.h)
+// the field is evaluated at a block's exact entry and exit as well, and each interval between
+// two values is integrated through the transfer function.
 #pragma once
 
 #include <cstdint>
