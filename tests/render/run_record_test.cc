@@ -103,7 +103,8 @@ TEST(RenderJob, PrintsItselfBackAndValidatesOnce) {
   RenderJob j = sample().settings;
   EXPECT_EQ(j.toCommandLine(),
             "amrcast-render ds --var pres --form uniform --sampling uniform --step-factor 0.25 "
-            "--integration preintegrated --data float --tf 'my tf.txt' --eye 1,2,3 --look-at 0,0,0 --up 0,0,1 --fov 30 --size "
+            "--integration preintegrated --data float --tf 'my tf.txt' --eye 1,2,3 --look-at 0,0,0 "
+            "--up 0,0,1 --fov 30 --size "
             "64x32 --max-level 4 --early-termination 1 --shade --overlay blocks --overlay-color "
             "0.85,0.85,0.85,0.8 "
             "--overlay-width 1.5 --no-cull "
