@@ -31,6 +31,7 @@
 #include "render/render_job.h"
 #include "render/run_record.h"
 #include "render/slice.h"
+#include "render/target.h"
 #include "render/volume.h"
 
 namespace {
@@ -44,6 +45,7 @@ struct Options {
   std::string cmap, opacity, scale = "linear", range, slice;
   std::string cameraFile, eye, lookAt, up, size = "512x512", output, png, timings, overlay,
                                            overlayColor, background = "0,0,0";
+  double targetPsnr = 0;
   double stepFactor = 1.0, fov = 0, ortho = 0, earlyTermination = 0.99, refLength = 0,
          overlayWidth = 1.5;
   int maxLevel = 0, threads = 0, orbit = 0;
@@ -89,6 +91,10 @@ void addOptions(CLI::App& app, Options& o) {
       ->check(CLI::IsMember({"adaptive", "uniform"}));
   app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")
       ->capture_default_str();
+  app.add_option("--target-psnr", o.targetPsnr,
+                 "pick the fastest sampling, step factor, integration and data predicted to reach "
+                 "this PSNR (dB, against a converged render) on this view, from low-resolution "
+                 "probes; prints the choice and its prediction");
   app.add_option("--integration", o.integration,
                  "point (each sample stands for the length around it) | preintegrated (each "
                  "interval between samples integrated over the values it crosses, chords from "
@@ -297,6 +303,13 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
              "on the uniform form, which is split into k-d subdomains (see --compositor)");
   }
   if (has("radix") && o.compositor != "radix-k") refuse("--radix", "without --compositor radix-k");
+  if (has("target-psnr")) {
+    for (const char* p : {"data", "sampling", "integration", "early-termination", "step-factor",
+                          "reference", "max-level"})
+      if (has(p)) refuse(std::string("--") + p, "with --target-psnr, which chooses it");
+    if (underMpi) throw UsageError("--target-psnr: probes in one process, not under mpirun");
+    if (!(o.targetPsnr >= 1)) throw UsageError("--target-psnr must lie between 1 and 150 dB");
+  }
   if (o.reference) {
     for (const char* p : {"data", "sampling", "integration", "early-termination"})
       if (has(p)) refuse(std::string("--") + p, "with --reference, which sets it");
@@ -350,6 +363,7 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.data = render::parseDataKind(o.data);
   j.stepFactor = o.stepFactor;
   // auto is resolved once the transfer function is known (prepare).
+  j.targetPsnr = o.targetPsnr;
   j.integration = o.integration == "auto" ? render::Integration::kPoint
                                           : render::parseIntegration(o.integration);
   j.earlyTermination = o.earlyTermination;
@@ -719,10 +733,27 @@ int sliceMain(Options& o, Scene& s) {
   return 0;
 }
 
+// --target-psnr: the probes' choice replaces the job's sampling settings, and is printed.
+void chooseForTarget(const Options& o, Scene& s) {
+  const render::TargetChoice c =
+      render::chooseForTarget(o.dataset, o.var, s.job.loadOptions(), s.tf, s.views.front(),
+                              s.job.renderOptions(), o.targetPsnr);
+  s.job.sampling = c.sampling;
+  s.job.stepFactor = c.stepFactor;
+  s.job.integration = c.integration;
+  s.job.data = c.data;
+  s.job.earlyTermination = c.earlyTermination;
+  s.job.predictedPsnr = c.predictedPsnr;
+  std::fprintf(stderr,
+               "amrcast-render: --target-psnr %g: %s; predicted %.1f dB (%d probes, %.3f s)\n",
+               o.targetPsnr, c.describe().c_str(), c.predictedPsnr, c.probes, c.probeSeconds);
+}
+
 // One dataset folder in one process: its views, images and timings.
 int renderOne(Options& o, int argc, char** argv) {
   Scene s = prepare(o, argc, argv, 1, false);
   if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
+  if (o.targetPsnr > 0) chooseForTarget(o, s);
   printWarnings(warnings(o, s));
   render::LoadStats ls;
   render::Volume vol =

@@ -18,7 +18,7 @@ amrcast_library(render
   SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc compositing/binary_swap.cc preintegration.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
           compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
-          render_job.cc run_record.cc segment_exchange.cc slice.cc transfer_function.cc visibility_order.cc volume.cc
+          render_job.cc run_record.cc segment_exchange.cc slice.cc target.cc transfer_function.cc visibility_order.cc volume.cc
   PUBLIC amrcast::dataset amrcast::comm
   PRIVATE TBB::tbb Freetype::Freetype)
 

@@ -125,6 +125,7 @@ std::string RenderJob::validate() const {
   if (!(stepFactor > 0) || !std::isfinite(stepFactor))
     return "--step-factor must be a positive number";
   if (!(earlyTermination > 0)) return "--early-termination must be positive";
+  if (!(targetPsnr >= 0) || targetPsnr > 150) return "--target-psnr must lie between 1 and 150 dB";
   if (!(referenceLength >= 0) || !std::isfinite(referenceLength))
     return "--reference-length must be a positive number";
   if (maxLevel < 0) return "--max-level must be a refine level (1 = root)";
@@ -177,6 +178,8 @@ nlohmann::json RenderJob::toJson() const {
           {"sampling", toString(sampling)},
           {"step_factor", stepFactor},
           {"integration", render::toString(integration)},
+          {"target_psnr", targetPsnr},
+          {"predicted_psnr", predictedPsnr},
           {"data", toString(data)},
           {"tf", tf},
           {"cmap", cmap},
@@ -241,6 +244,8 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
     job.maxLevel = static_cast<int>(f.integer(j, "max_level", path, 0, 64));
   if (f.has(j, "shade")) job.shade = f.boolean(j, "shade", path);
   if (f.has(j, "integration")) job.integration = named("integration", parseIntegration);
+  if (f.has(j, "target_psnr")) job.targetPsnr = f.number(j, "target_psnr", path, 0);
+  if (f.has(j, "predicted_psnr")) job.predictedPsnr = f.number(j, "predicted_psnr", path, 0);
   for (auto [key, field] : {std::pair{"cmap", &job.cmap}, std::pair{"opacity", &job.opacity},
                             std::pair{"scale", &job.scale}, std::pair{"range", &job.range},
                             std::pair{"slice", &job.slice}}) {

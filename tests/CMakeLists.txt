@@ -55,6 +55,7 @@ amrcast_test(render_tests
   render/raycaster_test.cc
   render/q8_kernel_test.cc
   render/preintegration_test.cc
+  render/target_test.cc
   render/transfer_function_test.cc
   render/compositing_test.cc
   render/schedule_test.cc

@@ -77,6 +77,34 @@ TEST_F(RenderCli, AutoIntegrationPreintegratesSharpTransferFunctions) {
   EXPECT_NE(bad.err.find("--integration"), std::string::npos) << bad.err;
 }
 
+// --target-psnr prints its choice and prediction, records both, and refuses what it chooses.
+TEST_F(RenderCli, TargetPsnrPrintsAndRecordsItsChoice) {
+  const std::string d = *dir_;
+  test::CommandResult r = render("--size 64x64 --target-psnr 45 -o " + d +
+                                 "/target.exr --timings " + d + "/target.json --force");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("amrcast-render: --target-psnr 45: adaptive sampling, step factor "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("predicted "), std::string::npos) << r.err;
+  std::ifstream in(d + "/target.json");
+  const json t = json::parse(in);
+  EXPECT_EQ(t["settings"]["target_psnr"], 45.0);
+  EXPECT_GE(t["settings"]["predicted_psnr"].get<double>(), 45.5);
+  std::map<std::string, std::string> attrs;
+  readExr(d + "/target.exr", &attrs);
+  EXPECT_NE(attrs["amrcast:settings"].find("\"target_psnr\":45"), std::string::npos);
+  test::CommandResult bad = render("--target-psnr 45 --step-factor 2 -o " + d + "/x.exr");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find("--step-factor: has no effect with --target-psnr, which chooses it"),
+            std::string::npos)
+      << bad.err;
+  bad = render("--target-psnr 0.5 -o " + d + "/x.exr");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_NE(bad.err.find("--target-psnr must lie between 1 and 150 dB"), std::string::npos)
+      << bad.err;
+}
+
 // --half: the same image in half-float channels, within half's precision and smaller.
 TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
   const std::string d = *dir_;

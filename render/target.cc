@@ -1,0 +1,237 @@
+// --target-psnr; see target.h.
+#include "render/target.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "common/error.h"
+#include "common/image.h"
+
+namespace amrcast::render {
+
+std::string TargetChoice::describe() const {
+  char b[256];
+  std::snprintf(b, sizeof b,
+                "%s sampling, step factor %g, %s integration, %s data, early termination %g",
+                sampling == Sampling::kUniform ? "uniform" : "adaptive", stepFactor,
+                toString(integration), data == DataKind::kFloat ? "float" : "q8", earlyTermination);
+  return b;
+}
+
+namespace {
+
+// The ladder of step factors the probes walk down; a setting needs the two after it.
+constexpr double kSteps[] = {8, 4, 2, 1, 0.5, 0.25, 0.125};
+constexpr int kStepCount = sizeof kSteps / sizeof kSteps[0];
+constexpr int kShrink = 8;         // probe pixels: every 8th per axis
+constexpr double kMarginDb = 0.5;  // predicted PSNR must clear the target by this much
+
+double toDb(double rms) {
+  return rms > 0 ? -20 * std::log10(rms) : 300;
+}
+
+struct Probe {
+  Image image;
+  double seconds = 0;
+  std::uint64_t samples = 0;
+};
+
+// The probes of one volume, sampling and integration method, rendered on demand.
+class Ladder {
+ public:
+  Ladder(const Volume& v, const Camera& cam, const TransferFunction& tf, RenderOptions o)
+      : v_(v), cam_(cam), tf_(tf), o_(o) {}
+
+  const Probe& at(int i) {
+    auto it = probes_.find(i);
+    if (it != probes_.end()) return it->second;
+    RenderOptions o = o_;
+    o.stepFactor = kSteps[i];
+    RenderStats st;
+    Probe p;
+    p.image = renderVolume(v_, cam_, tf_, o, &st);
+    p.seconds = st.seconds;
+    p.samples = std::max<std::uint64_t>(st.samples, 1);
+    seconds_ += p.seconds;
+    samples_ += p.samples;
+    ++count_;
+    return probes_.emplace(i, std::move(p)).first->second;
+  }
+
+  // The RMS error left in the probe at step i against the converged image (Richardson).
+  double predictedError(int i) {
+    const double d1 = compareImages(at(i).image, at(i + 1).image).rmse;
+    if (d1 == 0) return 0;
+    const double d2 = compareImages(at(i + 1).image, at(i + 2).image).rmse;
+    const double r = d2 > 0 ? d1 / d2 : 1e9;
+    // Slower than 1.25 per halving is not converging yet: a conservative 5 × the difference.
+    return r > 1.25 ? d1 * r / (r - 1) : 5 * d1;
+  }
+
+  // Seconds per sample over the probes so far (the cost model of this method).
+  double secondsPerSample() const { return samples_ > 0 ? seconds_ / samples_ : 0; }
+  double seconds() const { return seconds_; }
+  int count() const { return count_; }
+
+ private:
+  const Volume& v_;
+  const Camera& cam_;
+  const TransferFunction& tf_;
+  RenderOptions o_;
+  std::map<int, Probe> probes_;
+  double seconds_ = 0;
+  std::uint64_t samples_ = 0;
+  int count_ = 0;
+};
+
+struct Search {
+  const TransferFunction& tf;
+  const Camera& probe;
+  double targetDb, pixelRatio;
+  double etBound;  // early termination's error bound
+  std::vector<TargetChoice> met;
+  TargetChoice best;  // the highest predicted PSNR, for the refusal
+  double probeSeconds = 0;
+  int probes = 0;
+
+  // Walks the ladders of both integration methods down in step, to the first setting of each
+  // predicted to meet the target; `floor` is the error halving cannot reveal (the 8-bit
+  // cache's). A method stops as soon as its next step is predicted to take longer than a
+  // setting that already meets the target.
+  void walkMethods(const Volume& v, RenderOptions o, DataKind data, double floor) {
+    std::vector<std::unique_ptr<Ladder>> ladders;
+    for (Integration m : {Integration::kPoint, Integration::kPreintegrated}) {
+      o.integration = m;
+      ladders.push_back(std::make_unique<Ladder>(v, probe, tf, o));
+    }
+    std::vector<bool> live(ladders.size(), true);
+    double fastest = std::numeric_limits<double>::infinity();
+    for (int i = 0; i + 2 < kStepCount; ++i) {
+      for (std::size_t m = 0; m < ladders.size(); ++m) {
+        if (!live[m]) continue;
+        Ladder& ladder = *ladders[m];
+        const double e = ladder.predictedError(i);
+        const double total = std::sqrt(e * e + floor * floor + etBound * etBound);
+        TargetChoice c;
+        c.sampling = o.sampling;
+        c.stepFactor = kSteps[i];
+        c.integration = m == 0 ? Integration::kPoint : Integration::kPreintegrated;
+        c.data = data;
+        c.earlyTermination = o.earlyTermination;
+        c.predictedPsnr = toDb(total);
+        c.predictedSeconds = predictedSeconds(ladder, i);
+        if (c.predictedPsnr > best.predictedPsnr) best = c;
+        if (c.predictedPsnr >= targetDb + kMarginDb) {
+          met.push_back(c);
+          fastest = std::min(fastest, c.predictedSeconds);
+          live[m] = false;
+        }
+      }
+      for (std::size_t m = 0; m < ladders.size(); ++m) {
+        if (live[m] && i + 1 < kStepCount && predictedSeconds(*ladders[m], i + 1) >= fastest)
+          live[m] = false;
+      }
+      if (std::none_of(live.begin(), live.end(), [](bool l) { return l; })) break;
+    }
+    for (const auto& l : ladders) {
+      probeSeconds += l->seconds();
+      probes += l->count();
+    }
+  }
+
+  // The full-size render time of the ladder's probe at step i: its samples at the method's cost
+  // per sample.
+  double predictedSeconds(Ladder& ladder, int i) const {
+    return static_cast<double>(ladder.at(i).samples) * pixelRatio * ladder.secondsPerSample();
+  }
+};
+
+// The transfer function moved by `shift` in its scale coordinate.
+TransferFunction shifted(const TransferFunction& tf, double shift) {
+  std::vector<ControlPoint> pts = tf.points();
+  for (ControlPoint& p : pts) p.value += shift;
+  return TransferFunction(pts, tf.scale());
+}
+
+// A first estimate of the 8-bit cache's error, without float data: the probes with the
+// transfer function moved by half a quantization step either way differ by what a whole step
+// of value error does; the cache's rounding error is uniform over a step (RMS 0.29 of it).
+// Infinite (unknown) when the transfer function's scale is not the quantizer's.
+double quantizationEstimate(const Volume& q8, const Camera& probe, const TransferFunction& tf,
+                            const RenderOptions& o) {
+  const bool logTf = tf.scale() == ValueScale::kLog;
+  const bool logQ = q8.quantizer.mapping == dataset::Mapping::kLog;
+  if (logTf != logQ) return std::numeric_limits<double>::infinity();
+  const double h = 0.5 * q8.quantizer.step();
+  RenderOptions p = o;
+  p.stepFactor = 1;
+  return 0.29 * compareImages(renderVolume(q8, probe, shifted(tf, -h), p),
+                              renderVolume(q8, probe, shifted(tf, h), p))
+                    .rmse;
+}
+
+}  // namespace
+
+TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
+                             const LoadOptions& load, const TransferFunction& tf,
+                             const Camera& view, const RenderOptions& base, double targetDb) {
+  Camera probe = view;
+  probe.width = std::max(16, (view.width + kShrink - 1) / kShrink);
+  probe.height = std::max(16, (view.height + kShrink - 1) / kShrink);
+  Search s{tf,       probe,
+           targetDb, static_cast<double>(view.width) * view.height / (probe.width * probe.height),
+           0,        {},
+           {}};
+  // Early termination's error is at most 1 − threshold per pixel: kept 10 dB under the target.
+  RenderOptions o = base;
+  o.earlyTermination = std::max(0.99, 1 - 0.3 * std::pow(10.0, -targetDb / 20));
+  s.etBound = 1 - o.earlyTermination;
+  LoadOptions lq = load;
+  lq.data = DataKind::kQ8;
+  const Volume q8 = loadVolume(folder, var, lq, tf, view, nullptr);
+  // The 8-bit cache's error: estimated from q8 probes; measured (a q8 probe against a float
+  // one, where levels.vdb holds the data) when the estimate comes within 6 dB of the target.
+  std::unique_ptr<Volume> flt;
+  double cap = quantizationEstimate(q8, probe, tf, o);
+  s.probes += 2;
+  if (toDb(cap) < targetDb + kMarginDb + 6) try {
+      LoadOptions lf = load;
+      lf.data = DataKind::kFloat;
+      flt = std::make_unique<Volume>(loadVolume(folder, var, lf, tf, view, nullptr));
+      RenderOptions p = o;
+      p.stepFactor = 1;
+      cap = compareImages(renderVolume(q8, probe, tf, p), renderVolume(*flt, probe, tf, p)).rmse;
+      s.probes += 2;
+    } catch (const Error&) {
+      flt.reset();  // no float data: the cap cannot be measured, and float is not a choice
+    }
+  for (Sampling sampling : {Sampling::kAdaptive, Sampling::kUniform}) {
+    o.sampling = sampling;
+    s.walkMethods(q8, o, DataKind::kQ8, cap);
+    if (s.met.empty() && flt) s.walkMethods(*flt, o, DataKind::kFloat, 0);
+    if (!s.met.empty()) break;  // uniform sampling only when adaptive sampling cannot
+  }
+  if (s.met.empty()) {
+    char msg[512];
+    std::snprintf(
+        msg, sizeof msg,
+        "--target-psnr %g: the best setting tried (%s) is predicted to reach %.1f dB on "
+        "this view%s; ask for at most %.0f dB",
+        targetDb, s.best.describe().c_str(), s.best.predictedPsnr,
+        flt ? "" : " (levels.vdb has no float data, so the 8-bit cache's error bounds it)",
+        std::floor(s.best.predictedPsnr - kMarginDb));
+    throw UsageError(msg);
+  }
+  TargetChoice c = *std::min_element(s.met.begin(), s.met.end(),
+                                     [](const TargetChoice& a, const TargetChoice& b) {
+                                       return a.predictedSeconds < b.predictedSeconds;
+                                     });
+  c.probeSeconds = s.probeSeconds;
+  c.probes = s.probes;
+  return c;
+}
+
+}  // namespace amrcast::render

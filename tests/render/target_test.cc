@@ -1,0 +1,77 @@
+// --target-psnr: the setting the probes choose reaches the target on small images, for three
+// targets, two views and three datasets; a target beyond reach is refused with what is reachable.
+#include "render/target.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/error.h"
+#include "synth/datasets.h"
+#include "tests/render/render_test_util.h"
+
+namespace amrcast::render {
+namespace {
+
+// The reference renderer's settings (amrcast-render --reference).
+Image reference(const std::string& ds, const Camera& cam, const TransferFunction& tf) {
+  test::Scene s;
+  s.load.data = DataKind::kFloat;
+  s.render.sampling = Sampling::kUniform;
+  s.render.stepFactor = 0.1;
+  s.render.earlyTermination = 1;
+  return test::renderDataset(ds, "dens", cam, tf, s);
+}
+
+TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
+  synth::RandomOptions r1, r2;
+  r1.seed = 3, r1.levels = 4, r1.maxBlocks = 200;
+  r2.seed = 11, r2.levels = 5, r2.maxBlocks = 300;
+  const std::vector<std::string> datasets = {test::makeDataset(synth::bowShock({}), "target-bow"),
+                                             test::makeDataset(synth::randomTree(r1), "target-r1"),
+                                             test::makeDataset(synth::randomTree(r2), "target-r2")};
+  for (const std::string& ds : datasets) {
+    const Volume probe = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
+    const TransferFunction tf =
+        TransferFunction::preset("density", probe.quantizer.min, probe.quantizer.max);
+    Camera persp = Camera::frame(probe.domain, 96, 80);
+    persp.eye = {2.2, 2.0, 4.2};
+    persp.lookAt = {-0.1, 0, 0};
+    Camera ortho = test::orthoAlongZ(probe.domain, 88);
+    ortho.eye = {1.5, -2.5, 3.0};
+    for (const Camera& cam : {persp, ortho}) {
+      const Image ref = reference(ds, cam, tf);
+      for (double target : {40.0, 50.0, 60.0}) {
+        const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, cam, {}, target);
+        test::Scene s;
+        s.load.data = c.data;
+        s.render.sampling = c.sampling;
+        s.render.stepFactor = c.stepFactor;
+        s.render.integration = c.integration;
+        s.render.earlyTermination = c.earlyTermination;
+        const double achieved =
+            compareImages(ref, test::renderDataset(ds, "dens", cam, tf, s)).psnr;
+        EXPECT_GE(achieved, target - 1) << ds << " target " << target << ": " << c.describe()
+                                        << ", predicted " << c.predictedPsnr;
+      }
+    }
+  }
+}
+
+TEST(TargetPsnr, ATargetBeyondReachIsRefusedSayingWhatIsReachable) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "target-beyond");
+  const Volume v = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
+  const TransferFunction tf = TransferFunction::preset("density", v.quantizer.min, v.quantizer.max);
+  try {
+    chooseForTarget(ds, "dens", {}, tf, Camera::frame(v.domain, 64, 64), {}, 140);
+    ADD_FAILURE() << "140 dB is beyond float data at step 0.125";
+  } catch (const UsageError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--target-psnr 140: the best setting tried ("), std::string::npos) << m;
+    EXPECT_NE(m.find("float data"), std::string::npos) << m;
+    EXPECT_NE(m.find("ask for at most"), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace amrcast::render
