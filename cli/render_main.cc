@@ -744,6 +744,7 @@ void chooseForTarget(const Options& o, Scene& s) {
   s.job.data = c.data;
   s.job.earlyTermination = c.earlyTermination;
   s.job.predictedPsnr = c.predictedPsnr;
+  s.job.targetProbeSeconds = c.probeSeconds;
   std::fprintf(stderr,
                "amrcast-render: --target-psnr %g: %s; predicted %.1f dB (%d probes, %.3f s)\n",
                o.targetPsnr, c.describe().c_str(), c.predictedPsnr, c.probes, c.probeSeconds);

@@ -180,6 +180,7 @@ nlohmann::json RenderJob::toJson() const {
           {"integration", render::toString(integration)},
           {"target_psnr", targetPsnr},
           {"predicted_psnr", predictedPsnr},
+          {"target_probe_s", targetProbeSeconds},
           {"data", toString(data)},
           {"tf", tf},
           {"cmap", cmap},
@@ -246,6 +247,7 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
   if (f.has(j, "integration")) job.integration = named("integration", parseIntegration);
   if (f.has(j, "target_psnr")) job.targetPsnr = f.number(j, "target_psnr", path, 0);
   if (f.has(j, "predicted_psnr")) job.predictedPsnr = f.number(j, "predicted_psnr", path, 0);
+  if (f.has(j, "target_probe_s")) job.targetProbeSeconds = f.number(j, "target_probe_s", path, 0);
   for (auto [key, field] : {std::pair{"cmap", &job.cmap}, std::pair{"opacity", &job.opacity},
                             std::pair{"scale", &job.scale}, std::pair{"range", &job.range},
                             std::pair{"slice", &job.slice}}) {

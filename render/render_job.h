@@ -42,7 +42,7 @@ struct RenderJob {
   double stepFactor = 1.0;
   Integration integration = Integration::kPoint;
   // --target-psnr (dB; 0: none) and what the chosen settings are predicted to reach (target.h).
-  double targetPsnr = 0, predictedPsnr = 0;
+  double targetPsnr = 0, predictedPsnr = 0, targetProbeSeconds = 0;
   double earlyTermination = 0.99;  // ≥ 1: never
   double referenceLength = 0;      // 0: the finest cell
   int maxLevel = 0;                // 1-based refine level cap; 0: none
