@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
@@ -176,6 +178,103 @@ TEST(Preintegration, LinearRampThroughLinearTransferFunctionMatchesTheClosedForm
       EXPECT_NEAR(img.pixel(3, 4)[0], expected, 1e-5) << int(s) << " " << f;
     }
   }
+}
+
+// The distance between a ray (o + t d, t ≥ 0, |d| = 1) and the segment [a, b].
+double raySegmentDistance(Vec3 o, Vec3 d, Vec3 a, Vec3 b) {
+  const Vec3 u = b - a, w = a - o;
+  const double uu = u.x * u.x + u.y * u.y + u.z * u.z, ud = u.x * d.x + u.y * d.y + u.z * d.z;
+  const double wd = w.x * d.x + w.y * d.y + w.z * d.z, wu = w.x * u.x + w.y * u.y + w.z * u.z;
+  const double den = uu - ud * ud;                    // |d| = 1
+  double s = den > 1e-12 ? (ud * wd - wu) / den : 0;  // along the segment
+  s = std::min(1.0, std::max(0.0, s));
+  const Vec3 p = a + u * s;
+  const double t = std::max(0.0, (p.x - o.x) * d.x + (p.y - o.y) * d.y + (p.z - o.z) * d.z);
+  const Vec3 q = o + d * t, e = p - q;
+  return std::sqrt(e.x * e.x + e.y * e.y + e.z * e.z);
+}
+
+// Which pixels' rays pass within half a cell (of that block's level) of an edge of a sampled
+// block, anywhere along the ray, hidden or not.
+std::vector<bool> nearBlockEdges(const Volume& v, const Camera& cam) {
+  std::vector<bool> near(static_cast<std::size_t>(cam.width) * cam.height, false);
+  const RayGenerator rays(cam);
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      Vec3 o, d;
+      rays.ray(x, y, &o, &d);
+      const double n = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+      d = d * (1 / n);
+      bool hit = false;
+      for (const VolumeBlock& b : v.blocks) {
+        if (!b.sampled || hit) continue;
+        const double r = 0.5 * std::min({b.cell.x, b.cell.y, b.cell.z});
+        for (int axis = 0; axis < 3 && !hit; ++axis) {
+          for (int corner = 0; corner < 4 && !hit; ++corner) {
+            Vec3 a = b.box.lo;
+            const int o1 = (axis + 1) % 3, o2 = (axis + 2) % 3;
+            if (corner & 1) a[o1] = b.box.hi[o1];
+            if (corner & 2) a[o2] = b.box.hi[o2];
+            Vec3 e = a;
+            e[axis] = b.box.hi[axis];
+            hit = raySegmentDistance(o, d, a, e) < r;
+          }
+        }
+      }
+      near[static_cast<std::size_t>(y) * cam.width + x] = hit;
+    }
+  }
+  return near;
+}
+
+double percentile99(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
+}
+
+// No seams: against the reference, the pixels whose rays pass near a block edge are not worse
+// than the others (99th percentile within 1.5×) under pre-integration. Point sampling's end
+// samples stand for up to 1.5 steps of a short chord, and show the edges.
+TEST(Preintegration, BlockEdgesLeaveNoSeams) {
+  synth::RandomOptions ro;
+  ro.seed = 7, ro.levels = 4, ro.maxBlocks = 200;
+  const std::string ds = test::makeDataset(synth::randomTree(ro), "seams-random");
+  const Volume all = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
+  const TransferFunction tf =
+      TransferFunction::preset("density", all.quantizer.min, all.quantizer.max);
+  Camera cam = Camera::frame(all.domain, 96, 96);
+  cam.eye = {1.7, 1.1, 2.3};
+  cam.lookAt = {0, 0, 0};
+  test::Scene rs;
+  rs.load.data = DataKind::kFloat;
+  rs.render.sampling = Sampling::kUniform;
+  rs.render.stepFactor = 0.1;
+  rs.render.earlyTermination = 1;
+  const Image ref = test::renderDataset(ds, "dens", cam, tf, rs);
+  const std::vector<bool> near = nearBlockEdges(all, cam);
+  double ratio[2];
+  for (Integration in : {Integration::kPoint, Integration::kPreintegrated}) {
+    test::Scene s;
+    s.render.integration = in;
+    s.render.stepFactor = 2;
+    const Image img = test::renderDataset(ds, "dens", cam, tf, s);
+    std::vector<double> edge, rest;
+    for (std::size_t p = 0; p < near.size(); ++p) {
+      double e = 0;
+      for (int c = 0; c < 4; ++c)
+        e = std::max(e, std::fabs(double(img.rgba[4 * p + c]) - ref.rgba[4 * p + c]));
+      if (ref.rgba[4 * p + 3] > 0) (near[p] ? edge : rest).push_back(e);
+    }
+    ASSERT_GT(edge.size(), 200u);
+    ASSERT_GT(rest.size(), 200u);
+    ratio[in == Integration::kPreintegrated] = percentile99(edge) / percentile99(rest);
+    std::printf(
+        "%s: 99th percentile near edges %.4g (%zu pixels), elsewhere %.4g (%zu), ratio %.2f\n",
+        toString(in), percentile99(edge), edge.size(), percentile99(rest), rest.size(),
+        ratio[in == Integration::kPreintegrated]);
+  }
+  EXPECT_LE(ratio[1], 1.5);
 }
 
 }  // namespace
