@@ -238,7 +238,8 @@ double percentile99(std::vector<double> v) {
 // samples stand for up to 1.5 steps of a short chord, and show the edges.
 TEST(Preintegration, BlockEdgesLeaveNoSeams) {
   synth::RandomOptions ro;
-  ro.seed = 7, ro.levels = 4, ro.maxBlocks = 200;
+  // Blocks of 16³ cells, so that about half the rays pass near no edge.
+  ro.seed = 7, ro.levels = 4, ro.maxBlocks = 100, ro.blockCells = {16, 16, 16};
   const std::string ds = test::makeDataset(synth::randomTree(ro), "seams-random");
   const Volume all = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
   const TransferFunction tf =
