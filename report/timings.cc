@@ -30,7 +30,9 @@ std::string ViewRun::caseName() const {
 std::string ViewRun::settingName() const {
   char step[32];
   std::snprintf(step, sizeof step, "%g", stepFactor);
-  return form + "/" + sampling + " step " + step + " " + data + " " + vertexMode;
+  // Point integration unnamed, as before there was a choice.
+  return form + "/" + sampling + " step " + step +
+         (integration == "point" ? "" : " " + integration) + " " + data + " " + vertexMode;
 }
 
 void checkComparable(const std::vector<ViewRun>& runs, Comparison kind) {
@@ -72,6 +74,7 @@ std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& w
   base.imagePartition = render::toString(s.partition);
   base.vertexMode = s.vertexMode;
   base.stepFactor = s.stepFactor;
+  base.integration = render::toString(s.integration);
   base.earlyTermination = s.earlyTermination;
   base.segmentBuffer = static_cast<double>(s.segmentBuffer);
   base.reference = s.reference;

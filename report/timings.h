@@ -23,6 +23,7 @@ struct ViewRun {
   std::string command;
   // Settings.
   std::string form, sampling, data, distribution, compositor, imagePartition, vertexMode;
+  std::string integration = "point";
   double stepFactor = 1, earlyTermination = 1;
   bool reference = false;
   int ranks = 1;

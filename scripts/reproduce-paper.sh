@@ -84,9 +84,12 @@ sweep() {  # dataset name args...: $repeats runs (the report keeps the fastest)
 for sampling in uniform adaptive; do
   for f in 0.5 1 2 4; do
     for data in q8 float; do
-      sweep "$out/bowshock" "adaptive-$sampling-$f-$data" --sampling "$sampling" --step-factor "$f" --data "$data"
+      sweep "$out/bowshock" "adaptive-$sampling-$f-$data" --sampling "$sampling" --step-factor "$f" --data "$data" --integration point
     done
   done
+done
+for f in 0.25 0.5 1 2 4; do
+  sweep "$out/bowshock" "adaptive-adaptive-$f-q8-preintegrated" --step-factor "$f" --integration preintegrated
 done
 for f in 1 2; do
   sweep "$out/bowshock-average" "average-adaptive-$f-q8" --sampling adaptive --step-factor "$f"
@@ -96,6 +99,23 @@ sweep "$out/bowshock-average" "average-uniform-1-q8" --sampling uniform --step-f
 sweep "$out/bowshock" "uniform-uniform-1-float" --form uniform --sampling uniform --data float
 "$bin/amrcast-report" tradeoff "$out"/tradeoff/*.json --reference "$out/reference.exr" \
   -o "$res/tradeoff.md" --csv "$res/tradeoff.csv" --plot "$res/tradeoff.png" >/dev/null
+
+say "speed against accuracy with a sharp transfer function (two opacity peaks 2% wide)"
+sharp=(--cmap viridis --opacity peaks:1.5,3.0)
+mkdir -p "$out/tradeoff-sharp"
+"$bin/amrcast-render" "$out/bowshock" --reference --step-factor 0.05 "${sharp[@]}" "${view[@]}" \
+  -o "$out/reference-sharp.exr"
+for integration in point preintegrated; do
+  for f in 0.25 0.5 1 2; do
+    for ((r = 1; r <= repeats; r++)); do
+      "$bin/amrcast-render" "$out/bowshock" --threads 1 "${view[@]}" "${sharp[@]}" \
+        --step-factor "$f" --integration "$integration" -o "$out/tradeoff-sharp/$integration-$f-r$r.exr" \
+        --timings "$out/tradeoff-sharp/$integration-$f-r$r.json"
+    done
+  done
+done
+"$bin/amrcast-report" tradeoff "$out"/tradeoff-sharp/*.json --reference "$out/reference-sharp.exr" \
+  -o "$res/tradeoff-sharp.md" --csv "$res/tradeoff-sharp.csv" --plot "$res/tradeoff-sharp.png" >/dev/null
 
 say "image error of the Fig. 7 renders"
 {
@@ -211,6 +231,15 @@ EOF
   cat <<EOF
 
 ![Speed against accuracy, Pareto front marked](results/tradeoff.png)
+
+### The same trade with a sharp transfer function
+
+\`--cmap viridis --opacity peaks:1.5,3.0\` (two opacity peaks 2% of the range wide), against a
+reference at step 0.05. Pre-integrated settings are marked "preintegrated".
+
+$(sed '1,2d' "$res/tradeoff-sharp.md")
+
+![Speed against accuracy, sharp transfer function](results/tradeoff-sharp.png)
 
 ## Peer comparison: OpenVDB's vdb_render on the same uniform mesh
 
