@@ -746,8 +746,10 @@ void chooseForTarget(const Options& o, Scene& s) {
   s.job.predictedPsnr = c.predictedPsnr;
   s.job.targetProbeSeconds = c.probeSeconds;
   std::fprintf(stderr,
-               "amrcast-render: --target-psnr %g: %s; predicted %.1f dB (%d probes, %.3f s)\n",
-               o.targetPsnr, c.describe().c_str(), c.predictedPsnr, c.probes, c.probeSeconds);
+               "amrcast-render: --target-psnr %g: %s; predicted %.1f dB (%d probes, %.3f s; the "
+               "8-bit cache's error %s at %.1f dB)\n",
+               o.targetPsnr, c.describe().c_str(), c.predictedPsnr, c.probes, c.probeSeconds,
+               c.cacheMeasured ? "measured" : "estimated", c.cacheErrorDb);
 }
 
 // One dataset folder in one process: its views, images and timings.

@@ -2,6 +2,7 @@
 #include "render/target.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -31,6 +32,17 @@ constexpr double kMarginDb = 0.5;  // predicted PSNR must clear the target by th
 
 double toDb(double rms) {
   return rms > 0 ? -20 * std::log10(rms) : 300;
+}
+
+// The RMS difference over all four channels (compareImages without its SSIM, which would cost
+// more than the probes).
+double rmsDifference(const Image& a, const Image& b) {
+  double sum = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    const double d = static_cast<double>(a.rgba[i]) - b.rgba[i];
+    sum += d * d;
+  }
+  return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
 }
 
 struct Probe {
@@ -63,16 +75,26 @@ class Ladder {
 
   // The RMS error left in the probe at step i against the converged image (Richardson).
   double predictedError(int i) {
-    const double d1 = compareImages(at(i).image, at(i + 1).image).rmse;
+    const double d1 = rmsDifference(at(i).image, at(i + 1).image);
     if (d1 == 0) return 0;
-    const double d2 = compareImages(at(i + 1).image, at(i + 2).image).rmse;
+    const double d2 = rmsDifference(at(i + 1).image, at(i + 2).image);
     const double r = d2 > 0 ? d1 / d2 : 1e9;
     // Slower than 1.25 per halving is not converging yet: a conservative 5 × the difference.
     return r > 1.25 ? d1 * r / (r - 1) : 5 * d1;
   }
 
-  // Seconds per sample over the probes so far (the cost model of this method).
-  double secondsPerSample() const { return samples_ > 0 ? seconds_ / samples_ : 0; }
+  // The cost model of this method: the marginal seconds per sample, the slope of the probes'
+  // times against their samples (least squares); their mean cost when the slope is not positive.
+  double secondsPerSample() const {
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& [i, p] : probes_) {
+      const double x = static_cast<double>(p.samples);
+      n += 1, sx += x, sy += p.seconds, sxx += x * x, sxy += x * p.seconds;
+    }
+    const double den = n * sxx - sx * sx;
+    const double slope = n >= 2 && den > 0 ? (n * sxy - sx * sy) / den : 0;
+    return slope > 0 ? slope : (samples_ > 0 ? seconds_ / static_cast<double>(samples_) : 0);
+  }
   double seconds() const { return seconds_; }
   int count() const { return count_; }
 
@@ -168,9 +190,8 @@ double quantizationEstimate(const Volume& q8, const Camera& probe, const Transfe
   const double h = 0.5 * q8.quantizer.step();
   RenderOptions p = o;
   p.stepFactor = 1;
-  return 0.29 * compareImages(renderVolume(q8, probe, shifted(tf, -h), p),
-                              renderVolume(q8, probe, shifted(tf, h), p))
-                    .rmse;
+  return 0.29 * rmsDifference(renderVolume(q8, probe, shifted(tf, -h), p),
+                              renderVolume(q8, probe, shifted(tf, h), p));
 }
 
 }  // namespace
@@ -178,6 +199,7 @@ double quantizationEstimate(const Volume& q8, const Camera& probe, const Transfe
 TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                              const LoadOptions& load, const TransferFunction& tf,
                              const Camera& view, const RenderOptions& base, double targetDb) {
+  const auto start = std::chrono::steady_clock::now();
   Camera probe = view;
   probe.width = std::max(16, (view.width + kShrink - 1) / kShrink);
   probe.height = std::max(16, (view.height + kShrink - 1) / kShrink);
@@ -193,17 +215,19 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   lq.data = DataKind::kQ8;
   const Volume q8 = loadVolume(folder, var, lq, tf, view, nullptr);
   // The 8-bit cache's error: estimated from q8 probes; measured (a q8 probe against a float
-  // one, where levels.vdb holds the data) when the estimate comes within 6 dB of the target.
+  // one, where levels.vdb holds the data) when the estimate comes within 3 dB of the target.
   std::unique_ptr<Volume> flt;
   double cap = quantizationEstimate(q8, probe, tf, o);
+  bool measured = false;
   s.probes += 2;
-  if (toDb(cap) < targetDb + kMarginDb + 6) try {
+  if (toDb(cap) < targetDb + kMarginDb + 3) try {
       LoadOptions lf = load;
       lf.data = DataKind::kFloat;
       flt = std::make_unique<Volume>(loadVolume(folder, var, lf, tf, view, nullptr));
       RenderOptions p = o;
       p.stepFactor = 1;
-      cap = compareImages(renderVolume(q8, probe, tf, p), renderVolume(*flt, probe, tf, p)).rmse;
+      cap = rmsDifference(renderVolume(q8, probe, tf, p), renderVolume(*flt, probe, tf, p));
+      measured = true;
       s.probes += 2;
     } catch (const Error&) {
       flt.reset();  // no float data: the cap cannot be measured, and float is not a choice
@@ -229,8 +253,10 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                                      [](const TargetChoice& a, const TargetChoice& b) {
                                        return a.predictedSeconds < b.predictedSeconds;
                                      });
-  c.probeSeconds = s.probeSeconds;
+  c.probeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   c.probes = s.probes;
+  c.cacheErrorDb = toDb(cap);
+  c.cacheMeasured = measured;
   return c;
 }
 

@@ -27,8 +27,10 @@ struct TargetChoice {
   double earlyTermination = 0.99;
   double predictedPsnr = 0;  // dB
   double predictedSeconds = 0;
-  double probeSeconds = 0;  // the probes' render time
+  double probeSeconds = 0;  // the whole choice: loading, probes, comparisons
   int probes = 0;
+  double cacheErrorDb = 0;       // the 8-bit cache's error (as a PSNR) taken into account
+  bool cacheMeasured = false;    // against float data, or estimated from q8 probes
   std::string describe() const;  // "adaptive sampling, step 1, point, q8 data, …"
 };
 
