@@ -48,7 +48,8 @@ int run(int argc, char** argv) {
   convert::ConvertOptions o;
   convert::SeriesOptions series;
   std::vector<std::string> inputs;
-  std::string vertexMode = "conforming", quantize = "linear", nonfinite = "error", maxMemory;
+  std::string vertexMode = "conforming", quantize = "linear", nonfinite = "error", maxMemory,
+              compress = "none";
   bool quiet = false, verbose = false;
   CLI::App app{
       "Converts a FLASH/PARAMESH HDF5 file (3D, or 2D in any geometry) into an amrcast dataset\n"
@@ -96,6 +97,11 @@ int run(int argc, char** argv) {
                  "8-bit mapping: linear, or log for fields spanning decades")
       ->capture_default_str()
       ->check(CLI::IsMember({"linear", "log"}));
+  app.add_option("--compress", compress,
+                 "the .q8 bricks: none (raw, memory-mapped), lz4 or zstd (each brick compressed "
+                 "on its own with Blosc, constant bricks as one value; decoded once when loaded)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "lz4", "zstd"}));
   app.add_option("--log-floor", o.logFloor,
                  "log mapping: smallest value kept (default: smallest positive)");
   app.add_option("--nonfinite", nonfinite,
@@ -115,6 +121,7 @@ int run(int argc, char** argv) {
   o.vertexMode =
       vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;
   o.quantize = quantize == "log" ? dataset::Mapping::kLog : dataset::Mapping::kLinear;
+  o.compress = dataset::parseCodec(compress);
   o.nonFinite = nonfinite == "zero"    ? dataset::NonFinitePolicy::kZero
                 : nonfinite == "clamp" ? dataset::NonFinitePolicy::kClamp
                                        : dataset::NonFinitePolicy::kError;

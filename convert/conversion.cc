@@ -329,6 +329,7 @@ Q8Header q8Header(const ConvertOptions& o, const Plan& p, const std::string& nam
   head.quantizer = q;
   head.nonFinite = o.nonFinite;
   head.nonFiniteCount = repaired;
+  head.codec = o.compress;
   return head;
 }
 
@@ -533,9 +534,17 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   m.command = o.commandLine;
   m.input = describeInput(o, info);
   m.vertexMode = o.vertexMode == VertexMode::kConforming ? "conforming" : "average";
-  m.options = {
-      p.vars,       dataset::toString(o.quantize),  o.logFloor,        o.uniform,   p.uniformVars,
-      o.uniformVdb, dataset::toString(o.nonFinite), o.allowUnbalanced, p.maxMemory, o.threads};
+  m.options = {p.vars,
+               dataset::toString(o.quantize),
+               o.logFloor,
+               o.uniform,
+               p.uniformVars,
+               o.uniformVdb,
+               dataset::toString(o.nonFinite),
+               o.allowUnbalanced,
+               p.maxMemory,
+               o.threads,
+               dataset::toString(o.compress)};
   m.dims = h.dims;
   m.geometry = info.geometry();
   m.domain = h.domain;

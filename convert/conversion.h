@@ -23,9 +23,10 @@ struct ConvertOptions {
   bool uniformVdb = false;                    // and uniform-<var>.vdb
   VertexMode vertexMode = VertexMode::kConforming;
   dataset::Mapping quantize = dataset::Mapping::kLinear;
-  double logFloor = 0;          // log mapping: 0 = the smallest positive value
-  std::uint64_t maxMemory = 0;  // 0: half the machine's memory
-  int threads = 0;              // 0: all cores
+  dataset::Codec compress = dataset::Codec::kNone;  // the .q8 files' per-brick compression
+  double logFloor = 0;                              // log mapping: 0 = the smallest positive value
+  std::uint64_t maxMemory = 0;                      // 0: half the machine's memory
+  int threads = 0;                                  // 0: all cores
   bool force = false;
   dataset::NonFinitePolicy nonFinite = dataset::NonFinitePolicy::kError;
   bool allowUnbalanced = false;

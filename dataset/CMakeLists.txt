@@ -1,8 +1,10 @@
 # The dataset folder: its names, manifest.json, the quantizer and the .q8 cache.
+# Blosc (Debian's libblosc-dev, which OpenVDB uses too) compresses .q8 bricks (--compress).
+find_library(AMRCAST_BLOSC_LIBRARY blosc REQUIRED)
 amrcast_library(dataset
   SOURCES float_grids.cc manifest.cc q8_cache.cc series.cc
   PUBLIC amrcast::common
-  PRIVATE ZLIB::ZLIB)
+  PRIVATE ZLIB::ZLIB ${AMRCAST_BLOSC_LIBRARY})
 
 # levels.vdb and the uniform .vdb: the only library that links OpenVDB. Always shared, beside
 # amrcast_dataset, so that a renderer can load it on demand (float_grids.h).

@@ -35,17 +35,12 @@ json inputJson(const ManifestInput& in) {
 
 json optionsJson(const Manifest& m) {
   const ManifestOptions& o = m.options;
-  return {{"variables", o.variables},
-          {"vertex_mode", m.vertexMode},
-          {"quantize", o.quantize},
-          {"log_floor", o.logFloor},
-          {"uniform", o.uniform},
-          {"uniform_variables", o.uniformVariables},
-          {"uniform_vdb", o.uniformVdb},
-          {"nonfinite", o.nonFinite},
-          {"allow_unbalanced", o.allowUnbalanced},
-          {"max_memory", o.maxMemory},
-          {"threads", o.threads}};
+  return {{"variables", o.variables},    {"vertex_mode", m.vertexMode},
+          {"quantize", o.quantize},      {"log_floor", o.logFloor},
+          {"uniform", o.uniform},        {"uniform_variables", o.uniformVariables},
+          {"uniform_vdb", o.uniformVdb}, {"nonfinite", o.nonFinite},
+          {"compress", o.compress},      {"allow_unbalanced", o.allowUnbalanced},
+          {"max_memory", o.maxMemory},   {"threads", o.threads}};
 }
 
 json variableJson(const ManifestVariable& v) {
@@ -203,6 +198,7 @@ void parseRecord(const JsonFields& f, const json& j, Manifest* m) {
   ManifestOptions& mo = m->options;
   if (f.has(o, "variables")) mo.variables = f.texts(o, "variables", "options");
   if (f.has(o, "quantize")) mo.quantize = f.text(o, "quantize", "options");
+  if (f.has(o, "compress")) mo.compress = f.text(o, "compress", "options");
   if (f.has(o, "log_floor")) mo.logFloor = f.number(o, "log_floor", "options");
   if (f.has(o, "uniform")) mo.uniform = f.boolean(o, "uniform", "options");
   if (f.has(o, "uniform_variables"))

@@ -36,6 +36,7 @@ struct ManifestOptions {
   bool allowUnbalanced = false;
   std::uint64_t maxMemory = 0;
   int threads = 0;
+  std::string compress = "none";  // the .q8 files' codec (--compress)
 };
 
 struct ManifestLevel {

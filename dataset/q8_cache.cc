@@ -1,6 +1,7 @@
 // The .q8 brick cache; layout in docs/formats.md.
 #include "dataset/q8_cache.h"
 
+#include <blosc.h>
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -19,7 +20,10 @@ namespace amrcast::dataset {
 namespace {
 
 constexpr char kMagic[8] = {'A', 'M', 'R', 'C', 'A', 'S', 'T', 'Q'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 1;                         // raw, aligned bricks
+constexpr std::uint32_t kCompressedVersion = 2;               // per-brick compression (Codec)
+constexpr std::uint32_t kCompressedFlag = 2;                  // flags bit 1
+enum : std::uint8_t { kRaw = 0, kConstant = 1, kBlosc = 2 };  // how a brick is stored
 constexpr std::uint64_t kHeaderSize = 256;
 constexpr std::uint64_t kEntrySize = 40;
 constexpr std::uint64_t kTrailerSize = 8;
@@ -61,7 +65,38 @@ bool mulOk(std::uint64_t a, std::uint64_t b, std::uint64_t* out) {
   return true;
 }
 
+// Brick i stored: nothing for a constant brick, Blosc's output where it is smaller, else raw.
+std::vector<std::uint8_t> storeBrick(const std::uint8_t* d, std::uint64_t n, const Q8Block& b,
+                                     Codec codec, std::uint8_t* kind) {
+  if (b.qmin == b.qmax) {
+    *kind = kConstant;
+    return {};
+  }
+  std::vector<std::uint8_t> out(n + BLOSC_MAX_OVERHEAD);
+  const int stored =
+      blosc_compress_ctx(codec == Codec::kZstd ? 5 : 9, BLOSC_NOSHUFFLE, 1, n, d, out.data(),
+                         out.size(), codec == Codec::kZstd ? "zstd" : "lz4", 0, 1);
+  if (stored <= 0 || static_cast<std::uint64_t>(stored) >= n) {
+    *kind = kRaw;
+    return std::vector<std::uint8_t>(d, d + n);
+  }
+  *kind = kBlosc;
+  out.resize(static_cast<std::size_t>(stored));
+  return out;
+}
+
 }  // namespace
+
+const char* toString(Codec c) {
+  return c == Codec::kLz4 ? "lz4" : c == Codec::kZstd ? "zstd" : "none";
+}
+
+Codec parseCodec(const std::string& name) {
+  if (name == "none") return Codec::kNone;
+  if (name == "lz4") return Codec::kLz4;
+  if (name == "zstd") return Codec::kZstd;
+  throw UsageError("--compress: unknown codec '" + name + "' (none, lz4 or zstd)");
+}
 
 const char* toString(Mapping m) {
   return m == Mapping::kLog ? "log" : "linear";
@@ -121,13 +156,34 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
   const std::uint64_t n = blocks.size();
   const std::uint64_t brickBytes =
       static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
-  const std::uint64_t stride = align(brickBytes);
+  const bool compressed = h.codec != Codec::kNone;
+  // Version 1: bricks at a 64-byte stride. Version 2: packed, each as storeBrick left it.
+  const std::uint64_t stride = compressed ? brickBytes : align(brickBytes);
   const std::uint64_t dataOffset = align(kHeaderSize + kEntrySize * n);
-  const std::uint64_t fileSize = dataOffset + stride * n + kTrailerSize;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    Q8Block& b = blocks[i];
+    const std::uint8_t* d = bricks[i];
+    b.qmin = 255;
+    b.qmax = 0;
+    for (std::uint64_t j = 0; j < brickBytes; ++j) {
+      b.qmin = std::min(b.qmin, d[j]);
+      b.qmax = std::max(b.qmax, d[j]);
+    }
+  }
+  std::vector<std::vector<std::uint8_t>> stored(compressed ? n : 0);
+  std::vector<std::uint8_t> kinds(compressed ? n : 0);
+  std::vector<std::uint64_t> offsets(n);
+  std::uint64_t end = dataOffset;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    offsets[i] = end;
+    if (compressed) stored[i] = storeBrick(bricks[i], brickBytes, blocks[i], h.codec, &kinds[i]);
+    end += compressed ? stored[i].size() : stride;
+  }
+  const std::uint64_t fileSize = end + kTrailerSize;
 
   std::vector<std::uint8_t> head(dataOffset, 0);
   std::memcpy(head.data(), kMagic, 8);
-  put<std::uint32_t>(head, 8, kVersion);
+  put<std::uint32_t>(head, 8, compressed ? kCompressedVersion : kVersion);
   put<std::uint32_t>(head, 12, static_cast<std::uint32_t>(kHeaderSize));
   std::memcpy(head.data() + 16, h.variable.data(), h.variable.size());
   for (int a = 0; a < 3; ++a) {
@@ -145,27 +201,22 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
   put<std::uint32_t>(head, 164, static_cast<std::uint32_t>(h.nonFinite));
   put<double>(head, 168, h.quantizer.floor);
   put<std::uint64_t>(head, 176, h.nonFiniteCount);
-  put<std::uint32_t>(head, 184, h.dense ? 1u : 0u);
+  put<std::uint32_t>(head, 184, (h.dense ? 1u : 0u) | (compressed ? kCompressedFlag : 0u));
+  put<std::uint32_t>(head, 188, static_cast<std::uint32_t>(h.codec));
   put<std::uint64_t>(head, 216, kHeaderSize);
   put<std::uint64_t>(head, 224, dataOffset);
   put<std::uint64_t>(head, 232, stride);
   put<std::uint64_t>(head, 240, fileSize);
   for (std::uint64_t i = 0; i < n; ++i) {
-    Q8Block& b = blocks[i];
-    const std::uint8_t* d = bricks[i];
-    b.qmin = 255;
-    b.qmax = 0;
-    for (std::uint64_t j = 0; j < brickBytes; ++j) {
-      b.qmin = std::min(b.qmin, d[j]);
-      b.qmax = std::max(b.qmax, d[j]);
-    }
+    const Q8Block& b = blocks[i];
     const std::uint64_t e = kHeaderSize + kEntrySize * i;
     put<std::int32_t>(head, e, b.level);
     head[e + 4] = b.leaf ? 1 : 2;
     head[e + 5] = b.qmin;
     head[e + 6] = b.qmax;
+    if (compressed) head[e + 7] = kinds[i];
     for (int a = 0; a < 3; ++a) put<std::int64_t>(head, e + 8 + 8 * a, b.coord[a]);
-    put<std::uint64_t>(head, e + 32, dataOffset + stride * i);
+    put<std::uint64_t>(head, e + 32, offsets[i]);
   }
 
   AtomicFile out(path);
@@ -174,12 +225,13 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
   bool ok = std::fwrite(head.data(), 1, head.size(), f) == head.size();
   uLong c = crc32(0L, Z_NULL, 0);
   c = crc32(c, head.data(), static_cast<uInt>(head.size()));
-  const std::vector<std::uint8_t> pad(stride - brickBytes, 0);
+  const std::vector<std::uint8_t> pad(compressed ? 0 : stride - brickBytes, 0);
   for (std::uint64_t i = 0; i < n && ok; ++i) {
-    ok = std::fwrite(bricks[i], 1, brickBytes, f) == brickBytes;
+    const std::uint8_t* d = compressed ? stored[i].data() : bricks[i];
+    const std::uint64_t bytes = compressed ? stored[i].size() : brickBytes;
+    ok = bytes == 0 || std::fwrite(d, 1, bytes, f) == bytes;
     ok = ok && (pad.empty() || std::fwrite(pad.data(), 1, pad.size(), f) == pad.size());
-    const std::uint8_t* d = bricks[i];
-    for (std::uint64_t left = brickBytes; left > 0;) {
+    for (std::uint64_t left = bytes; left > 0;) {
       const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(left, 1u << 30));
       c = crc32(c, d, chunk);
       d += chunk;
@@ -218,9 +270,11 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
   try {
     const std::uint8_t* b = base_;
     if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .q8 cache (bad magic)");
-    if (get<std::uint32_t>(b, 8) != kVersion)
-      fail(".q8 version " + std::to_string(get<std::uint32_t>(b, 8)) +
-           " is not supported (this amrcast reads version " + std::to_string(kVersion) + ")");
+    const std::uint32_t version = get<std::uint32_t>(b, 8);
+    if (version != kVersion && version != kCompressedVersion)
+      fail(".q8 version " + std::to_string(version) +
+           " is not supported (this amrcast reads versions 1 and 2)");
+    const bool compressed = version == kCompressedVersion;
     if (get<std::uint32_t>(b, 12) != kHeaderSize) fail("bad header size");
     if (get<std::uint64_t>(b, 240) != size_) {
       fail("file size " + std::to_string(size_) + " differs from the recorded " +
@@ -275,21 +329,25 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       fail("bad log floor");
     }
     h.nonFiniteCount = get<std::uint64_t>(b, 176);
-    const std::uint32_t flags = get<std::uint32_t>(b, 184);
-    if (flags > 1 || get<std::uint32_t>(b, 188) != 0 || get<std::uint64_t>(b, 248) != 0)
+    const std::uint32_t flags = get<std::uint32_t>(b, 184), codec = get<std::uint32_t>(b, 188);
+    if ((flags & ~(1u | kCompressedFlag)) != 0 || ((flags & kCompressedFlag) != 0) != compressed ||
+        get<std::uint64_t>(b, 248) != 0 || (compressed ? codec < 1 || codec > 2 : codec != 0))
       fail("bad flags");
-    h.dense = flags == 1;
+    h.dense = (flags & 1u) != 0;
+    h.codec = static_cast<Codec>(codec);
     const std::uint64_t brickBytes =
         static_cast<std::uint64_t>(h.brickVerts.i) * h.brickVerts.j * h.brickVerts.k;
     std::uint64_t table = 0, bricks = 0;
-    if (!mulOk(n, kEntrySize, &table) || !mulOk(n, align(brickBytes), &bricks))
+    if (!mulOk(n, kEntrySize, &table) || !mulOk(n, compressed ? 0 : align(brickBytes), &bricks))
       fail("bad block count");
     dataOffset_ = get<std::uint64_t>(b, 224);
     stride_ = get<std::uint64_t>(b, 232);
     if (get<std::uint64_t>(b, 216) != kHeaderSize) fail("bad block table offset");
     if (table > size_ || dataOffset_ != align(kHeaderSize + table)) fail("bad data offset");
-    if (stride_ != align(brickBytes)) fail("bad brick stride");
-    if (bricks > size_ || dataOffset_ + bricks + kTrailerSize != size_)
+    if (stride_ != (compressed ? brickBytes : align(brickBytes))) fail("bad brick stride");
+    if (!compressed && (bricks > size_ || dataOffset_ + bricks + kTrailerSize != size_))
+      fail("sizes do not add up to the file size");
+    if (compressed && dataOffset_ + kTrailerSize > size_)
       fail("sizes do not add up to the file size");
     if (h.dense && n != 1) fail("a dense cache holds exactly one brick");
     blocks_.resize(n);
@@ -303,16 +361,20 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
       blk.leaf = b[e + 4] == 1;
       blk.qmin = b[e + 5];
       blk.qmax = b[e + 6];
-      if (b[e + 7] != 0) fail(where + "bad padding");
+      if (b[e + 7] != 0 && !compressed) fail(where + "bad padding");
       for (int a = 0; a < 3; ++a) {
         blk.coord[a] = get<std::int64_t>(b, e + 8 + 8 * a);
         const std::int64_t limit = h.rootBlocks[a] << std::min(blk.level, 40);
         if (blk.coord[a] < 0 || blk.coord[a] >= limit)
           fail(where + "coordinates outside the domain");
       }
-      if (get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i)
+      if (!compressed && get<std::uint64_t>(b, e + 32) != dataOffset_ + stride_ * i)
         fail(where + "bad brick offset");
-      if (verify != Verify::kFull) continue;
+    }
+    if (compressed) readTable(brickBytes);
+    for (std::uint64_t i = 0; i < n && verify == Verify::kFull; ++i) {
+      const Q8Block& blk = blocks_[i];
+      const std::string where = "block " + std::to_string(i + 1) + ": ";
       std::uint8_t lo = 255, hi = 0;
       const std::uint8_t* d = brick(i);
       for (std::uint64_t j = 0; j < brickBytes; ++j) {
@@ -326,6 +388,62 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
     base_ = nullptr;
     throw;
   }
+}
+
+// A compressed cache's table: offsets in order within the data, and each brick's stored form
+// consistent with its size (raw: the brick's bytes; constant: none, and min = max; Blosc: a
+// valid Blosc buffer that decodes to the brick's bytes).
+void Q8File::readTable(std::uint64_t brickBytes) {
+  const std::uint64_t n = blocks_.size(), end = size_ - kTrailerSize;
+  offsets_.resize(n);
+  sizes_.resize(n);
+  kinds_.resize(n);
+  decoded_.resize(n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const std::uint64_t e = kHeaderSize + kEntrySize * i;
+    offsets_[i] = get<std::uint64_t>(base_, e + 32);
+    kinds_[i] = base_[e + 7];
+  }
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const std::string where = path_ + ": block " + std::to_string(i + 1) + ": ";
+    const std::uint64_t next = i + 1 < n ? offsets_[i + 1] : end;
+    if (offsets_[i] < dataOffset_ || offsets_[i] > next || next > end)
+      throw FormatError(where + "bad brick offset");
+    sizes_[i] = next - offsets_[i];
+    const std::uint8_t kind = kinds_[i];
+    bool ok = false;
+    if (kind == kRaw) {
+      ok = sizes_[i] == brickBytes;
+    } else if (kind == kConstant) {
+      ok = sizes_[i] == 0 && blocks_[i].qmin == blocks_[i].qmax;
+    } else if (kind == kBlosc) {
+      std::size_t decoded = 0;
+      ok = sizes_[i] >= BLOSC_MIN_HEADER_LENGTH &&
+           blosc_cbuffer_validate(base_ + offsets_[i], sizes_[i], &decoded) == 0 &&
+           decoded == brickBytes;
+    }
+    if (!ok) throw FormatError(where + "bad stored brick (kind " + std::to_string(kind) + ")");
+  }
+  if (n > 0 && offsets_[0] != dataOffset_) throw FormatError(path_ + ": bad data offset");
+}
+
+std::uint64_t Q8File::storedBytes(std::size_t i) const {
+  return header_.codec == Codec::kNone ? stride_ : sizes_[i];
+}
+
+const std::uint8_t* Q8File::decoded(std::size_t i) const {
+  if (kinds_[i] == kRaw) return base_ + offsets_[i];
+  std::lock_guard<std::mutex> lock(decodeMutex_);
+  if (decoded_[i]) return decoded_[i].get();
+  const std::uint64_t n = stride_;  // the brick's bytes
+  auto out = std::make_unique<std::uint8_t[]>(n);
+  if (kinds_[i] == kConstant) {
+    std::memset(out.get(), blocks_[i].qmin, n);
+  } else if (blosc_decompress_ctx(base_ + offsets_[i], out.get(), n, 1) != static_cast<int>(n)) {
+    throw FormatError(path_ + ": block " + std::to_string(i + 1) + ": cannot decode its brick");
+  }
+  decoded_[i] = std::move(out);
+  return decoded_[i].get();
 }
 
 Q8File::~Q8File() {

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,12 @@ struct Quantizer {
   double map(double v) const;
 };
 
+// Per-brick lossless compression of a .q8 cache (docs/formats.md, version 2): Blosc with LZ4 or
+// Zstandard inside; constant bricks stored as their one value either way.
+enum class Codec { kNone, kLz4, kZstd };
+const char* toString(Codec c);
+Codec parseCodec(const std::string& name);  // throws UsageError naming --compress
+
 struct Q8Header {
   std::string variable;
   Box3 domain;
@@ -46,7 +54,8 @@ struct Q8Header {
   Quantizer quantizer;
   NonFinitePolicy nonFinite = NonFinitePolicy::kError;
   std::uint64_t nonFiniteCount = 0;
-  bool dense = false;  // one brick holding a whole uniform lattice
+  bool dense = false;          // one brick holding a whole uniform lattice
+  Codec codec = Codec::kNone;  // kNone: version 1, bricks stored raw and aligned
 };
 
 struct Q8Block {
@@ -75,15 +84,31 @@ class Q8File {
 
   const Q8Header& header() const { return header_; }
   const std::vector<Q8Block>& blocks() const { return blocks_; }
-  const std::uint8_t* brick(std::size_t i) const { return base_ + dataOffset_ + i * stride_; }
+  // Brick i's (n+1)³ bytes: in the mapping, or decoded once (a compressed cache) and kept for
+  // the file's life. Thread-safe.
+  const std::uint8_t* brick(std::size_t i) const {
+    if (header_.codec == Codec::kNone) return base_ + dataOffset_ + i * stride_;
+    return decoded(i);
+  }
   std::uint64_t fileSize() const { return size_; }
+  // Stored bytes of brick i (a compressed cache's may be 0: a constant brick).
+  std::uint64_t storedBytes(std::size_t i) const;
 
  private:
+  const std::uint8_t* decoded(std::size_t i) const;
+  void readTable(std::uint64_t brickBytes);
+
   std::string path_;
   const std::uint8_t* base_ = nullptr;
   std::uint64_t size_ = 0, dataOffset_ = 0, stride_ = 0;
   Q8Header header_;
   std::vector<Q8Block> blocks_;
+  // A compressed cache: each brick's offset and stored size, how it is stored (0 raw, 1
+  // constant, 2 Blosc), and the bricks decoded so far.
+  std::vector<std::uint64_t> offsets_, sizes_;
+  std::vector<std::uint8_t> kinds_;
+  mutable std::vector<std::unique_ptr<std::uint8_t[]>> decoded_;
+  mutable std::mutex decodeMutex_;
 };
 
 }  // namespace amrcast::dataset

@@ -58,8 +58,12 @@ StorageReport storageReport(const dataset::Manifest& m) {
      << "Sizes are per variable. Measured: the uniform float row is `uniform-<var>.vdb` (OpenVDB, "
      << "compressed) when written, the AMR float-vertex row is `levels.vdb` per variable (OpenVDB, "
         "with "
-     << "topology grids), the uint8 rows are the `.q8` files (header, table, 64-byte-aligned "
-        "bricks).\n\n";
+     << "topology grids), the uint8 rows are the `.q8` files ("
+     << (m.options.compress == "none"
+             ? std::string("header, table, 64-byte-aligned bricks")
+             : "header, table, bricks compressed one by one with " + m.options.compress +
+                   " (Blosc), constant bricks as one value; the formula is the raw size")
+     << ").\n\n";
   md << "| form | formula | bytes (formula) | bytes (measured) | uniform uint8 ÷ this "
         "|\n|---|---|---:|---:|---:|\n";
   csv << "form,formula,formula_bytes,measured_bytes,uniform_u8_over_this\n";

@@ -8,6 +8,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "common/image.h"
 #include "dataset/float_grids.h"
 #include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
@@ -87,6 +88,34 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
   test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
   EXPECT_EQ(info.exitCode, 0) << info.err;
   EXPECT_NE(info.out.find("361 (316 leaves) in 7 levels"), std::string::npos) << info.out;
+}
+
+// --compress: the same bricks and the same image from a far smaller cache; the storage table's
+// ratio is the measured file's.
+TEST_F(ConvertCli, CompressedCacheRendersTheSameImage) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode,
+            0);
+  for (const char* c : {"none", "zstd"}) {
+    test::CommandResult r =
+        convert(dir_ + "/bow -o " + dir_ + "/" + c + " --vars dens --compress " + c);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    r = test::run(test::tool("amrcast-render") + " " + dir_ + "/" + c + " --size 96x96 -o " + dir_ +
+                  "/" + c + ".exr");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+  }
+  const dataset::Manifest raw = dataset::readManifest(dir_ + "/none");
+  const dataset::Manifest zstd = dataset::readManifest(dir_ + "/zstd");
+  EXPECT_EQ(zstd.options.compress, "zstd");
+  EXPECT_LT(zstd.storage.q8Bytes * 3, raw.storage.q8Bytes);
+  EXPECT_GT(zstd.storage.ratioUniformU8ToQ8, 1000) << "the paper reports about 800";
+  EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/zstd/dens.q8")),
+            zstd.variable("dens")->q8Bytes);
+  const Image a = readExr(dir_ + "/none.exr"), b = readExr(dir_ + "/zstd.exr");
+  ASSERT_EQ(a.rgba.size(), b.rgba.size());
+  EXPECT_TRUE(a.rgba == b.rgba) << "the same bricks render the same image";
+  test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/zstd");
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(convert(dir_ + "/bow -o " + dir_ + "/x --compress gzip").exitCode, 0);
 }
 
 TEST_F(ConvertCli, UniformMeshAndVdbOnASmallTree) {

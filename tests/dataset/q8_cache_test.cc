@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 
@@ -22,7 +23,7 @@ using convert::VertexField;
 
 // Quantizes a vertex field and writes it as the converter does.
 std::string writeField(const std::string& path, const Hierarchy& h, const VertexField& f,
-                       const Quantizer& q) {
+                       const Quantizer& q, Codec codec = Codec::kNone) {
   std::vector<std::uint8_t> bytes(f.data.size());
   for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(f.data[i]);
   Q8Header head;
@@ -33,6 +34,7 @@ std::string writeField(const std::string& path, const Hierarchy& h, const Vertex
   head.levelCount = static_cast<std::uint32_t>(h.levelCount());
   head.brickVerts = f.verts;
   head.quantizer = q;
+  head.codec = codec;
   std::vector<Q8Block> table(h.blocks.size());
   std::vector<const std::uint8_t*> bricks;
   for (std::size_t b = 0; b < h.blocks.size(); ++b) {
@@ -121,13 +123,43 @@ TEST(Q8Cache, LogModeSpansSixtyDecades) {
   EXPECT_LE(worst, 0.5 * q.step() + 1e-6) << "decades";
 }
 
-TEST(Q8Cache, EveryCorruptedByteIsRejected) {
+// Compressed caches hold the same bricks byte for byte, constant ones as their value, in a
+// smaller file.
+TEST(Q8Cache, CompressedCachesHoldTheSameBricks) {
+  Hierarchy h = synth::bowShock({});
+  h.variables.resize(1);  // dens
+  const VertexField f = computeVertexField(h, h.variables[0]);
+  const Quantizer q = Quantizer::make(Mapping::kLinear, f.min, f.max, 0);
+  const std::string dir = test::scratchDir("q8codec");
+  const Q8File raw(writeField(dir + "/raw.q8", h, f, q));
+  EXPECT_EQ(raw.header().codec, Codec::kNone);
+  const std::uint64_t n = f.perBlock();
+  for (Codec c : {Codec::kLz4, Codec::kZstd}) {
+    const Q8File packed(writeField(dir + "/" + toString(c) + ".q8", h, f, q, c));
+    EXPECT_EQ(packed.header().codec, c);
+    EXPECT_LT(packed.fileSize() * 2, raw.fileSize()) << toString(c);
+    int constant = 0;
+    for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+      ASSERT_EQ(std::memcmp(packed.brick(b), raw.brick(b), n), 0) << toString(c) << " block " << b;
+      EXPECT_EQ(packed.brick(b), packed.brick(b)) << "decoded once, then kept";
+      constant += packed.storedBytes(b) == 0 ? 1 : 0;
+      EXPECT_EQ(packed.blocks()[b].qmin, raw.blocks()[b].qmin);
+    }
+    EXPECT_GT(constant, 50) << "the bow shock's free stream is stored as single values";
+  }
+  EXPECT_EQ(parseCodec("zstd"), Codec::kZstd);
+  EXPECT_THROW(parseCodec("gzip"), UsageError);
+}
+
+class Q8Corruption : public ::testing::TestWithParam<Codec> {};
+
+TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
   Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {2, 2, 2});
   synth::addField(h, "d", [](Vec3 p) { return p.x + 2 * p.y; });
   VertexField f = computeVertexField(h, h.variables[0]);
   const std::string dir = test::scratchDir("q8corrupt");
-  const std::string good =
-      readAll(writeField(dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0)));
+  const std::string good = readAll(writeField(
+      dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0), GetParam()));
   ASSERT_GT(good.size(), 300u);
   EXPECT_NO_THROW(Q8File(dir + "/d.q8"));
   const std::string bad = dir + "/bad.q8";
@@ -151,18 +183,21 @@ TEST(Q8Cache, EveryCorruptedByteIsRejected) {
   writeAll(bad, good + "x");
   EXPECT_THROW(Q8File{bad}, FormatError);
   EXPECT_THROW(Q8File{dir + "/missing.q8"}, FormatError);
-  // Another version (bytes 8..11) is refused with both versions named.
-  std::string v2 = good;
-  v2[8] = 2;
-  writeAll(bad, v2);
+  // Another version (bytes 8..11) is refused with the versions read named.
+  std::string v3 = good;
+  v3[8] = 3;
+  writeAll(bad, v3);
   try {
     Q8File file(bad);
-    ADD_FAILURE() << "version 2 was accepted";
+    ADD_FAILURE() << "version 3 was accepted";
   } catch (const FormatError& e) {
     EXPECT_EQ(std::string(e.what()),
-              bad + ": .q8 version 2 is not supported (this amrcast reads version 1)");
+              bad + ": .q8 version 3 is not supported (this amrcast reads versions 1 and 2)");
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Q8Cache, Q8Corruption,
+                         ::testing::Values(Codec::kNone, Codec::kLz4, Codec::kZstd));
 
 TEST(Q8Cache, QuantizerEdges) {
   const Quantizer q = Quantizer::make(Mapping::kLinear, -1, 3, 0);
