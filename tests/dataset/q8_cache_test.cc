@@ -176,6 +176,18 @@ TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
       }
     }
   }
+  // Without the checksum (what a renderer maps), a wrong brick offset or kind is still refused.
+  const std::size_t blocks = h.blocks.size();
+  for (std::size_t i = 0; i < blocks; ++i) {
+    for (std::size_t k : {std::size_t(7), std::size_t(32), std::size_t(33), std::size_t(39)}) {
+      std::string b = good;
+      const std::size_t at = 256 + 40 * i + k;
+      b[at] = static_cast<char>(b[at] ^ (k == 7 ? 0x03 : 0x01));
+      writeAll(bad, b);
+      EXPECT_THROW(Q8File(bad, Q8File::Verify::kStructure), FormatError)
+          << "block " << i << " byte " << k;
+    }
+  }
   for (std::size_t n : {std::size_t(0), std::size_t(7), std::size_t(100), good.size() - 1}) {
     writeAll(bad, good.substr(0, n));
     EXPECT_THROW(Q8File{bad}, FormatError) << "truncated to " << n;
