@@ -20,8 +20,17 @@ if [[ "${AMRCAST_SKIP_SANITIZERS:-0}" != 1 ]]; then
   # Everything but MPI with LeakSanitizer on; then the MPI cases with it off: Open MPI dlcloses its
   # components at MPI_Finalize, so their allocations' stacks end in "<unknown module>" and no
   # suppression by library can name them (open-mpi/ompi#12584). Address and UB checks stay on.
-  (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-    ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E "$mpi")
+  # LeakSanitizer's own stop-the-world tracer now and then crashes at a process's exit ("Tracer
+  # caught signal 11 … LeakSanitizer has encountered a fatal error", google/sanitizers#1353):
+  # not a leak and not a test's failure. Only then are the failed tests run once more.
+  if ! (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+    ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E "$mpi"); then
+    log="$asan/Testing/Temporary/LastTest.log"
+    grep -q "LeakSanitizer has encountered a fatal error" "$log" || exit 1
+    echo "== LeakSanitizer's tracer crashed (google/sanitizers#1353): the failed tests once more =="
+    (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+      ctest --output-on-failure --timeout 1200 --rerun-failed)
+  fi
   (cd "$asan" && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
     ctest --output-on-failure --timeout 1200 -R "$mpi")
 fi
