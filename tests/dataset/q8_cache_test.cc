@@ -154,7 +154,8 @@ TEST(Q8Cache, CompressedCachesHoldTheSameBricks) {
 class Q8Corruption : public ::testing::TestWithParam<Codec> {};
 
 TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
-  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {1, 1, 1}}, {1, 1, 1}, {2, 2, 2});
+  // Three blocks, so that a brick has neighbours whose offsets bound it.
+  Hierarchy h = synth::makeRoots(3, {{0, 0, 0}, {3, 1, 1}}, {3, 1, 1}, {2, 2, 2});
   synth::addField(h, "d", [](Vec3 p) { return p.x + 2 * p.y; });
   VertexField f = computeVertexField(h, h.variables[0]);
   const std::string dir = test::scratchDir("q8corrupt");
