@@ -27,9 +27,11 @@ if [[ "${AMRCAST_SKIP_SANITIZERS:-0}" != 1 ]]; then
     ctest --output-on-failure --parallel "$(nproc)" --timeout 1200 -E "$mpi"); then
     log="$asan/Testing/Temporary/LastTest.log"
     grep -q "LeakSanitizer has encountered a fatal error" "$log" || exit 1
-    echo "== LeakSanitizer's tracer crashed (google/sanitizers#1353): the failed tests once more =="
+    # By name: CTest's numbers of gtest-discovered tests change between invocations.
+    failed=$(cut -d: -f2- "$asan/Testing/Temporary/LastTestsFailed.log" | paste -sd'|')
+    echo "== LeakSanitizer's tracer crashed (google/sanitizers#1353): once more: $failed =="
     (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-      ctest --output-on-failure --timeout 1200 --rerun-failed)
+      ctest --output-on-failure --timeout 1200 -R "^($failed)\$")
   fi
   (cd "$asan" && ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
     ctest --output-on-failure --timeout 1200 -R "$mpi")
