@@ -95,7 +95,6 @@ class Ladder {
     const double slope = n >= 2 && den > 0 ? (n * sxy - sx * sy) / den : 0;
     return slope > 0 ? slope : (samples_ > 0 ? seconds_ / static_cast<double>(samples_) : 0);
   }
-  double seconds() const { return seconds_; }
   int count() const { return count_; }
 
  private:
@@ -116,7 +115,6 @@ struct Search {
   double etBound;  // early termination's error bound
   std::vector<TargetChoice> met;
   TargetChoice best;  // the highest predicted PSNR, for the refusal
-  double probeSeconds = 0;
   int probes = 0;
 
   // Walks the ladders of both integration methods down in step, to the first setting of each
@@ -159,7 +157,6 @@ struct Search {
       if (std::none_of(live.begin(), live.end(), [](bool l) { return l; })) break;
     }
     for (const auto& l : ladders) {
-      probeSeconds += l->seconds();
       probes += l->count();
     }
   }
