@@ -181,6 +181,9 @@ int run(int argc, char** argv) {
 
   amrcast::flash::ReadOptions ro;
   ro.variables = o.vars;
+  // Ranges from one streaming pass: bounded memory on files of any size.
+  ro.loadFields = false;
+  ro.scanFields = true;
   ro.validate.allowUnbalanced = o.allowUnbalanced;
   amrcast::flash::FlashData d;
   try {
@@ -201,14 +204,12 @@ int run(int argc, char** argv) {
   const Hierarchy& h = d.hierarchy;
 
   std::vector<Stats> stats;
-  for (const amrcast::Variable& v : h.variables) {
+  for (const amrcast::flash::VariableRange& r : d.ranges) {
     Stats s;
-    s.name = v.name;
-    double lo, hi;
-    amrcast::leafRange(h, v, &lo, &hi);
-    if (lo <= hi) {
-      s.min = lo;
-      s.max = hi;
+    s.name = r.name;
+    if (r.min <= r.max) {
+      s.min = r.min;
+      s.max = r.max;
     }
     stats.push_back(s);
   }

@@ -290,29 +290,51 @@ std::vector<Violation> validateStructure(const Hierarchy& h, const ValidateOptio
   return out;
 }
 
+FieldScan::FieldScan(const Hierarchy& h, std::string name, std::size_t maxViolations)
+    : h_(h),
+      name_(std::move(name)),
+      maxViolations_(maxViolations),
+      min_(std::numeric_limits<double>::infinity()),
+      max_(-min_) {}
+
+void FieldScan::add(int first, int count, const float* cells) {
+  const std::int64_t n = h_.cellsPerBlock();
+  for (int i = 0; i < count; ++i) {
+    const int b = first + i;
+    const float* p = cells + i * n;
+    const bool leaf = h_.blocks[b].leaf;
+    std::int64_t nan = 0, inf = 0;
+    for (std::int64_t c = 0; c < n; ++c) {
+      const double x = p[c];
+      if (std::isnan(x)) {
+        ++nan;
+      } else if (std::isinf(x)) {
+        ++inf;
+      } else if (leaf) {
+        min_ = std::min(min_, x);
+        max_ = std::max(max_, x);
+      }
+    }
+    if (nan + inf > 0 && violations_.size() < maxViolations_) {
+      std::string what;
+      if (nan) what += std::to_string(nan) + " NaN";
+      if (inf) what += std::string(nan ? " and " : "") + std::to_string(inf) + " Inf";
+      violations_.push_back(makeViolation(h_, b, "nonfinite",
+                                          "variable '" + name_ + "' has " + what +
+                                              " value(s) (use --nonfinite=zero|clamp to repair)"));
+    }
+  }
+}
+
 std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolations) {
   std::vector<Violation> out;
   const std::int64_t cells = h.cellsPerBlock();
   for (const Variable& v : h.variables) {
     if (v.data.size() != h.blocks.size() * static_cast<std::size_t>(cells)) continue;
-    for (std::size_t b = 0; b < h.blocks.size() && out.size() < maxViolations; ++b) {
-      std::int64_t nan = 0, inf = 0;
-      const float* p = v.data.data() + b * cells;
-      for (std::int64_t c = 0; c < cells; ++c) {
-        if (std::isnan(p[c]))
-          ++nan;
-        else if (std::isinf(p[c]))
-          ++inf;
-      }
-      if (nan + inf > 0) {
-        std::string what;
-        if (nan) what += std::to_string(nan) + " NaN";
-        if (inf) what += std::string(nan ? " and " : "") + std::to_string(inf) + " Inf";
-        out.push_back(makeViolation(h, static_cast<int>(b), "nonfinite",
-                                    "variable '" + v.name + "' has " + what +
-                                        " value(s) (use --nonfinite=zero|clamp to repair)"));
-      }
-    }
+    if (out.size() >= maxViolations) break;
+    FieldScan scan(h, v.name, maxViolations - out.size());
+    scan.add(0, static_cast<int>(h.blocks.size()), v.data.data());
+    for (Violation& x : scan.violations()) out.push_back(std::move(x));
   }
   return out;
 }
@@ -353,19 +375,10 @@ void restrictToParents(Hierarchy& h) {
 }
 
 void leafRange(const Hierarchy& h, const Variable& v, double* lo, double* hi) {
-  *lo = std::numeric_limits<double>::infinity();
-  *hi = -*lo;
-  const std::int64_t cells = h.cellsPerBlock();
-  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
-    if (!h.blocks[b].leaf) continue;
-    for (std::int64_t c = 0; c < cells; ++c) {
-      const double x = v.data[b * cells + c];
-      if (std::isfinite(x)) {
-        *lo = std::min(*lo, x);
-        *hi = std::max(*hi, x);
-      }
-    }
-  }
+  FieldScan scan(h, v.name, 0);
+  scan.add(0, static_cast<int>(h.blocks.size()), v.data.data());
+  *lo = scan.min();
+  *hi = scan.max();
 }
 
 }  // namespace amrcast

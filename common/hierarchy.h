@@ -100,6 +100,25 @@ std::vector<Violation> validateStructure(const Hierarchy& h, const ValidateOptio
 // NaN and ±Inf cells of every loaded variable, one violation per (variable, block).
 std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolations = 100);
 
+// What leafRange() and findNonFinite() find in one variable, fed a run of blocks at a time, so
+// that a variable can be streamed through in chunks of any size with the same answers.
+class FieldScan {
+ public:
+  FieldScan(const Hierarchy& h, std::string name, std::size_t maxViolations = 100);
+  // The cells of blocks first … first + count − 1, back to back (x fastest in each block).
+  void add(int first, int count, const float* cells);
+  double min() const { return min_; }  // over finite leaf cells: min() > max() when none
+  double max() const { return max_; }
+  std::vector<Violation>& violations() { return violations_; }
+
+ private:
+  const Hierarchy& h_;
+  std::string name_;
+  std::size_t maxViolations_;
+  double min_, max_;
+  std::vector<Violation> violations_;
+};
+
 // Parents get the average of their children, finest level first (FLASH's node type 3 blocks may
 // hold stale data). Fields must be loaded for every block.
 void restrictToParents(Hierarchy& h);

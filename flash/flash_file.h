@@ -74,17 +74,29 @@ class FlashFile {
   BlockTable table_;
 };
 
+// The finite range of a variable over the leaves' cells; min > max when there is none.
+struct VariableRange {
+  std::string name;
+  double min = 0, max = 0;
+};
+
 // A whole file read into a linked hierarchy, with everything found wrong with it.
 struct FlashData {
   FlashInfo info;
   Hierarchy hierarchy;
   std::vector<Violation> violations;  // geometry, gid, structure and non-finite values
+  std::vector<VariableRange> ranges;  // of the variables loaded or scanned
   bool usable = false;
 };
 
 struct ReadOptions {
   std::vector<std::string> variables;  // empty: all
   bool loadFields = true;
+  // With loadFields false: stream the variables through in chunks of about scanChunkBytes
+  // instead, for their ranges and non-finite values. The answers are those of loading them;
+  // memory stays bounded by the chunk whatever the file's size.
+  bool scanFields = false;
+  std::size_t scanChunkBytes = std::size_t{16} << 20;
   ValidateOptions validate;
 };
 FlashData readFlash(const std::string& path, const ReadOptions& options = {});

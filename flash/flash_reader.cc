@@ -496,6 +496,36 @@ std::vector<float> FlashFile::readVariable(const std::string& name,
   return out;
 }
 
+namespace {
+
+// readFlash's streaming pass: each variable in runs of blocks, in file order, so that ranges
+// and violations come out as findNonFinite() and leafRange() give them for loaded data.
+void scanVariables(const FlashFile& file, const Hierarchy& h, const std::vector<std::string>& vars,
+                   const ReadOptions& options, FlashData* d) {
+  const std::size_t blockBytes = static_cast<std::size_t>(h.cellsPerBlock()) * sizeof(float);
+  const int total = static_cast<int>(h.blocks.size());
+  const int chunk = static_cast<int>(
+      std::clamp<std::size_t>(options.scanChunkBytes / std::max<std::size_t>(blockBytes, 1), 1,
+                              static_cast<std::size_t>(std::max(total, 1))));
+  std::vector<int> blocks;
+  for (const std::string& name : vars) {
+    const std::size_t room = options.validate.maxViolations > d->violations.size()
+                                 ? options.validate.maxViolations - d->violations.size()
+                                 : 0;
+    FieldScan scan(h, name, room);
+    for (int first = 0; first < total; first += chunk) {
+      const int count = std::min(chunk, total - first);
+      blocks.resize(static_cast<std::size_t>(count));
+      for (int i = 0; i < count; ++i) blocks[static_cast<std::size_t>(i)] = first + i;
+      scan.add(first, count, file.readVariable(name, blocks).data());
+    }
+    for (Violation& v : scan.violations()) d->violations.push_back(std::move(v));
+    d->ranges.push_back({name, scan.min(), scan.max()});
+  }
+}
+
+}  // namespace
+
 FlashData readFlash(const std::string& path, const ReadOptions& options) {
   FlashFile file(path);
   FlashData d;
@@ -507,11 +537,19 @@ FlashData readFlash(const std::string& path, const ReadOptions& options) {
   if (!d.usable) return d;
   for (Violation& v : validateStructure(d.hierarchy, options.validate))
     d.violations.push_back(std::move(v));
+  const std::vector<std::string> vars =
+      options.variables.empty() ? d.info.variables : options.variables;
   if (options.loadFields) {
-    std::vector<std::string> vars =
-        options.variables.empty() ? d.info.variables : options.variables;
     for (const std::string& v : vars) d.hierarchy.variables.push_back({v, file.readVariable(v)});
-    for (Violation& v : findNonFinite(d.hierarchy)) d.violations.push_back(std::move(v));
+    for (Violation& v : findNonFinite(d.hierarchy, options.validate.maxViolations))
+      d.violations.push_back(std::move(v));
+    for (const Variable& v : d.hierarchy.variables) {
+      VariableRange r{v.name, 0, 0};
+      leafRange(d.hierarchy, v, &r.min, &r.max);
+      d.ranges.push_back(r);
+    }
+  } else if (options.scanFields) {
+    scanVariables(file, d.hierarchy, vars, options, &d);
   }
   return d;
 }

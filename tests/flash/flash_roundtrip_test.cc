@@ -3,6 +3,8 @@
 // and reading chosen blocks by hyperslab.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "common/error.h"
 #include "flash/flash_file.h"
 #include "synth/datasets.h"
@@ -88,6 +90,47 @@ TEST(FlashRoundTrip, ReadsChosenBlocksAndVariablesByHyperslab) {
   EXPECT_EQ(d.hierarchy.variables[0].name, "magy");
   EXPECT_THROW(f.readVariable("nope"), FormatError);
   EXPECT_THROW(f.readVariable("dens", {361}), FormatError);
+}
+
+// amrcast-info's streaming pass: in chunks of one block, of seven, or the whole file, ranges and
+// non-finite violations (values, order, the cap) are those of loading the variables.
+TEST(FlashRoundTrip, StreamingScanEqualsLoading) {
+  Hierarchy h = synth::bowShock({});
+  Variable& dens = *h.variable("dens");
+  Variable& pres = *h.variable("pres");
+  int leaf = 0;
+  while (!h.blocks[leaf].leaf) ++leaf;
+  dens.data[leaf * 512 + 5] = std::numeric_limits<float>::quiet_NaN();
+  dens.data[0] = std::numeric_limits<float>::infinity();  // a parent: counted, not in the range
+  dens.data[360 * 512 + 511] = -1e30f;  // the range's minimum, in the last block's last cell
+  for (int b = 100; b < 106; ++b) pres.data[b * 512] = -std::numeric_limits<float>::infinity();
+  const std::string path = test::scratchDir("scan") + "/bow";
+  writeFlash(path, h);
+  ReadOptions load;
+  load.variables = {"dens", "pres", "magy"};
+  load.validate.maxViolations = 5;
+  const FlashData loaded = readFlash(path, load);
+  ASSERT_EQ(loaded.ranges.size(), 3u);
+  EXPECT_EQ(loaded.ranges[0].min, static_cast<double>(-1e30f));
+  ASSERT_EQ(loaded.violations.size(), 5u);
+  EXPECT_EQ(loaded.violations[0].block, 0);
+  for (std::size_t chunk : {std::size_t{1}, std::size_t{7 * 512 * 4}, std::size_t{1} << 30}) {
+    ReadOptions scan = load;
+    scan.loadFields = false;
+    scan.scanFields = true;
+    scan.scanChunkBytes = chunk;
+    const FlashData d = readFlash(path, scan);
+    EXPECT_TRUE(d.hierarchy.variables.empty());
+    ASSERT_EQ(d.ranges.size(), loaded.ranges.size()) << chunk;
+    for (std::size_t i = 0; i < d.ranges.size(); ++i) {
+      EXPECT_EQ(d.ranges[i].name, loaded.ranges[i].name);
+      EXPECT_EQ(d.ranges[i].min, loaded.ranges[i].min) << d.ranges[i].name << " " << chunk;
+      EXPECT_EQ(d.ranges[i].max, loaded.ranges[i].max) << d.ranges[i].name << " " << chunk;
+    }
+    ASSERT_EQ(d.violations.size(), loaded.violations.size()) << chunk;
+    for (std::size_t i = 0; i < d.violations.size(); ++i)
+      EXPECT_EQ(d.violations[i].toString(), loaded.violations[i].toString()) << chunk;
+  }
 }
 
 TEST(FlashRoundTrip, RefusesToOverwriteWithoutPermission) {
