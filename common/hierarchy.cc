@@ -339,36 +339,43 @@ std::vector<Violation> findNonFinite(const Hierarchy& h, std::size_t maxViolatio
   return out;
 }
 
-void restrictToParents(Hierarchy& h) {
+void restrictBlock(const Hierarchy& h, const Block& p, const float* const* children, float* dst) {
   const Index3 n = h.blockCells;
-  const std::int64_t cells = h.cellsPerBlock();
   const int nc = h.childCount();
   const int sx = 2, sy = h.dims >= 2 ? 2 : 1, sz = h.dims >= 3 ? 2 : 1;
   const float weight = 1.0f / static_cast<float>(nc);
+  for (std::int64_t k = 0; k < n.k; ++k)
+    for (std::int64_t j = 0; j < n.j; ++j)
+      for (std::int64_t i = 0; i < n.i; ++i) {
+        // Parent cell (i,j,k) covers fine cells (2i..2i+1, ...) of the child in that octant.
+        int c = static_cast<int>((i * sx) / n.i) | static_cast<int>(((j * sy) / n.j) << 1) |
+                static_cast<int>(((k * sz) / n.k) << 2);
+        if (p.children[c] < 0) continue;
+        const float* src = children[c];
+        double sum = 0;
+        for (int dz = 0; dz < sz; ++dz)
+          for (int dy = 0; dy < sy; ++dy)
+            for (int dx = 0; dx < sx; ++dx) {
+              std::int64_t fi = (i * sx) % n.i + dx, fj = (j * sy) % n.j + dy,
+                           fk = (k * sz) % n.k + dz;
+              sum += src[(fk * n.j + fj) * n.i + fi];
+            }
+        dst[(k * n.j + j) * n.i + i] = static_cast<float>(sum * weight);
+      }
+}
+
+void restrictToParents(Hierarchy& h) {
+  const std::int64_t cells = h.cellsPerBlock();
+  const int nc = h.childCount();
   for (int l = h.levelCount() - 2; l >= 0; --l) {
     for (Block& p : h.blocks) {
       if (p.level != l || p.leaf) continue;
       for (Variable& v : h.variables) {
-        float* dst = v.data.data() + (&p - h.blocks.data()) * cells;
-        for (std::int64_t k = 0; k < n.k; ++k)
-          for (std::int64_t j = 0; j < n.j; ++j)
-            for (std::int64_t i = 0; i < n.i; ++i) {
-              // Parent cell (i,j,k) covers fine cells (2i..2i+1, ...) of the child in that octant.
-              int c = static_cast<int>((i * sx) / n.i) | static_cast<int>(((j * sy) / n.j) << 1) |
-                      static_cast<int>(((k * sz) / n.k) << 2);
-              int child = p.children[c];
-              if (child < 0) continue;
-              const float* src = v.data.data() + child * cells;
-              double sum = 0;
-              for (int dz = 0; dz < sz; ++dz)
-                for (int dy = 0; dy < sy; ++dy)
-                  for (int dx = 0; dx < sx; ++dx) {
-                    std::int64_t fi = (i * sx) % n.i + dx, fj = (j * sy) % n.j + dy,
-                                 fk = (k * sz) % n.k + dz;
-                    sum += src[(fk * n.j + fj) * n.i + fi];
-                  }
-              dst[(k * n.j + j) * n.i + i] = static_cast<float>(sum * weight);
-            }
+        const float* children[8] = {};
+        for (int c = 0; c < nc; ++c) {
+          if (p.children[c] >= 0) children[c] = v.data.data() + p.children[c] * cells;
+        }
+        restrictBlock(h, p, children, v.data.data() + (&p - h.blocks.data()) * cells);
       }
     }
   }

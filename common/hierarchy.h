@@ -122,6 +122,10 @@ class FieldScan {
 // Parents get the average of their children, finest level first (FLASH's node type 3 blocks may
 // hold stale data). Fields must be loaded for every block.
 void restrictToParents(Hierarchy& h);
+// One parent's cells from its children's (children[c]: PARAMESH slot c's cells), as
+// restrictToParents() computes them; cells of a slot without a child keep dst's value.
+void restrictBlock(const Hierarchy& h, const Block& parent, const float* const* children,
+                   float* dst);
 
 // The finite range of a variable over the leaves' cells: lo > hi when there is none.
 void leafRange(const Hierarchy& h, const Variable& v, double* lo, double* hi);

@@ -625,7 +625,7 @@ ConvertResult convertDataset(const ConvertOptions& o) {
     progress.begin(dataset::kLevelsVdbFile, 1);
     std::vector<dataset::VertexBricks> bricks;
     for (std::size_t i = 0; i < plan.vars.size(); ++i)
-      bricks.push_back({plan.vars[i], fields[i].verts, fields[i].data.data()});
+      bricks.push_back({plan.vars[i], fields[i].verts, fields[i].data.data(), {}});
     dataset::writeLevelsVdbOnDemand((tmp.path / dataset::kLevelsVdbFile).string(), plan.h, bricks);
     progress.end();
   }

@@ -17,9 +17,10 @@ namespace {
 
 struct Converter {
   const Hierarchy& h;
-  const Variable& var;
+  const float* const* blockCellData;  // per block: its cells, or null where none are read
+  float* const* bricks;               // per block: its vertex brick, or null where none is needed
+  Index3 verts;                       // of a brick
   VertexMode mode;
-  VertexField& out;
   Index3 n;  // cells per block edge
 
   // Number of level-ℓ cells along each axis of the whole domain.
@@ -163,7 +164,8 @@ struct Converter {
   }
 
   double cellData(int block, Index3 local) const {
-    return var.data[block * h.cellsPerBlock() + (local.k * n.j + local.j) * n.i + local.i];
+    assert(blockCellData[block] && "vertexDependencies() lists every block whose cells are read");
+    return blockCellData[block][(local.k * n.j + local.j) * n.i + local.i];
   }
 
   // Value standing for level-ℓ cell c: its own, or where the mesh is coarser, the coarse cell's
@@ -177,7 +179,7 @@ struct Converter {
     const int f = coarserCover(level, c, &coarse);
     assert(f >= 0 && "a valid hierarchy covers every cell");
     if (mode == VertexMode::kAverage) return cellData(f, coarse);
-    return interpolateBlock(h, out, f, cellCenter(level, c));
+    return interpolateBrick(h, bricks[f], verts, f, cellCenter(level, c));
   }
 
   // Vertex at level-ℓ lattice index v from its incident cells, one axis at a time (the first
@@ -261,9 +263,9 @@ struct Converter {
     const Index3 cells = levelCells(level);
     fillPadded(b, cells);
     const Vec3 dx = h.cellSize(level);
-    float* brick = out.data.data() + b * out.perBlock();
+    float* brick = bricks[b];
     const bool flat = h.dims == 2;
-    for (std::int64_t k = 0; k < out.verts.k; ++k)
+    for (std::int64_t k = 0; k < verts.k; ++k)
       for (std::int64_t j = 0; j <= n.j; ++j)
         for (std::int64_t i = 0; i <= n.i; ++i) {
           const Index3 v{blk.coord.i * n.i + i, blk.coord.j * n.j + j, blk.coord.k * n.k + k};
@@ -283,12 +285,12 @@ struct Converter {
               if (f < 0) continue;
               const Vec3 p{h.domain.lo.x + v.i * dx.x, h.domain.lo.y + v.j * dx.y,
                            h.domain.lo.z + v.k * dx.z};
-              value = interpolateBlock(h, out, f, p);
+              value = interpolateBrick(h, bricks[f], verts, f, p);
             }
           }
           if (std::isnan(value) && !boundary) {
             // All incident cells are this block's own.
-            const float* d = var.data.data() + b * h.cellsPerBlock();
+            const float* d = blockCellData[b];
             double sum = 0;
             for (int s = 0; s < corners(); ++s) {
               const Index3 c = incidentCell({i, j, k}, s);
@@ -298,12 +300,93 @@ struct Converter {
           }
           if (std::isnan(value)) value = interiorStencil(level, v, cells);
           if (std::isnan(value)) value = vertexValue(level, v, cells);
-          brick[(k * out.verts.j + j) * out.verts.i + i] = static_cast<float>(value);
+          brick[(k * verts.j + j) * verts.i + i] = static_cast<float>(value);
         }
   }
 };
 
 }  // namespace
+
+Index3 brickVerts(const Hierarchy& h) {
+  return {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
+}
+
+void convertBlocks(const Hierarchy& h, const std::vector<const float*>& cells,
+                   const std::vector<float*>& bricks, const std::vector<int>& blocks,
+                   const VertexOptions& options) {
+  if (h.dims < 2) throw UnsupportedError("cell-to-vertex conversion needs a 2D or 3D dataset");
+  Converter conv{h, cells.data(), bricks.data(), brickVerts(h), options.mode, h.blockCells, {}, {}};
+  std::unique_ptr<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(options.threads));
+  }
+  // Coarse to fine: level ℓ reads only level-ℓ cells and coarser vertex bricks.
+  const int nLevels = h.levelCount();
+  std::vector<int> level;
+  for (int l = 0; l < nLevels; ++l) {
+    level.clear();
+    for (int b : blocks) {
+      if (h.blocks[b].level == l) level.push_back(b);
+    }
+    // One converter (its neighbourhood and padded block) per task.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, level.size()),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        Converter task = conv;
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          task.convertBlock(level[i]);
+                      });
+  }
+}
+
+VertexDependencies vertexDependencies(const Hierarchy& h, const std::vector<int>& blocks) {
+  // A block's vertices read the cells of the same-level blocks around it (the padded halo,
+  // and at a domain boundary up to three cells inward: two blocks away when blocks have fewer
+  // than three cells on an axis), and where no same-level block is there, the brick of the
+  // coarser leaf covering that place, whose own vertices read the same way.
+  Index3 reach{1, 1, 1};
+  for (int a = 0; a < h.dims; ++a) reach[a] = h.blockCells[a] < 3 ? 2 : 1;
+  if (h.dims == 2) reach.k = 0;
+  std::vector<std::uint8_t> convert(h.blocks.size(), 0), read(h.blocks.size(), 0);
+  std::vector<int> work(blocks);
+  for (int b : blocks) convert[static_cast<std::size_t>(b)] = 1;
+  while (!work.empty()) {
+    const int b = work.back();
+    work.pop_back();
+    const Block& blk = h.blocks[b];
+    const Index3 lattice = h.levelBlocks(blk.level);
+    for (std::int64_t dk = -reach.k; dk <= reach.k; ++dk)
+      for (std::int64_t dj = -reach.j; dj <= reach.j; ++dj)
+        for (std::int64_t di = -reach.i; di <= reach.i; ++di) {
+          const Index3 c = blk.coord + Index3{di, dj, dk};
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) inside = inside && c[a] >= 0 && c[a] < lattice[a];
+          if (!inside) continue;
+          const int same = h.find(blk.level, c);
+          if (same >= 0) {
+            read[static_cast<std::size_t>(same)] = 1;
+            continue;
+          }
+          for (int l = blk.level - 1; l >= 0; --l) {
+            Index3 cl;
+            for (int a = 0; a < 3; ++a) cl[a] = c[a] >> (blk.level - l);
+            const int f = h.find(l, cl);
+            if (f < 0) continue;
+            if (!convert[static_cast<std::size_t>(f)]) {
+              convert[static_cast<std::size_t>(f)] = 1;
+              work.push_back(f);
+            }
+            break;
+          }
+        }
+  }
+  VertexDependencies d;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    if (convert[b]) d.convert.push_back(static_cast<int>(b));
+    if (convert[b] || read[b]) d.cells.push_back(static_cast<int>(b));
+  }
+  return d;
+}
 
 VertexField computeVertexField(const Hierarchy& h, const Variable& v,
                                const VertexOptions& options) {
@@ -312,29 +395,18 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
     throw Error("variable '" + v.name + "' is not loaded for every block");
   }
   VertexField out;
-  out.verts = {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
+  out.verts = brickVerts(h);
   out.data.assign(h.blocks.size() * out.perBlock(), 0.0f);
-  Converter conv{h, v, options.mode, out, h.blockCells, {}, {}};
-  std::unique_ptr<tbb::global_control> limit;
-  if (options.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                  static_cast<std::size_t>(options.threads));
+  const std::size_t nb = h.blocks.size();
+  std::vector<const float*> cells(nb);
+  std::vector<float*> bricks(nb);
+  std::vector<int> all(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    cells[b] = v.data.data() + b * static_cast<std::size_t>(h.cellsPerBlock());
+    bricks[b] = out.data.data() + b * static_cast<std::size_t>(out.perBlock());
+    all[b] = static_cast<int>(b);
   }
-  // Coarse to fine: level ℓ reads only level-ℓ cells and coarser vertex bricks.
-  const int nLevels = h.levelCount();
-  for (int l = 0; l < nLevels; ++l) {
-    std::vector<int> blocks;
-    for (int b = 0; b < static_cast<int>(h.blocks.size()); ++b) {
-      if (h.blocks[b].level == l) blocks.push_back(b);
-    }
-    // One converter (its neighbourhood and padded block) per task.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size()),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        Converter task = conv;
-                        for (std::size_t i = r.begin(); i != r.end(); ++i)
-                          task.convertBlock(blocks[i]);
-                      });
-  }
+  convertBlocks(h, cells, bricks, all, options);
   out.min = std::numeric_limits<float>::infinity();
   out.max = -out.min;
   for (float x : out.data) {
@@ -371,6 +443,10 @@ int findLeaf(const Hierarchy& h, Vec3 p) {
 }
 
 double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p) {
+  return interpolateBrick(h, f.brick(block), f.verts, block, p);
+}
+
+double interpolateBrick(const Hierarchy& h, const float* brick, Index3 verts, int block, Vec3 p) {
   const Block& blk = h.blocks[block];
   const Vec3 dx = h.cellSize(blk.level);
   const Vec3 e = h.blockExtent(blk.level);
@@ -378,7 +454,7 @@ double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec
   double t[3];
   for (int a = 0; a < 3; ++a) {
     const double lo = h.domain.lo[a] + static_cast<double>(blk.coord[a]) * e[a];
-    const std::int64_t cells = f.verts[a] - 1;
+    const std::int64_t cells = verts[a] - 1;
     if (cells == 0) {  // a 2D brick's one layer
       idx[a] = 0;
       t[a] = 0;
@@ -390,7 +466,7 @@ double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec
     idx[a] = i;
     t[a] = u - static_cast<double>(i);
   }
-  return trilinear(f.brick(block), f.verts, idx, t);
+  return trilinear(brick, verts, idx, t);
 }
 
 double sampleField(const Hierarchy& h, const VertexField& f, Vec3 p) {

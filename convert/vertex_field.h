@@ -41,6 +41,23 @@ struct VertexOptions {
 VertexField computeVertexField(const Hierarchy& h, const Variable& v,
                                const VertexOptions& options = {});
 
+// The vertex pass over chosen blocks, for a caller that holds only some blocks' data (a streamed
+// conversion): cells[b] points at block b's cells and bricks[b] at its vertex brick, for every
+// block vertexDependencies() names; the others may be null. Blocks are converted coarse to
+// fine, so that a brick is written before a finer block reads it. The bits are those of
+// computeVertexField(), which is this over every block.
+void convertBlocks(const Hierarchy& h, const std::vector<const float*>& cells,
+                   const std::vector<float*>& bricks, const std::vector<int>& blocks,
+                   const VertexOptions& options = {});
+
+// What converting `blocks` needs, in block order: the blocks to convert with them (they and,
+// transitively, the coarser leaves whose interpolant their vertices take) and the blocks whose
+// cells those read (a superset).
+struct VertexDependencies {
+  std::vector<int> convert, cells;
+};
+VertexDependencies vertexDependencies(const Hierarchy& h, const std::vector<int>& blocks);
+
 // The leaf whose closed box contains p (ties go to the block of higher coordinate, so that every
 // point has one answer); -1 outside the domain.
 int findLeaf(const Hierarchy& h, Vec3 p);
@@ -61,6 +78,7 @@ inline double trilinear(const float* b, const Index3& verts, const std::int64_t 
 
 // Trilinear interpolation of a block's vertex brick at p (clamped into the block).
 double interpolateBlock(const Hierarchy& h, const VertexField& f, int block, Vec3 p);
+double interpolateBrick(const Hierarchy& h, const float* brick, Index3 verts, int block, Vec3 p);
 
 // The reconstructed field at p; NaN outside the domain.
 double sampleField(const Hierarchy& h, const VertexField& f, Vec3 p);

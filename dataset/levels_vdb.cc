@@ -1,7 +1,9 @@
 // OpenVDB output of the per-level vertex grids; see levels_vdb.h.
 #include "dataset/levels_vdb.h"
 
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/io/Stream.h>
+#include <openvdb/io/io.h>
 #include <openvdb/openvdb.h>
 #include <unistd.h>
 
@@ -43,14 +45,45 @@ openvdb::math::Transform::Ptr transform(Vec3 voxel, Vec3 origin) {
   return openvdb::math::Transform::createLinearTransform(m);
 }
 
-void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
+// What io::Stream(os).write(grids) writes, one grid at a time, so that only one grid needs to
+// be in memory: the header, the file's (empty) metadata and the grid count, then each grid as
+// Archive::write writes it (names unique and not empty, no instancing).
+class GridStreamWriter : public openvdb::io::Archive {
+ public:
+  GridStreamWriter(std::ostream& os, int gridCount) : os_(os) {
+    if (!openvdb::io::getStreamMetadataPtr(os)) {
+      meta_ = std::make_shared<openvdb::io::StreamMetadata>();
+      openvdb::io::setStreamMetadataPtr(os, meta_, /*transfer=*/false);
+    }
+    openvdb::io::setDataCompression(os, compression());
+    openvdb::io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
+    writeHeader(os, /*seekable=*/false);
+    openvdb::MetaMap().writeMeta(os);
+    const std::int32_t count = gridCount;
+    os.write(reinterpret_cast<const char*>(&count), sizeof(count));
+  }
+  void add(const openvdb::GridBase::ConstPtr& grid) {
+    openvdb::io::GridDescriptor gd(grid->getName(), grid->type(), grid->saveFloatAsHalf());
+    writeGrid(gd, grid, os_, /*seekable=*/false);
+    openvdb::io::setDataCompression(os_, compression());
+  }
+
+ private:
+  std::ostream& os_;
+  openvdb::io::StreamMetadata::Ptr meta_;
+};
+
+// Writes `gridCount` grids, each made by make(i) and dropped once written.
+void writeGrids(const std::string& path, int gridCount,
+                const std::function<openvdb::GridBase::Ptr(int)>& make) {
   AtomicFile file(path);
   try {
-    // io::Stream through our own ofstream, so that a full disk or a file-size limit is seen
-    // (io::File does not check its stream); the format is the same .vdb file any tool reads.
+    // Through our own ofstream, so that a full disk or a file-size limit is seen (io::File
+    // does not check its stream); the format is the same .vdb file any tool reads.
     std::ofstream out(file.temp(), std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot create the file");
-    openvdb::io::Stream(out).write(grids);
+    GridStreamWriter writer(out, gridCount);
+    for (int i = 0; i < gridCount; ++i) writer.add(make(i));
     out.flush();
     if (!out) throw Error("write failed");
     out.close();
@@ -67,78 +100,97 @@ void writeGrids(const std::string& path, const openvdb::GridPtrVec& grids) {
   file.commit();
 }
 
+std::pair<int, int> levelCounts(const Hierarchy& h, int l) {
+  int leaves = 0, parents = 0;
+  for (const Block& b : h.blocks) {
+    if (b.level == l) (b.leaf ? leaves : parents)++;
+  }
+  return {leaves, parents};
+}
+
+// Variable f's grid of level l: its bricks from memory, or read one at a time.
+openvdb::GridBase::Ptr levelGrid(const Hierarchy& h, const VertexBricks& f, int l) {
+  const Index3 n = h.blockCells;
+  const std::int64_t perBlock = f.verts.i * f.verts.j * f.verts.k;
+  openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
+  g->setName(levelGridName(f.name, l));
+  g->setTransform(transform(h.cellSize(l), h.domain.lo));
+  g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
+  auto acc = g->getAccessor();
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  std::vector<float> buffer(f.data ? 0 : static_cast<std::size_t>(perBlock));
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    const Block& blk = h.blocks[b];
+    if (blk.level != l) continue;
+    const float* brick = f.data + static_cast<std::int64_t>(b) * perBlock;
+    if (!f.data) {
+      f.read(static_cast<int>(b), buffer.data());
+      brick = buffer.data();
+    }
+    // A 2D brick is one layer (f.verts.k is 1).
+    for (std::int64_t k = 0; k < f.verts.k; ++k)
+      for (std::int64_t j = 0; j < f.verts.j; ++j)
+        for (std::int64_t i = 0; i < f.verts.i; ++i) {
+          const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
+          acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
+                                      static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
+                                      static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
+                       v);
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
+  }
+  const auto [leaves, parents] = levelCounts(h, l);
+  g->insertMeta("level", openvdb::Int32Metadata(l + 1));
+  g->insertMeta("variable", openvdb::StringMetadata(f.name));
+  g->insertMeta("block_size",
+                openvdb::Vec3IMetadata(openvdb::Vec3i(static_cast<int>(n.i), static_cast<int>(n.j),
+                                                      static_cast<int>(n.k))));
+  g->insertMeta("value_min", openvdb::FloatMetadata(lo));
+  g->insertMeta("value_max", openvdb::FloatMetadata(hi));
+  g->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
+  g->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
+  return g;
+}
+
+// The blocks of level l, one voxel each. A FloatGrid, not an Int32Grid: Debian's pyopenvdb
+// reads Float, Bool and Vec3S grids only, and 1 and 2 are exact in float.
+openvdb::GridBase::Ptr topologyGrid(const Hierarchy& h, int l) {
+  openvdb::FloatGrid::Ptr t = openvdb::FloatGrid::create(0.0f);
+  t->setName(topologyGridName(l));
+  const Vec3 e = h.blockExtent(l);
+  t->setTransform(transform(e, h.domain.lo + e * 0.5));
+  t->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(e)));
+  auto acc = t->getAccessor();
+  for (const Block& b : h.blocks) {
+    if (b.level != l) continue;
+    acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i),
+                                static_cast<openvdb::Int32>(b.coord.j),
+                                static_cast<openvdb::Int32>(b.coord.k)),
+                 b.leaf ? 1.0f : 2.0f);
+  }
+  const auto [leaves, parents] = levelCounts(h, l);
+  t->insertMeta("values", openvdb::StringMetadata("1 = leaf, 2 = parent"));
+  t->insertMeta("level", openvdb::Int32Metadata(l + 1));
+  t->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
+  t->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
+  return t;
+}
+
 }  // namespace
 
 void writeLevelsVdb(const std::string& path, const Hierarchy& h,
                     const std::vector<VertexBricks>& fields) {
   initOpenVdb();
-  openvdb::GridPtrVec grids;
   const int nLevels = h.levelCount();
-  const Index3 n = h.blockCells;
-  for (int l = 0; l < nLevels; ++l) {
-    int leaves = 0, parents = 0;
-    for (const Block& b : h.blocks) {
-      if (b.level == l) (b.leaf ? leaves : parents)++;
-    }
-    for (const VertexBricks& f : fields) {
-      const std::string& name = f.name;
-      const std::int64_t perBlock = f.verts.i * f.verts.j * f.verts.k;
-      openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
-      g->setName(levelGridName(name, l));
-      g->setTransform(transform(h.cellSize(l), h.domain.lo));
-      g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
-      auto acc = g->getAccessor();
-      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-      for (std::size_t b = 0; b < h.blocks.size(); ++b) {
-        const Block& blk = h.blocks[b];
-        if (blk.level != l) continue;
-        const float* brick = f.data + static_cast<std::int64_t>(b) * perBlock;
-        // A 2D brick is one layer (f.verts.k is 1).
-        for (std::int64_t k = 0; k < f.verts.k; ++k)
-          for (std::int64_t j = 0; j < f.verts.j; ++j)
-            for (std::int64_t i = 0; i < f.verts.i; ++i) {
-              const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
-              acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
-                                          static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
-                                          static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
-                           v);
-              lo = std::min(lo, v);
-              hi = std::max(hi, v);
-            }
-      }
-      g->insertMeta("level", openvdb::Int32Metadata(l + 1));
-      g->insertMeta("variable", openvdb::StringMetadata(name));
-      g->insertMeta("block_size",
-                    openvdb::Vec3IMetadata(openvdb::Vec3i(
-                        static_cast<int>(n.i), static_cast<int>(n.j), static_cast<int>(n.k))));
-      g->insertMeta("value_min", openvdb::FloatMetadata(lo));
-      g->insertMeta("value_max", openvdb::FloatMetadata(hi));
-      g->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
-      g->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
-      grids.push_back(g);
-    }
-    // A FloatGrid, not an Int32Grid: Debian's pyopenvdb reads Float, Bool and Vec3S grids only,
-    // and 1 and 2 are exact in float.
-    openvdb::FloatGrid::Ptr t = openvdb::FloatGrid::create(0.0f);
-    t->setName(topologyGridName(l));
-    const Vec3 e = h.blockExtent(l);
-    t->setTransform(transform(e, h.domain.lo + e * 0.5));
-    t->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(e)));
-    auto acc = t->getAccessor();
-    for (const Block& b : h.blocks) {
-      if (b.level != l) continue;
-      acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(b.coord.i),
-                                  static_cast<openvdb::Int32>(b.coord.j),
-                                  static_cast<openvdb::Int32>(b.coord.k)),
-                   b.leaf ? 1.0f : 2.0f);
-    }
-    t->insertMeta("values", openvdb::StringMetadata("1 = leaf, 2 = parent"));
-    t->insertMeta("level", openvdb::Int32Metadata(l + 1));
-    t->insertMeta("leaf_blocks", openvdb::Int32Metadata(leaves));
-    t->insertMeta("parent_blocks", openvdb::Int32Metadata(parents));
-    grids.push_back(t);
-  }
-  writeGrids(path, grids);
+  const int perLevel = static_cast<int>(fields.size()) + 1;
+  // Per level: each variable's grid, then the topology grid.
+  writeGrids(path, nLevels * perLevel, [&](int i) -> openvdb::GridBase::Ptr {
+    const int l = i / perLevel, v = i % perLevel;
+    if (v < static_cast<int>(fields.size()))
+      return levelGrid(h, fields[static_cast<std::size_t>(v)], l);
+    return topologyGrid(h, l);
+  });
 }
 
 void writeDenseVdb(const std::string& path, const std::string& name, const float* values,
@@ -163,7 +215,7 @@ void writeDenseVdb(const std::string& path, const std::string& name, const float
       }
   g->insertMeta("value_min", openvdb::FloatMetadata(lo));
   g->insertMeta("value_max", openvdb::FloatMetadata(hi));
-  writeGrids(path, {g});
+  writeGrids(path, 1, [&](int) -> openvdb::GridBase::Ptr { return g; });
 }
 
 struct VdbFile::Impl {

@@ -5,6 +5,7 @@
 // reads float data (float_grids.h).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -20,9 +21,12 @@ struct VertexBricks {
   std::string name;
   Index3 verts;
   const float* data = nullptr;
+  // Where data is null: copies block b's brick into out (a streamed conversion's spill file).
+  std::function<void(int block, float* out)> read;
 };
 
-// Writes every variable's per-level grids and the topology grids to `path` atomically.
+// Writes every variable's per-level grids and the topology grids to `path` atomically, one
+// grid at a time: only one level grid of one variable is in memory at once.
 void writeLevelsVdb(const std::string& path, const Hierarchy& h,
                     const std::vector<VertexBricks>& fields);
 

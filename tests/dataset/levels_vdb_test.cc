@@ -28,7 +28,7 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   VertexField pres = computeVertexField(h, h.variables[1]);
   const std::string path = test::scratchDir("vdb") + "/levels.vdb";
   writeLevelsVdb(path, h,
-                 {{"dens", dens.verts, dens.data.data()}, {"pres", pres.verts, pres.data.data()}});
+                 {{"dens", dens.verts, dens.data.data(), {}}, {"pres", pres.verts, pres.data.data(), {}}});
 
   VdbFile file(path);
   const int L = h.levelCount();
