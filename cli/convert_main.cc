@@ -110,7 +110,9 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"error", "zero", "clamp"}));
   app.add_flag("--allow-unbalanced", o.allowUnbalanced, "accept 2:1 balance violations");
   app.add_option("--max-memory", maxMemory,
-                 "refuse work needing more memory (e.g. 8G; default: half of RAM)");
+                 "memory budget (e.g. 256M, 8G; default: half of RAM). A file that does not fit "
+                 "is converted streamed, a window of blocks at a time, to the same dataset; "
+                 "refused only when not even that fits, or with --uniform");
   app.add_option("--threads", o.threads, "worker threads (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--force", o.force, "replace an existing dataset folder");

@@ -1,6 +1,6 @@
 # FLASH file → dataset folder: vertices, the uniform mesh, the conversion's stages.
 amrcast_library(convert
-  SOURCES conversion.cc derived.cc series.cc uniform_mesh.cc vertex_field.cc
+  SOURCES conversion.cc derived.cc series.cc streamed_pass.cc uniform_mesh.cc vertex_field.cc
   PUBLIC amrcast::flash amrcast::dataset amrcast::comm
   PRIVATE TBB::tbb ZLIB::ZLIB muparser::muparser)
 

@@ -20,6 +20,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "convert/derived.h"
+#include "convert/streamed_pass.h"
 #include "convert/uniform_mesh.h"
 #include "dataset/float_grids.h"
 #include "dataset/manifest.h"
@@ -148,6 +149,8 @@ struct Plan {
   std::uint64_t maxMemory = 0;
   Index3 verts, lattice;
   std::uint64_t blocks = 0, cells = 0, vertsPerBlock = 0;
+  // > 0: the vertex pass streams through windows of this many blocks (streamed_pass.h).
+  int window = 0;
   bool uniform(const std::string& v) const {
     return std::find(uniformVars.begin(), uniformVars.end(), v) != uniformVars.end();
   }
@@ -202,13 +205,47 @@ Hierarchy validHierarchy(const ConvertOptions& o, const FlashFile& file) {
   return std::move(built.hierarchy);
 }
 
-void checkBudget(const ConvertOptions& o, const Plan& p) {
+// A streamed conversion's memory (docs/conversion.md, "Streaming"): what it keeps whole (the
+// hierarchy, every parent's cells, one variable's 8-bit bricks, the largest level grid of
+// levels.vdb) and, per block of a window, its cells and brick with a halo of up to three times
+// as many blocks. Sets p.window, or refuses when not even a small window fits.
+void planWindow(const ConvertOptions& o, Plan& p) {
+  std::uint64_t parents = 0, largestLevel = 0;
+  std::vector<std::uint64_t> perLevel(static_cast<std::size_t>(p.h.levelCount()), 0);
+  for (const Block& b : p.h.blocks) {
+    parents += b.leaf ? 0 : 1;
+    largestLevel = std::max(largestLevel, ++perLevel[static_cast<std::size_t>(b.level)]);
+  }
+  // The level grids' leaf nodes line up with the blocks (8³ voxels): about a block's cells,
+  // and half as much again for the shared vertex layers where finer blocks end.
+  const std::uint64_t topology = p.blocks * (sizeof(Block) + 64);
+  const std::uint64_t whole = topology + p.blocks * p.vertsPerBlock + parents * p.cells * 4;
+  const std::uint64_t grid = topology + largestLevel * p.cells * 4 * 3 / 2;
+  const std::uint64_t perWindowBlock = 4 * (p.cells * 4 + p.vertsPerBlock * 4);
+  const std::uint64_t fixed = std::max(whole, grid) + (std::uint64_t{48} << 20);
+  if (o.streamWindowBlocks > 0) {
+    p.window = o.streamWindowBlocks;
+  } else if (p.maxMemory > fixed + 64 * perWindowBlock) {
+    p.window = static_cast<int>(
+        std::min<std::uint64_t>((p.maxMemory - fixed) / perWindowBlock, std::uint64_t{1} << 20));
+  } else {
+    throw UsageError("--max-memory: even streamed, converting needs about " +
+                     formatBytes(static_cast<double>(fixed + 64 * perWindowBlock)) +
+                     ", more than the limit of " + formatBytes(static_cast<double>(p.maxMemory)));
+  }
+  if (o.uniform) {
+    throw UsageError("--uniform: the uniform mesh needs every variable in memory (about " +
+                     formatBytes(static_cast<double>(uniformBytes(p.h, o.uniformVdb))) +
+                     "), more than --max-memory allows; drop --uniform or raise --max-memory");
+  }
+}
+
+void checkBudget(const ConvertOptions& o, Plan& p) {
   const std::uint64_t adaptiveBytes =
       p.blocks * (p.cells * 4 * 2 + p.vertsPerBlock * (4 * p.vars.size() + 1));
-  if (p.maxMemory && adaptiveBytes > p.maxMemory) {
-    throw UsageError("--max-memory: converting needs about " +
-                     formatBytes(static_cast<double>(adaptiveBytes)) + ", more than the limit of " +
-                     formatBytes(static_cast<double>(p.maxMemory)));
+  if ((p.maxMemory && adaptiveBytes > p.maxMemory) || o.streamWindowBlocks > 0) {
+    planWindow(o, p);
+    return;
   }
   if (!o.uniform) return;
   const std::uint64_t need =
@@ -333,10 +370,17 @@ Q8Header q8Header(const ConvertOptions& o, const Plan& p, const std::string& nam
   return head;
 }
 
-void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, VariablePass* v) {
+std::vector<std::uint8_t> quantized(const Quantizer& q, const std::vector<float>& values) {
+  std::vector<std::uint8_t> bytes(values.size());
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(values[i]);
+  return bytes;
+}
+
+// Writes <var>.q8 from every block's quantized brick, in block order.
+void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir,
+                const std::vector<std::uint8_t>& bytes, float vertexMin, float vertexMax,
+                dataset::ManifestVariable* entry) {
   const Quantizer& q = head.quantizer;
-  std::vector<std::uint8_t> bytes(v->field.data.size());
-  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(v->field.data[i]);
   std::vector<Q8Block> table(p.blocks);
   std::vector<const std::uint8_t*> bricks(p.blocks);
   for (std::size_t b = 0; b < p.blocks; ++b) {
@@ -345,12 +389,12 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, Variab
     table[b].coord = p.h.blocks[b].coord;
     bricks[b] = bytes.data() + b * p.vertsPerBlock;
   }
-  dataset::ManifestVariable& e = v->entry;
+  dataset::ManifestVariable& e = *entry;
   e.q8File = dataset::q8FileName(e.name);
   dataset::writeQ8((dir / e.q8File).string(), head, table, bricks);
   e.q8Bytes = fileSize(dir / e.q8File);
-  e.vertexMin = v->field.min;
-  e.vertexMax = v->field.max;
+  e.vertexMin = vertexMin;
+  e.vertexMax = vertexMax;
   e.mapping = dataset::toString(q.mapping);
   e.quantMin = q.min;
   e.quantMax = q.max;
@@ -457,7 +501,8 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
 
   t0 = Clock::now();
   const Q8Header head = q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
-  writeCache(p, head, dir, &v);
+  writeCache(p, head, dir, quantized(head.quantizer, v.field.data), v.field.min, v.field.max,
+             &v.entry);
   t->q8 += seconds(t0);
   if (p.uniform(name)) {
     t0 = Clock::now();
@@ -466,6 +511,80 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
   }
   progress.end();
   return v;
+}
+
+// The spill file of a streamed variable's float vertex bricks, in the temporary folder.
+fs::path spillPath(const fs::path& dir, const std::string& name) {
+  return dir / ("." + name + ".vertices");
+}
+
+// convertVariable() in bounded memory: the vertex pass streamed (streamed_pass.h) into a spill
+// file, then the 8-bit bricks quantized from it. Same manifest entry and .q8 bytes.
+dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
+                                         const FlashFile& file, const std::string& name,
+                                         const fs::path& dir, Progress& progress,
+                                         dataset::ConversionTimings* t) {
+  dataset::ManifestVariable e;
+  e.name = name;
+  const DerivedVariable* derived = p.derivedNamed(name);
+  if (derived) e.derived = derived->expression;
+  const CellReader read = [&](const std::vector<int>& blocks) -> std::vector<float> {
+    if (blocks.empty()) return {};  // readVariable() reads every block for an empty list
+    if (!derived) return file.readVariable(name, blocks);
+    return evaluateDerived(
+        *derived, [&](const std::string& operand) { return file.readVariable(operand, blocks); });
+  };
+  progress.begin("vertices " + name + " (streamed)", 1);
+  auto t0 = Clock::now();
+  StreamOptions so;
+  so.input = o.input;
+  so.name = name;
+  so.nonFinite = o.nonFinite;
+  so.vertex.mode = o.vertexMode;
+  so.vertex.threads = o.threads;
+  so.windowBlocks = p.window;
+  const StreamedField s = streamVertexField(p.h, read, so, spillPath(dir, name).string());
+  t->vertex += seconds(t0);
+  e.nonFiniteRepaired = s.nonFiniteRepaired;
+  e.parentMaxDifference = s.parentMaxDifference;
+  e.cellMin = s.cellMin;
+  e.cellMax = s.cellMax;
+
+  t0 = Clock::now();
+  double floor = o.logFloor;
+  if (o.quantize == Mapping::kLog && floor <= 0) floor = s.smallestPositive;
+  const Q8Header head =
+      q8Header(o, p, name, Quantizer::make(o.quantize, s.vertexMin, s.vertexMax, floor),
+               s.nonFiniteRepaired);
+  std::vector<std::uint8_t> bytes(p.blocks * p.vertsPerBlock);
+  const SpillReader spill(spillPath(dir, name).string(), p.vertsPerBlock);
+  std::vector<float> buffer;
+  const std::size_t chunk = std::max<std::size_t>(1, static_cast<std::size_t>(p.window));
+  for (std::size_t b = 0; b < p.blocks; b += chunk) {
+    const std::size_t count = std::min<std::size_t>(chunk, p.blocks - b);
+    buffer.resize(count * p.vertsPerBlock);
+    spill.read(b, count, buffer.data());
+    std::uint8_t* d = bytes.data() + b * p.vertsPerBlock;
+    for (std::size_t i = 0; i < buffer.size(); ++i) d[i] = head.quantizer.quantize(buffer[i]);
+  }
+  writeCache(p, head, dir, bytes, s.vertexMin, s.vertexMax, &e);
+  t->q8 += seconds(t0);
+  progress.end();
+  return e;
+}
+
+// levels.vdb of a streamed conversion, each level grid built from the spill files.
+void writeStreamedLevels(const Plan& p, const fs::path& dir) {
+  std::vector<std::unique_ptr<SpillReader>> spills;
+  std::vector<dataset::VertexBricks> bricks;
+  for (const std::string& name : p.vars) {
+    spills.push_back(std::make_unique<SpillReader>(spillPath(dir, name).string(), p.vertsPerBlock));
+    const SpillReader* s = spills.back().get();
+    bricks.push_back({name, p.verts, nullptr, [s](int block, float* out) {
+                        s->read(static_cast<std::size_t>(block), 1, out);
+                      }});
+  }
+  dataset::writeLevelsVdbOnDemand((dir / dataset::kLevelsVdbFile).string(), p.h, bricks);
 }
 
 // The paper's storage comparison (DESIGN §4), per variable: measured beside the formulas.
@@ -615,13 +734,24 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   std::vector<dataset::ManifestVariable> entries;
   std::vector<VertexField> fields;
   for (const std::string& name : plan.vars) {
+    if (plan.window > 0) {
+      entries.push_back(streamVariable(o, plan, file, name, tmp.path, progress, &timings));
+      continue;
+    }
     VariablePass v = convertVariable(o, plan, file, name, tmp.path, progress, &timings);
     entries.push_back(std::move(v.entry));
     fields.push_back(std::move(v.field));
   }
 
   const auto tv = Clock::now();
-  if (o.levelsVdb) {
+  if (plan.window > 0) {
+    if (o.levelsVdb) {
+      progress.begin(dataset::kLevelsVdbFile, 1);
+      writeStreamedLevels(plan, tmp.path);
+      progress.end();
+    }
+    for (const std::string& name : plan.vars) fs::remove(spillPath(tmp.path, name));
+  } else if (o.levelsVdb) {
     progress.begin(dataset::kLevelsVdbFile, 1);
     std::vector<dataset::VertexBricks> bricks;
     for (std::size_t i = 0; i < plan.vars.size(); ++i)
@@ -752,7 +882,8 @@ int requantizeDataset(const std::string& folder,
     v.field = vertexFieldOf(dir, p, *e, m.levels);
     Q8Header head = cache.header();
     head.quantizer = quantizers.at(e->name);
-    writeCache(p, head, tmp.path, &v);
+    writeCache(p, head, tmp.path, quantized(head.quantizer, v.field.data), v.field.min, v.field.max,
+               &v.entry);
     if (!e->uniformQ8File.empty()) writeUniform(o, p, head, tmp.path, progress, &v);
     checkInterrupted();
     *e = v.entry;

@@ -26,7 +26,10 @@ struct ConvertOptions {
   dataset::Codec compress = dataset::Codec::kNone;  // the .q8 files' per-brick compression
   double logFloor = 0;                              // log mapping: 0 = the smallest positive value
   std::uint64_t maxMemory = 0;                      // 0: half the machine's memory
-  int threads = 0;                                  // 0: all cores
+  // > 0: stream the vertex pass through windows of this many blocks whatever the memory (for
+  // tests); 0: stream only when converting in memory would pass maxMemory.
+  int streamWindowBlocks = 0;
+  int threads = 0;  // 0: all cores
   bool force = false;
   dataset::NonFinitePolicy nonFinite = dataset::NonFinitePolicy::kError;
   bool allowUnbalanced = false;

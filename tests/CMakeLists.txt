@@ -35,7 +35,8 @@ amrcast_test(dataset_tests
   dataset/manifest_test.cc)
 amrcast_test(convert_tests
   convert/vertex_field_test.cc
-  convert/uniform_mesh_test.cc)
+  convert/uniform_mesh_test.cc
+  convert/streamed_conversion_test.cc)
 amrcast_test(cli_tests
   cli/info_test.cc
   cli/bad_input_test.cc
