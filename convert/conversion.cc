@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -370,28 +371,42 @@ Q8Header q8Header(const ConvertOptions& o, const Plan& p, const std::string& nam
   return head;
 }
 
-std::vector<std::uint8_t> quantized(const Quantizer& q, const std::vector<float>& values) {
-  std::vector<std::uint8_t> bytes(values.size());
-  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = q.quantize(values[i]);
-  return bytes;
+// The float vertex bricks of blocks first … first + count − 1 into out.
+using BrickSource = std::function<void(std::size_t first, std::size_t count, float* out)>;
+
+BrickSource bricksOf(const Plan& p, const VertexField& f) {
+  return [&p, &f](std::size_t first, std::size_t count, float* out) {
+    std::copy_n(f.data.data() + first * p.vertsPerBlock, count * p.vertsPerBlock, out);
+  };
 }
 
-// Writes <var>.q8 from every block's quantized brick, in block order.
-void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir,
-                const std::vector<std::uint8_t>& bytes, float vertexMin, float vertexMax,
-                dataset::ManifestVariable* entry) {
+// Writes <var>.q8, quantizing the bricks a window at a time, in block order, as Q8Writer
+// takes them: the 8-bit bricks are never all in memory.
+void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const BrickSource& source,
+                float vertexMin, float vertexMax, dataset::ManifestVariable* entry) {
   const Quantizer& q = head.quantizer;
-  std::vector<Q8Block> table(p.blocks);
-  std::vector<const std::uint8_t*> bricks(p.blocks);
-  for (std::size_t b = 0; b < p.blocks; ++b) {
-    table[b].level = p.h.blocks[b].level;
-    table[b].leaf = p.h.blocks[b].leaf;
-    table[b].coord = p.h.blocks[b].coord;
-    bricks[b] = bytes.data() + b * p.vertsPerBlock;
-  }
   dataset::ManifestVariable& e = *entry;
   e.q8File = dataset::q8FileName(e.name);
-  dataset::writeQ8((dir / e.q8File).string(), head, table, bricks);
+  dataset::Q8Writer writer((dir / e.q8File).string(), head, p.blocks);
+  const std::size_t window = 4096;
+  std::vector<float> values;
+  std::vector<std::uint8_t> bytes;
+  for (std::size_t first = 0; first < p.blocks; first += window) {
+    const std::size_t count = std::min<std::size_t>(window, p.blocks - first);
+    values.resize(count * p.vertsPerBlock);
+    bytes.resize(values.size());
+    source(first, count, values.data());
+    for (std::size_t i = 0; i < values.size(); ++i) bytes[i] = q.quantize(values[i]);
+    for (std::size_t i = 0; i < count; ++i) {
+      const Block& blk = p.h.blocks[first + i];
+      Q8Block b;
+      b.level = blk.level;
+      b.leaf = blk.leaf;
+      b.coord = blk.coord;
+      writer.add(b, bytes.data() + i * p.vertsPerBlock);
+    }
+  }
+  writer.commit();
   e.q8Bytes = fileSize(dir / e.q8File);
   e.vertexMin = vertexMin;
   e.vertexMax = vertexMax;
@@ -501,8 +516,7 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
 
   t0 = Clock::now();
   const Q8Header head = q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
-  writeCache(p, head, dir, quantized(head.quantizer, v.field.data), v.field.min, v.field.max,
-             &v.entry);
+  writeCache(p, head, dir, bricksOf(p, v.field), v.field.min, v.field.max, &v.entry);
   t->q8 += seconds(t0);
   if (p.uniform(name)) {
     t0 = Clock::now();
@@ -556,18 +570,11 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   const Q8Header head =
       q8Header(o, p, name, Quantizer::make(o.quantize, s.vertexMin, s.vertexMax, floor),
                s.nonFiniteRepaired);
-  std::vector<std::uint8_t> bytes(p.blocks * p.vertsPerBlock);
   const SpillReader spill(spillPath(dir, name).string(), p.vertsPerBlock);
-  std::vector<float> buffer;
-  const std::size_t chunk = std::max<std::size_t>(1, static_cast<std::size_t>(p.window));
-  for (std::size_t b = 0; b < p.blocks; b += chunk) {
-    const std::size_t count = std::min<std::size_t>(chunk, p.blocks - b);
-    buffer.resize(count * p.vertsPerBlock);
-    spill.read(b, count, buffer.data());
-    std::uint8_t* d = bytes.data() + b * p.vertsPerBlock;
-    for (std::size_t i = 0; i < buffer.size(); ++i) d[i] = head.quantizer.quantize(buffer[i]);
-  }
-  writeCache(p, head, dir, bytes, s.vertexMin, s.vertexMax, &e);
+  writeCache(
+      p, head, dir,
+      [&spill](std::size_t first, std::size_t count, float* out) { spill.read(first, count, out); },
+      s.vertexMin, s.vertexMax, &e);
   t->q8 += seconds(t0);
   progress.end();
   return e;
@@ -882,8 +889,7 @@ int requantizeDataset(const std::string& folder,
     v.field = vertexFieldOf(dir, p, *e, m.levels);
     Q8Header head = cache.header();
     head.quantizer = quantizers.at(e->name);
-    writeCache(p, head, tmp.path, quantized(head.quantizer, v.field.data), v.field.min, v.field.max,
-               &v.entry);
+    writeCache(p, head, tmp.path, bricksOf(p, v.field), v.field.min, v.field.max, &v.entry);
     if (!e->uniformQ8File.empty()) writeUniform(o, p, head, tmp.path, progress, &v);
     checkInterrupted();
     *e = v.entry;

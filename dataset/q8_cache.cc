@@ -148,105 +148,152 @@ double Quantizer::step() const {
   return (mappedHi() - mappedLo()) / 255.0;
 }
 
-void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> blocks,
-             const std::vector<const std::uint8_t*>& bricks) {
-  if (blocks.size() != bricks.size()) throw Error(path + ": block table and bricks disagree");
-  if (h.variable.size() >= 32)
-    throw UsageError(path + ": variable name '" + h.variable + "' is too long");
-  const std::uint64_t n = blocks.size();
-  const std::uint64_t brickBytes =
-      static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
-  const bool compressed = h.codec != Codec::kNone;
-  // Version 1: bricks at a 64-byte stride. Version 2: packed, each as storeBrick left it.
-  const std::uint64_t stride = compressed ? brickBytes : align(brickBytes);
-  const std::uint64_t dataOffset = align(kHeaderSize + kEntrySize * n);
-  for (std::uint64_t i = 0; i < n; ++i) {
-    Q8Block& b = blocks[i];
-    const std::uint8_t* d = bricks[i];
-    b.qmin = 255;
-    b.qmax = 0;
-    for (std::uint64_t j = 0; j < brickBytes; ++j) {
-      b.qmin = std::min(b.qmin, d[j]);
-      b.qmax = std::max(b.qmax, d[j]);
-    }
-  }
-  std::vector<std::vector<std::uint8_t>> stored(compressed ? n : 0);
-  std::vector<std::uint8_t> kinds(compressed ? n : 0);
-  std::vector<std::uint64_t> offsets(n);
-  std::uint64_t end = dataOffset;
-  for (std::uint64_t i = 0; i < n; ++i) {
-    offsets[i] = end;
-    if (compressed) stored[i] = storeBrick(bricks[i], brickBytes, blocks[i], h.codec, &kinds[i]);
-    end += compressed ? stored[i].size() : stride;
-  }
-  const std::uint64_t fileSize = end + kTrailerSize;
+struct Q8Writer::Impl {
+  std::string path;
+  Q8Header header;
+  std::uint64_t count = 0, brickBytes = 0, stride = 0, dataOffset = 0, end = 0;
+  bool compressed = false;
+  AtomicFile out;
+  FILE* f = nullptr;
+  bool ok = true;
+  uLong dataCrc = crc32(0L, Z_NULL, 0);
+  std::vector<Q8Block> blocks;
+  std::vector<std::uint8_t> kinds;
+  std::vector<std::uint64_t> offsets;
+  std::vector<std::uint8_t> pad;
 
-  std::vector<std::uint8_t> head(dataOffset, 0);
-  std::memcpy(head.data(), kMagic, 8);
-  put<std::uint32_t>(head, 8, compressed ? kCompressedVersion : kVersion);
-  put<std::uint32_t>(head, 12, static_cast<std::uint32_t>(kHeaderSize));
-  std::memcpy(head.data() + 16, h.variable.data(), h.variable.size());
-  for (int a = 0; a < 3; ++a) {
-    put<double>(head, 48 + 8 * a, h.domain.lo[a]);
-    put<double>(head, 72 + 8 * a, h.domain.hi[a]);
-    put<std::int32_t>(head, 96 + 4 * a, static_cast<std::int32_t>(h.blockCells[a]));
-    put<std::int64_t>(head, 112 + 8 * a, h.rootBlocks[a]);
-    put<std::int64_t>(head, 192 + 8 * a, h.brickVerts[a]);
-  }
-  put<std::uint32_t>(head, 108, h.levelCount);
-  put<std::uint64_t>(head, 136, n);
-  put<double>(head, 144, h.quantizer.min);
-  put<double>(head, 152, h.quantizer.max);
-  put<std::uint32_t>(head, 160, static_cast<std::uint32_t>(h.quantizer.mapping));
-  put<std::uint32_t>(head, 164, static_cast<std::uint32_t>(h.nonFinite));
-  put<double>(head, 168, h.quantizer.floor);
-  put<std::uint64_t>(head, 176, h.nonFiniteCount);
-  put<std::uint32_t>(head, 184, (h.dense ? 1u : 0u) | (compressed ? kCompressedFlag : 0u));
-  put<std::uint32_t>(head, 188, static_cast<std::uint32_t>(h.codec));
-  put<std::uint64_t>(head, 216, kHeaderSize);
-  put<std::uint64_t>(head, 224, dataOffset);
-  put<std::uint64_t>(head, 232, stride);
-  put<std::uint64_t>(head, 240, fileSize);
-  for (std::uint64_t i = 0; i < n; ++i) {
-    const Q8Block& b = blocks[i];
-    const std::uint64_t e = kHeaderSize + kEntrySize * i;
-    put<std::int32_t>(head, e, b.level);
-    head[e + 4] = b.leaf ? 1 : 2;
-    head[e + 5] = b.qmin;
-    head[e + 6] = b.qmax;
-    if (compressed) head[e + 7] = kinds[i];
-    for (int a = 0; a < 3; ++a) put<std::int64_t>(head, e + 8 + 8 * a, b.coord[a]);
-    put<std::uint64_t>(head, e + 32, offsets[i]);
+  Impl(const std::string& p, const Q8Header& h, std::uint64_t n)
+      : path(p), header(h), count(n), out(p) {}
+  ~Impl() {
+    if (f) std::fclose(f);
   }
 
-  AtomicFile out(path);
-  FILE* f = std::fopen(out.temp().c_str(), "wb");
-  if (!f) throw Error(path + ": cannot create (" + std::strerror(errno) + ")");
-  bool ok = std::fwrite(head.data(), 1, head.size(), f) == head.size();
-  uLong c = crc32(0L, Z_NULL, 0);
-  c = crc32(c, head.data(), static_cast<uInt>(head.size()));
-  const std::vector<std::uint8_t> pad(compressed ? 0 : stride - brickBytes, 0);
-  for (std::uint64_t i = 0; i < n && ok; ++i) {
-    const std::uint8_t* d = compressed ? stored[i].data() : bricks[i];
-    const std::uint64_t bytes = compressed ? stored[i].size() : brickBytes;
-    ok = bytes == 0 || std::fwrite(d, 1, bytes, f) == bytes;
-    ok = ok && (pad.empty() || std::fwrite(pad.data(), 1, pad.size(), f) == pad.size());
+  void write(const std::uint8_t* d, std::uint64_t bytes) {
+    ok = ok && (bytes == 0 || std::fwrite(d, 1, bytes, f) == bytes);
     for (std::uint64_t left = bytes; left > 0;) {
       const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(left, 1u << 30));
-      c = crc32(c, d, chunk);
+      dataCrc = crc32(dataCrc, d, chunk);
       d += chunk;
       left -= chunk;
     }
-    if (!pad.empty()) c = crc32(c, pad.data(), static_cast<uInt>(pad.size()));
+    end += bytes;
   }
+
+  // The header and the block table, padded to the first brick.
+  std::vector<std::uint8_t> head() const {
+    const Q8Header& h = header;
+    std::vector<std::uint8_t> head(dataOffset, 0);
+    std::memcpy(head.data(), kMagic, 8);
+    put<std::uint32_t>(head, 8, compressed ? kCompressedVersion : kVersion);
+    put<std::uint32_t>(head, 12, static_cast<std::uint32_t>(kHeaderSize));
+    std::memcpy(head.data() + 16, h.variable.data(), h.variable.size());
+    for (int a = 0; a < 3; ++a) {
+      put<double>(head, 48 + 8 * a, h.domain.lo[a]);
+      put<double>(head, 72 + 8 * a, h.domain.hi[a]);
+      put<std::int32_t>(head, 96 + 4 * a, static_cast<std::int32_t>(h.blockCells[a]));
+      put<std::int64_t>(head, 112 + 8 * a, h.rootBlocks[a]);
+      put<std::int64_t>(head, 192 + 8 * a, h.brickVerts[a]);
+    }
+    put<std::uint32_t>(head, 108, h.levelCount);
+    put<std::uint64_t>(head, 136, count);
+    put<double>(head, 144, h.quantizer.min);
+    put<double>(head, 152, h.quantizer.max);
+    put<std::uint32_t>(head, 160, static_cast<std::uint32_t>(h.quantizer.mapping));
+    put<std::uint32_t>(head, 164, static_cast<std::uint32_t>(h.nonFinite));
+    put<double>(head, 168, h.quantizer.floor);
+    put<std::uint64_t>(head, 176, h.nonFiniteCount);
+    put<std::uint32_t>(head, 184, (h.dense ? 1u : 0u) | (compressed ? kCompressedFlag : 0u));
+    put<std::uint32_t>(head, 188, static_cast<std::uint32_t>(h.codec));
+    put<std::uint64_t>(head, 216, kHeaderSize);
+    put<std::uint64_t>(head, 224, dataOffset);
+    put<std::uint64_t>(head, 232, stride);
+    put<std::uint64_t>(head, 240, end + kTrailerSize);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const Q8Block& b = blocks[i];
+      const std::uint64_t e = kHeaderSize + kEntrySize * i;
+      put<std::int32_t>(head, e, b.level);
+      head[e + 4] = b.leaf ? 1 : 2;
+      head[e + 5] = b.qmin;
+      head[e + 6] = b.qmax;
+      if (compressed) head[e + 7] = kinds[i];
+      for (int a = 0; a < 3; ++a) put<std::int64_t>(head, e + 8 + 8 * a, b.coord[a]);
+      put<std::uint64_t>(head, e + 32, offsets[i]);
+    }
+    return head;
+  }
+};
+
+Q8Writer::Q8Writer(const std::string& path, const Q8Header& h, std::uint64_t blockCount) {
+  if (h.variable.size() >= 32)
+    throw UsageError(path + ": variable name '" + h.variable + "' is too long");
+  impl_ = std::make_unique<Impl>(path, h, blockCount);
+  Impl& m = *impl_;
+  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+  m.compressed = h.codec != Codec::kNone;
+  // Version 1: bricks at a 64-byte stride. Version 2: packed, each as storeBrick left it.
+  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
+  m.dataOffset = align(kHeaderSize + kEntrySize * blockCount);
+  m.end = m.dataOffset;
+  m.pad.assign(m.compressed ? 0 : m.stride - m.brickBytes, 0);
+  m.blocks.reserve(blockCount);
+  m.offsets.reserve(blockCount);
+  m.f = std::fopen(m.out.temp().c_str(), "wb");
+  if (!m.f) throw Error(path + ": cannot create (" + std::strerror(errno) + ")");
+  // The bricks first, from the data offset; the header and table once every brick is known.
+  m.ok = std::fseek(m.f, static_cast<long>(m.dataOffset), SEEK_SET) == 0;
+}
+
+Q8Writer::~Q8Writer() = default;
+
+void Q8Writer::add(Q8Block b, const std::uint8_t* d) {
+  Impl& m = *impl_;
+  if (m.blocks.size() >= m.count) throw Error(m.path + ": more bricks than blocks");
+  b.qmin = 255;
+  b.qmax = 0;
+  for (std::uint64_t j = 0; j < m.brickBytes; ++j) {
+    b.qmin = std::min(b.qmin, d[j]);
+    b.qmax = std::max(b.qmax, d[j]);
+  }
+  m.offsets.push_back(m.end);
+  if (m.compressed) {
+    std::uint8_t kind = 0;
+    const std::vector<std::uint8_t> stored = storeBrick(d, m.brickBytes, b, m.header.codec, &kind);
+    m.kinds.push_back(kind);
+    m.write(stored.data(), stored.size());
+  } else {
+    m.write(d, m.brickBytes);
+    m.write(m.pad.data(), m.pad.size());
+  }
+  m.blocks.push_back(b);
+}
+
+void Q8Writer::commit() {
+  Impl& m = *impl_;
+  if (m.blocks.size() != m.count) throw Error(m.path + ": block table and bricks disagree");
+  const std::vector<std::uint8_t> head = m.head();
+  // CRC-32 of the whole file before the trailer: the head's, then the bricks' after it.
+  uLong c = crc32(0L, Z_NULL, 0);
+  c = crc32(c, head.data(), static_cast<uInt>(head.size()));
+  c = crc32_combine(c, m.dataCrc, static_cast<z_off_t>(m.end - m.dataOffset));
   std::uint8_t trailer[8] = {0};
   const std::uint32_t c32 = static_cast<std::uint32_t>(c);
   std::memcpy(trailer, &c32, 4);
-  ok = ok && std::fwrite(trailer, 1, 8, f) == 8;
-  ok = (std::fflush(f) == 0) && ok;
-  ok = (std::fclose(f) == 0) && ok;
-  if (!ok) throw Error(path + ": cannot write (" + std::strerror(errno) + ")");
-  out.commit();
+  bool ok = m.ok && std::fwrite(trailer, 1, 8, m.f) == 8;
+  ok = ok && std::fseek(m.f, 0, SEEK_SET) == 0 &&
+       std::fwrite(head.data(), 1, head.size(), m.f) == head.size();
+  ok = (std::fflush(m.f) == 0) && ok;
+  ok = (std::fclose(m.f) == 0) && ok;
+  m.f = nullptr;
+  if (!ok) throw Error(m.path + ": cannot write (" + std::strerror(errno) + ")");
+  m.out.commit();
+}
+
+void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> blocks,
+             const std::vector<const std::uint8_t*>& bricks) {
+  if (blocks.size() != bricks.size()) throw Error(path + ": block table and bricks disagree");
+  Q8Writer w(path, h, blocks.size());
+  for (std::size_t i = 0; i < blocks.size(); ++i) w.add(blocks[i], bricks[i]);
+  w.commit();
 }
 
 Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {

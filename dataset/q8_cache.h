@@ -70,6 +70,23 @@ struct Q8Block {
 void writeQ8(const std::string& path, const Q8Header& header, std::vector<Q8Block> blocks,
              const std::vector<const std::uint8_t*>& bricks);
 
+// writeQ8() a brick at a time, so that the bricks need not be in memory together: each is
+// encoded and written as it is added, in block order, and the header and block table go in
+// last. The file appears at `path` on commit() only; destroyed before, it leaves nothing.
+class Q8Writer {
+ public:
+  Q8Writer(const std::string& path, const Q8Header& header, std::uint64_t blockCount);
+  ~Q8Writer();
+  Q8Writer(const Q8Writer&) = delete;
+  Q8Writer& operator=(const Q8Writer&) = delete;
+  void add(Q8Block block, const std::uint8_t* brick);  // qmin/qmax computed here
+  void commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // A memory-mapped, fully validated .q8 file. Throws FormatError naming the file and the field.
 class Q8File {
  public:

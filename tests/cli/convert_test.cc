@@ -179,10 +179,11 @@ TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
   for (const auto& e : fs::directory_iterator(dir_)) {
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
   }
-  // The adaptive form alone over the limit (cells, vertices and bricks of every block).
+  // The adaptive form over the limit is streamed; not even a streamed window fits in 1 MiB.
   r = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory 1M");
   EXPECT_EQ(r.exitCode, 1);
-  EXPECT_NE(r.err.find("--max-memory: converting needs about"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--max-memory: even streamed, converting needs about"), std::string::npos)
+      << r.err;
   EXPECT_NE(r.err.find("more than the limit of 1.00 MiB"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/ds"));
   test::CommandResult bad = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory lots");
