@@ -44,6 +44,31 @@ int seriesMain(const convert::SeriesOptions& s, bool quiet) {
   return 0;
 }
 
+// What a conversion made: the folder, each variable's range and cache, the storage ratio.
+void printSummary(const convert::ConvertOptions& o, const convert::ConvertResult& r, bool quiet) {
+  if (!quiet) {
+    for (const std::string& note : r.notes)
+      std::fprintf(stderr, "amrcast-convert: note: %s\n", note.c_str());
+    dataset::Manifest m = dataset::parseManifest(r.manifestJson, o.output);
+    std::printf("%s: %lld blocks (%lld leaves) in %d levels, %zu variable(s)\n", o.output.c_str(),
+                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
+                m.variables.size());
+    for (const dataset::ManifestVariable& v : m.variables) {
+      std::printf("  %-6s [%g, %g]  %s (%s)%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
+                  v.q8File.c_str(), formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
+                  v.uniformQ8File.empty()
+                      ? ""
+                      : ("  " + v.uniformQ8File + " (" +
+                         formatBytes(static_cast<double>(v.uniformQ8Bytes)) + ")")
+                            .c_str());
+    }
+    const double ratio = m.storage.ratioUniformU8ToQ8;
+    std::printf("  8-bit cache vs. 8-bit uniform %s: %.3gx %s (amrcast-report storage %s)\n",
+                m.dims == 2 ? "plane" : "mesh", ratio >= 1 ? ratio : 1 / ratio,
+                ratio >= 1 ? "smaller" : "larger", o.output.c_str());
+  }
+}
+
 int run(int argc, char** argv) {
   convert::ConvertOptions o;
   convert::SeriesOptions series;
@@ -137,22 +162,22 @@ int run(int argc, char** argv) {
   installInterruptHandlers();
   const bool isSeries = inputs.size() > 1 || dataset::isSeriesFolder(o.output);
   if (cli::launchedByMpi()) {
-    // Under mpirun a series' files are dealt to the ranks; one file is converted in one process.
+    // Under mpirun a series' files are dealt to the ranks, and one file's blocks.
     render::MpiSession mpi(&argc, &argv);
     render::Communicator& comm = mpi.world();
-    if (!isSeries) {
-      if (comm.rank() == 0)
-        std::fprintf(stderr,
-                     "amrcast-convert: under mpirun, amrcast-convert converts a series (several "
-                     "files, dealt to the ranks); convert one file in one process\n");
-      return 1;
-    }
-    series.convert = o;
-    series.inputs = inputs;
-    series.output = o.output;
-    series.progress = !quiet;
-    series.comm = &comm;
     try {
+      if (!isSeries) {
+        o.input = inputs.front();
+        o.comm = &comm;
+        const convert::ConvertResult r = convert::convertDataset(o);
+        if (comm.rank() == 0) printSummary(o, r, quiet);
+        return 0;
+      }
+      series.convert = o;
+      series.inputs = inputs;
+      series.output = o.output;
+      series.progress = !quiet;
+      series.comm = &comm;
       return seriesMain(series, quiet);
     } catch (const render::AgreedFailure& f) {
       if (f.reporter()) std::fprintf(stderr, "amrcast-convert: %s\n", f.what());
@@ -175,28 +200,7 @@ int run(int argc, char** argv) {
       throw UsageError(std::string(p) + ": has no effect on one file (it applies to a series)");
   }
   o.input = inputs.front();
-  convert::ConvertResult r = convert::convertDataset(o);
-  if (!quiet) {
-    for (const std::string& note : r.notes)
-      std::fprintf(stderr, "amrcast-convert: note: %s\n", note.c_str());
-    dataset::Manifest m = dataset::parseManifest(r.manifestJson, o.output);
-    std::printf("%s: %lld blocks (%lld leaves) in %d levels, %zu variable(s)\n", o.output.c_str(),
-                static_cast<long long>(m.blocks), static_cast<long long>(m.leaves), m.levels,
-                m.variables.size());
-    for (const dataset::ManifestVariable& v : m.variables) {
-      std::printf("  %-6s [%g, %g]  %s (%s)%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
-                  v.q8File.c_str(), formatBytes(static_cast<double>(v.q8Bytes)).c_str(),
-                  v.uniformQ8File.empty()
-                      ? ""
-                      : ("  " + v.uniformQ8File + " (" +
-                         formatBytes(static_cast<double>(v.uniformQ8Bytes)) + ")")
-                            .c_str());
-    }
-    const double ratio = m.storage.ratioUniformU8ToQ8;
-    std::printf("  8-bit cache vs. 8-bit uniform %s: %.3gx %s (amrcast-report storage %s)\n",
-                m.dims == 2 ? "plane" : "mesh", ratio >= 1 ? ratio : 1 / ratio,
-                ratio >= 1 ? "smaller" : "larger", o.output.c_str());
-  }
+  printSummary(o, convert::convertDataset(o), quiet);
   return 0;
 }
 

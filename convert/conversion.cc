@@ -12,9 +12,9 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
-#include <functional>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -27,6 +27,7 @@
 #include "dataset/manifest.h"
 #include "dataset/names.h"
 #include "flash/flash_file.h"
+#include "render/comm/communicator.h"
 
 namespace amrcast::convert {
 namespace fs = std::filesystem;
@@ -557,12 +558,27 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   so.vertex.mode = o.vertexMode;
   so.vertex.threads = o.threads;
   so.windowBlocks = p.window;
-  const StreamedField s = streamVertexField(p.h, read, so, spillPath(dir, name).string());
+  so.comm = o.comm;
+  const bool root = !o.comm || o.comm->rank() == 0;
+  if (o.comm) {
+    if (root) createSpill(spillPath(dir, name).string());
+    o.comm->allreduceMax(0);  // the spill file exists before any rank writes into it
+  }
+  StreamedField s;
+  try {
+    s = streamVertexField(p.h, read, so, spillPath(dir, name).string());
+  } catch (const ValidationError& invalid) {
+    // Found by every rank alike (the scan's counts are combined): said once, by rank 0.
+    if (!o.comm) throw;
+    throw render::AgreedFailure(invalid.what(), root);
+  }
+  if (o.comm) o.comm->allreduceMax(0);  // every rank's bricks are in the spill file
   t->vertex += seconds(t0);
   e.nonFiniteRepaired = s.nonFiniteRepaired;
   e.parentMaxDifference = s.parentMaxDifference;
   e.cellMin = s.cellMin;
   e.cellMax = s.cellMax;
+  if (!root) return e;  // rank 0 writes the cache from the spill file
 
   t0 = Clock::now();
   double floor = o.logFloor;
@@ -724,7 +740,77 @@ void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
 
 }  // namespace
 
+namespace {
+
+// convertDataset() under mpirun (docs/conversion.md, "Several processes"): every rank plans
+// alike and streams its share of the vertex pass into the spill files of rank 0's temporary
+// folder; rank 0 then writes the caches, levels.vdb and the manifest and swaps the folder in.
+ConvertResult convertCollective(ConvertOptions o) {
+  const auto t0 = Clock::now();
+  render::Communicator& comm = *o.comm;
+  const bool root = comm.rank() == 0;
+  o.progress = o.progress && root;
+  if (o.streamWindowBlocks <= 0) o.streamWindowBlocks = 4096;
+  Progress progress(o.progress);
+  dataset::ConversionTimings timings;
+  std::unique_ptr<FlashFile> file;
+  Plan plan;
+  TempDir tmp;
+  fs::path out;
+  std::string error;
+  try {
+    if (o.output.empty()) throw UsageError("-o: an output folder is required");
+    if (o.uniform)
+      throw UsageError("--uniform: not under mpirun (the uniform mesh is built in one process)");
+    out = fs::absolute(o.output).lexically_normal();
+    checkOutput(o, out, fs::absolute(o.input).lexically_normal());
+    file = std::make_unique<FlashFile>(o.input);
+    plan = makePlan(o, *file);
+    if (root) makeTempDir(o, out, &tmp);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  render::agree(comm, error);  // every rank fails alike; rank 0 says why
+  constexpr int kTagFolder = 7302;
+  if (root) {
+    const std::string p = tmp.path.string();
+    for (int r = 1; r < comm.size(); ++r)
+      comm.send(r, kTagFolder, render::Bytes(p.begin(), p.end()));
+    comm.flush();
+  } else {
+    render::Bytes b;
+    comm.recv(0, kTagFolder, &b);
+    tmp.path = std::string(b.begin(), b.end());
+    tmp.keep = true;  // rank 0's to remove
+  }
+  timings.open = seconds(t0);
+  std::vector<dataset::ManifestVariable> entries;
+  for (const std::string& name : plan.vars)
+    entries.push_back(streamVariable(o, plan, *file, name, tmp.path, progress, &timings));
+  ConvertResult result;
+  if (root) {
+    const auto tv = Clock::now();
+    if (o.levelsVdb) writeStreamedLevels(plan, tmp.path);
+    for (const std::string& name : plan.vars) fs::remove(spillPath(tmp.path, name));
+    timings.vdb = seconds(tv);
+    dataset::Manifest m = makeManifest(o, plan, file->info(), std::move(entries), tmp.path);
+    m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
+    timings.total = seconds(t0);
+    m.timings = timings;
+    m.peakRssBytes = peakRss();
+    dataset::writeManifest(tmp.path.string(), m);
+    checkInterrupted();
+    commitFolder(o, tmp, out);
+    result = {(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
+  }
+  comm.allreduceMax(0);  // no rank ends before the dataset is in place
+  return result;
+}
+
+}  // namespace
+
 ConvertResult convertDataset(const ConvertOptions& o) {
+  if (o.comm) return convertCollective(o);
   const auto t0 = Clock::now();
   if (o.output.empty()) throw UsageError("-o: an output folder is required");
   const fs::path out = fs::absolute(o.output).lexically_normal();

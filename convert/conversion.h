@@ -11,6 +11,10 @@
 #include "convert/vertex_field.h"
 #include "dataset/q8_cache.h"
 
+namespace amrcast::render {
+class Communicator;
+}
+
 namespace amrcast::convert {
 
 struct ConvertOptions {
@@ -38,6 +42,9 @@ struct ConvertOptions {
   // private dataset is read from its .q8 cache only.
   bool levelsVdb = true;
   std::string commandLine;
+  // Under mpirun: the ranks convert the one file together (collective; rank 0 writes the
+  // dataset and gets the result). The dataset equals a one-process conversion's.
+  render::Communicator* comm = nullptr;
 };
 
 struct ConvertResult {

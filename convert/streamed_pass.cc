@@ -12,6 +12,7 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "render/comm/communicator.h"
 
 namespace amrcast::convert {
 namespace {
@@ -30,8 +31,9 @@ std::uint64_t spreadBits(std::uint64_t x) {  // bit i → bit 3i, 21 bits
 
 class SpillWriter {
  public:
-  explicit SpillWriter(const std::string& path) : path_(path) {
-    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  SpillWriter(const std::string& path, bool shared) : path_(path) {
+    fd_ = ::open(path.c_str(),
+                 shared ? O_WRONLY | O_CLOEXEC : O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd_ < 0) throw Error(path + ": cannot create (" + std::strerror(errno) + ")");
   }
   ~SpillWriter() {
@@ -59,6 +61,43 @@ class SpillWriter {
   std::string path_;
   int fd_ = -1;
 };
+
+// Under mpirun, this rank's share [first, last) of n items; all of them in one process.
+std::pair<std::size_t, std::size_t> share(const render::Communicator* comm, std::size_t n) {
+  if (!comm) return {0, n};
+  const auto r = static_cast<std::size_t>(comm->rank()), p = static_cast<std::size_t>(comm->size());
+  return {n * r / p, n * (r + 1) / p};
+}
+
+double allMax(render::Communicator* comm, double x) {
+  return comm ? comm->allreduceMax(x) : x;
+}
+double allMin(render::Communicator* comm, double x) {
+  return comm ? -comm->allreduceMax(-x) : x;
+}
+// The sum over ranks (exact for integers below 2^53): gathered on rank 0, sent back.
+double allSum(render::Communicator* comm, double x) {
+  if (!comm || comm->size() == 1) return x;
+  render::Bytes mine;
+  render::put(mine, x);
+  const std::vector<render::Bytes> all = comm->gather(mine, 0);
+  constexpr int kTagSum = 7301;
+  render::Bytes sum;
+  if (comm->rank() == 0) {
+    double s = 0;
+    for (const render::Bytes& b : all) {
+      std::size_t at = 0;
+      s += render::take<double>(b, &at);
+    }
+    render::put(sum, s);
+    for (int r = 1; r < comm->size(); ++r) comm->send(r, kTagSum, sum);
+    comm->flush();
+  } else {
+    comm->recv(0, kTagSum, &sum);
+  }
+  std::size_t at = 0;
+  return render::take<double>(sum, &at);
+}
 
 // The pass's state: the hierarchy, the repair, and every parent's cells (restricted).
 struct Pass {
@@ -93,9 +132,10 @@ struct Pass {
   void scan() {
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
     std::int64_t firstBad = -1;
-    const int nb = static_cast<int>(h.blocks.size());
+    const auto [begin, end] = share(o.comm, h.blocks.size());
+    const int nb = static_cast<int>(end);
     std::vector<int> ids;
-    for (int first = 0; first < nb; first += o.windowBlocks) {
+    for (int first = static_cast<int>(begin); first < nb; first += o.windowBlocks) {
       ids.clear();
       for (int b = first; b < std::min(nb, first + o.windowBlocks); ++b) ids.push_back(b);
       const std::vector<float> data = read(ids);
@@ -109,6 +149,14 @@ struct Pass {
         }
       }
       checkInterrupted();
+    }
+    if (o.comm) {
+      out.nonFiniteRepaired =
+          static_cast<std::uint64_t>(allSum(o.comm, static_cast<double>(out.nonFiniteRepaired)));
+      const double first = allMin(o.comm, firstBad < 0 ? 1e300 : static_cast<double>(firstBad));
+      firstBad = first < 1e300 ? static_cast<std::int64_t>(first) : -1;
+      lo = static_cast<float>(allMin(o.comm, lo));
+      hi = static_cast<float>(allMax(o.comm, hi));
     }
     if (out.nonFiniteRepaired && o.nonFinite == NonFinitePolicy::kError) {
       throw ValidationError(o.input + ": block " + std::to_string(firstBad + 1) + ": variable '" +
@@ -192,10 +240,13 @@ struct Pass {
     const std::size_t nb = h.blocks.size();
     const Index3 v{h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
     const std::size_t perBlock = static_cast<std::size_t>(v.i * v.j * v.k);
-    SpillWriter spill(spillPath);
+    SpillWriter spill(spillPath, o.comm != nullptr);
     std::vector<const float*> cellPtr(nb, nullptr);
     std::vector<float*> brickPtr(nb, nullptr);
-    const std::vector<int> order = mortonOrder(h);
+    const std::vector<int> all = mortonOrder(h);
+    const auto [begin, end] = share(o.comm, all.size());
+    const std::vector<int> order(all.begin() + static_cast<std::ptrdiff_t>(begin),
+                                 all.begin() + static_cast<std::ptrdiff_t>(end));
     float cmin = std::numeric_limits<float>::infinity(), cmax = -cmin;
     float vmin = cmin, vmax = -cmin;
     double smallest = std::numeric_limits<double>::infinity();
@@ -242,6 +293,11 @@ struct Pass {
       for (int b : deps.convert) brickPtr[static_cast<std::size_t>(b)] = nullptr;
       checkInterrupted();
     }
+    cmin = static_cast<float>(allMin(o.comm, cmin));
+    cmax = static_cast<float>(allMax(o.comm, cmax));
+    vmin = static_cast<float>(allMin(o.comm, vmin));
+    vmax = static_cast<float>(allMax(o.comm, vmax));
+    smallest = allMin(o.comm, smallest);
     out.cellMin = cmin;
     out.cellMax = cmax;
     out.vertexMin = nb ? vmin : 0;
@@ -283,6 +339,12 @@ StreamedField streamVertexField(const Hierarchy& h, const CellReader& read,
   pass.restrictParents();
   pass.vertices(spillPath);
   return pass.out;
+}
+
+void createSpill(const std::string& spillPath) {
+  const int fd = ::open(spillPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(spillPath + ": cannot create (" + std::strerror(errno) + ")");
+  ::close(fd);
 }
 
 SpillReader::SpillReader(const std::string& path, std::size_t brickFloats)

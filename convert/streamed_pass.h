@@ -14,6 +14,10 @@
 #include "convert/vertex_field.h"
 #include "dataset/q8_cache.h"
 
+namespace amrcast::render {
+class Communicator;
+}
+
 namespace amrcast::convert {
 
 // The file's cells of the given blocks (sorted, 0-based), back to back: a file variable's, or
@@ -26,6 +30,11 @@ struct StreamOptions {
   dataset::NonFinitePolicy nonFinite = dataset::NonFinitePolicy::kError;
   VertexOptions vertex;
   int windowBlocks = 4096;  // blocks per window, halo not counted
+  // Under mpirun: each rank scans its share of the blocks in file order and converts its share
+  // of the Morton order, writing those bricks into the one spill file (which rank 0 created);
+  // ranges and counts are combined, so that every rank returns the same StreamedField.
+  // Collective. Every rank still restricts every parent (reading every leaf once).
+  render::Communicator* comm = nullptr;
 };
 
 struct StreamedField {
@@ -36,10 +45,14 @@ struct StreamedField {
   double smallestPositive = 0;  // of the vertex values; 0 when none is positive
 };
 
-// Writes block b's brick ((n+1)³ floats; one layer in 2D) at b · brick bytes of `spillPath`.
+// Writes block b's brick ((n+1)³ floats; one layer in 2D) at b · brick bytes of `spillPath`
+// (created, or under mpirun opened: createSpill() made it).
 // Throws ValidationError for non-finite cells under kError, as the in-memory pass does.
 StreamedField streamVertexField(const Hierarchy& h, const CellReader& read,
                                 const StreamOptions& options, const std::string& spillPath);
+
+// Creates an empty spill file for every block's brick (rank 0, before a collective pass).
+void createSpill(const std::string& spillPath);
 
 // The blocks in Morton order of their lower corner at the finest level (coarser first at one
 // corner): windows of consecutive blocks in it are compact, so their halos are small.

@@ -93,6 +93,8 @@ add_test(NAME pyopenvdb_reads_levels_vdb
 set_tests_properties(pyopenvdb_reads_levels_vdb PROPERTIES TIMEOUT 120)
 add_test(NAME mpi_series_frames COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/series.sh ${PROJECT_BINARY_DIR}/bin)
 set_tests_properties(mpi_series_frames PROPERTIES TIMEOUT 180)
+add_test(NAME mpi_convert_one_file COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/convert_one_file.sh ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(mpi_convert_one_file PROPERTIES TIMEOUT 600 RUN_SERIAL ON)
 # The whole study, small: scripts/reproduce-paper.sh at 64x64 and P <= 2.
 if(AMRCAST_BUILD_BENCH)  # it needs bench/machine_probe
   add_test(NAME mpi_reproduce_paper_smoke

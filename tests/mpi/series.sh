@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A series converted under mpirun (files dealt to the ranks) equals the one-process series byte
 # for byte; rendered under mpirun, its frames are dealt to the ranks, every frame is written,
-# and each equals the one-process frame exactly. One file under mpirun is refused, once.
+# and each equals the one-process frame exactly. (One file under mpirun: convert_one_file.sh.)
 # Usage: series.sh BIN_DIR
 set -euo pipefail
 bin="$1"
@@ -21,18 +21,6 @@ for d in "$work"/S/run_hdf5_plt_cnt_*; do
     fi
   done
 done
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-convert" "$work/run_hdf5_plt_cnt_0000" \
-  -o "$work/one" </dev/null 2>"$work/err" >/dev/null
-code=$?
-set -e
-lines=$(grep -c "amrcast-convert:" "$work/err" || true)
-if [[ $code -eq 0 || $lines -ne 1 || -e "$work/one" ]] ||
-   ! grep -q "under mpirun, amrcast-convert converts a series" "$work/err"; then
-  echo "FAIL one file under mpirun: exit code $code, $lines message line(s)"
-  cat "$work/err"
-  failed=1
-fi
 "$bin/amrcast-render" "$work/S" --size 48 -o "$work/serial.exr"
 timeout 120 mpiexec --oversubscribe -np 3 "$bin/amrcast-render" "$work/S" --size 48 \
   -o "$work/mpi.exr" </dev/null
