@@ -2,6 +2,7 @@
 #include "convert/conversion.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -729,6 +730,39 @@ void commitFolder(const ConvertOptions& o, TempDir& tmp, const fs::path& out) {
   // tmp.path now holds the previous dataset; TempDir removes it.
 }
 
+}  // namespace
+
+OutputLock::OutputLock(const std::string& output) {
+  const fs::path out = fs::absolute(output).lexically_normal();
+  const fs::path path = out.parent_path() / ("." + out.filename().string() + ".lock");
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw Error(output + ": cannot create the lock file " + path.string() + " (" +
+                std::strerror(errno) + ")");
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char pid[32] = {0};
+    const ssize_t n = ::pread(fd_, pid, sizeof(pid) - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    std::string who = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "";
+    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
+    throw UsageError(output + ": another amrcast-convert" +
+                     (who.empty() ? "" : " (pid " + who + ")") +
+                     " is writing this dataset; wait for it to finish or choose another -o");
+  }
+  const std::string mine = std::to_string(getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, mine.data(), mine.size(), 0) < 0) {
+    // The pid is only for the message; the lock holds without it.
+  }
+}
+
+OutputLock::~OutputLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
+
+namespace {
+
 void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
   tmp->path = out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(getpid()));
   std::error_code ec;
@@ -755,6 +789,7 @@ ConvertResult convertCollective(ConvertOptions o) {
   dataset::ConversionTimings timings;
   std::unique_ptr<FlashFile> file;
   Plan plan;
+  std::unique_ptr<OutputLock> lock;  // before tmp: released after the temporary is gone
   TempDir tmp;
   fs::path out;
   std::string error;
@@ -764,6 +799,10 @@ ConvertResult convertCollective(ConvertOptions o) {
       throw UsageError("--uniform: not under mpirun (the uniform mesh is built in one process)");
     out = fs::absolute(o.output).lexically_normal();
     checkOutput(o, out, fs::absolute(o.input).lexically_normal());
+    if (root) {
+      lock = std::make_unique<OutputLock>(o.output);
+      checkOutput(o, out, fs::absolute(o.input).lexically_normal());  // again, under the lock
+    }
     file = std::make_unique<FlashFile>(o.input);
     plan = makePlan(o, *file);
     if (root) makeTempDir(o, out, &tmp);
@@ -814,6 +853,9 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   const auto t0 = Clock::now();
   if (o.output.empty()) throw UsageError("-o: an output folder is required");
   const fs::path out = fs::absolute(o.output).lexically_normal();
+  checkOutput(o, out, fs::absolute(o.input).lexically_normal());
+  // Again under the lock: another conversion into this folder may have finished in between.
+  const OutputLock lock(o.output);
   checkOutput(o, out, fs::absolute(o.input).lexically_normal());
 
   Progress progress(o.progress);

@@ -54,6 +54,21 @@ struct ConvertResult {
   std::vector<std::string> notes;
 };
 
+// Held for a conversion's life, so that two conversions into one folder cannot interleave:
+// an exclusive flock on `.<name>.lock` beside the output folder (left there: removing it would
+// race with a third conversion). A second conversion exits at once with a UsageError naming
+// the folder and the first one's process id.
+class OutputLock {
+ public:
+  explicit OutputLock(const std::string& output);
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // Throws amrcast::Error subclasses naming the file, block or option; on any failure (or
 // SIGINT/SIGTERM once installInterruptHandlers() ran) the output is left as it was before.
 ConvertResult convertDataset(const ConvertOptions& options);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -181,6 +182,7 @@ struct SeriesRun {
   int rank = 0, ranks = 1, cores = 1;
   SeriesResult r;
   std::mutex mu;
+  std::unique_ptr<OutputLock> folderLock;
 
   explicit SeriesRun(const SeriesOptions& options) : o(options) {
     out = fs::absolute(o.output).lexically_normal();
@@ -210,6 +212,8 @@ struct SeriesRun {
         throw UsageError(o.output + ": the parent folder " + out.parent_path().string() +
                          " does not exist");
       }
+      // One conversion per series folder at a time (its temporaries are cleared below).
+      if (rank == 0) folderLock = std::make_unique<OutputLock>(o.output);
       inputs = describeInputs(o, existing ? &series : nullptr);
     } catch (const std::exception& e) {
       if (!o.comm) throw;

@@ -8,7 +8,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include "common/image.h"
+#include "convert/conversion.h"
 #include "dataset/float_grids.h"
 #include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
@@ -189,6 +192,32 @@ TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
   test::CommandResult bad = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory lots");
   EXPECT_EQ(bad.exitCode, 1);
   EXPECT_NE(bad.err.find("--max-memory: 'lots' is not a size"), std::string::npos);
+}
+
+// Two conversions into one folder (or one series) at once: the second exits at once, naming the
+// first, and leaves the folder alone. The test holds the lock the way a conversion does.
+TEST_F(ConvertCli, ASecondConversionIntoTheSameFolderIsRefusedWhileTheFirstRuns) {
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-synth") + " slab -q --levels 2 -o " + dir_ + "/slab").exitCode,
+      0);
+  ASSERT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds").exitCode, 0);
+  const auto before = snapshot(dir_ + "/ds");
+  {
+    const convert::OutputLock first(dir_ + "/ds");
+    test::CommandResult r = convert(dir_ + "/slab -o " + dir_ + "/ds --force");
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_NE(r.err.find(dir_ + "/ds: another amrcast-convert (pid " + std::to_string(getpid()) +
+                         ") is writing this dataset"),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(snapshot(dir_ + "/ds"), before);
+    const convert::OutputLock series(dir_ + "/S");
+    r = convert(dir_ + "/slab " + dir_ + "/slab -o " + dir_ + "/S");
+    EXPECT_EQ(r.exitCode, 1);
+    EXPECT_NE(r.err.find("/S: another amrcast-convert"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ + "/S/series.json"));
+  }
+  EXPECT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds --force").exitCode, 0);  // released
 }
 
 TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
