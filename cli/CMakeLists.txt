@@ -7,7 +7,7 @@ target_link_libraries(amrcast-info PRIVATE amrcast_cli_util amrcast::flash amrca
 set_target_properties(amrcast-info PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_executable(amrcast-convert convert_main.cc)
-target_link_libraries(amrcast-convert PRIVATE amrcast_cli_util amrcast::convert amrcast::render_mpi CLI11::CLI11 amrcast::warnings)
+target_link_libraries(amrcast-convert PRIVATE amrcast_cli_util amrcast::convert amrcast::render_mpi CLI11::CLI11 TBB::tbb amrcast::warnings)
 
 add_executable(amrcast-report report_main.cc)
 target_link_libraries(amrcast-report PRIVATE amrcast_cli_util amrcast::report CLI11::CLI11 nlohmann_json::nlohmann_json amrcast::warnings)

@@ -1,8 +1,10 @@
 // amrcast-convert: FLASH file → dataset folder (vertex grids, 8-bit cache, optional uniform mesh).
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <cstdlib>
+#include <new>
 
 #include "cli/cli_util.h"
 #include "common/error.h"
@@ -207,5 +209,11 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return amrcast::cli::runTool("amrcast-convert", run, argc, argv);
+  // TBB's workers (the vertex pass) are joined before exit rather than left running while the
+  // process ends: LeakSanitizer's exit-time check can crash on threads that exit under it
+  // (google/sanitizers#1353), which it did in CI's sanitizer pass on series conversions.
+  tbb::task_scheduler_handle workers{tbb::attach{}};
+  const int code = amrcast::cli::runTool("amrcast-convert", run, argc, argv);
+  tbb::finalize(workers, std::nothrow);
+  return code;
 }

@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 add_library(amrcast_test_util STATIC test_util.cc)
-target_link_libraries(amrcast_test_util PUBLIC amrcast::common GTest::gtest ${HDF5_C_LIBRARIES}
+target_link_libraries(amrcast_test_util PUBLIC amrcast::common GTest::gtest TBB::tbb ${HDF5_C_LIBRARIES}
   PRIVATE amrcast::warnings)
 target_include_directories(amrcast_test_util PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(amrcast_test_util PUBLIC

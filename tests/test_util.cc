@@ -5,6 +5,7 @@
 #include <hdf5.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <tbb/global_control.h>
 
 #include <atomic>
 #include <cstdio>
@@ -12,12 +13,27 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <new>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
 namespace amrcast::test {
 namespace {
+
+// TBB's workers (conversions in process) are joined when the tests end, not left running while
+// the process exits: LeakSanitizer's exit-time check can crash on threads exiting under it
+// (google/sanitizers#1353), as it did in CI's sanitizer pass.
+class JoinTbbWorkers : public ::testing::Environment {
+ public:
+  void SetUp() override { workers_ = tbb::task_scheduler_handle{tbb::attach{}}; }
+  void TearDown() override { tbb::finalize(workers_, std::nothrow); }
+
+ private:
+  tbb::task_scheduler_handle workers_;
+};
+::testing::Environment* const gJoinTbbWorkers =
+    ::testing::AddGlobalTestEnvironment(new JoinTbbWorkers);
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
