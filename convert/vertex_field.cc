@@ -265,12 +265,40 @@ struct Converter {
     const Vec3 dx = h.cellSize(level);
     float* brick = bricks[b];
     const bool flat = h.dims == 2;
+    // Pad offsets of a vertex's incident cells: cell s of vertex (i, j, k) is pad cell
+    // (i, j, k) + the bits of s, the pad's origin being local cell (−1, −1, −1).
+    std::int64_t off[8];
+    std::int64_t cellOff[8];  // the same in the block's own cells
+    for (int s = 0; s < corners(); ++s) {
+      off[s] = (s & 1) + ((s >> 1) & 1) * pad.dim.i + ((s >> 2) & 1) * pad.dim.i * pad.dim.j;
+      cellOff[s] = (s & 1) + ((s >> 1) & 1) * n.i + ((s >> 2) & 1) * n.i * n.j;
+    }
     for (std::int64_t k = 0; k < verts.k; ++k)
       for (std::int64_t j = 0; j <= n.j; ++j)
         for (std::int64_t i = 0; i <= n.i; ++i) {
           const Index3 v{blk.coord.i * n.i + i, blk.coord.j * n.j + j, blk.coord.k * n.k + k};
           const bool boundary =
               i == 0 || j == 0 || i == n.i || j == n.j || (!flat && (k == 0 || k == n.k));
+          if (boundary) {
+            // The common case, straight from the padded block: every incident cell held at
+            // this level (so no coarser surface) and the vertex inside the domain. The same
+            // halvings as interiorStencil(), in the same order: the same bits.
+            const std::int64_t base = (k * pad.dim.j + j) * pad.dim.i + i;
+            bool held = true;
+            for (int s = 0; s < corners(); ++s) held = held && (pad.state[base + off[s]] & 3) == 1;
+            bool inside = true;
+            for (int a = 0; a < h.dims; ++a) inside = inside && v[a] > 0 && v[a] < cells[a];
+            if (held && inside) {
+              const double* p = pad.value.data() + base;
+              auto x = [&](int s) { return 0.5 * (p[off[s]] + p[off[s + 1]]); };
+              const double y0 = 0.5 * (x(0) + x(2));
+              const double value = flat ? y0 : 0.5 * (y0 + 0.5 * (x(4) + x(6)));
+              if (mode == VertexMode::kAverage || value > 0) {
+                brick[(k * verts.j + j) * verts.i + i] = static_cast<float>(value);
+                continue;
+              }
+            }
+          }
           double value = std::numeric_limits<double>::quiet_NaN();
           if (boundary && mode == VertexMode::kConforming && level > 0) {
             // On a coarser leaf's surface: take that leaf's interpolant (crack-free).
@@ -289,13 +317,10 @@ struct Converter {
             }
           }
           if (std::isnan(value) && !boundary) {
-            // All incident cells are this block's own.
-            const float* d = blockCellData[b];
+            // All incident cells are this block's own: cell s is the lowest one + cellOff[s].
+            const float* d = blockCellData[b] + ((flat ? k : k - 1) * n.j + j - 1) * n.i + i - 1;
             double sum = 0;
-            for (int s = 0; s < corners(); ++s) {
-              const Index3 c = incidentCell({i, j, k}, s);
-              sum += d[(c.k * n.j + c.j) * n.i + c.i];
-            }
+            for (int s = 0; s < corners(); ++s) sum += d[cellOff[s]];
             value = sum / corners();
           }
           if (std::isnan(value)) value = interiorStencil(level, v, cells);
