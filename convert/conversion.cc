@@ -311,33 +311,42 @@ struct VariablePass {
 void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, VariablePass* v) {
   const std::string& name = v->entry.name;
   v->h = p.h;
+  // Moved in, not through an initializer list (which would copy every cell once more).
+  v->h.variables.resize(1);
+  v->h.variables[0].name = name;
   if (const DerivedVariable* d = p.derivedNamed(name)) {
     v->entry.derived = d->expression;
-    v->h.variables = {{name, evaluateDerived(*d, [&](const std::string& operand) {
-                         return file.readVariable(operand);
-                       })}};
+    v->h.variables[0].data =
+        evaluateDerived(*d, [&](const std::string& operand) { return file.readVariable(operand); });
   } else {
-    v->h.variables = {{name, file.readVariable(name)}};
+    v->h.variables[0].data = file.readVariable(name);
   }
   std::vector<float>& data = v->h.variables[0].data;
   v->entry.nonFiniteRepaired =
       handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
-  const std::vector<float> fromFile = data;
+  // The file's parent cells, to compare with their restriction (leaves do not change).
+  std::vector<float> fromFile;
+  for (std::size_t b = 0; b < p.blocks; ++b) {
+    if (!p.h.blocks[b].leaf)
+      fromFile.insert(fromFile.end(), data.begin() + static_cast<std::ptrdiff_t>(b * p.cells),
+                      data.begin() + static_cast<std::ptrdiff_t>((b + 1) * p.cells));
+  }
   restrictToParents(v->h);
   double parentDiff = 0;
   float cmin = std::numeric_limits<float>::infinity(), cmax = -cmin;
+  const float* before = fromFile.data();
   for (std::size_t b = 0; b < p.blocks; ++b) {
-    const bool leaf = p.h.blocks[b].leaf;
-    for (std::uint64_t c = 0; c < p.cells; ++c) {
-      const float x = data[b * p.cells + c];
-      if (leaf) {
-        cmin = std::min(cmin, x);
-        cmax = std::max(cmax, x);
-      } else {
-        parentDiff =
-            std::max(parentDiff, std::fabs(static_cast<double>(fromFile[b * p.cells + c]) - x));
+    const float* x = data.data() + b * p.cells;
+    if (p.h.blocks[b].leaf) {
+      for (std::uint64_t c = 0; c < p.cells; ++c) {
+        cmin = std::min(cmin, x[c]);
+        cmax = std::max(cmax, x[c]);
       }
+      continue;
     }
+    for (std::uint64_t c = 0; c < p.cells; ++c)
+      parentDiff = std::max(parentDiff, std::fabs(static_cast<double>(before[c]) - x[c]));
+    before += p.cells;
   }
   v->entry.parentMaxDifference = parentDiff;
   v->entry.cellMin = cmin;
@@ -398,7 +407,7 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const 
     values.resize(count * p.vertsPerBlock);
     bytes.resize(values.size());
     source(first, count, values.data());
-    for (std::size_t i = 0; i < values.size(); ++i) bytes[i] = q.quantize(values[i]);
+    q.quantize(values.data(), values.size(), bytes.data());
     for (std::size_t i = 0; i < count; ++i) {
       const Block& blk = p.h.blocks[first + i];
       Q8Block b;

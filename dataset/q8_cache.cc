@@ -138,6 +138,22 @@ std::uint8_t Quantizer::quantize(double v) const {
   return static_cast<std::uint8_t>(255.0 * t + 0.5);  // t in (0, 1): round half up
 }
 
+void Quantizer::quantize(const float* v, std::size_t n, std::uint8_t* out) const {
+  if (mapping != Mapping::kLinear) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = quantize(v[i]);
+    return;
+  }
+  const double lo = min, hi = max;  // mappedLo(), mappedHi() of the linear mapping
+  if (!(hi > lo)) {
+    std::fill_n(out, n, std::uint8_t{0});
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = (static_cast<double>(v[i]) - lo) / (hi - lo);
+    out[i] = !(t > 0) ? 0 : t >= 1 ? 255 : static_cast<std::uint8_t>(255.0 * t + 0.5);
+  }
+}
+
 double Quantizer::dequantize(std::uint8_t q) const {
   const double lo = mappedLo(), hi = mappedHi();
   const double m = hi > lo ? lo + (hi - lo) * (q / 255.0) : lo;

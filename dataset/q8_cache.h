@@ -28,6 +28,8 @@ struct Quantizer {
   // Linear: over [lo, hi]. Log: floor = the given floor, or the smallest positive value seen.
   static Quantizer make(Mapping mapping, double lo, double hi, double floor);
   std::uint8_t quantize(double v) const;
+  // quantize() of n values at once: the same bytes, without a call per value.
+  void quantize(const float* v, std::size_t n, std::uint8_t* out) const;
   double dequantize(std::uint8_t q) const;
   // The width of one quantization step in the mapped domain (data units or decades).
   double step() const;

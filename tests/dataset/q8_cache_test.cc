@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 
 #include "common/error.h"
 #include "convert/vertex_field.h"
@@ -211,6 +212,32 @@ TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
 
 INSTANTIATE_TEST_SUITE_P(Q8Cache, Q8Corruption,
                          ::testing::Values(Codec::kNone, Codec::kLz4, Codec::kZstd));
+
+// The converter quantizes whole bricks at once: the same byte as one value at a time, for
+// values inside, at and beyond both ends, and NaN, in both mappings and for min == max.
+TEST(Q8Cache, QuantizingManyValuesEqualsOneAtATime) {
+  std::vector<float> v = {-2.0f,
+                          -1.0f,
+                          -0.999f,
+                          0.0f,
+                          1e-7f,
+                          0.25f,
+                          0.5f,
+                          0.50196f,
+                          1.0f,
+                          3.0f,
+                          std::numeric_limits<float>::quiet_NaN()};
+  for (int i = 0; i < 1000; ++i) v.push_back(-1.0f + 2.0f * static_cast<float>(i) / 999.0f);
+  for (const Quantizer& q : {Quantizer::make(Mapping::kLinear, -1.0, 1.0, 0),
+                             Quantizer::make(Mapping::kLinear, 0.5, 0.5, 0),
+                             Quantizer::make(Mapping::kLog, 1e-3, 3.0, 1e-4)}) {
+    std::vector<std::uint8_t> many(v.size());
+    q.quantize(v.data(), v.size(), many.data());
+    for (std::size_t i = 0; i < v.size(); ++i)
+      ASSERT_EQ(many[i], q.quantize(v[i]))
+          << "value " << v[i] << ", mapping " << toString(q.mapping);
+  }
+}
 
 TEST(Q8Cache, QuantizerEdges) {
   const Quantizer q = Quantizer::make(Mapping::kLinear, -1, 3, 0);
