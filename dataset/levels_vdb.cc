@@ -127,45 +127,17 @@ openvdb::GridBase::Ptr levelGrid(const Hierarchy& h, const VertexBricks& f, int 
       f.read(static_cast<int>(b), buffer.data());
       brick = buffer.data();
     }
-    const openvdb::Coord origin(static_cast<openvdb::Int32>(blk.coord.i * n.i),
-                                static_cast<openvdb::Int32>(blk.coord.j * n.j),
-                                static_cast<openvdb::Int32>(blk.coord.k * n.k));
-    for (std::int64_t x = 0; x < perBlock; ++x) {
-      lo = std::min(lo, brick[x]);
-      hi = std::max(hi, brick[x]);
-    }
-    // A 2D brick is one layer (f.verts.k is 1). Where the block's cells tile OpenVDB's 8³
-    // leaf nodes (8, 16 … cells per edge), its first n vertices per axis are written leaf by
-    // leaf; the rest, and every vertex of other block sizes, through the accessor. The same
-    // values and active voxels, so the same file.
-    const bool flat = f.verts.k == 1;
-    const bool aligned = n.i % 8 == 0 && n.j % 8 == 0 && (flat || n.k % 8 == 0);
-    const std::int64_t ni = aligned ? n.i : 0, nj = aligned ? n.j : 0,
-                       nk = aligned ? (flat ? 1 : n.k) : 0;
-    for (std::int64_t k0 = 0; k0 < nk; k0 += 8)
-      for (std::int64_t j0 = 0; j0 < nj; j0 += 8)
-        for (std::int64_t i0 = 0; i0 < ni; i0 += 8) {
-          auto* leaf = acc.touchLeaf(origin.offsetBy(static_cast<openvdb::Int32>(i0),
-                                                     static_cast<openvdb::Int32>(j0),
-                                                     static_cast<openvdb::Int32>(k0)));
-          for (std::int64_t k = k0; k < std::min(k0 + 8, nk); ++k)
-            for (std::int64_t j = j0; j < j0 + 8; ++j)
-              for (std::int64_t i = i0; i < i0 + 8; ++i) {
-                const openvdb::Coord c =
-                    origin.offsetBy(static_cast<openvdb::Int32>(i), static_cast<openvdb::Int32>(j),
-                                    static_cast<openvdb::Int32>(k));
-                leaf->setValueOn(leaf->coordToOffset(c),
-                                 brick[(k * f.verts.j + j) * f.verts.i + i]);
-              }
-        }
+    // A 2D brick is one layer (f.verts.k is 1).
     for (std::int64_t k = 0; k < f.verts.k; ++k)
       for (std::int64_t j = 0; j < f.verts.j; ++j)
         for (std::int64_t i = 0; i < f.verts.i; ++i) {
-          if (i < ni && j < nj && k < nk) continue;  // written above
-          acc.setValue(
-              origin.offsetBy(static_cast<openvdb::Int32>(i), static_cast<openvdb::Int32>(j),
-                              static_cast<openvdb::Int32>(k)),
-              brick[(k * f.verts.j + j) * f.verts.i + i]);
+          const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
+          acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
+                                      static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
+                                      static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
+                       v);
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
         }
   }
   const auto [leaves, parents] = levelCounts(h, l);
