@@ -366,11 +366,11 @@ void convertBlocks(const Hierarchy& h, const std::vector<const float*>& cells,
 
 VertexDependencies vertexDependencies(const Hierarchy& h, const std::vector<int>& blocks) {
   // A block's vertices read the cells of the same-level blocks around it (the padded halo,
-  // and at a domain boundary up to three cells inward: two blocks away when blocks have fewer
-  // than three cells on an axis), and where no same-level block is there, the brick of the
-  // coarser leaf covering that place, whose own vertices read the same way.
+  // and at a domain boundary three cells inward from the boundary: two blocks away only when
+  // a block has one cell on that axis), and where no same-level block is there, the brick of
+  // the coarser leaf covering that place, whose own vertices read the same way.
   Index3 reach{1, 1, 1};
-  for (int a = 0; a < h.dims; ++a) reach[a] = h.blockCells[a] < 3 ? 2 : 1;
+  for (int a = 0; a < h.dims; ++a) reach[a] = h.blockCells[a] < 2 ? 2 : 1;
   if (h.dims == 2) reach.k = 0;
   std::vector<std::uint8_t> convert(h.blocks.size(), 0), read(h.blocks.size(), 0);
   std::vector<int> work(blocks);
