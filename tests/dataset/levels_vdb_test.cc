@@ -27,8 +27,9 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   VertexField dens = computeVertexField(h, h.variables[0]);
   VertexField pres = computeVertexField(h, h.variables[1]);
   const std::string path = test::scratchDir("vdb") + "/levels.vdb";
-  writeLevelsVdb(path, h,
-                 {{"dens", dens.verts, dens.data.data(), {}}, {"pres", pres.verts, pres.data.data(), {}}});
+  writeLevelsVdb(
+      path, h,
+      {{"dens", dens.verts, dens.data.data(), {}}, {"pres", pres.verts, pres.data.data(), {}}});
 
   VdbFile file(path);
   const int L = h.levelCount();
