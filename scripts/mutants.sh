@@ -43,13 +43,15 @@ while IFS=$'\t' read -r id file subst tests; do
     echo "KILLED   $id (does not compile)"
     killed=$((killed + 1))
   # A mutant that hangs a test (a schedule that deadlocks) is stopped after 10 minutes; a run
-  # stopped so with no failure yet is reported as HUNG, never counted as caught.
+  # stopped so with no failure yet is reported as HUNG, never counted as caught. A test that
+  # crashes is a failure: CTest calls it "***Exception: SegFault" and lists it as (SEGFAULT).
   elif (cd "$work/build" && timeout --kill-after=10 600 ctest -R "$tests" </dev/null \
           >/tmp/mutant-test.log 2>&1); then
     echo "SURVIVED $id: $tests all pass"
     survived=$((survived + 1))
     survivors+=("$id")
-  elif ! grep -qE '\*\*\*Failed|\(Failed\)' /tmp/mutant-test.log; then
+  elif ! grep -qE '\*\*\*Failed|\*\*\*Exception|\((Failed|SEGFAULT|ILLEGAL|BUS|OTHER_FAULT|Child aborted)\)' \
+      /tmp/mutant-test.log; then
     echo "HUNG     $id: stopped after 10 minutes with no failure yet ($(grep -E 'Start' /tmp/mutant-test.log | tail -1 | sed 's/.*: //'))"
     survived=$((survived + 1))
     survivors+=("$id")
