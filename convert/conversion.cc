@@ -246,7 +246,7 @@ void planWindow(const ConvertOptions& o, Plan& p) {
 void checkBudget(const ConvertOptions& o, Plan& p) {
   const std::uint64_t adaptiveBytes =
       p.blocks * (p.cells * 4 * 2 + p.vertsPerBlock * (4 * p.vars.size() + 1));
-  if ((p.maxMemory && adaptiveBytes > p.maxMemory) || o.streamWindowBlocks > 0) {
+  if ((p.maxMemory && adaptiveBytes > p.maxMemory) || o.streamWindowBlocks > 0 || o.comm) {
     planWindow(o, p);
     return;
   }
@@ -289,7 +289,11 @@ Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
   Plan p;
   p.vars = chooseVariables(o, file, &p.uniformVars, &p.derived);
   p.h = validHierarchy(o, file);
-  p.maxMemory = o.maxMemory ? o.maxMemory : physicalMemory() / 2;
+  // Under mpirun the budget is each rank's; by default the ranks share half the machine's
+  // memory (they may all run on it).
+  p.maxMemory = o.maxMemory ? o.maxMemory
+                            : physicalMemory() / 2 /
+                                  static_cast<std::uint64_t>(o.comm ? o.comm->size() : 1);
   p.blocks = p.h.blocks.size();
   p.cells = static_cast<std::uint64_t>(p.h.cellsPerBlock());
   p.verts = {p.h.blockCells.i + 1, p.h.blockCells.j + 1, dims == 3 ? p.h.blockCells.k + 1 : 1};
@@ -793,7 +797,6 @@ ConvertResult convertCollective(ConvertOptions o) {
   render::Communicator& comm = *o.comm;
   const bool root = comm.rank() == 0;
   o.progress = o.progress && root;
-  if (o.streamWindowBlocks <= 0) o.streamWindowBlocks = 4096;
   Progress progress(o.progress);
   dataset::ConversionTimings timings;
   std::unique_ptr<FlashFile> file;

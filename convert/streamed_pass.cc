@@ -251,7 +251,6 @@ struct Pass {
     float vmin = cmin, vmax = -cmin;
     double smallest = std::numeric_limits<double>::infinity();
     std::vector<float> bricks;
-    Progress progress(false);
     for (std::size_t at = 0; at < order.size(); at += static_cast<std::size_t>(o.windowBlocks)) {
       std::vector<int> window(
           order.begin() + static_cast<std::ptrdiff_t>(at),
