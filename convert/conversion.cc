@@ -291,9 +291,9 @@ Plan makePlan(const ConvertOptions& o, const FlashFile& file) {
   p.h = validHierarchy(o, file);
   // Under mpirun the budget is each rank's; by default the ranks share half the machine's
   // memory (they may all run on it).
-  p.maxMemory = o.maxMemory ? o.maxMemory
-                            : physicalMemory() / 2 /
-                                  static_cast<std::uint64_t>(o.comm ? o.comm->size() : 1);
+  p.maxMemory =
+      o.maxMemory ? o.maxMemory
+                  : physicalMemory() / 2 / static_cast<std::uint64_t>(o.comm ? o.comm->size() : 1);
   p.blocks = p.h.blocks.size();
   p.cells = static_cast<std::uint64_t>(p.h.cellsPerBlock());
   p.verts = {p.h.blockCells.i + 1, p.h.blockCells.j + 1, dims == 3 ? p.h.blockCells.k + 1 : 1};
@@ -698,7 +698,7 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
                o.uniformVdb,
                dataset::toString(o.nonFinite),
                o.allowUnbalanced,
-               p.maxMemory,
+               o.maxMemory ? o.maxMemory : physicalMemory() / 2,  // as given: not per rank
                o.threads,
                dataset::toString(o.compress)};
   m.dims = h.dims;
