@@ -102,20 +102,10 @@ std::uint64_t handleNonFinite(const std::string& input, const std::string& name,
     }
   }
   if (bad == 0) return 0;
-  if (policy == NonFinitePolicy::kError) {
-    throw ValidationError(input + ": block " + std::to_string(first / cells + 1) + ": variable '" +
-                          name + "' has " + std::to_string(bad) +
-                          " NaN/Inf value(s) in all (use --nonfinite=zero|clamp to repair)");
-  }
+  if (policy == NonFinitePolicy::kError)
+    throw ValidationError(nonFiniteError(input, first / cells, name, bad));
   if (!(lo <= hi)) lo = hi = 0;  // nothing finite at all
-  for (float& v : data) {
-    if (std::isfinite(v)) continue;
-    if (policy == NonFinitePolicy::kZero || std::isnan(v)) {
-      v = policy == NonFinitePolicy::kZero ? 0.0f : lo;
-    } else {
-      v = v > 0 ? hi : lo;
-    }
-  }
+  repairNonFinite(data, lo, hi, policy);
   return bad;
 }
 
@@ -358,16 +348,22 @@ void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, Va
 }
 
 // The quantizer over the vertex range (trilinear values never leave it).
+// smallestPositive: of the vertex values, 0 when none is (the log mapping's default floor).
+Quantizer quantizerFor(const ConvertOptions& o, float vertexMin, float vertexMax,
+                       double smallestPositive) {
+  const bool defaultFloor = o.quantize == Mapping::kLog && o.logFloor <= 0;
+  return Quantizer::make(o.quantize, vertexMin, vertexMax,
+                         defaultFloor ? smallestPositive : o.logFloor);
+}
+
 Quantizer quantizerFor(const ConvertOptions& o, const VertexField& vf) {
-  double floor = o.logFloor;
-  if (o.quantize == Mapping::kLog && floor <= 0) {
-    floor = std::numeric_limits<double>::infinity();
+  double smallest = std::numeric_limits<double>::infinity();
+  if (o.quantize == Mapping::kLog && o.logFloor <= 0) {
     for (float x : vf.data) {
-      if (x > 0) floor = std::min(floor, static_cast<double>(x));
+      if (x > 0) smallest = std::min(smallest, static_cast<double>(x));
     }
-    if (!std::isfinite(floor)) floor = 0;
   }
-  return Quantizer::make(o.quantize, vf.min, vf.max, floor);
+  return quantizerFor(o, vf.min, vf.max, std::isfinite(smallest) ? smallest : 0);
 }
 
 Q8Header q8Header(const ConvertOptions& o, const Plan& p, const std::string& name,
@@ -595,10 +591,8 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   if (!root) return e;  // rank 0 writes the cache from the spill file
 
   t0 = Clock::now();
-  double floor = o.logFloor;
-  if (o.quantize == Mapping::kLog && floor <= 0) floor = s.smallestPositive;
   const Q8Header head =
-      q8Header(o, p, name, Quantizer::make(o.quantize, s.vertexMin, s.vertexMax, floor),
+      q8Header(o, p, name, quantizerFor(o, s.vertexMin, s.vertexMax, s.smallestPositive),
                s.nonFiniteRepaired);
   const SpillReader spill(spillPath(dir, name).string(), p.vertsPerBlock);
   writeCache(
@@ -610,7 +604,7 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   return e;
 }
 
-// levels.vdb of a streamed conversion, each level grid built from the spill files.
+// levels.vdb built from the spill files, each level grid from its blocks' bricks.
 void writeStreamedLevels(const Plan& p, const fs::path& dir) {
   std::vector<std::unique_ptr<SpillReader>> spills;
   std::vector<dataset::VertexBricks> bricks;
@@ -622,6 +616,17 @@ void writeStreamedLevels(const Plan& p, const fs::path& dir) {
                       }});
   }
   dataset::writeLevelsVdbOnDemand((dir / dataset::kLevelsVdbFile).string(), p.h, bricks);
+}
+
+// The end of a streamed conversion: levels.vdb, then the spill files removed.
+void finishStreamed(const ConvertOptions& o, const Plan& p, const fs::path& dir,
+                    Progress& progress) {
+  if (o.levelsVdb) {
+    progress.begin(dataset::kLevelsVdbFile, 1);
+    writeStreamedLevels(p, dir);
+    progress.end();
+  }
+  for (const std::string& name : p.vars) fs::remove(spillPath(dir, name));
 }
 
 // The paper's storage comparison (DESIGN §4), per variable: measured beside the formulas.
@@ -789,6 +794,39 @@ void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
 
 namespace {
 
+// The manifest (with the storage table and the timings up to now) into the temporary folder,
+// the folder swapped in, and what the user should know about the file.
+ConvertResult commitDataset(const ConvertOptions& o, const Plan& plan, const FlashInfo& info,
+                            std::vector<dataset::ManifestVariable> entries, Clock::time_point t0,
+                            dataset::ConversionTimings* timings, TempDir& tmp,
+                            const fs::path& out) {
+  dataset::Manifest m = makeManifest(o, plan, info, std::move(entries), tmp.path);
+  m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
+  timings->total = seconds(t0);
+  m.timings = *timings;
+  m.peakRssBytes = peakRss();
+  dataset::writeManifest(tmp.path.string(), m);
+  checkInterrupted();
+  commitFolder(o, tmp, out);
+  ConvertResult result{(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
+  if (!info.faceVariables.empty() || !info.particles.empty()) {
+    std::string what;
+    auto list = [](const std::vector<std::string>& v) {
+      std::string s;
+      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+      return s;
+    };
+    if (!info.faceVariables.empty())
+      what = "face-centred variables (" + list(info.faceVariables) + ")";
+    if (!info.particles.empty())
+      what +=
+          (what.empty() ? "" : " and ") + std::string("particles (") + list(info.particles) + ")";
+    result.notes.push_back(o.input + " also holds " + what +
+                           ": skipped; only cell-centred variables are converted");
+  }
+  return result;
+}
+
 // convertDataset() under mpirun (docs/conversion.md, "Several processes"): every rank plans
 // alike and streams its share of the vertex pass into the spill files of rank 0's temporary
 // folder; rank 0 then writes the caches, levels.vdb and the manifest and swaps the folder in.
@@ -841,18 +879,9 @@ ConvertResult convertCollective(ConvertOptions o) {
   ConvertResult result;
   if (root) {
     const auto tv = Clock::now();
-    if (o.levelsVdb) writeStreamedLevels(plan, tmp.path);
-    for (const std::string& name : plan.vars) fs::remove(spillPath(tmp.path, name));
+    finishStreamed(o, plan, tmp.path, progress);
     timings.vdb = seconds(tv);
-    dataset::Manifest m = makeManifest(o, plan, file->info(), std::move(entries), tmp.path);
-    m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
-    timings.total = seconds(t0);
-    m.timings = timings;
-    m.peakRssBytes = peakRss();
-    dataset::writeManifest(tmp.path.string(), m);
-    checkInterrupted();
-    commitFolder(o, tmp, out);
-    result = {(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
+    result = commitDataset(o, plan, file->info(), std::move(entries), t0, &timings, tmp, out);
   }
   comm.allreduceMax(0);  // no rank ends before the dataset is in place
   return result;
@@ -892,12 +921,7 @@ ConvertResult convertDataset(const ConvertOptions& o) {
 
   const auto tv = Clock::now();
   if (plan.window > 0) {
-    if (o.levelsVdb) {
-      progress.begin(dataset::kLevelsVdbFile, 1);
-      writeStreamedLevels(plan, tmp.path);
-      progress.end();
-    }
-    for (const std::string& name : plan.vars) fs::remove(spillPath(tmp.path, name));
+    finishStreamed(o, plan, tmp.path, progress);
   } else if (o.levelsVdb) {
     progress.begin(dataset::kLevelsVdbFile, 1);
     std::vector<dataset::VertexBricks> bricks;
@@ -908,32 +932,7 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   }
   timings.vdb = seconds(tv);
 
-  dataset::Manifest m = makeManifest(o, plan, file.info(), std::move(entries), tmp.path);
-  m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
-  timings.total = seconds(t0);
-  m.timings = timings;
-  m.peakRssBytes = peakRss();
-  dataset::writeManifest(tmp.path.string(), m);
-  checkInterrupted();
-  commitFolder(o, tmp, out);
-  ConvertResult result{(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
-  const FlashInfo& info = file.info();
-  if (!info.faceVariables.empty() || !info.particles.empty()) {
-    std::string what;
-    auto list = [](const std::vector<std::string>& v) {
-      std::string s;
-      for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
-      return s;
-    };
-    if (!info.faceVariables.empty())
-      what = "face-centred variables (" + list(info.faceVariables) + ")";
-    if (!info.particles.empty())
-      what +=
-          (what.empty() ? "" : " and ") + std::string("particles (") + list(info.particles) + ")";
-    result.notes.push_back(o.input + " also holds " + what +
-                           ": skipped; only cell-centred variables are converted");
-  }
-  return result;
+  return commitDataset(o, plan, file.info(), std::move(entries), t0, &timings, tmp, out);
 }
 
 }  // namespace amrcast::convert

@@ -110,21 +110,9 @@ struct Pass {
   std::vector<float> parentCells;
   StreamedField out;
 
-  // handleNonFinite()'s repair, with the range of the whole variable.
-  void repair(std::vector<float>& data) const {
-    for (float& v : data) {
-      if (std::isfinite(v)) continue;
-      if (o.nonFinite == NonFinitePolicy::kZero || std::isnan(v)) {
-        v = o.nonFinite == NonFinitePolicy::kZero ? 0.0f : finiteLo;
-      } else {
-        v = v > 0 ? finiteHi : finiteLo;
-      }
-    }
-  }
-
   std::vector<float> readRepaired(const std::vector<int>& blocks) const {
     std::vector<float> data = read(blocks);
-    if (out.nonFiniteRepaired) repair(data);
+    if (out.nonFiniteRepaired) repairNonFinite(data, finiteLo, finiteHi, o.nonFinite);
     return data;
   }
 
@@ -158,11 +146,8 @@ struct Pass {
       lo = static_cast<float>(allMin(o.comm, lo));
       hi = static_cast<float>(allMax(o.comm, hi));
     }
-    if (out.nonFiniteRepaired && o.nonFinite == NonFinitePolicy::kError) {
-      throw ValidationError(o.input + ": block " + std::to_string(firstBad + 1) + ": variable '" +
-                            o.name + "' has " + std::to_string(out.nonFiniteRepaired) +
-                            " NaN/Inf value(s) in all (use --nonfinite=zero|clamp to repair)");
-    }
+    if (out.nonFiniteRepaired && o.nonFinite == NonFinitePolicy::kError)
+      throw ValidationError(nonFiniteError(o.input, firstBad, o.name, out.nonFiniteRepaired));
     if (!(lo <= hi)) lo = hi = 0;  // nothing finite at all
     finiteLo = lo;
     finiteHi = hi;
@@ -306,6 +291,23 @@ struct Pass {
 };
 
 }  // namespace
+
+void repairNonFinite(std::vector<float>& data, float lo, float hi, NonFinitePolicy policy) {
+  for (float& v : data) {
+    if (std::isfinite(v)) continue;
+    if (policy == NonFinitePolicy::kZero || std::isnan(v)) {
+      v = policy == NonFinitePolicy::kZero ? 0.0f : lo;
+    } else {
+      v = v > 0 ? hi : lo;
+    }
+  }
+}
+
+std::string nonFiniteError(const std::string& input, std::int64_t firstBlock,
+                           const std::string& name, std::uint64_t count) {
+  return input + ": block " + std::to_string(firstBlock + 1) + ": variable '" + name + "' has " +
+         std::to_string(count) + " NaN/Inf value(s) in all (use --nonfinite=zero|clamp to repair)";
+}
 
 std::vector<int> mortonOrder(const Hierarchy& h) {
   const int top = h.levelCount() - 1;

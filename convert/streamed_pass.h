@@ -54,6 +54,13 @@ StreamedField streamVertexField(const Hierarchy& h, const CellReader& read,
 // Creates an empty spill file for every block's brick (rank 0, before a collective pass).
 void createSpill(const std::string& spillPath);
 
+// The conversion's repair of non-finite cells, given the variable's finite range [lo, hi]:
+// zero, or (clamp) NaN and −Inf to lo and +Inf to hi. And its refusal under kError, naming the
+// first bad block (0-based here) and the count.
+void repairNonFinite(std::vector<float>& data, float lo, float hi, dataset::NonFinitePolicy policy);
+std::string nonFiniteError(const std::string& input, std::int64_t firstBlock,
+                           const std::string& name, std::uint64_t count);
+
 // The blocks in Morton order of their lower corner at the finest level (coarser first at one
 // corner): windows of consecutive blocks in it are compact, so their halos are small.
 std::vector<int> mortonOrder(const Hierarchy& h);
