@@ -5,6 +5,10 @@
 #include <openvdb/io/Stream.h>
 #include <openvdb/io/io.h>
 #include <openvdb/openvdb.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,6 +16,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <sstream>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -108,38 +113,161 @@ std::pair<int, int> levelCounts(const Hierarchy& h, int l) {
   return {leaves, parents};
 }
 
-// Variable f's grid of level l: its bricks from memory, or read one at a time.
-openvdb::GridBase::Ptr levelGrid(const Hierarchy& h, const VertexBricks& f, int l) {
+using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+
+// A FloatGrid whose leaf buffers are encoded in parallel. OpenVDB writes them leaf by leaf on
+// one core (0.6 s of the 1.3 s levels.vdb of the 80 001-block file); each leaf's bytes depend
+// only on the leaf and on the stream's compression flags and background, so they are made by
+// OpenVDB's own LeafNode::writeBuffers into buffers of their own, in parallel, and written in
+// the tree's leaf order: the order, and so the bytes, of Tree::writeBuffers. A batch of leaves
+// at a time, so that a streamed conversion holds little more than the grid.
+class ParallelWriteGrid : public openvdb::FloatGrid {
+ public:
+  ParallelWriteGrid() : openvdb::FloatGrid(0.0f) {}
+  void writeBuffers(std::ostream& os) const override {
+    std::vector<const FloatLeaf*> leaves;
+    tree().getNodes(leaves);
+    const std::uint32_t compression = openvdb::io::getDataCompression(os);
+    const void* background = openvdb::io::getGridBackgroundValuePtr(os);
+    constexpr std::size_t kBatch = 1024, kPart = 128;  // leaves: 2 MiB, 256 KiB of values
+    std::vector<std::string> parts;
+    for (std::size_t first = 0; first < leaves.size(); first += kBatch) {
+      const std::size_t end = std::min(leaves.size(), first + kBatch);
+      parts.assign((end - first + kPart - 1) / kPart, std::string());
+      tbb::parallel_for(std::size_t{0}, parts.size(), [&](std::size_t p) {
+        std::ostringstream part(std::ios::binary);
+        openvdb::io::setDataCompression(part, compression);
+        openvdb::io::setGridBackgroundValuePtr(part, background);
+        const std::size_t from = first + p * kPart, to = std::min(end, from + kPart);
+        for (std::size_t i = from; i < to; ++i) leaves[i]->writeBuffers(part, saveFloatAsHalf());
+        parts[p] = std::move(part).str();
+      });
+      for (const std::string& s : parts) os.write(s.data(), static_cast<std::streamsize>(s.size()));
+    }
+  }
+};
+using Bounds = std::pair<float, float>;  // lowest and highest value
+
+Bounds join(Bounds a, Bounds b) {  // a before b: on a tie (±0) the first value met, as a loop
+  return {b.first < a.first ? b.first : a.first, b.second > a.second ? b.second : a.second};
+}
+
+// Level l's bricks one at a time (read back from a spill file), by setValue in block order: a
+// vertex that two blocks share holds the later block's value.
+Bounds fillInOrder(const Hierarchy& h, const VertexBricks& f, int l, openvdb::FloatGrid& g) {
   const Index3 n = h.blockCells;
-  const std::int64_t perBlock = f.verts.i * f.verts.j * f.verts.k;
-  openvdb::FloatGrid::Ptr g = openvdb::FloatGrid::create(0.0f);
-  g->setName(levelGridName(f.name, l));
-  g->setTransform(transform(h.cellSize(l), h.domain.lo));
-  g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
-  auto acc = g->getAccessor();
-  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-  std::vector<float> buffer(f.data ? 0 : static_cast<std::size_t>(perBlock));
+  auto acc = g.getAccessor();
+  Bounds range{std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+  std::vector<float> brick(static_cast<std::size_t>(f.verts.i * f.verts.j * f.verts.k));
   for (std::size_t b = 0; b < h.blocks.size(); ++b) {
     const Block& blk = h.blocks[b];
     if (blk.level != l) continue;
-    const float* brick = f.data + static_cast<std::int64_t>(b) * perBlock;
-    if (!f.data) {
-      f.read(static_cast<int>(b), buffer.data());
-      brick = buffer.data();
-    }
+    f.read(static_cast<int>(b), brick.data());
     // A 2D brick is one layer (f.verts.k is 1).
     for (std::int64_t k = 0; k < f.verts.k; ++k)
       for (std::int64_t j = 0; j < f.verts.j; ++j)
         for (std::int64_t i = 0; i < f.verts.i; ++i) {
-          const float v = brick[(k * f.verts.j + j) * f.verts.i + i];
+          const float v = brick[static_cast<std::size_t>((k * f.verts.j + j) * f.verts.i + i)];
           acc.setValue(openvdb::Coord(static_cast<openvdb::Int32>(blk.coord.i * n.i + i),
                                       static_cast<openvdb::Int32>(blk.coord.j * n.j + j),
                                       static_cast<openvdb::Int32>(blk.coord.k * n.k + k)),
                        v);
-          lo = std::min(lo, v);
-          hi = std::max(hi, v);
+          range = join(range, {v, v});
         }
   }
+  return range;
+}
+
+// The same grid from bricks in memory, its leaf nodes filled in parallel (1.5 s of a 3.1 s
+// conversion was levels.vdb, 80 001 blocks): each leaf from the blocks whose vertices reach
+// into it, in block order, so every voxel ends with the value fillInOrder() leaves.
+Bounds fillLeaves(const Hierarchy& h, const VertexBricks& f, int l, openvdb::FloatGrid& g) {
+  const Index3 n = h.blockCells;
+  const std::int64_t perBlock = f.verts.i * f.verts.j * f.verts.k;
+  constexpr int kLog2 = FloatLeaf::LOG2DIM;
+  struct Touch {
+    openvdb::Coord leaf;  // origin
+    int block;
+    bool operator<(const Touch& o) const {
+      return leaf != o.leaf ? leaf < o.leaf : block < o.block;
+    }
+  };
+  std::vector<int> blocks;
+  for (std::size_t b = 0; b < h.blocks.size(); ++b) {
+    if (h.blocks[b].level == l) blocks.push_back(static_cast<int>(b));
+  }
+  auto lowCorner = [&](int b) {
+    const Index3 c = h.blocks[static_cast<std::size_t>(b)].coord;
+    return openvdb::Coord(static_cast<openvdb::Int32>(c.i * n.i),
+                          static_cast<openvdb::Int32>(c.j * n.j),
+                          static_cast<openvdb::Int32>(c.k * n.k));
+  };
+  const openvdb::Coord last(static_cast<openvdb::Int32>(f.verts.i - 1),
+                            static_cast<openvdb::Int32>(f.verts.j - 1),
+                            static_cast<openvdb::Int32>(f.verts.k - 1));
+  std::vector<Touch> touches;
+  for (int b : blocks) {
+    const openvdb::Coord lo = lowCorner(b) >> kLog2, hi = (lowCorner(b) + last) >> kLog2;
+    for (openvdb::Int32 z = lo.z(); z <= hi.z(); ++z)
+      for (openvdb::Int32 y = lo.y(); y <= hi.y(); ++y)
+        for (openvdb::Int32 x = lo.x(); x <= hi.x(); ++x)
+          touches.push_back({openvdb::Coord(x, y, z) << kLog2, b});
+  }
+  tbb::parallel_sort(touches.begin(), touches.end());
+  std::vector<std::size_t> starts;  // of each leaf's run of touches
+  for (std::size_t t = 0; t < touches.size(); ++t) {
+    if (t == 0 || touches[t].leaf != touches[t - 1].leaf) starts.push_back(t);
+  }
+  starts.push_back(touches.size());
+  std::vector<FloatLeaf*> leaves(starts.size() - 1, nullptr);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, leaves.size()),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const openvdb::Coord origin = touches[starts[i]].leaf;
+          auto* leaf = new FloatLeaf(origin, 0.0f, false);
+          leaves[i] = leaf;
+          const openvdb::CoordBBox box(origin, origin.offsetBy(FloatLeaf::DIM - 1));
+          for (std::size_t t = starts[i]; t < starts[i + 1]; ++t) {
+            const int b = touches[t].block;
+            const openvdb::Coord c0 = lowCorner(b);
+            openvdb::CoordBBox part(c0, c0 + last);
+            part.intersect(box);
+            const float* brick = f.data + b * perBlock;
+            for (openvdb::Int32 z = part.min().z(); z <= part.max().z(); ++z)
+              for (openvdb::Int32 y = part.min().y(); y <= part.max().y(); ++y)
+                for (openvdb::Int32 x = part.min().x(); x <= part.max().x(); ++x) {
+                  const openvdb::Coord v(x, y, z), local = v - c0;
+                  leaf->setValueOn(
+                      v, brick[(local.z() * f.verts.j + local.y()) * f.verts.i + local.x()]);
+                }
+          }
+        }
+      });
+  for (FloatLeaf* leaf : leaves) g.tree().addLeaf(leaf);  // the tree owns it now
+  // The range over every brick value (overwritten ones too), as fillInOrder() meets them.
+  const Bounds none{std::numeric_limits<float>::infinity(),
+                    -std::numeric_limits<float>::infinity()};
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, blocks.size()), none,
+      [&](const tbb::blocked_range<std::size_t>& r, Bounds m) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const float* brick = f.data + blocks[i] * perBlock;
+          for (std::int64_t v = 0; v < perBlock; ++v) m = join(m, {brick[v], brick[v]});
+        }
+        return m;
+      },
+      join);
+}
+
+// Variable f's grid of level l: its bricks from memory, or read one at a time.
+openvdb::GridBase::Ptr levelGrid(const Hierarchy& h, const VertexBricks& f, int l) {
+  const Index3 n = h.blockCells;
+  openvdb::FloatGrid::Ptr g = std::make_shared<ParallelWriteGrid>();
+  g->setName(levelGridName(f.name, l));
+  g->setTransform(transform(h.cellSize(l), h.domain.lo));
+  g->insertMeta("length_scale", openvdb::DoubleMetadata(lengthScale(h.cellSize(l))));
+  const auto [lo, hi] = f.data ? fillLeaves(h, f, l, *g) : fillInOrder(h, f, l, *g);
   const auto [leaves, parents] = levelCounts(h, l);
   g->insertMeta("level", openvdb::Int32Metadata(l + 1));
   g->insertMeta("variable", openvdb::StringMetadata(f.name));

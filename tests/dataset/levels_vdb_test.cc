@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <tuple>
 
@@ -71,6 +74,43 @@ TEST(LevelsVdb, ReadsBackTheVertexValuesExactly) {
   EXPECT_EQ(r.exitCode, 0) << r.err;
   EXPECT_NE(r.out.find("dens.L1"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("blocks.L" + std::to_string(L)), std::string::npos);
+}
+
+// A level of more leaf nodes than one batch of the parallel leaf writer (1024), filled in
+// parallel from bricks in memory and in block order from bricks read one at a time: both files
+// hold the same bytes (outside the header's UUID), and every vertex reads back.
+TEST(LevelsVdb, ALevelOfManyLeafNodesIsWrittenAlikeFromMemoryAndFromBricksReadOneByOne) {
+  synth::RandomOptions o;
+  o.seed = 4;
+  o.levels = 2;
+  o.maxBlocks = 2000;
+  o.rootBlocks = {12, 12, 12};  // (12 + 1)³ leaf nodes at level 1, 8³ vertices each
+  Hierarchy h = synth::randomTree(o);
+  VertexField dens = computeVertexField(h, h.variables[0]);
+  const std::string dir = test::scratchDir("vdb-batches");
+  writeLevelsVdb(dir + "/memory.vdb", h, {{"dens", dens.verts, dens.data.data(), {}}});
+  writeLevelsVdb(dir + "/bricks.vdb", h, {{"dens", dens.verts, nullptr, [&dens](int b, float* out) {
+                                             std::copy_n(dens.brick(b), dens.perBlock(), out);
+                                           }}});
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string a = bytes(dir + "/memory.vdb"), b = bytes(dir + "/bricks.vdb");
+  ASSERT_EQ(a.size(), b.size());
+  constexpr std::size_t kUuidBegin = 21, kUuidEnd = 57;  // the random UUID (cmp's bytes 22–57)
+  EXPECT_EQ(a.substr(0, kUuidBegin), b.substr(0, kUuidBegin));
+  EXPECT_TRUE(a.compare(kUuidEnd, std::string::npos, b, kUuidEnd, std::string::npos) == 0);
+
+  VdbFile file(dir + "/memory.vdb");
+  EXPECT_GT(file.activeVoxels("dens.L1"), 1024 * 512);  // more than one batch of full leaves
+  std::vector<float> box(static_cast<std::size_t>(dens.perBlock()));
+  for (int blk = 0; blk < static_cast<int>(h.blocks.size()); ++blk) {
+    const Block& block = h.blocks[static_cast<std::size_t>(blk)];
+    const Index3 corner{block.coord.i * 8, block.coord.j * 8, block.coord.k * 8};
+    file.floatBox("dens.L" + std::to_string(block.level + 1), corner, dens.verts, box.data());
+    ASSERT_TRUE(std::equal(box.begin(), box.end(), dens.brick(blk))) << "block " << blk;
+  }
 }
 
 }  // namespace
