@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/geometry.h"
+#include "common/large_buffer.h"
 
 namespace amrcast {
 
@@ -30,7 +31,7 @@ struct Block {
 struct Variable {
   std::string name;
   // blocks × cells; inside a block x is fastest: index (k*nyb + j)*nxb + i (FLASH's layout).
-  std::vector<float> data;
+  FloatBuffer data;
 };
 
 // One broken rule, naming the block (-1: the file as a whole) and the rule.

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 namespace amrcast {
 
@@ -32,5 +33,10 @@ struct LargeBufferAllocator {
     return false;
   }
 };
+
+// A field's values (a variable's cells, a vertex field): hundreds of MiB on large files, where
+// 4 KiB page faults took a quarter of a conversion (80 001 blocks, one variable: 5.1 s, 3.9 s
+// with every allocation in huge pages).
+using FloatBuffer = std::vector<float, LargeBufferAllocator<float>>;
 
 }  // namespace amrcast

@@ -7,6 +7,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -18,6 +19,7 @@
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "common/error.h"
 #include "common/progress.h"
@@ -50,12 +52,13 @@ double seconds(Clock::time_point t0) {
 
 }  // namespace
 
-std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size) {
+std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size,
+                        const std::atomic<bool>* stop) {
   std::ifstream in(path, std::ios::binary);
   std::vector<char> buf(1 << 20);
   uLong c = crc32(0L, Z_NULL, 0);
   *size = 0;
-  while (in) {
+  while (in && !(stop && *stop)) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     const std::streamsize got = in.gcount();
     if (got <= 0) break;
@@ -66,6 +69,32 @@ std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size) {
 }
 
 namespace {
+
+// The input's CRC-32 for the manifest, on a thread of its own from the start of a conversion:
+// done at the end it took 0.7 s of 3.4 s (one variable of a 1.3 GB file, 2 cores), while most
+// of a conversion keeps one core busy. A conversion that fails stops it at the next MiB.
+class InputChecksum {
+ public:
+  explicit InputChecksum(const std::string& path)
+      : thread_([this, path] { crc_ = fileCrc32(path, &bytes_, &stop_); }) {}
+  ~InputChecksum() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  InputChecksum(const InputChecksum&) = delete;
+  InputChecksum& operator=(const InputChecksum&) = delete;
+  std::uint32_t wait(std::uint64_t* bytes) {
+    if (thread_.joinable()) thread_.join();
+    *bytes = bytes_;
+    return crc_;
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::uint32_t crc_ = 0;
+  std::uint64_t bytes_ = 0;
+  std::thread thread_;  // last: started once the members it writes exist
+};
 
 std::uint64_t fileSize(const fs::path& p) {
   std::error_code ec;
@@ -86,9 +115,8 @@ struct TempDir {
 };
 
 // Repairs or reports NaN/Inf in one variable; returns the number of repaired cells.
-std::uint64_t handleNonFinite(const std::string& input, const std::string& name,
-                              std::vector<float>& data, std::int64_t cells,
-                              NonFinitePolicy policy) {
+std::uint64_t handleNonFinite(const std::string& input, const std::string& name, FloatBuffer& data,
+                              std::int64_t cells, NonFinitePolicy policy) {
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   std::uint64_t bad = 0;
   std::int64_t first = -1;
@@ -315,7 +343,7 @@ void readCells(const ConvertOptions& o, const Plan& p, const FlashFile& file, Va
   } else {
     v->h.variables[0].data = file.readVariable(name);
   }
-  std::vector<float>& data = v->h.variables[0].data;
+  FloatBuffer& data = v->h.variables[0].data;
   v->entry.nonFiniteRepaired =
       handleNonFinite(o.input, name, data, p.h.cellsPerBlock(), o.nonFinite);
   // The file's parent cells, to compare with their restriction (leaves do not change).
@@ -553,7 +581,7 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   e.name = name;
   const DerivedVariable* derived = p.derivedNamed(name);
   if (derived) e.derived = derived->expression;
-  const CellReader read = [&](const std::vector<int>& blocks) -> std::vector<float> {
+  const CellReader read = [&](const std::vector<int>& blocks) -> FloatBuffer {
     if (blocks.empty()) return {};  // readVariable() reads every block for an empty list
     if (!derived) return file.readVariable(name, blocks);
     return evaluateDerived(
@@ -671,10 +699,11 @@ dataset::StorageTable storageTable(const Plan& p,
   return s;
 }
 
-dataset::ManifestInput describeInput(const ConvertOptions& o, const FlashInfo& info) {
+dataset::ManifestInput describeInput(const ConvertOptions& o, const FlashInfo& info,
+                                     InputChecksum& checksum) {
   dataset::ManifestInput in;
   in.path = fs::absolute(o.input).string();
-  in.crc32 = fileCrc32(o.input, &in.bytes);
+  in.crc32 = checksum.wait(&in.bytes);
   in.formatVersion = info.formatVersion;
   in.flashVersion = info.flashVersion;
   in.fileType = info.fileType();
@@ -685,7 +714,8 @@ dataset::ManifestInput describeInput(const ConvertOptions& o, const FlashInfo& i
 }
 
 dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const FlashInfo& info,
-                               std::vector<dataset::ManifestVariable> vars, const fs::path& dir) {
+                               InputChecksum& checksum, std::vector<dataset::ManifestVariable> vars,
+                               const fs::path& dir) {
   const Hierarchy& h = p.h;
   dataset::Manifest m;
   char stamp[64];
@@ -693,7 +723,7 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   m.created = stamp;
   m.command = o.commandLine;
-  m.input = describeInput(o, info);
+  m.input = describeInput(o, info, checksum);
   m.vertexMode = o.vertexMode == VertexMode::kConforming ? "conforming" : "average";
   m.options = {p.vars,
                dataset::toString(o.quantize),
@@ -797,10 +827,10 @@ namespace {
 // The manifest (with the storage table and the timings up to now) into the temporary folder,
 // the folder swapped in, and what the user should know about the file.
 ConvertResult commitDataset(const ConvertOptions& o, const Plan& plan, const FlashInfo& info,
-                            std::vector<dataset::ManifestVariable> entries, Clock::time_point t0,
-                            dataset::ConversionTimings* timings, TempDir& tmp,
+                            InputChecksum& checksum, std::vector<dataset::ManifestVariable> entries,
+                            Clock::time_point t0, dataset::ConversionTimings* timings, TempDir& tmp,
                             const fs::path& out) {
-  dataset::Manifest m = makeManifest(o, plan, info, std::move(entries), tmp.path);
+  dataset::Manifest m = makeManifest(o, plan, info, checksum, std::move(entries), tmp.path);
   m.storage = storageTable(plan, m.variables, fileSize(tmp.path / dataset::kLevelsVdbFile));
   timings->total = seconds(t0);
   m.timings = *timings;
@@ -841,6 +871,7 @@ ConvertResult convertCollective(ConvertOptions o) {
   Plan plan;
   std::unique_ptr<OutputLock> lock;  // before tmp: released after the temporary is gone
   TempDir tmp;
+  std::unique_ptr<InputChecksum> checksum;  // rank 0's
   fs::path out;
   std::string error;
   try {
@@ -855,7 +886,10 @@ ConvertResult convertCollective(ConvertOptions o) {
     }
     file = std::make_unique<FlashFile>(o.input);
     plan = makePlan(o, *file);
-    if (root) makeTempDir(o, out, &tmp);
+    if (root) {
+      makeTempDir(o, out, &tmp);
+      checksum = std::make_unique<InputChecksum>(o.input);
+    }
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -881,7 +915,8 @@ ConvertResult convertCollective(ConvertOptions o) {
     const auto tv = Clock::now();
     finishStreamed(o, plan, tmp.path, progress);
     timings.vdb = seconds(tv);
-    result = commitDataset(o, plan, file->info(), std::move(entries), t0, &timings, tmp, out);
+    result =
+        commitDataset(o, plan, file->info(), *checksum, std::move(entries), t0, &timings, tmp, out);
   }
   comm.allreduceMax(0);  // no rank ends before the dataset is in place
   return result;
@@ -905,6 +940,7 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   const Plan plan = makePlan(o, file);
   TempDir tmp;
   makeTempDir(o, out, &tmp);
+  InputChecksum checksum(o.input);
   timings.open = seconds(t0);
 
   std::vector<dataset::ManifestVariable> entries;
@@ -932,7 +968,7 @@ ConvertResult convertDataset(const ConvertOptions& o) {
   }
   timings.vdb = seconds(tv);
 
-  return commitDataset(o, plan, file.info(), std::move(entries), t0, &timings, tmp, out);
+  return commitDataset(o, plan, file.info(), checksum, std::move(entries), t0, &timings, tmp, out);
 }
 
 }  // namespace amrcast::convert

@@ -3,6 +3,7 @@
 // temporary folder and renamed into place when complete.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -73,8 +74,10 @@ class OutputLock {
 // SIGINT/SIGTERM once installInterruptHandlers() ran) the output is left as it was before.
 ConvertResult convertDataset(const ConvertOptions& options);
 
-// The CRC-32 (zlib's) and size of a file, as the manifest records its input.
-std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size);
+// The CRC-32 (zlib's) and size of a file, as the manifest records its input; `stop` ends it
+// early (the result is then of a prefix).
+std::uint32_t fileCrc32(const std::string& path, std::uint64_t* size,
+                        const std::atomic<bool>* stop = nullptr);
 
 // Rewrites a dataset's 8-bit caches (<var>.q8 and uniform-<var>.q8) and manifest with the given
 // quantizers, from the float vertex values in its levels.vdb, so that the bytes equal those of a

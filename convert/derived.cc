@@ -62,9 +62,9 @@ DerivedVariable parseDerived(const std::string& spec,
   return d;
 }
 
-std::vector<float> evaluateDerived(
-    const DerivedVariable& d, const std::function<std::vector<float>(const std::string&)>& read) {
-  std::vector<std::vector<float>> cells;
+FloatBuffer evaluateDerived(
+    const DerivedVariable& d, const std::function<FloatBuffer(const std::string&)>& read) {
+  std::vector<FloatBuffer> cells;
   for (const std::string& v : d.operands) cells.push_back(read(v));
   const std::size_t n = cells.front().size();
   std::vector<double> values(d.operands.size());
@@ -72,7 +72,7 @@ std::vector<float> evaluateDerived(
   try {
     for (std::size_t i = 0; i < d.operands.size(); ++i) p.DefineVar(d.operands[i], &values[i]);
     p.SetExpr(d.expression);
-    std::vector<float> out(n);
+    FloatBuffer out(n);
     for (std::size_t c = 0; c < n; ++c) {
       for (std::size_t i = 0; i < values.size(); ++i) values[i] = cells[i][c];
       out[c] = static_cast<float>(p.Eval());

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "common/large_buffer.h"
+
 namespace amrcast::convert {
 
 struct DerivedVariable {
@@ -20,7 +22,7 @@ DerivedVariable parseDerived(const std::string& spec,
                              const std::vector<std::string>& fileVariables);
 
 // Evaluates the expression cell by cell; `read` returns an operand's cells (all blocks).
-std::vector<float> evaluateDerived(
-    const DerivedVariable& d, const std::function<std::vector<float>(const std::string&)>& read);
+FloatBuffer evaluateDerived(
+    const DerivedVariable& d, const std::function<FloatBuffer(const std::string&)>& read);
 
 }  // namespace amrcast::convert

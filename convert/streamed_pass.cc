@@ -110,8 +110,8 @@ struct Pass {
   std::vector<float> parentCells;
   StreamedField out;
 
-  std::vector<float> readRepaired(const std::vector<int>& blocks) const {
-    std::vector<float> data = read(blocks);
+  FloatBuffer readRepaired(const std::vector<int>& blocks) const {
+    FloatBuffer data = read(blocks);
     if (out.nonFiniteRepaired) repairNonFinite(data, finiteLo, finiteHi, o.nonFinite);
     return data;
   }
@@ -126,7 +126,7 @@ struct Pass {
     for (int first = static_cast<int>(begin); first < nb; first += o.windowBlocks) {
       ids.clear();
       for (int b = first; b < std::min(nb, first + o.windowBlocks); ++b) ids.push_back(b);
-      const std::vector<float> data = read(ids);
+      const FloatBuffer data = read(ids);
       for (std::size_t i = 0; i < data.size(); ++i) {
         if (std::isfinite(data[i])) {
           lo = std::min(lo, data[i]);
@@ -170,7 +170,7 @@ struct Pass {
           parents.begin() + static_cast<std::ptrdiff_t>(at),
           parents.begin() + static_cast<std::ptrdiff_t>(std::min(
                                 parents.size(), at + static_cast<std::size_t>(o.windowBlocks))));
-      const std::vector<float> data = readRepaired(ids);
+      const FloatBuffer data = readRepaired(ids);
       std::copy(data.begin(), data.end(),
                 parentCells.begin() + static_cast<std::ptrdiff_t>(at * cells));
     }
@@ -179,7 +179,7 @@ struct Pass {
       std::vector<int> batch, leaves;
       auto flush = [&] {
         std::sort(leaves.begin(), leaves.end());
-        const std::vector<float> data = readRepaired(leaves);
+        const FloatBuffer data = readRepaired(leaves);
         for (int p : batch) {
           const Block& blk = h.blocks[static_cast<std::size_t>(p)];
           const float* children[8] = {};
@@ -247,7 +247,7 @@ struct Pass {
       for (int b : deps.cells) {
         if (h.blocks[static_cast<std::size_t>(b)].leaf) leaves.push_back(b);
       }
-      const std::vector<float> leafCells = readRepaired(leaves);
+      const FloatBuffer leafCells = readRepaired(leaves);
       for (std::size_t i = 0; i < leaves.size(); ++i)
         cellPtr[static_cast<std::size_t>(leaves[i])] = leafCells.data() + i * cells;
       for (int b : deps.cells) {
@@ -292,7 +292,7 @@ struct Pass {
 
 }  // namespace
 
-void repairNonFinite(std::vector<float>& data, float lo, float hi, NonFinitePolicy policy) {
+void repairNonFinite(FloatBuffer& data, float lo, float hi, NonFinitePolicy policy) {
   for (float& v : data) {
     if (std::isfinite(v)) continue;
     if (policy == NonFinitePolicy::kZero || std::isnan(v)) {

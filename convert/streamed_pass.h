@@ -22,7 +22,7 @@ namespace amrcast::convert {
 
 // The file's cells of the given blocks (sorted, 0-based), back to back: a file variable's, or
 // a derived one computed from its operands' cells.
-using CellReader = std::function<std::vector<float>(const std::vector<int>& blocks)>;
+using CellReader = std::function<FloatBuffer(const std::vector<int>& blocks)>;
 
 struct StreamOptions {
   std::string input;  // for messages
@@ -57,7 +57,7 @@ void createSpill(const std::string& spillPath);
 // The conversion's repair of non-finite cells, given the variable's finite range [lo, hi]:
 // zero, or (clamp) NaN and −Inf to lo and +Inf to hi. And its refusal under kError, naming the
 // first bad block (0-based here) and the count.
-void repairNonFinite(std::vector<float>& data, float lo, float hi, dataset::NonFinitePolicy policy);
+void repairNonFinite(FloatBuffer& data, float lo, float hi, dataset::NonFinitePolicy policy);
 std::string nonFiniteError(const std::string& input, std::int64_t firstBlock,
                            const std::string& name, std::uint64_t count);
 

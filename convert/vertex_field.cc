@@ -4,7 +4,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -77,29 +79,45 @@ struct Converter {
     pad.value.assign(size, 0.0);
     pad.state.assign(size, 0);
     const std::int64_t k0 = h.dims == 3 ? -1 : 0, k1 = h.dims == 3 ? n.k : 0;
+    // Row by row: along a row the holder changes only at its two ends, so the row's middle is
+    // one run of a holder's cells.
     std::size_t at = 0;
     for (std::int64_t k = k0; k <= k1; ++k)
-      for (std::int64_t j = -1; j <= n.j; ++j)
-        for (std::int64_t i = -1; i <= n.i; ++i, ++at) {
-          const Index3 local{i, j, k}, c = pad.origin + local;
-          bool inside = true;
-          int d = 0;
-          Index3 wrapped;
-          for (int a = 0; a < 3; ++a) {
-            inside = inside && c[a] >= 0 && c[a] < cells[a];
-            const int side = local[a] < 0 ? -1 : local[a] >= n[a] ? 1 : 0;
-            d += (side + 1) * (a == 0 ? 1 : a == 1 ? 3 : 9);
-            wrapped[a] = local[a] - side * n[a];
-          }
-          if (!inside) continue;
-          const int holder = d == 13 ? b : around.block[d];
+      for (std::int64_t j = -1; j <= n.j; ++j, at += static_cast<std::size_t>(pad.dim.i)) {
+        const Index3 row{0, j, k};
+        bool inside = true;
+        int d = 0;
+        Index3 wrapped;
+        for (int a = 1; a < 3; ++a) {
+          const std::int64_t c = pad.origin[a] + row[a];
+          inside = inside && c >= 0 && c < cells[a];
+          const int side = row[a] < 0 ? -1 : row[a] >= n[a] ? 1 : 0;
+          d += (side + 1) * (a == 1 ? 3 : 9);
+          wrapped[a] = row[a] - side * n[a];
+        }
+        if (!inside) continue;
+        for (int side = -1; side <= 1; ++side) {
+          const std::int64_t first = side < 0 ? -1 : side == 0 ? 0 : n.i;
+          const std::int64_t count = side == 0 ? n.i : 1;
+          const std::int64_t c = pad.origin.i + first;
+          if (c < 0 || c >= cells.i) continue;  // a run at either end is one cell
+          const int dd = d + side + 1;
+          const int holder = dd == 13 ? b : around.block[dd];
+          std::uint8_t* state = pad.state.data() + at + static_cast<std::size_t>(first + 1);
           if (holder < 0) {
-            pad.state[at] = 2;
+            std::fill_n(state, count, std::uint8_t{2});
             continue;
           }
-          pad.state[at] = 1 | 4;
-          pad.value[at] = cellData(holder, wrapped);
+          std::fill_n(state, count, std::uint8_t{1 | 4});
+          wrapped.i = first - side * n.i;
+          double* value = pad.value.data() + at + static_cast<std::size_t>(first + 1);
+          assert(blockCellData[holder] &&
+                 "vertexDependencies() lists every block whose cells are read");
+          const float* src =
+              blockCellData[holder] + (wrapped.k * n.j + wrapped.j) * n.i + wrapped.i;
+          for (std::int64_t i = 0; i < count; ++i) value[i] = src[i];
         }
+      }
   }
 
   // Whether a level-ℓ block holds cell c (inside the domain).
@@ -432,12 +450,29 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
     all[b] = static_cast<int>(b);
   }
   convertBlocks(h, cells, bricks, all, options);
-  out.min = std::numeric_limits<float>::infinity();
-  out.max = -out.min;
-  for (float x : out.data) {
-    out.min = std::min(out.min, x);
-    out.max = std::max(out.max, x);
+  // The range in parallel: TBB joins partial results left to right, so each bound is the first
+  // one met, as in a serial loop (the same signed zero).
+  std::unique_ptr<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(options.threads));
   }
+  using Range = std::pair<float, float>;
+  const float inf = std::numeric_limits<float>::infinity();
+  const Range r = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, out.data.size(), std::size_t{1} << 16), Range{inf, -inf},
+      [&out](const tbb::blocked_range<std::size_t>& part, Range m) {
+        for (std::size_t i = part.begin(); i != part.end(); ++i) {
+          m.first = std::min(m.first, out.data[i]);
+          m.second = std::max(m.second, out.data[i]);
+        }
+        return m;
+      },
+      [](Range a, Range b) {
+        return Range{std::min(a.first, b.first), std::max(a.second, b.second)};
+      });
+  out.min = r.first;
+  out.max = r.second;
   if (out.data.empty()) out.min = out.max = 0;
   return out;
 }

@@ -21,7 +21,7 @@ enum class VertexMode {
 // A 2D hierarchy has one layer of vertices per block, (nx+1)(ny+1): verts.k is 1.
 struct VertexField {
   Index3 verts{9, 9, 9};  // vertices per block edge: cells + 1
-  std::vector<float> data;
+  FloatBuffer data;
   float min = 0, max = 0;  // over all stored vertices
   std::int64_t perBlock() const { return verts.i * verts.j * verts.k; }
   const float* brick(int block) const { return data.data() + block * perBlock(); }

@@ -449,7 +449,7 @@ bool FlashFile::hasVariable(const std::string& name) const {
   return impl_->datasetName.count(name) > 0;
 }
 
-std::vector<float> FlashFile::readVariable(const std::string& name,
+FloatBuffer FlashFile::readVariable(const std::string& name,
                                            const std::vector<int>& blocks) const {
   const Impl& m = *impl_;
   auto it = m.datasetName.find(name);
@@ -463,14 +463,14 @@ std::vector<float> FlashFile::readVariable(const std::string& name,
   const hsize_t cells =
       static_cast<hsize_t>(info_.blockCells.i * info_.blockCells.j * info_.blockCells.k);
   if (blocks.empty()) {
-    std::vector<float> out(nb * cells);
+    FloatBuffer out(nb * cells);
     if (!out.empty() &&
         H5Dread(ds.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
       m.fail("cannot read variable '" + name + "' (truncated or damaged file?)");
     }
     return out;
   }
-  std::vector<float> out(blocks.size() * cells);
+  FloatBuffer out(blocks.size() * cells);
   h5::Id fspace = h5::space(H5Dget_space(ds.get()));
   // Runs of consecutive block indices are read with one hyperslab each.
   std::size_t i = 0;

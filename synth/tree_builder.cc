@@ -136,7 +136,7 @@ void sortDepthFirst(Hierarchy& h) {
   const std::int64_t cells = h.cellsPerBlock();
   for (Variable& v : h.variables) {
     if (v.data.empty()) continue;
-    std::vector<float> d(v.data.size());
+    FloatBuffer d(v.data.size());
     for (std::size_t i = 0; i < order.size(); ++i) {
       std::copy_n(v.data.begin() + order[i] * cells, cells, d.begin() + i * cells);
     }
@@ -148,7 +148,7 @@ void sortDepthFirst(Hierarchy& h) {
 
 void addField(Hierarchy& h, const std::string& name, const Field& f) {
   const std::int64_t cells = h.cellsPerBlock();
-  Variable v{name, std::vector<float>(h.blocks.size() * cells)};
+  Variable v{name, FloatBuffer(h.blocks.size() * cells)};
   for (std::size_t b = 0; b < h.blocks.size(); ++b) {
     const Box3 box = h.blockBox(h.blocks[b]);
     const Vec3 dx = h.cellSize(h.blocks[b].level);

@@ -147,7 +147,7 @@ TEST(VertexField, Refuses1D) {
   h.blockCells = {4, 1, 1};
   h.blocks.resize(1);
   h.link();
-  h.variables = {{"x", std::vector<float>(4, 1.0f)}};
+  h.variables = {{"x", FloatBuffer(4, 1.0f)}};
   EXPECT_THROW(computeVertexField(h, h.variables[0]), UnsupportedError);
 }
 

@@ -77,7 +77,7 @@ TEST(FlashRoundTrip, ReadsChosenBlocksAndVariablesByHyperslab) {
   writeFlash(path, h);
   FlashFile f(path);
   const std::vector<int> blocks = {360, 3, 4, 5, 17, 200, 201};
-  std::vector<float> got = f.readVariable("pres", blocks);
+  FloatBuffer got = f.readVariable("pres", blocks);
   ASSERT_EQ(got.size(), blocks.size() * 512);
   const Variable* pres = h.variable("pres");
   for (std::size_t i = 0; i < blocks.size(); ++i) {

@@ -11,7 +11,7 @@ namespace amrcast::flash {
 namespace {
 
 // Cell (block, k, j, i) of a variable read by amrcast: x fastest inside each block.
-double cell(const std::vector<float>& v, const FlashInfo& info, std::size_t b, int k, int j,
+double cell(const FloatBuffer& v, const FlashInfo& info, std::size_t b, int k, int j,
             int i) {
   const Index3 n = info.blockCells;
   return v[((b * n.k + k) * n.j + j) * n.i + i];
@@ -24,13 +24,13 @@ TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
     const FlashFile f(path);
     for (const std::string var : {"dens", "pres"}) {
       ASSERT_TRUE(f.hasVariable(var)) << name << " " << var;
-      const std::vector<float> mine = f.readVariable(var);
+      const FloatBuffer mine = f.readVariable(var);
       const std::vector<double> direct = test::readDoubles(path, var);  // (nb, nzb, nyb, nxb)
       ASSERT_EQ(mine.size(), direct.size()) << name << " " << var;
       for (std::size_t c = 0; c < mine.size(); ++c)
         ASSERT_EQ(mine[c], static_cast<float>(direct[c])) << name << " " << var << " cell " << c;
       // Chosen blocks only, any order, by hyperslab.
-      const std::vector<float> two = f.readVariable(var, {5, 2});
+      const FloatBuffer two = f.readVariable(var, {5, 2});
       const std::size_t cells = static_cast<std::size_t>(
           f.info().blockCells.i * f.info().blockCells.j * f.info().blockCells.k);
       for (std::size_t c = 0; c < cells; ++c) {
@@ -44,7 +44,7 @@ TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
 TEST(RealFlashFiles, CellsPinnedFromH5dump) {
   // h5dump -d dens -s "64,0,7,0" -c "1,1,1,1" tests/data/sedov2d_flash44_hdf5_plt_cnt_0005, …
   const FlashFile sedov(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005"));
-  const std::vector<float> dens = sedov.readVariable("dens");
+  const FloatBuffer dens = sedov.readVariable("dens");
   EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 7, 0), 4.699672698974609);  // the largest density
   EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 1, 6), 2.7113537788391113);
   EXPECT_EQ(cell(dens, sedov.info(), 64, 0, 6, 1), 4.671500205993652);  // x and y not swapped

@@ -119,7 +119,7 @@ TEST(Pipeline, NonFiniteValuesUnderEachPolicy) {
   so.inside = 3;
   so.outside = 2;
   Hierarchy h = synth::slab(so);
-  const std::vector<float> original = h.variables[0].data;
+  const FloatBuffer original = h.variables[0].data;
   h.variables[0].data[10] = std::numeric_limits<float>::quiet_NaN();
   h.variables[0].data[20] = std::numeric_limits<float>::infinity();
   h.variables[0].data[30] = -std::numeric_limits<float>::infinity();
