@@ -49,7 +49,7 @@ amrcast_test(cli_tests
   cli/interrupt_test.cc)
 add_dependencies(cli_tests amrcast-convert amrcast-report amrcast-render)
 add_dependencies(cli_tests amrcast-info amrcast-synth)
-target_link_libraries(cli_tests PRIVATE amrcast::render)
+target_link_libraries(cli_tests PRIVATE amrcast::render ZLIB::ZLIB)
 amrcast_test(render_tests
   render/render_test_util.cc
   render/camera_test.cc

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
+#include <zlib.h>
 
 #include "common/image.h"
 #include "convert/conversion.h"
@@ -78,6 +79,11 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
             m.variable("dens")->q8Bytes);
   json j = json::parse(m.text);
   EXPECT_EQ(j["input"]["bytes"], fs::file_size(dir_ + "/bow"));
+  // The input's CRC-32 (taken on a thread of its own while the conversion runs), by zlib here.
+  const std::string input = slurp(dir_ + "/bow");
+  EXPECT_EQ(j["input"]["crc32"],
+            crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(input.data()),
+                  static_cast<uInt>(input.size())));
   EXPECT_EQ(j["options"]["vertex_mode"], "conforming");
 
   test::CommandResult rep =
