@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/folder_handle.h"
 #include "common/progress.h"
 
 namespace amrcast::cli {
@@ -109,7 +110,7 @@ int runTool(const char* tool, int (*fn)(int, char**), int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "%s: out of memory\n", tool);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", tool, e.what());
+    std::fprintf(stderr, "%s: %s\n", tool, showUserPaths(e.what()).c_str());
   }
   return 1;
 }

@@ -18,6 +18,7 @@
 #include "cli/cli_util.h"
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/folder_handle.h"
 #include "common/image.h"
 #include "common/progress.h"
 #include "dataset/manifest.h"
@@ -40,6 +41,9 @@ using namespace amrcast;
 using nlohmann::json;
 
 struct Options {
+  // `folder` is the dataset folder as read: a FolderHandle's path, so that a conversion replacing
+  // the folder meanwhile cannot mix its files (docs/conversion.md, "Concurrent use").
+  std::string folder;
   std::string dataset, var = "dens", form = "adaptive", sampling = "adaptive", data = "q8", tf,
                        integration = "auto";
   std::string cmap, opacity, scale = "linear", range, slice;
@@ -418,7 +422,7 @@ void checkMemory(const Options& o, const dataset::Manifest& m, const render::Cam
 
 Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
   Scene s;
-  s.manifest = dataset::readManifest(o.dataset);
+  s.manifest = dataset::readManifest(o.folder);
   refuseIneffective(o, underMpi, s.manifest.dims == 2);
   if (o.reference) {
     o.data = "float";
@@ -706,7 +710,7 @@ int sliceMain(Options& o, Scene& s) {
   lo.sliceAxis = slice.axis;
   lo.sliceValue = slice.value;
   render::LoadStats ls;
-  const render::Volume vol = render::loadVolume(o.dataset, o.var, lo, s.tf, s.views, &ls);
+  const render::Volume vol = render::loadVolume(o.folder, o.var, lo, s.tf, s.views, &ls);
   const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
   render::SliceStats ss;
   const Image img =
@@ -736,7 +740,7 @@ int sliceMain(Options& o, Scene& s) {
 // --target-psnr: the probes' choice replaces the job's sampling settings, and is printed.
 void chooseForTarget(const Options& o, Scene& s) {
   const render::TargetChoice c =
-      render::chooseForTarget(o.dataset, o.var, s.job.loadOptions(), s.tf, s.views.front(),
+      render::chooseForTarget(o.folder, o.var, s.job.loadOptions(), s.tf, s.views.front(),
                               s.job.renderOptions(), o.targetPsnr);
   s.job.sampling = c.sampling;
   s.job.stepFactor = c.stepFactor;
@@ -759,8 +763,7 @@ int renderOne(Options& o, int argc, char** argv) {
   if (o.targetPsnr > 0) chooseForTarget(o, s);
   printWarnings(warnings(o, s));
   render::LoadStats ls;
-  render::Volume vol =
-      render::loadVolume(o.dataset, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
+  render::Volume vol = render::loadVolume(o.folder, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
   std::vector<render::ViewRecord> views;
   Progress progress(s.views.size() > 1);
   progress.begin("rendering views", s.views.size());
@@ -868,12 +871,15 @@ int seriesMain(Options& o, int argc, char** argv, render::Communicator* comm) {
     f.output = numbered(o.output, i, 2);
     f.png = numbered(o.png, i, 2);
     f.timings = numbered(o.timings, i, 2);
+    std::optional<FolderHandle> step;
     try {
+      step.emplace(f.dataset);
+      f.folder = step->path();
       renderOne(f, argc, argv);
       if (o.verbose) std::fprintf(stderr, "frame %zu: %s\n", i, f.output.c_str());
     } catch (const std::exception& e) {
       std::fprintf(stderr, "amrcast-render: frame %zu (%s): %s\n", i,
-                   series.steps[i].dataset.c_str(), e.what());
+                   series.steps[i].dataset.c_str(), showUserPaths(e.what()).c_str());
       ++failed;
     }
     if (rank == 0) progress.update(k + 1);
@@ -915,6 +921,9 @@ int serialMain(int argc, char** argv) {
     o.plotfile = o.dataset;
     o.dataset = converted->folder();
   }
+  std::optional<FolderHandle> held;
+  if (!converted) held.emplace(o.dataset);
+  o.folder = converted ? o.dataset : held->path();
   return renderOne(o, argc, argv);
 }
 
@@ -953,6 +962,7 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
       return 1;
     }
   }
+  std::optional<FolderHandle> held;
   try {
     Scene s;
     std::string error;
@@ -962,16 +972,18 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
                          ": under mpirun, render a dataset folder (amrcast-convert it first); "
                          "a FLASH file is rendered in one process");
       }
+      held.emplace(o.dataset);
+      o.folder = held->path();
       s = prepare(o, argc, argv, comm.size(), true);
     } catch (const std::exception& e) {
-      error = e.what();
+      error = showUserPaths(e.what());
     }
     render::agree(comm, error);
     if (root) printWarnings(warnings(o, s));
     if (root && o.verbose) std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     render::RankTimings loaded;
     const render::Volume vol =
-        render::loadShare(comm, o.dataset, o.var, s.job.loadOptions(), s.tf, s.views, &loaded);
+        render::loadShare(comm, o.folder, o.var, s.job.loadOptions(), s.tf, s.views, &loaded);
     std::uint64_t bytesRead = 0;
     {
       const std::string mine = std::to_string(loaded.bytesRead);
@@ -1011,11 +1023,12 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
     }
     progress.end();
   } catch (const render::AgreedFailure& f) {
-    if (f.reporter()) std::fprintf(stderr, "amrcast-render: %s\n", f.what());
+    if (f.reporter()) std::fprintf(stderr, "amrcast-render: %s\n", showUserPaths(f.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
     // A failure inside a collective phase: end every rank at once.
-    std::fprintf(stderr, "amrcast-render: rank %d: %s\n", comm.rank(), e.what());
+    std::fprintf(stderr, "amrcast-render: rank %d: %s\n", comm.rank(),
+                 showUserPaths(e.what()).c_str());
     std::fflush(stderr);
     render::MpiSession::abort(1);
   }

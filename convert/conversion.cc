@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "common/error.h"
+#include "common/folder_handle.h"
 #include "common/progress.h"
 #include "convert/derived.h"
 #include "convert/streamed_pass.h"
@@ -760,22 +761,51 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
   return m;
 }
 
+// Where a replaced dataset that a render still reads is kept: OUT.old-PID[-N].
+fs::path retiredPath(const fs::path& out) {
+  const std::string base = out.filename().string() + ".old-" + std::to_string(getpid());
+  fs::path p = out.parent_path() / base;
+  for (int n = 1; fs::exists(p); ++n) p = out.parent_path() / (base + "-" + std::to_string(n));
+  return p;
+}
+
+// Removes the replaced datasets kept for renders that read them (OUT.old-*), those no render
+// holds any more. Under the output lock; a folder that cannot be removed now is tried next time.
+void removeRetired(const fs::path& out) {
+  const std::string prefix = out.filename().string() + ".old-";
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(out.parent_path(), ec)) {
+    if (e.path().filename().string().rfind(prefix, 0) != 0) continue;
+    try {
+      removeUnlessRead(e.path().string());
+    } catch (const Error&) {
+    }
+  }
+}
+
 // Swaps the finished folder into place. An old dataset (with --force) is exchanged with the new
 // one in one renameat2(RENAME_EXCHANGE), so that the path always names a whole dataset, the old
-// or the new, and is removed afterwards from the temporary name.
-void commitFolder(const ConvertOptions& o, TempDir& tmp, const fs::path& out) {
+// or the new. The old one is then removed, unless a render holds it (FolderHandle): it is kept
+// whole, as OUT.old-PID, until a later conversion finds it free. Returns a note then.
+std::string commitFolder(const ConvertOptions& o, TempDir& tmp, const fs::path& out) {
   std::error_code ec;
   if (!fs::exists(out)) {
     fs::rename(tmp.path, out, ec);
     if (ec) throw Error(o.output + ": cannot rename the finished dataset into place");
     tmp.keep = true;
-    return;
+    return {};
   }
   if (renameat2(AT_FDCWD, tmp.path.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) != 0) {
     throw Error(o.output + ": cannot swap the finished dataset into place (" +
                 std::strerror(errno) + ")");
   }
-  // tmp.path now holds the previous dataset; TempDir removes it.
+  tmp.keep = true;  // tmp.path now holds the previous dataset
+  if (removeUnlessRead(tmp.path.string())) return {};
+  const fs::path kept = retiredPath(out);
+  fs::rename(tmp.path, kept, ec);
+  return o.output + ": the previous dataset is still being read (by a render); it is kept as " +
+         (ec ? tmp.path : kept).string() + " until a later conversion into " + o.output +
+         " finds it free";
 }
 
 }  // namespace
@@ -812,6 +842,7 @@ OutputLock::~OutputLock() {
 namespace {
 
 void makeTempDir(const ConvertOptions& o, const fs::path& out, TempDir* tmp) {
+  removeRetired(out);
   tmp->path = out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(getpid()));
   std::error_code ec;
   fs::remove_all(tmp->path, ec);
@@ -837,8 +868,9 @@ ConvertResult commitDataset(const ConvertOptions& o, const Plan& plan, const Fla
   m.peakRssBytes = peakRss();
   dataset::writeManifest(tmp.path.string(), m);
   checkInterrupted();
-  commitFolder(o, tmp, out);
+  const std::string kept = commitFolder(o, tmp, out);
   ConvertResult result{(out / dataset::kManifestFile).string(), dataset::toJson(m), {}};
+  if (!kept.empty()) result.notes.push_back(kept);
   if (!info.faceVariables.empty() || !info.particles.empty()) {
     std::string what;
     auto list = [](const std::vector<std::string>& v) {

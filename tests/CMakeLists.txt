@@ -19,6 +19,7 @@ endfunction()
 
 amrcast_test(common_tests
   common/hierarchy_test.cc
+  common/folder_handle_test.cc
   common/image_test.cc)
 target_link_libraries(common_tests PRIVATE OpenEXR::OpenEXR PNG::PNG)
 amrcast_test(flash_tests

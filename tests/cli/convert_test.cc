@@ -8,6 +8,9 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -224,6 +227,75 @@ TEST_F(ConvertCli, ASecondConversionIntoTheSameFolderIsRefusedWhileTheFirstRuns)
     EXPECT_FALSE(fs::exists(dir_ + "/S/series.json"));
   }
   EXPECT_EQ(convert(dir_ + "/slab -o " + dir_ + "/ds --force").exitCode, 0);  // released
+}
+
+// The render's pixels of every frame in `folder` (f-0000.exr, ...).
+std::vector<std::vector<float>> frames(const std::string& folder, int count) {
+  std::vector<std::vector<float>> out;
+  for (int i = 0; i < count; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/f-%04d.exr", i);
+    const Image img = readExr(folder + name);
+    out.emplace_back(img.rgba.begin(), img.rgba.end());
+  }
+  return out;
+}
+
+// A render that has opened a dataset folder reads that dataset whole while a conversion swaps
+// a new one in: the render is stopped (SIGSTOP) as soon as it holds the folder, the folder is
+// replaced, and the resumed render's frames are the old dataset's. The old folder is kept
+// while the render holds it, and removed by the next conversion.
+TEST_F(ConvertCli, ARenderThatOpenedTheDatasetReadsItWholeWhileAConversionReplacesIt) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode,
+            0);
+  ASSERT_EQ(convert(dir_ + "/bow -o " + dir_ + "/ds --vars dens").exitCode, 0);
+  const std::string args = " --orbit 40 --size 32x32 -o ";
+  for (const char* d : {"/old", "/run", "/new"}) fs::create_directory(dir_ + d);
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-render") + " " + dir_ + "/ds" + args + dir_ + "/old/f.exr")
+          .exitCode,
+      0);
+  const std::string ds = fs::canonical(dir_ + "/ds").string(), out = dir_ + "/run/f.exr";
+  const std::string render = test::tool("amrcast-render");
+  std::vector<std::string> argv = {render, ds, "--orbit", "40", "--size", "32x32", "-o", out};
+  std::vector<char*> cargv;
+  for (std::string& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, render.c_str(), nullptr, nullptr, cargv.data(), environ), 0);
+  // Stopped once it holds the folder open (a descriptor of it in /proc/PID/fd).
+  bool holds = false;
+  for (int tries = 0; tries < 20000 && !holds; ++tries) {
+    std::error_code ec;
+    for (const fs::directory_entry& e :
+         fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+      holds = holds || fs::read_symlink(e.path(), ec) == ds;
+    }
+    if (holds) kill(pid, SIGSTOP);
+  }
+  ASSERT_TRUE(holds) << "the render never held " << ds;
+  test::CommandResult r = test::run(test::tool("amrcast-convert") + " " + dir_ + "/bow -o " + dir_ +
+                                    "/ds --vars dens --quantize log --force");
+  kill(pid, SIGCONT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("the previous dataset is still being read"), std::string::npos) << r.err;
+  std::vector<std::string> kept;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir_)) {
+    if (e.path().filename().string().rfind("ds.old-", 0) == 0) kept.push_back(e.path());
+  }
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(json::parse(dataset::readManifest(kept[0]).text)["options"]["quantize"], "linear");
+  EXPECT_EQ(json::parse(dataset::readManifest(dir_ + "/ds").text)["options"]["quantize"], "log");
+  EXPECT_TRUE(frames(dir_ + "/run", 40) == frames(dir_ + "/old", 40));
+  // The new dataset renders otherwise (so the equality above is the old dataset's).
+  ASSERT_EQ(test::run(render + " " + dir_ + "/ds" + args + dir_ + "/new/f.exr").exitCode, 0);
+  EXPECT_FALSE(frames(dir_ + "/new", 1) == frames(dir_ + "/old", 1));
+  // Free now: the next conversion removes it.
+  ASSERT_EQ(convert(dir_ + "/bow -o " + dir_ + "/ds --vars dens --force").exitCode, 0);
+  EXPECT_FALSE(fs::exists(kept[0]));
 }
 
 TEST_F(ConvertCli, ReplacesAnExistingDatasetOnlyWithForce) {
