@@ -420,19 +420,15 @@ BrickSource bricksOf(const Plan& p, const VertexField& f) {
   };
 }
 
-// Writes <var>.q8, quantizing the bricks a window at a time, in block order, as Q8Writer
-// takes them: the 8-bit bricks are never all in memory.
-void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const BrickSource& source,
-                float vertexMin, float vertexMax, dataset::ManifestVariable* entry) {
-  const Quantizer& q = head.quantizer;
-  dataset::ManifestVariable& e = *entry;
-  e.q8File = dataset::q8FileName(e.name);
-  dataset::Q8Writer writer((dir / e.q8File).string(), head, p.blocks);
+// Quantizes the bricks of blocks [begin, end) a window at a time, in block order, into writer:
+// the 8-bit bricks are never all in memory.
+void encodeBricks(const Plan& p, const Quantizer& q, const BrickSource& source, std::size_t begin,
+                  std::size_t end, dataset::Q8Writer& writer) {
   const std::size_t window = 4096;
   std::vector<float> values;
   std::vector<std::uint8_t> bytes;
-  for (std::size_t first = 0; first < p.blocks; first += window) {
-    const std::size_t count = std::min<std::size_t>(window, p.blocks - first);
+  for (std::size_t first = begin; first < end; first += window) {
+    const std::size_t count = std::min<std::size_t>(window, end - first);
     values.resize(count * p.vertsPerBlock);
     bytes.resize(values.size());
     source(first, count, values.data());
@@ -446,7 +442,12 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const 
       writer.add(b, bytes.data() + i * p.vertsPerBlock);
     }
   }
-  writer.commit();
+}
+
+// The cache written: its manifest entry.
+void recordCache(const Quantizer& q, const fs::path& dir, float vertexMin, float vertexMax,
+                 dataset::ManifestVariable* entry) {
+  dataset::ManifestVariable& e = *entry;
   e.q8Bytes = fileSize(dir / e.q8File);
   e.vertexMin = vertexMin;
   e.vertexMax = vertexMax;
@@ -455,6 +456,52 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const 
   e.quantMax = q.max;
   e.quantFloor = q.floor;
   e.quantStep = q.step();
+}
+
+// Writes <var>.q8 from `source`.
+void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const BrickSource& source,
+                float vertexMin, float vertexMax, dataset::ManifestVariable* entry) {
+  entry->q8File = dataset::q8FileName(entry->name);
+  dataset::Q8Writer writer((dir / entry->q8File).string(), head, p.blocks);
+  encodeBricks(p, head.quantizer, source, 0, p.blocks, writer);
+  writer.commit();
+  recordCache(head.quantizer, dir, vertexMin, vertexMax, entry);
+}
+
+// writeCache() by every rank under mpirun (docs/conversion.md, "Several processes"): each
+// encodes its share of the block order, a run of consecutive blocks, into a spool; the shares'
+// stored sizes, exclusive-scanned (MPI_Exscan), are their offsets in the file; each copies its
+// bricks there, and rank 0 writes the header, table and checksum. The bytes of writeCache().
+void writeCacheShared(render::Communicator& comm, const Plan& p, const Q8Header& head,
+                      const fs::path& dir, const BrickSource& source, float vertexMin,
+                      float vertexMax, dataset::ManifestVariable* entry) {
+  entry->q8File = dataset::q8FileName(entry->name);
+  const std::string file = (dir / entry->q8File).string();
+  const auto [begin, end] = shareOf(&comm, p.blocks);
+  const std::string spool =
+      (dir / ("." + entry->q8File + ".share" + std::to_string(comm.rank()))).string();
+  std::unique_ptr<dataset::Q8Writer> share;
+  std::string error;
+  try {
+    share = std::make_unique<dataset::Q8Writer>(dataset::Q8Writer::Share{}, spool, head);
+    encodeBricks(p, head.quantizer, source, begin, end, *share);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  render::agree(comm, error);  // a failed share ends every rank with one message
+  const std::uint64_t offset = comm.exscanSum(share->storedBytes());
+  std::vector<std::uint8_t> summary;
+  try {
+    summary = share->placeShare(file, p.blocks, offset);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  render::agree(comm, error);
+  share.reset();  // and its spool
+  const std::vector<render::Bytes> all = comm.gather(summary, 0);
+  if (comm.rank() != 0) return;
+  dataset::Q8Writer::finishShared(file, head, p.blocks, all);
+  recordCache(head.quantizer, dir, vertexMin, vertexMax, entry);
 }
 
 // The uniform mesh at the finest level: uniform-<var>.q8, and .vdb on request.
@@ -617,17 +664,19 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
   e.parentMaxDifference = s.parentMaxDifference;
   e.cellMin = s.cellMin;
   e.cellMax = s.cellMax;
-  if (!root) return e;  // rank 0 writes the cache from the spill file
-
   t0 = Clock::now();
   const Q8Header head =
       q8Header(o, p, name, quantizerFor(o, s.vertexMin, s.vertexMax, s.smallestPositive),
                s.nonFiniteRepaired);
   const SpillReader spill(spillPath(dir, name).string(), p.vertsPerBlock);
-  writeCache(
-      p, head, dir,
-      [&spill](std::size_t first, std::size_t count, float* out) { spill.read(first, count, out); },
-      s.vertexMin, s.vertexMax, &e);
+  const BrickSource source = [&spill](std::size_t first, std::size_t count, float* out) {
+    spill.read(first, count, out);
+  };
+  if (o.comm) {
+    writeCacheShared(*o.comm, p, head, dir, source, s.vertexMin, s.vertexMax, &e);
+  } else {
+    writeCache(p, head, dir, source, s.vertexMin, s.vertexMax, &e);
+  }
   t->q8 += seconds(t0);
   progress.end();
   return e;

@@ -62,8 +62,8 @@ DerivedVariable parseDerived(const std::string& spec,
   return d;
 }
 
-FloatBuffer evaluateDerived(
-    const DerivedVariable& d, const std::function<FloatBuffer(const std::string&)>& read) {
+FloatBuffer evaluateDerived(const DerivedVariable& d,
+                            const std::function<FloatBuffer(const std::string&)>& read) {
   std::vector<FloatBuffer> cells;
   for (const std::string& v : d.operands) cells.push_back(read(v));
   const std::size_t n = cells.front().size();

@@ -22,7 +22,7 @@ DerivedVariable parseDerived(const std::string& spec,
                              const std::vector<std::string>& fileVariables);
 
 // Evaluates the expression cell by cell; `read` returns an operand's cells (all blocks).
-FloatBuffer evaluateDerived(
-    const DerivedVariable& d, const std::function<FloatBuffer(const std::string&)>& read);
+FloatBuffer evaluateDerived(const DerivedVariable& d,
+                            const std::function<FloatBuffer(const std::string&)>& read);
 
 }  // namespace amrcast::convert

@@ -62,12 +62,15 @@ class SpillWriter {
   int fd_ = -1;
 };
 
-// Under mpirun, this rank's share [first, last) of n items; all of them in one process.
-std::pair<std::size_t, std::size_t> share(const render::Communicator* comm, std::size_t n) {
+}  // namespace
+
+std::pair<std::size_t, std::size_t> shareOf(const render::Communicator* comm, std::size_t n) {
   if (!comm) return {0, n};
   const auto r = static_cast<std::size_t>(comm->rank()), p = static_cast<std::size_t>(comm->size());
   return {n * r / p, n * (r + 1) / p};
 }
+
+namespace {
 
 double allMax(render::Communicator* comm, double x) {
   return comm ? comm->allreduceMax(x) : x;
@@ -120,7 +123,7 @@ struct Pass {
   void scan() {
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
     std::int64_t firstBad = -1;
-    const auto [begin, end] = share(o.comm, h.blocks.size());
+    const auto [begin, end] = shareOf(o.comm, h.blocks.size());
     const int nb = static_cast<int>(end);
     std::vector<int> ids;
     for (int first = static_cast<int>(begin); first < nb; first += o.windowBlocks) {
@@ -229,7 +232,7 @@ struct Pass {
     std::vector<const float*> cellPtr(nb, nullptr);
     std::vector<float*> brickPtr(nb, nullptr);
     const std::vector<int> all = mortonOrder(h);
-    const auto [begin, end] = share(o.comm, all.size());
+    const auto [begin, end] = shareOf(o.comm, all.size());
     const std::vector<int> order(all.begin() + static_cast<std::ptrdiff_t>(begin),
                                  all.begin() + static_cast<std::ptrdiff_t>(end));
     float cmin = std::numeric_limits<float>::infinity(), cmax = -cmin;

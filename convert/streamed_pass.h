@@ -66,6 +66,10 @@ std::string nonFiniteError(const std::string& input, std::int64_t firstBlock,
 std::vector<int> mortonOrder(const Hierarchy& h);
 
 // Reads bricks back from a spill file: `count` bricks from block `first` into out.
+// Under mpirun, this rank's share [first, last) of n items (consecutive, balanced by count);
+// all of them in one process.
+std::pair<std::size_t, std::size_t> shareOf(const render::Communicator* comm, std::size_t n);
+
 class SpillReader {
  public:
   SpillReader(const std::string& path, std::size_t brickFloats);

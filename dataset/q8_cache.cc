@@ -195,6 +195,17 @@ struct Q8Writer::Impl {
     end += bytes;
   }
 
+  // The trailer: the CRC-32 of the whole file before it (the head's, then the bricks' after
+  // it) and four zero bytes.
+  void trailer(const std::vector<std::uint8_t>& head, std::uint8_t bytes[8]) const {
+    uLong c = crc32(0L, Z_NULL, 0);
+    c = crc32(c, head.data(), static_cast<uInt>(head.size()));
+    c = crc32_combine(c, dataCrc, static_cast<z_off_t>(end - dataOffset));
+    const std::uint32_t c32 = static_cast<std::uint32_t>(c);
+    std::memset(bytes, 0, 8);
+    std::memcpy(bytes, &c32, 4);
+  }
+
   // The header and the block table, padded to the first brick.
   std::vector<std::uint8_t> head() const {
     const Q8Header& h = header;
@@ -259,7 +270,118 @@ Q8Writer::Q8Writer(const std::string& path, const Q8Header& h, std::uint64_t blo
   m.ok = std::fseek(m.f, static_cast<long>(m.dataOffset), SEEK_SET) == 0;
 }
 
+Q8Writer::Q8Writer(Share, const std::string& spool, const Q8Header& h) {
+  if (h.variable.size() >= 32)
+    throw UsageError(spool + ": variable name '" + h.variable + "' is too long");
+  impl_ = std::make_unique<Impl>(spool, h, std::numeric_limits<std::uint64_t>::max());
+  Impl& m = *impl_;
+  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+  m.compressed = h.codec != Codec::kNone;
+  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
+  m.pad.assign(m.compressed ? 0 : m.stride - m.brickBytes, 0);
+  m.f = std::fopen(m.out.temp().c_str(), "wb");  // never committed: removed with the writer
+  if (!m.f) throw Error(spool + ": cannot create (" + std::strerror(errno) + ")");
+}
+
 Q8Writer::~Q8Writer() = default;
+
+std::uint64_t Q8Writer::storedBytes() const {
+  return impl_->end - impl_->dataOffset;
+}
+
+namespace {
+
+// Writes n bytes at `at` of fd; false on failure.
+bool writeAt(int fd, const std::uint8_t* d, std::uint64_t n, std::uint64_t at) {
+  while (n > 0) {
+    const ssize_t w = ::pwrite(fd, d, n, static_cast<off_t>(at));
+    if (w <= 0) return false;
+    d += w;
+    at += static_cast<std::uint64_t>(w);
+    n -= static_cast<std::uint64_t>(w);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> Q8Writer::placeShare(const std::string& file, std::uint64_t blockCount,
+                                               std::uint64_t offset) {
+  Impl& m = *impl_;
+  bool ok = m.ok && std::fflush(m.f) == 0;
+  const int to = ::open(file.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  const int from = ::open(m.out.temp().c_str(), O_RDONLY | O_CLOEXEC);
+  ok = ok && to >= 0 && from >= 0;
+  const std::uint64_t at = align(kHeaderSize + kEntrySize * blockCount) + offset;
+  std::vector<std::uint8_t> buffer(std::size_t{1} << 20);
+  for (std::uint64_t done = 0; ok && done < m.end;) {
+    const ssize_t got = ::pread(from, buffer.data(), buffer.size(), static_cast<off_t>(done));
+    ok = got > 0 && writeAt(to, buffer.data(), static_cast<std::uint64_t>(got), at + done);
+    done += got > 0 ? static_cast<std::uint64_t>(got) : 0;
+  }
+  if (from >= 0) ::close(from);
+  ok = to >= 0 && ::close(to) == 0 && ok;
+  if (!ok) throw Error(file + ": cannot write (" + std::strerror(errno) + ")");
+  std::vector<std::uint8_t> s;
+  auto put64 = [&s](std::uint64_t v) {
+    for (int b = 0; b < 8; ++b) s.push_back(static_cast<std::uint8_t>(v >> (8 * b)));
+  };
+  put64(m.blocks.size());
+  put64(m.end);
+  put64(m.dataCrc);
+  for (std::size_t i = 0; i < m.blocks.size(); ++i) {
+    const Q8Block& b = m.blocks[i];
+    put64(static_cast<std::uint64_t>(static_cast<std::int64_t>(b.level)));
+    s.push_back(b.leaf ? 1 : 0);
+    s.push_back(b.qmin);
+    s.push_back(b.qmax);
+    s.push_back(m.compressed ? m.kinds[i] : 0);
+    for (int a = 0; a < 3; ++a) put64(static_cast<std::uint64_t>(b.coord[a]));
+    put64(m.offsets[i]);
+  }
+  return s;
+}
+
+void Q8Writer::finishShared(const std::string& file, const Q8Header& h, std::uint64_t blockCount,
+                            const std::vector<std::vector<std::uint8_t>>& shares) {
+  Impl m(file, h, blockCount);
+  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+  m.compressed = h.codec != Codec::kNone;
+  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
+  m.dataOffset = align(kHeaderSize + kEntrySize * blockCount);
+  m.end = m.dataOffset;
+  for (const std::vector<std::uint8_t>& s : shares) {
+    std::size_t at = 0;
+    auto get64 = [&]() {
+      std::uint64_t v = 0;
+      for (int b = 0; b < 8; ++b) v |= static_cast<std::uint64_t>(s.at(at++)) << (8 * b);
+      return v;
+    };
+    const std::uint64_t count = get64(), bytes = get64();
+    const uLong crc = static_cast<uLong>(get64());
+    for (std::uint64_t i = 0; i < count; ++i) {
+      Q8Block b;
+      b.level = static_cast<int>(static_cast<std::int64_t>(get64()));
+      b.leaf = s.at(at++) != 0;
+      b.qmin = s.at(at++);
+      b.qmax = s.at(at++);
+      m.kinds.push_back(s.at(at++));
+      for (int a = 0; a < 3; ++a) b.coord[a] = static_cast<std::int64_t>(get64());
+      m.offsets.push_back(m.end + get64());
+      m.blocks.push_back(b);
+    }
+    m.dataCrc = crc32_combine(m.dataCrc, crc, static_cast<z_off_t>(bytes));
+    m.end += bytes;
+  }
+  if (m.blocks.size() != blockCount) throw Error(file + ": block table and bricks disagree");
+  const std::vector<std::uint8_t> head = m.head();
+  std::uint8_t trailer[8];
+  m.trailer(head, trailer);
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  bool ok = fd >= 0 && writeAt(fd, trailer, 8, m.end) && writeAt(fd, head.data(), head.size(), 0);
+  ok = fd >= 0 && ::close(fd) == 0 && ok;
+  if (!ok) throw Error(file + ": cannot write (" + std::strerror(errno) + ")");
+}
 
 void Q8Writer::add(Q8Block b, const std::uint8_t* d) {
   Impl& m = *impl_;
@@ -287,13 +409,8 @@ void Q8Writer::commit() {
   Impl& m = *impl_;
   if (m.blocks.size() != m.count) throw Error(m.path + ": block table and bricks disagree");
   const std::vector<std::uint8_t> head = m.head();
-  // CRC-32 of the whole file before the trailer: the head's, then the bricks' after it.
-  uLong c = crc32(0L, Z_NULL, 0);
-  c = crc32(c, head.data(), static_cast<uInt>(head.size()));
-  c = crc32_combine(c, m.dataCrc, static_cast<z_off_t>(m.end - m.dataOffset));
-  std::uint8_t trailer[8] = {0};
-  const std::uint32_t c32 = static_cast<std::uint32_t>(c);
-  std::memcpy(trailer, &c32, 4);
+  std::uint8_t trailer[8];
+  m.trailer(head, trailer);
   bool ok = m.ok && std::fwrite(trailer, 1, 8, m.f) == 8;
   ok = ok && std::fseek(m.f, 0, SEEK_SET) == 0 &&
        std::fwrite(head.data(), 1, head.size(), m.f) == head.size();

@@ -75,14 +75,36 @@ void writeQ8(const std::string& path, const Q8Header& header, std::vector<Q8Bloc
 // writeQ8() a brick at a time, so that the bricks need not be in memory together: each is
 // encoded and written as it is added, in block order, and the header and block table go in
 // last. The file appears at `path` on commit() only; destroyed before, it leaves nothing.
+//
+// Several processes can write one file together (mpirun amrcast-convert): each encodes a run
+// of consecutive blocks into a spool of its own (the Share constructor, then add()); the
+// shares' stored sizes, exclusive-scanned in block order (MPI_Exscan), are their offsets;
+// each copies its bricks into the file there (placeShare()), and one process writes the
+// header, table and checksum from every share's summary (finishShared()). The file's bytes
+// are those one Q8Writer would write.
 class Q8Writer {
  public:
   Q8Writer(const std::string& path, const Q8Header& header, std::uint64_t blockCount);
+  struct Share {};
+  Q8Writer(Share, const std::string& spool, const Q8Header& header);
   ~Q8Writer();
   Q8Writer(const Q8Writer&) = delete;
   Q8Writer& operator=(const Q8Writer&) = delete;
   void add(Q8Block block, const std::uint8_t* brick);  // qmin/qmax computed here
   void commit();
+
+  // A share's bytes so far.
+  std::uint64_t storedBytes() const;
+  // A share: its bricks copied into `file` (created if need be) at `offset` bytes past where
+  // the file's bricks start, for a file of `blockCount` blocks (the spool goes with the
+  // writer). Returns the share's summary (its table entries and checksum) for finishShared().
+  std::vector<std::uint8_t> placeShare(const std::string& file, std::uint64_t blockCount,
+                                       std::uint64_t offset);
+  // The header, block table and trailer of `file`, whose shares are all placed, from their
+  // summaries in block order.
+  static void finishShared(const std::string& file, const Q8Header& header,
+                           std::uint64_t blockCount,
+                           const std::vector<std::vector<std::uint8_t>>& shares);
 
  private:
   struct Impl;

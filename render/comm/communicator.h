@@ -34,6 +34,8 @@ class Communicator {
   // Non-blocking: false if nothing from `source` with `tag` is waiting.
   virtual bool tryRecv(int source, int tag, Bytes* data, int* from) = 0;
   virtual double allreduceMax(double value) = 0;
+  // The sum of `value` over the ranks below this one (MPI_Exscan; 0 on rank 0).
+  virtual std::uint64_t exscanSum(std::uint64_t value) = 0;
   // Every rank's bytes on `root` (empty elsewhere).
   virtual std::vector<Bytes> gather(const Bytes& mine, int root) = 0;
   // Completes outstanding sends.

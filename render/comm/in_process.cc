@@ -19,7 +19,7 @@ struct Message {
 };
 
 struct World {
-  explicit World(int n) : boxes(n), reduce(n), gatherSlots(n) {}
+  explicit World(int n) : boxes(n), reduce(n), sums(n), gatherSlots(n) {}
   struct Box {
     std::mutex m;
     std::condition_variable cv;
@@ -31,6 +31,7 @@ struct World {
   bool failed = false;
   // Collective state: generation-counted so that repeated collectives do not mix.
   std::vector<double> reduce;
+  std::vector<std::uint64_t> sums;
   std::vector<Bytes> gatherSlots;
   int arrived = 0;
   long generation = 0;
@@ -128,6 +129,15 @@ class InProcess : public Communicator {
     // A second collective so nobody overwrites reduce[] before all have read it.
     w_.collective([] {});
     return out;
+  }
+
+  std::uint64_t exscanSum(std::uint64_t v) override {
+    w_.sums[static_cast<std::size_t>(rank_)] = v;
+    w_.collective([] {});
+    std::uint64_t below = 0;
+    for (int r = 0; r < rank_; ++r) below += w_.sums[static_cast<std::size_t>(r)];
+    w_.collective([] {});  // nobody overwrites sums[] before all have read it
+    return below;
   }
 
   std::vector<Bytes> gather(const Bytes& mine, int root) override {

@@ -56,6 +56,12 @@ class MpiCommunicator : public Communicator {
     return out;
   }
 
+  std::uint64_t exscanSum(std::uint64_t v) override {
+    std::uint64_t out = 0;
+    MPI_Exscan(&v, &out, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    return rank_ == 0 ? 0 : out;  // undefined on rank 0
+  }
+
   std::vector<Bytes> gather(const Bytes& mine, int root) override {
     int n = static_cast<int>(mine.size());
     std::vector<int> counts(static_cast<std::size_t>(size_)),

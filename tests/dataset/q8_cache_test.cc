@@ -152,6 +152,43 @@ TEST(Q8Cache, CompressedCachesHoldTheSameBricks) {
   EXPECT_THROW(parseCodec("gzip"), UsageError);
 }
 
+// Shares written by three writers (as three ranks would: consecutive runs of blocks, each at
+// the sum of the stored sizes before it) make the file one writer makes, for every codec.
+TEST(Q8Cache, SharesPlacedAtTheirExclusiveScanOffsetsMakeTheOneWriterFile) {
+  Hierarchy h = synth::bowShock({});
+  h.variables.resize(1);
+  const VertexField f = computeVertexField(h, h.variables[0]);
+  const Quantizer q = Quantizer::make(Mapping::kLinear, f.min, f.max, 0);
+  const std::string dir = test::scratchDir("q8share");
+  std::vector<std::uint8_t> bytes(f.data.size());
+  q.quantize(f.data.data(), f.data.size(), bytes.data());
+  for (Codec c : {Codec::kNone, Codec::kLz4, Codec::kZstd}) {
+    const std::string one = writeField(dir + "/one.q8", h, f, q, c);
+    const Q8Header head = Q8File(one).header();
+    const std::string file = dir + "/shared-" + toString(c) + ".q8";
+    const std::size_t n = h.blocks.size(), cuts[] = {0, 100, 101, n};  // one share of one block
+    std::vector<std::unique_ptr<Q8Writer>> shares;
+    std::vector<std::uint64_t> offsets;  // the exclusive scan of the stored sizes
+    for (int r = 0; r < 3; ++r) {
+      shares.push_back(
+          std::make_unique<Q8Writer>(Q8Writer::Share{}, dir + "/spool" + std::to_string(r), head));
+      for (std::size_t b = cuts[r]; b < cuts[r + 1]; ++b) {
+        Q8Block blk;
+        blk.level = h.blocks[b].level;
+        blk.leaf = h.blocks[b].leaf;
+        blk.coord = h.blocks[b].coord;
+        shares.back()->add(blk, bytes.data() + b * f.perBlock());
+      }
+      offsets.push_back(r == 0 ? 0 : offsets.back() + shares[r - 1]->storedBytes());
+    }
+    std::vector<std::vector<std::uint8_t>> summaries(3);
+    for (int r = 2; r >= 0; --r) summaries[r] = shares[r]->placeShare(file, n, offsets[r]);
+    Q8Writer::finishShared(file, head, n, summaries);
+    EXPECT_EQ(readAll(file), readAll(one)) << toString(c);
+    EXPECT_NO_THROW(Q8File(file, Q8File::Verify::kFull));
+  }
+}
+
 class Q8Corruption : public ::testing::TestWithParam<Codec> {};
 
 TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {

@@ -3,7 +3,7 @@
 # one-process conversion: every .q8 byte, levels.vdb byte for byte apart from the UUID OpenVDB
 # writes into each file's header, and the manifest apart from its time stamp, timings, command
 # line and peak RSS. On the bow shock, a random tree of 3×2×2 root blocks and a 2:1-balanced
-# tree of 16³ blocks. A NaN under --nonfinite error ends every rank with one message, and a
+# tree of 16³ blocks; with --compress lz4 and zstd on the random tree. A NaN under --nonfinite error ends every rank with one message, and a
 # rank killed midway leaves the previous dataset as it was.
 # Usage: convert_one_file.sh BIN_DIR
 set -euo pipefail
@@ -55,6 +55,15 @@ for f in bow roots big; do
     timeout 300 mpiexec --oversubscribe -np "$P" "$bin/amrcast-convert" -q "$work/$f" \
       -o "$work/$f.np$P" </dev/null
     same_dataset "$work/$f.serial" "$work/$f.np$P" "$f under mpirun -np $P"
+  done
+done
+# Compressed caches too: each rank encodes a run of blocks, placed at its MPI_Exscan offset.
+for codec in lz4 zstd; do
+  "$bin/amrcast-convert" -q "$work/roots" -o "$work/roots.$codec" --compress "$codec"
+  for P in 2 3; do
+    timeout 300 mpiexec --oversubscribe -np "$P" "$bin/amrcast-convert" -q "$work/roots" \
+      -o "$work/roots.$codec.np$P" --compress "$codec" </dev/null
+    same_dataset "$work/roots.$codec" "$work/roots.$codec.np$P" "--compress $codec, -np $P"
   done
 done
 

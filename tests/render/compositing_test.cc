@@ -123,6 +123,16 @@ TEST(Partition, NearlyEqualOnThePapersLattice) {
   }
 }
 
+TEST(InProcess, ExclusiveScanSumsTheRanksBelow) {
+  std::vector<std::uint64_t> got(5);
+  runInProcess(5, [&](Communicator& comm) {
+    const auto r = static_cast<std::uint64_t>(comm.rank());
+    got[r] = comm.exscanSum(10 + r);
+    got[r] += 1000 * comm.exscanSum(1);  // twice: the collectives do not mix
+  });
+  EXPECT_EQ(got, (std::vector<std::uint64_t>{0, 1010, 2021, 3033, 4046}));
+}
+
 TEST(InProcess, FailureOnOneRankEndsEveryRank) {
   EXPECT_THROW(runInProcess(4,
                             [](Communicator& comm) {
