@@ -64,8 +64,7 @@ class FlashFile {
 
   // Values of one variable for the given blocks (0-based, any order; empty: every block),
   // converted to float, `blocks.size() × cells` long, x fastest inside each block.
-  FloatBuffer readVariable(const std::string& name,
-                                  const std::vector<int>& blocks = {}) const;
+  FloatBuffer readVariable(const std::string& name, const std::vector<int>& blocks = {}) const;
 
  private:
   struct Impl;

@@ -449,8 +449,7 @@ bool FlashFile::hasVariable(const std::string& name) const {
   return impl_->datasetName.count(name) > 0;
 }
 
-FloatBuffer FlashFile::readVariable(const std::string& name,
-                                           const std::vector<int>& blocks) const {
+FloatBuffer FlashFile::readVariable(const std::string& name, const std::vector<int>& blocks) const {
   const Impl& m = *impl_;
   auto it = m.datasetName.find(name);
   if (it == m.datasetName.end()) {

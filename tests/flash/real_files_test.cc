@@ -11,8 +11,7 @@ namespace amrcast::flash {
 namespace {
 
 // Cell (block, k, j, i) of a variable read by amrcast: x fastest inside each block.
-double cell(const FloatBuffer& v, const FlashInfo& info, std::size_t b, int k, int j,
-            int i) {
+double cell(const FloatBuffer& v, const FlashInfo& info, std::size_t b, int k, int j, int i) {
   const Index3 n = info.blockCells;
   return v[((b * n.k + k) * n.j + j) * n.i + i];
 }
