@@ -157,16 +157,23 @@ class Preintegration {
     const int c = std::min(static_cast<int>(m), cells_ - 1);
     const double g = m - c;
     const Node &p = nodes_[c], &q = nodes_[c + 1];
-    for (int i = 0; i < 4; ++i) s[i] = p.val[i] + g * (q.val[i] - p.val[i]);
+    s[0] = p.val[0] + g * (q.val[0] - p.val[0]);
+    if (!(s[0] > 0)) return;  // transparent: no colour to weigh
+    for (int i = 1; i < 4; ++i) s[i] = p.val[i] + g * (q.val[i] - p.val[i]);
     width = 1;
   } else {
     // Up from lo to its cell's upper node, the whole cells between (none, or −1 in one cell),
     // and up from hi's cell's lower node to hi.
     const double gu = 0.5 * (1 + loF), gl = 0.5 * hiF, wu = 1 - loF;
-    for (int i = 0; i < 4; ++i) {
-      s[i] = wu * (n0.val[i] + gu * (n1.val[i] - n0.val[i])) + (m0.cum[i] - n1.cum[i]) +
+    auto integral = [&](int i) {
+      return wu * (n0.val[i] + gu * (n1.val[i] - n0.val[i])) + (m0.cum[i] - n1.cum[i]) +
              hiF * (m0.val[i] + gl * (m1.val[i] - m0.val[i]));
-    }
+    };
+    // Extinction first: a transparent interval (most of them under a sharp transfer function)
+    // ends here, before the colour integrals and the division.
+    s[0] = integral(0);
+    if (!(s[0] > 0)) return;
+    for (int i = 1; i < 4; ++i) s[i] = integral(i);
   }
   const double depth = length * s[0] / width;
   if (!(depth > 0)) return;
