@@ -263,21 +263,27 @@ TEST_F(ConvertCli, ARenderThatOpenedTheDatasetReadsItWholeWhileAConversionReplac
   cargv.push_back(nullptr);
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, render.c_str(), nullptr, nullptr, cargv.data(), environ), 0);
-  // Stopped once it holds the folder open (a descriptor of it in /proc/PID/fd).
+  // Run in slices of ~50 µs and stopped as soon as it holds the folder open (a descriptor of it
+  // in /proc/PID/fd): before it has read the dataset, which takes milliseconds.
   bool holds = false;
-  for (int tries = 0; tries < 20000 && !holds; ++tries) {
+  int status = 0;
+  kill(pid, SIGSTOP);
+  ASSERT_EQ(waitpid(pid, &status, WUNTRACED), pid);
+  for (int slice = 0; slice < 200000 && !holds && WIFSTOPPED(status); ++slice) {
+    kill(pid, SIGCONT);
+    usleep(50);
+    kill(pid, SIGSTOP);
+    ASSERT_EQ(waitpid(pid, &status, WUNTRACED), pid);
     std::error_code ec;
     for (const fs::directory_entry& e :
          fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
       holds = holds || fs::read_symlink(e.path(), ec) == ds;
     }
-    if (holds) kill(pid, SIGSTOP);
   }
   ASSERT_TRUE(holds) << "the render never held " << ds;
   test::CommandResult r = test::run(test::tool("amrcast-convert") + " " + dir_ + "/bow -o " + dir_ +
                                     "/ds --vars dens --quantize log --force");
   kill(pid, SIGCONT);
-  int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
   ASSERT_EQ(r.exitCode, 0) << r.err;
