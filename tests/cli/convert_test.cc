@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include <signal.h>
 #include <spawn.h>
@@ -263,8 +264,8 @@ TEST_F(ConvertCli, ARenderThatOpenedTheDatasetReadsItWholeWhileAConversionReplac
   cargv.push_back(nullptr);
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, render.c_str(), nullptr, nullptr, cargv.data(), environ), 0);
-  // Run in slices of ~50 µs and stopped as soon as it holds the folder open (a descriptor of it
-  // in /proc/PID/fd): before it has read the dataset, which takes milliseconds.
+  // Run in slices of ~50 µs and stopped as soon as it holds the folder (its shared flock in
+  // /proc/locks): before it has read the dataset, which takes milliseconds.
   bool holds = false;
   int status = 0;
   kill(pid, SIGSTOP);
@@ -274,10 +275,12 @@ TEST_F(ConvertCli, ARenderThatOpenedTheDatasetReadsItWholeWhileAConversionReplac
     usleep(50);
     kill(pid, SIGSTOP);
     ASSERT_EQ(waitpid(pid, &status, WUNTRACED), pid);
-    std::error_code ec;
-    for (const fs::directory_entry& e :
-         fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
-      holds = holds || fs::read_symlink(e.path(), ec) == ds;
+    std::ifstream locks("/proc/locks");
+    for (std::string line; std::getline(locks, line);) {
+      std::istringstream f(line);
+      std::string n, kind, mode, access, owner;
+      f >> n >> kind >> mode >> access >> owner;
+      holds = holds || (kind == "FLOCK" && access == "READ" && owner == std::to_string(pid));
     }
   }
   ASSERT_TRUE(holds) << "the render never held " << ds;
