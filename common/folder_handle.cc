@@ -46,6 +46,9 @@ FolderHandle::FolderHandle(const std::string& folder) : folder_(folder) {
   }
   if (fd_ < 0) throw Error(folder + ": the folder was replaced 64 times while opening it");
   path_ = "/proc/self/fd/" + std::to_string(fd_);
+  // Without /proc (a container that does not mount it) the folder is read by its name: the
+  // lock still keeps a conversion from removing it, but not from swapping another in.
+  if (::access(path_.c_str(), R_OK | X_OK) != 0) path_ = folder_;
   const std::lock_guard<std::mutex> lock(registryMutex);
   registry()[path_] = folder_;
 }
