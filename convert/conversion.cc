@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <tbb/global_control.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -1006,6 +1007,12 @@ ConvertResult convertCollective(ConvertOptions o) {
 }  // namespace
 
 ConvertResult convertDataset(const ConvertOptions& o) {
+  // --threads bounds every parallel part (the vertex pass, levels.vdb's leaves, ranges).
+  std::unique_ptr<tbb::global_control> limit;
+  if (o.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(o.threads));
+  }
   if (o.comm) return convertCollective(o);
   const auto t0 = Clock::now();
   if (o.output.empty()) throw UsageError("-o: an output folder is required");
