@@ -9,6 +9,7 @@
 
 #include "cli/cli_util.h"
 #include "common/error.h"
+#include "common/folder_handle.h"
 #include "common/json_fields.h"
 #include "common/progress.h"
 #include "dataset/manifest.h"
@@ -119,9 +120,14 @@ int describeSeries(const Options& o) {
 
 // A dataset folder: its manifest, and with --check every .q8 file fully validated.
 int describeDataset(const Options& o) {
-  const amrcast::dataset::Manifest m = amrcast::dataset::readManifest(o.input);
+  // Read whole, as a render reads it, even while a conversion replaces the folder.
+  const amrcast::FolderHandle held(o.input);
+  const amrcast::dataset::Manifest m = amrcast::dataset::readManifest(held.path());
   std::vector<std::string> problems;
-  if (o.check) problems = checkDataset(o.input, m);
+  if (o.check) {
+    for (const std::string& p : checkDataset(held.path(), m))
+      problems.push_back(amrcast::showUserPaths(p));
+  }
   if (o.json) {
     std::printf("%s", m.text.c_str());
   } else {
