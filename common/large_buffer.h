@@ -5,6 +5,8 @@
 #pragma once
 
 #include <cstddef>
+#include <new>
+#include <utility>
 #include <vector>
 
 namespace amrcast {
@@ -24,6 +26,17 @@ struct LargeBufferAllocator {
   LargeBufferAllocator(const LargeBufferAllocator<U>&) {}  // NOLINT: allocators convert
   T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
   void deallocate(T* p, std::size_t n) noexcept { freeLarge(p, n * sizeof(T)); }
+  // Default-initialized, not zero-filled: resize(n) leaves a buffer's values to whoever fills
+  // it, so that its pages are first touched (faulted in) by the parallel code that fills them
+  // rather than by a serial fill of hundreds of MiB. A value given is still copied in.
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
   template <typename U>
   bool operator==(const LargeBufferAllocator<U>&) const {
     return true;

@@ -2,6 +2,8 @@
 #include "convert/conversion.h"
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <tbb/global_control.h>
@@ -78,7 +80,13 @@ namespace {
 class InputChecksum {
  public:
   explicit InputChecksum(const std::string& path)
-      : thread_([this, path] { crc_ = fileCrc32(path, &bytes_, &stop_); }) {}
+      : thread_([this, path] {
+          // Only on a core nothing else wants, so that it does not slow the vertex pass, which
+          // keeps every core busy (80 001 blocks: 14.9 against 14.1–14.4 M cells/s before).
+          sched_param none{};
+          pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
+          crc_ = fileCrc32(path, &bytes_, &stop_);
+        }) {}
   ~InputChecksum() {
     stop_ = true;
     if (thread_.joinable()) thread_.join();

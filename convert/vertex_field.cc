@@ -439,7 +439,7 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
   }
   VertexField out;
   out.verts = brickVerts(h);
-  out.data.assign(h.blocks.size() * out.perBlock(), 0.0f);
+  out.data.resize(h.blocks.size() * out.perBlock());  // every brick is written in full below
   const std::size_t nb = h.blocks.size();
   std::vector<const float*> cells(nb);
   std::vector<float*> bricks(nb);
