@@ -976,7 +976,7 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
       o.folder = held->path();
       s = prepare(o, argc, argv, comm.size(), true);
     } catch (const std::exception& e) {
-      error = showUserPaths(e.what());
+      error = e.what();  // the user's paths are put back where it is printed
     }
     render::agree(comm, error);
     if (root) printWarnings(warnings(o, s));

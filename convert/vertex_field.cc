@@ -350,6 +350,17 @@ struct Converter {
 
 }  // namespace
 
+namespace {
+
+// At most `threads` TBB workers while it lives (0: no limit).
+std::unique_ptr<tbb::global_control> threadLimit(int threads) {
+  if (threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(threads));
+}
+
+}  // namespace
+
 Index3 brickVerts(const Hierarchy& h) {
   return {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
 }
@@ -359,11 +370,7 @@ void convertBlocks(const Hierarchy& h, const std::vector<const float*>& cells,
                    const VertexOptions& options) {
   if (h.dims < 2) throw UnsupportedError("cell-to-vertex conversion needs a 2D or 3D dataset");
   Converter conv{h, cells.data(), bricks.data(), brickVerts(h), options.mode, h.blockCells, {}, {}};
-  std::unique_ptr<tbb::global_control> limit;
-  if (options.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                  static_cast<std::size_t>(options.threads));
-  }
+  const auto limit = threadLimit(options.threads);
   // Coarse to fine: level ℓ reads only level-ℓ cells and coarser vertex bricks.
   const int nLevels = h.levelCount();
   std::vector<int> level;
@@ -452,11 +459,7 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
   convertBlocks(h, cells, bricks, all, options);
   // The range in parallel: TBB joins partial results left to right, so each bound is the first
   // one met, as in a serial loop (the same signed zero).
-  std::unique_ptr<tbb::global_control> limit;
-  if (options.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                  static_cast<std::size_t>(options.threads));
-  }
+  const auto limit = threadLimit(options.threads);
   using Range = std::pair<float, float>;
   const float inf = std::numeric_limits<float>::infinity();
   const Range r = tbb::parallel_reduce(

@@ -178,8 +178,21 @@ struct Q8Writer::Impl {
   std::vector<std::uint64_t> offsets;
   std::vector<std::uint8_t> pad;
 
-  Impl(const std::string& p, const Q8Header& h, std::uint64_t n)
-      : path(p), header(h), count(n), out(p) {}
+  // The layout of a file of n blocks; a share's spool (n unknown) holds bricks from offset 0.
+  Impl(const std::string& p, const Q8Header& h, std::uint64_t n, bool share = false)
+      : path(p), header(h), count(n), out(p) {
+    if (h.variable.size() >= 32)
+      throw UsageError(p + ": variable name '" + h.variable + "' is too long");
+    brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
+    compressed = h.codec != Codec::kNone;
+    // Version 1: bricks at a 64-byte stride. Version 2: packed, each as storeBrick left it.
+    stride = compressed ? brickBytes : align(brickBytes);
+    pad.assign(compressed ? 0 : stride - brickBytes, 0);
+    dataOffset = share ? 0 : dataStart(n);
+    end = dataOffset;
+  }
+  // Where the bricks of a file of n blocks start: after the header and the block table.
+  static std::uint64_t dataStart(std::uint64_t n) { return align(kHeaderSize + kEntrySize * n); }
   ~Impl() {
     if (f) std::fclose(f);
   }
@@ -251,17 +264,8 @@ struct Q8Writer::Impl {
 };
 
 Q8Writer::Q8Writer(const std::string& path, const Q8Header& h, std::uint64_t blockCount) {
-  if (h.variable.size() >= 32)
-    throw UsageError(path + ": variable name '" + h.variable + "' is too long");
   impl_ = std::make_unique<Impl>(path, h, blockCount);
   Impl& m = *impl_;
-  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
-  m.compressed = h.codec != Codec::kNone;
-  // Version 1: bricks at a 64-byte stride. Version 2: packed, each as storeBrick left it.
-  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
-  m.dataOffset = align(kHeaderSize + kEntrySize * blockCount);
-  m.end = m.dataOffset;
-  m.pad.assign(m.compressed ? 0 : m.stride - m.brickBytes, 0);
   m.blocks.reserve(blockCount);
   m.offsets.reserve(blockCount);
   m.f = std::fopen(m.out.temp().c_str(), "wb");
@@ -271,14 +275,8 @@ Q8Writer::Q8Writer(const std::string& path, const Q8Header& h, std::uint64_t blo
 }
 
 Q8Writer::Q8Writer(Share, const std::string& spool, const Q8Header& h) {
-  if (h.variable.size() >= 32)
-    throw UsageError(spool + ": variable name '" + h.variable + "' is too long");
-  impl_ = std::make_unique<Impl>(spool, h, std::numeric_limits<std::uint64_t>::max());
+  impl_ = std::make_unique<Impl>(spool, h, std::numeric_limits<std::uint64_t>::max(), true);
   Impl& m = *impl_;
-  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
-  m.compressed = h.codec != Codec::kNone;
-  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
-  m.pad.assign(m.compressed ? 0 : m.stride - m.brickBytes, 0);
   m.f = std::fopen(m.out.temp().c_str(), "wb");  // never committed: removed with the writer
   if (!m.f) throw Error(spool + ": cannot create (" + std::strerror(errno) + ")");
 }
@@ -312,7 +310,7 @@ std::vector<std::uint8_t> Q8Writer::placeShare(const std::string& file, std::uin
   const int to = ::open(file.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   const int from = ::open(m.out.temp().c_str(), O_RDONLY | O_CLOEXEC);
   ok = ok && to >= 0 && from >= 0;
-  const std::uint64_t at = align(kHeaderSize + kEntrySize * blockCount) + offset;
+  const std::uint64_t at = Impl::dataStart(blockCount) + offset;
   std::vector<std::uint8_t> buffer(std::size_t{1} << 20);
   for (std::uint64_t done = 0; ok && done < m.end;) {
     const ssize_t got = ::pread(from, buffer.data(), buffer.size(), static_cast<off_t>(done));
@@ -345,11 +343,6 @@ std::vector<std::uint8_t> Q8Writer::placeShare(const std::string& file, std::uin
 void Q8Writer::finishShared(const std::string& file, const Q8Header& h, std::uint64_t blockCount,
                             const std::vector<std::vector<std::uint8_t>>& shares) {
   Impl m(file, h, blockCount);
-  m.brickBytes = static_cast<std::uint64_t>(h.brickVerts.i * h.brickVerts.j * h.brickVerts.k);
-  m.compressed = h.codec != Codec::kNone;
-  m.stride = m.compressed ? m.brickBytes : align(m.brickBytes);
-  m.dataOffset = align(kHeaderSize + kEntrySize * blockCount);
-  m.end = m.dataOffset;
   for (const std::vector<std::uint8_t>& s : shares) {
     std::size_t at = 0;
     auto get64 = [&]() {
