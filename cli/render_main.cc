@@ -163,7 +163,9 @@ void addOptions(CLI::App& app, Options& o) {
                "the reference renderer: float data, uniform step 0.1 (or --step-factor), point "
                "integration, no early "
                "termination");
-  app.add_flag("--no-cull", o.noCull, "load every block (for checking that culling is exact)");
+  app.add_flag("--no-cull", o.noCull,
+               "load every block and sample every cell of it (for checking that culling and "
+               "empty-space skipping are exact)");
   app.add_option("-o,--output", o.output,
                  "image to write: NAME.exr (linear light, float RGBA) or NAME.png (8-bit sRGB)")
       ->required();
@@ -758,6 +760,7 @@ void chooseForTarget(const Options& o, Scene& s) {
 
 // One dataset folder in one process: its views, images and timings.
 int renderOne(Options& o, int argc, char** argv) {
+  const render::ThreadPoolWarmUp warmUp(o.threads);
   Scene s = prepare(o, argc, argv, 1, false);
   if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
   if (o.targetPsnr > 0) chooseForTarget(o, s);

@@ -17,7 +17,7 @@ amrcast_library(comm
 amrcast_library(render
   SOURCES ${colormap_source} camera.cc colorbar.cc colormap.cc compositing/binary_swap.cc preintegration.cc
           compositing/compositing.cc compositing/direct_send.cc compositing/radix_k.cc
-          compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc q8_kernel.cc raycaster.cc
+          compositing/schedule.cc parallel_render.cc partition.cc plotfile.cc occupancy.cc q8_kernel.cc raycaster.cc
           render_job.cc run_record.cc segment_exchange.cc slice.cc target.cc transfer_function.cc visibility_order.cc volume.cc
   PUBLIC amrcast::dataset amrcast::comm
   PRIVATE TBB::tbb Freetype::Freetype)
@@ -27,3 +27,5 @@ amrcast_library(render_mpi
   SOURCES comm/mpi_communicator.cc
   PUBLIC amrcast::comm
   PRIVATE MPI::MPI_CXX)
+# A sample's position is rounded the same way in every version of the kernel (q8_kernel.cc).
+set_source_files_properties(q8_kernel.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

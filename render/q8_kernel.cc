@@ -23,17 +23,18 @@ namespace {
 constexpr int kPacket = 8;
 constexpr double kShortRun = 3;  // runs of up to this many samples skip the packets
 
-// Block-local positions of the packet's lanes: the packet's first position in double, the
-// lanes' offsets from it in float (|offset| ≤ 7 steps, so the float error stays ~1e-7 cells).
-struct PacketStart {
-  float u, v, w, du, dv, dw;
+// The block-local position of sample k, worked out in double and rounded to float, the same way
+// in every version and for every lane (this file is compiled without floating-point
+// contraction), so that a sample's value depends on k alone, not on where its run or packet
+// starts: the ray caster may skip the transparent ends of a run and get the same image.
+struct Position {
+  float u, v, w;
 };
 
-PacketStart packetStart(const Q8Ray& r, double k) {
+[[gnu::always_inline]] inline Position positionOf(const Q8Ray& r, double k) {
   const double t = k * r.step;
   return {static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
-          static_cast<float>(r.oz + t * r.dz), static_cast<float>(r.step * r.dx),
-          static_cast<float>(r.step * r.dy),   static_cast<float>(r.step * r.dz)};
+          static_cast<float>(r.oz + t * r.dz)};
 }
 
 // A sample at table position (i, f) standing for length w ≠ step: opacity 1 − exp(−depth·w).
@@ -121,11 +122,10 @@ std::int64_t castPortable(const Q8Ray& r, double k0, double k1, double wFirst, d
   int ti[kPacket];
   float tf[kPacket];
   for (double k = k0; k < k1; k += kPacket) {
-    const PacketStart s = packetStart(r, k);
     const int n = static_cast<int>(std::min<double>(kPacket, k1 - k));
     for (int l = 0; l < n; ++l) {
-      const float fl = static_cast<float>(l);
-      const float q = trilinear(r, cellAt(r, s.u + fl * s.du, s.v + fl * s.dv, s.w + fl * s.dw));
+      const Position s = positionOf(r, k + l);
+      const float q = trilinear(r, cellAt(r, s.u, s.v, s.w));
       ti[l] = std::min(static_cast<int>(q), 254);
       tf[l] = q - static_cast<float>(ti[l]);
     }
@@ -218,13 +218,21 @@ class Avx2Classifier {
     _mm256_store_ps(tf, _mm256_sub_ps(q, _mm256_cvtepi32_ps(qi)));
   }
 
-  // The trilinear values (quantized units) at t = (k + lane)·step.
+  // The trilinear values (quantized units) at t = (k + lane)·step, positions as positionOf.
   __attribute__((target("avx2,fma"))) __m256 values(double k) const {
-    const __m256 lanes = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
-    const PacketStart s = packetStart(r_, k);
-    return valuesAt(_mm256_fmadd_ps(lanes, _mm256_set1_ps(s.du), _mm256_set1_ps(s.u)),
-                    _mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dv), _mm256_set1_ps(s.v)),
-                    _mm256_fmadd_ps(lanes, _mm256_set1_ps(s.dw), _mm256_set1_ps(s.w)));
+    const __m256d step = _mm256_set1_pd(r_.step), kk = _mm256_set1_pd(k);
+    const __m256d t0 = _mm256_mul_pd(_mm256_add_pd(kk, _mm256_setr_pd(0, 1, 2, 3)), step);
+    const __m256d t1 = _mm256_mul_pd(_mm256_add_pd(kk, _mm256_setr_pd(4, 5, 6, 7)), step);
+    return valuesAt(axis(t0, t1, r_.ox, r_.dx), axis(t0, t1, r_.oy, r_.dy),
+                    axis(t0, t1, r_.oz, r_.dz));
+  }
+
+  // o + t·d for the eight ray parameters t0 (lanes 0–3) and t1 (4–7), rounded to float.
+  __attribute__((target("avx2,fma"))) static __m256 axis(__m256d t0, __m256d t1, double o,
+                                                         double d) {
+    const __m256d ov = _mm256_set1_pd(o), dv = _mm256_set1_pd(d);
+    return _mm256_set_m128(_mm256_cvtpd_ps(_mm256_add_pd(ov, _mm256_mul_pd(t1, dv))),
+                           _mm256_cvtpd_ps(_mm256_add_pd(ov, _mm256_mul_pd(t0, dv))));
   }
 
   // The values at the ray parameters t[0 … n) (n ≤ 8), stored in q[0 … n).
@@ -378,10 +386,8 @@ std::int64_t castShort(const Q8Ray& r, double k0, double k1, double wFirst, doub
                        SegmentAccum* seg) {
   std::int64_t count = 0;
   for (double k = k0; k < k1; k += 1) {
-    const double t = k * r.step;
-    const float q = trilinear(
-        r, cellAt(r, static_cast<float>(r.ox + t * r.dx), static_cast<float>(r.oy + t * r.dy),
-                  static_cast<float>(r.oz + t * r.dz)));
+    const Position s = positionOf(r, k);
+    const float q = trilinear(r, cellAt(r, s.u, s.v, s.w));
     const int i = std::min(static_cast<int>(q), 254);
     const float f = q - static_cast<float>(i);
     const double w = k == k0 ? wFirst : k + 1 == k1 ? wLast : r.step;
@@ -414,7 +420,8 @@ std::int64_t castQ8Preintegrated(const Q8Ray& r, const Preintegration& table, do
 
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,
                     SegmentAccum* seg, bool simd) {
-  if (k1 - k0 <= kShortRun) return castShort(ray, k0, k1, wFirst, wLast, seg);
+  if (std::max(ray.runSamples, k1 - k0) <= kShortRun)
+    return castShort(ray, k0, k1, wFirst, wLast, seg);
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
   if (simd && q8KernelSimd() && fitsInt32(ray)) return castAvx2(ray, k0, k1, wFirst, wLast, seg);
 #else

@@ -27,6 +27,10 @@ struct Q8Ray {
   const StepEntry* table = nullptr;  // 256 entries, for this step
   const double* depth = nullptr;     // 256 entries: optical depth per unit length, ≤ DBL_MAX
   double stopT = -1;                 // early termination: stop once transmittance ≤ stopT
+  // The samples of the whole run a castQ8 call takes part of (its transparent ends left out);
+  // it decides how the part is sampled, so that it gets the same numbers as the whole. 0: the
+  // call's own [k0, k1).
+  double runSamples = 0;
 };
 
 // Samples t = k·step for k = k0, k0 + 1, … below k1 into seg; stops after the sample that

@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "common/trilinear.h"
 #include "render/block_sample.h"
+#include "render/occupancy.h"
 #include "render/over.h"
 #include "render/q8_kernel.h"
 #include "render/visibility_order.h"
@@ -79,15 +80,49 @@ struct PixelRay {
   bool hit = false, midpointOnly = false;
 };
 
-// The pre-integration tables of a render (none for point integration), built once and shared
-// by its tracers: the 8-bit one if any loaded block is 8-bit, the float one if any is float.
+// What a render works out once and shares between its tracers: the pre-integration tables (the
+// 8-bit one if any loaded block is 8-bit, the float one if any is float), or under point
+// integration the boxes that hold each 8-bit block's visible cells (occupancy.h).
 struct Tables {
   std::optional<Preintegration> q8, flt;
+  // Per block: where its chord is sampled, padded by a thousandth of a cell so that no sample
+  // the kernel's float positions put in a visible cell falls outside; none: the whole block.
+  std::vector<std::optional<Box3>> occupied;
 };
+
+// The visible cells' box of every loaded 8-bit block whose value range holds a transparent
+// entry (the others are visible throughout); an empty box where none is visible.
+std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v, const TransferFunction& tf) {
+  std::vector<std::optional<Box3>> boxes(v.blocks.size());
+  const std::array<Rgba, 256> table = tableFor(tf, v.quantizer);
+  tbb::parallel_for(std::size_t{0}, v.blocks.size(), [&](std::size_t id) {
+    const VolumeBlock& b = v.blocks[id];
+    if (!b.loaded || !b.q8) return;
+    bool anyTransparent = false;
+    for (int q = b.qmin; q <= b.qmax; ++q) anyTransparent = anyTransparent || !(table[q].a > 0);
+    if (!anyTransparent) return;
+    const CellBox c = occupiedCells(b.q8, b.verts, table);
+    if (c.empty()) {
+      boxes[id] = Box3{b.box.lo, b.box.lo};
+      return;
+    }
+    Box3 box;
+    for (int a = 0; a < 3; ++a) {
+      const double pad = 1e-3 * b.cell[a];
+      box.lo[a] = b.box.lo[a] + static_cast<double>(c.lo[a]) * b.cell[a] - pad;
+      box.hi[a] = b.box.lo[a] + static_cast<double>(c.hi[a]) * b.cell[a] + pad;
+    }
+    boxes[id] = box;
+  });
+  return boxes;
+}
 
 Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOptions& o) {
   Tables t;
-  if (o.integration != Integration::kPreintegrated) return t;
+  if (o.integration != Integration::kPreintegrated) {
+    if (o.skipEmpty) t.occupied = occupiedBoxes(v, tf);
+    return t;
+  }
   bool q8 = false, flt = false;
   for (const VolumeBlock& b : v.blocks) {
     if (b.loaded) (b.q8 ? q8 : flt) = true;
@@ -172,9 +207,11 @@ class Tracer {
   // block's own, each at the block's entry depth. Returns how many were written (0–2).
   int segments(const PixelRay& p, int id, RaySegment out[2], std::uint64_t* samples,
                std::uint64_t* segs) {
-    double t0, t1;
-    if (!chord(p, v_.blocks[static_cast<std::size_t>(id)], &t0, &t1)) return 0;
-    return segments(p, id, t0, t1, out, samples, segs);
+    double t0, t1, live0, live1;
+    const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
+    if (!chord(p, b, &t0, &t1)) return 0;
+    if (!visible(p, id, &live0, &live1)) live0 = live1 = -1;  // samples nothing
+    return segments(p, id, t0, t1, out, samples, segs, live0, live1);
   }
 
   // The chord [t0, t1) of a pixel's ray through a block, within the domain; false if empty.
@@ -186,9 +223,23 @@ class Tracer {
     return *t1 > *t0;
   }
 
-  // segments() for a chord already found.
+  // Where a pixel's ray meets block id's visible cells (Tables::occupied): [*live0, *live1],
+  // unbounded when the block has no such box; false when the ray misses them.
+  bool visible(const PixelRay& p, int id, double* live0, double* live1) const {
+    *live0 = -std::numeric_limits<double>::infinity();
+    *live1 = std::numeric_limits<double>::infinity();
+    if (tables_.occupied.empty()) return true;
+    const std::optional<Box3>& box = tables_.occupied[static_cast<std::size_t>(id)];
+    if (!box) return true;
+    const bool closed[3] = {true, true, true};
+    return clip(*box, closed, p.ray, live0, live1);
+  }
+
+  // segments() for a chord already found, sampled only in [live0, live1] (visible()).
   int segments(const PixelRay& p, int id, double t0, double t1, RaySegment out[2],
-               std::uint64_t* samples, std::uint64_t* segs) {
+               std::uint64_t* samples, std::uint64_t* segs,
+               double live0 = -std::numeric_limits<double>::infinity(),
+               double live1 = std::numeric_limits<double>::infinity()) {
     pr_ = &p;
     samples_ = samples;
     const VolumeBlock& b = v_.blocks[static_cast<std::size_t>(id)];
@@ -197,7 +248,7 @@ class Tracer {
       out[n] = overlay_;
       out[n++].depth = t0;
     }
-    const SegmentAccum seg = block(b, t0, t1);
+    const SegmentAccum seg = block(b, t0, t1, live0, live1);
     if (seg.a > 0) {
       out[n++] = {t0,
                   {static_cast<float>(seg.r), static_cast<float>(seg.g), static_cast<float>(seg.b),
@@ -242,24 +293,28 @@ class Tracer {
     seg.add(a * c.r * shade, a * c.g * shade, a * c.b * shade, a);
   }
 
-  // Calls single(t, w) or run(k0, k1, wFirst, wLast) for the samples of the block's chord
-  // [t0, t1): single for one sample at t standing for length w; run for the samples
+  // Calls single(t, w) or run(k0, k1, wFirst, wLast, whole) for the samples of the block's
+  // chord [t0, t1): single for one sample at t standing for length w; run for the samples
   // t_k = k·step, k0 ≤ k < k1, each standing for one step except the first (wFirst) and the
-  // last (wLast). Both return true to stop (early termination).
+  // last (wLast), part of a run of `whole` samples. Both return true to stop (early
+  // termination). Only the samples in [live0, live1] are taken (the rest are known to be
+  // transparent); they stand for the same lengths as when all are taken.
   template <typename Single, typename Run>
-  [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step,
-                                                   Single&& single, Run&& run) {
+  [[gnu::always_inline]] inline void forEachSample(double t0, double t1, double step, double live0,
+                                                   double live1, Single&& single, Run&& run) {
     const bool uniform = o_.sampling == Sampling::kUniform;
+    auto live = [&](double t) { return t >= live0 && t <= live1; };
     if (uniform && pr_->midpointOnly) {
       const double tm = 0.5 * (pr_->T0 + pr_->T1);
-      if (tm >= t0 && tm < t1) single(tm, pr_->T1 - pr_->T0);
+      if (tm >= t0 && tm < t1 && live(tm)) single(tm, pr_->T1 - pr_->T0);
       return;
     }
     double kBegin, kEnd;
-    samplesIn(t0, t1, step, &kBegin, &kEnd);
+    samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
     if (!(kEnd > kBegin)) {
       // Adaptive sampling: a chord holding no t_k is sampled once, at its midpoint.
-      if (!uniform) single(0.5 * (t0 + t1), t1 - t0);
+      const double tm = 0.5 * (t0 + t1);
+      if (!uniform && live(tm)) single(tm, t1 - t0);
       return;
     }
     // The first and last samples of the chord (the domain's under uniform sampling, so that
@@ -272,15 +327,21 @@ class Tracer {
       if (k != firstK && k != lastK) return step;
       return (k == lastK ? hi : t + 0.5 * step) - (k == firstK ? lo : t - 0.5 * step);
     };
-    const double wFirst = length(kBegin);
-    run(kBegin, kEnd, wFirst, kEnd - kBegin == 1 ? wFirst : length(kEnd - 1));
+    double k0 = kBegin, k1 = kEnd;
+    if (live0 > t0 || live1 < t1) {
+      samplesIn(live0, live1, step, bc_.inverseStep, &k0, &k1);
+      while (k1 * step <= live1) k1 += 1;  // live1 itself is live
+      k0 = std::max(k0, kBegin), k1 = std::min(k1, kEnd);
+      if (!(k1 > k0)) return;
+    }
+    run(k0, k1, length(k0), k1 - k0 == 1 ? length(k0) : length(k1 - 1), kEnd - kBegin);
   }
 
   // What casting a block needs that does not depend on the ray, worked out when the block
   // changes (a tile casts one block's pixels in a row).
   struct BlockConstants {
     const VolumeBlock* block = nullptr;
-    double step = 0;
+    double step = 0, inverseStep = 0;
     const StepEntry* table = nullptr;  // q8 without shading: the step's table
     Vec3 inverseCell;
   };
@@ -289,6 +350,7 @@ class Tracer {
     if (bc_.block == &b) return bc_;
     bc_.block = &b;
     bc_.step = stepFor(b);
+    bc_.inverseStep = 1 / bc_.step;
     bc_.table = b.q8 && !o_.shade ? stepTable(bc_.step) : nullptr;
     bc_.inverseCell = {1 / b.cell.x, 1 / b.cell.y, 1 / b.cell.z};
     return bc_;
@@ -309,10 +371,12 @@ class Tracer {
     return r;
   }
 
-  // The block's own segment of the current ray over [t0, t1).
-  SegmentAccum block(const VolumeBlock& b, double t0, double t1) {
+  // The block's own segment of the current ray over [t0, t1), sampled in [live0, live1].
+  SegmentAccum block(const VolumeBlock& b, double t0, double t1, double live0, double live1) {
     SegmentAccum seg;
     if (!b.loaded) return seg;  // culled: invisible under this transfer function, or out of view
+    live0 = std::max(t0, live0), live1 = std::min(t1, live1);
+    if (!(live1 >= live0)) return seg;
     const BlockConstants& bk = constantsFor(b);
     const double step = bk.step;
     // Early termination within the segment: its own opacity reaches et (what lies in front of
@@ -322,7 +386,7 @@ class Tracer {
     if (o_.integration == Integration::kPreintegrated) {
       if (b.q8 && !o_.shade) {
         double kBegin, kEnd;
-        samplesIn(t0, t1, step, &kBegin, &kEnd);
+        samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
         *samples_ += static_cast<std::uint64_t>(castQ8Preintegrated(
             q8Ray(b, bk, stopT), *tables_.q8, t0, t1, kBegin, kEnd, 1 / ref_, &seg, o_.simd));
       } else {
@@ -336,13 +400,14 @@ class Tracer {
       r.depth = depth_.data();
       std::uint64_t count = 0;
       forEachSample(
-          t0, t1, step,
+          t0, t1, step, live0, live1,
           [&](double t, double w) {
             sampleQ8(r, t, w, &seg);
             ++count;
             return seg.t <= stopT;
           },
-          [&](double k0, double k1, double wFirst, double wLast) {
+          [&](double k0, double k1, double wFirst, double wLast, double whole) {
+            r.runSamples = whole;
             count += static_cast<std::uint64_t>(castQ8(r, k0, k1, wFirst, wLast, &seg, o_.simd));
             return seg.t <= stopT;
           });
@@ -353,23 +418,26 @@ class Tracer {
         ++*samples_;
         return seg.t <= stopT;
       };
-      forEachSample(t0, t1, step, single, [&](double k0, double k1, double wFirst, double wLast) {
-        for (double k = k0; k < k1; k += 1) {
-          if (single(k * step, k == k0 ? wFirst : k + 1 < k1 ? step : wLast)) return true;
-        }
-        return false;
-      });
+      forEachSample(t0, t1, step, live0, live1, single,
+                    [&](double k0, double k1, double wFirst, double wLast, double) {
+                      for (double k = k0; k < k1; k += 1) {
+                        if (single(k * step, k == k0 ? wFirst : k + 1 < k1 ? step : wLast))
+                          return true;
+                      }
+                      return false;
+                    });
     }
     return seg;
   }
 
   // The t_k = k·step in [t0, t1): k in [*kBegin, *kEnd), decided with the same products as the
-  // positions.
-  static void samplesIn(double t0, double t1, double step, double* kBegin, double* kEnd) {
-    double b = std::ceil(t0 / step);
+  // positions (the reciprocal only gives the first guess, so it may be off by one).
+  static void samplesIn(double t0, double t1, double step, double inverseStep, double* kBegin,
+                        double* kEnd) {
+    double b = std::ceil(t0 * inverseStep);
     while (b * step < t0) b += 1;
     while (b > 0 && (b - 1) * step >= t0) b -= 1;
-    double e = std::max(b, std::ceil(t1 / step));
+    double e = std::max(b, std::ceil(t1 * inverseStep));
     while (e * step < t1) e += 1;
     while (e > b && (e - 1) * step >= t1) e -= 1;
     *kBegin = b, *kEnd = e;
@@ -391,7 +459,7 @@ class Tracer {
       return table.locate(b.q8 ? value : tf_.toScale(value));
     };
     double kBegin, kEnd;
-    samplesIn(t0, t1, step, &kBegin, &kEnd);
+    samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
     Preintegration::Pos prev = at(t0);
     double prevT = t0, prevShade = shade;
     std::uint64_t count = 1;
@@ -507,14 +575,16 @@ namespace {
 struct Tiles {
   static constexpr int kSize = 32;
   struct Entry {
-    int block, x0, y0, x1, y1;  // the block's footprint
+    int block, x0, y0, x1, y1;  // the block's footprint (of its visible cells, if inner)
+    bool inner;                 // only rays that meet its visible cells take anything from it
   };
   int width = 0, height = 0, across = 0, down = 0;
   std::vector<std::vector<Entry>> lists;
   int count() const { return across * down; }
 };
 
-Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions& options) {
+Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions& options,
+                const Tables& tables) {
   Tiles t;
   t.width = camera.width, t.height = camera.height;
   t.across = (camera.width + Tiles::kSize - 1) / Tiles::kSize;
@@ -524,8 +594,15 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
   const std::vector<int> order = frontToBack(
       volume, camera, [&](const VolumeBlock& b) { return b.loaded || options.overlay.draws(b); });
   for (int id : order) {
-    Tiles::Entry e{id, 0, 0, 0, 0};
-    footprint(camera, volume.blocks[static_cast<std::size_t>(id)].box, &e.x0, &e.y0, &e.x1, &e.y1);
+    Tiles::Entry e{id, 0, 0, 0, 0, false};
+    const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
+    // Rays that miss a block's visible cells take nothing from it (unless its edges are drawn).
+    const std::optional<Box3>* occupied =
+        tables.occupied.empty() ? nullptr : &tables.occupied[static_cast<std::size_t>(id)];
+    const bool inner = occupied && occupied->has_value() && !options.overlay.draws(b);
+    if (inner && !((*occupied)->hi.x > (*occupied)->lo.x)) continue;
+    e.inner = inner;
+    footprint(camera, inner ? **occupied : b.box, &e.x0, &e.y0, &e.x1, &e.y1);
     if (e.x0 >= e.x1 || e.y0 >= e.y1) continue;
     for (int ty = e.y0 / Tiles::kSize; ty <= (e.y1 - 1) / Tiles::kSize; ++ty) {
       for (int tx = e.x0 / Tiles::kSize; tx <= (e.x1 - 1) / Tiles::kSize; ++tx)
@@ -567,9 +644,12 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
       for (int x = x0; x < x1; ++x) {
         const int p = (y - ty0) * S + (x - tx0);
         if (done[p]) continue;
-        double t0, t1;
-        if (!Tracer::chord(rays[p], block, &t0, &t1)) continue;
-        const int n = tr.segments(rays[p], e.block, t0, t1, out, samples, segments);
+        double live0, live1, t0, t1;
+        if (!(e.inner ? tr.visible(rays[p], e.block, &live0, &live1)
+                      : Tracer::chord(rays[p], block, &live0, &live1)) ||
+            !Tracer::chord(rays[p], block, &t0, &t1))
+          continue;
+        const int n = tr.segments(rays[p], e.block, t0, t1, out, samples, segments, live0, live1);
         for (int i = 0; i < n; ++i) {
           over(acc[p], out[i].rgba, acc[p]);
           if (et < 1 && acc[p][3] >= et) {
@@ -592,6 +672,15 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
 }
 
 }  // namespace
+
+ThreadPoolWarmUp::ThreadPoolWarmUp(int threads) {
+  if (threads == 1) return;
+  thread_ = std::thread([] { tbb::parallel_for(0, 2, [](int) {}); });
+}
+
+ThreadPoolWarmUp::~ThreadPoolWarmUp() {
+  if (thread_.joinable()) thread_.join();
+}
 
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    const RenderOptions& options, RenderStats* stats) {
@@ -626,8 +715,8 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   }
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
-  const Tiles tiles = binBlocks(volume, camera, options);
   const Tables tables = tablesFor(volume, tf, options);
+  const Tiles tiles = binBlocks(volume, camera, options, tables);
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()),
                     [&](const tbb::blocked_range<int>& range) {

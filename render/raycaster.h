@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <thread>
 #include <vector>
 
 #include "common/image.h"
@@ -49,6 +50,9 @@ struct RenderOptions {
   double maxSamples = 2e11;       // refuse renders that would take more samples
   int threads = 0;                // 0: all cores
   bool simd = true;               // the AVX2 inner loop for 8-bit bricks, where the CPU has it
+  // Point integration: sample an 8-bit block's chord only where it meets the box of the cells
+  // the transfer function can make visible (occupancy.h); the image is the same either way.
+  bool skipEmpty = true;
 };
 
 // What casting one block cost (castBlocks): the scaling model's per-block calibration.
@@ -64,6 +68,21 @@ struct RenderStats {
   std::uint64_t segments = 0;
   double seconds = 0;
   std::vector<BlockCost> blocks;  // castBlocks only, in the order cast
+};
+
+// Starts renderVolume's thread pool on a thread of its own, so that its start-up overlaps the
+// work before the first render (reading the manifest, mapping the cache): TBB's first parallel
+// loop in a process takes about 3 ms here, loading its libraries and creating its workers.
+// Nothing is started for threads = 1. Joined when destroyed.
+class ThreadPoolWarmUp {
+ public:
+  explicit ThreadPoolWarmUp(int threads);
+  ~ThreadPoolWarmUp();
+  ThreadPoolWarmUp(const ThreadPoolWarmUp&) = delete;
+  ThreadPoolWarmUp& operator=(const ThreadPoolWarmUp&) = delete;
+
+ private:
+  std::thread thread_;
 };
 
 // Throws UsageError (before any work) when the step would need more than maxSamples.

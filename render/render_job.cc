@@ -282,6 +282,7 @@ RenderOptions RenderJob::renderOptions() const {
   RenderOptions r{sampling,        stepFactor, integration, earlyTermination,
                   referenceLength, shade,      overlay};
   r.threads = ranks > 1 && threads == 0 ? 1 : threads;
+  r.skipEmpty = cull;
   return r;
 }
 

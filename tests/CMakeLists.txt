@@ -54,6 +54,7 @@ target_link_libraries(cli_tests PRIVATE amrcast::render ZLIB::ZLIB)
 amrcast_test(render_tests
   render/render_test_util.cc
   render/camera_test.cc
+  render/occupancy_test.cc
   render/raycaster_test.cc
   render/q8_kernel_test.cc
   render/preintegration_test.cc

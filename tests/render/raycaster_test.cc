@@ -173,6 +173,56 @@ TEST(Raycaster, CullingIsExactAndCountsDrop) {
   EXPECT_GT(on.loadStats.culledView, 50);
 }
 
+// Point integration samples an 8-bit block only where the ray meets the box of its cells that
+// the transfer function can make visible: the same image, with fewer samples.
+TEST(Raycaster, EmptyCellsInsideBlocksAreSkippedExactly) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "skip-empty");
+  Camera oblique;
+  oblique.eye = {3.2, -2.6, 1.9};
+  oblique.lookAt = {-0.2, 0, 0};
+  oblique.up = {0, 0, 1};
+  oblique.fovDeg = 35;
+  oblique.width = oblique.height = 96;
+  Camera inside = oblique;  // from within the domain, in the sheath
+  inside.eye = {0.3, 0.1, 0.05};
+  inside.fovDeg = 90;
+  // The sheath only, and a narrow window whose cells have no visible corner.
+  const TransferFunction sheath({{0.0, {0, 0, 0, 0}},
+                                 {2.0, {0, 0, 0, 0}},
+                                 {3.0, {0.2f, 0.8f, 0.4f, 0.02f}},
+                                 {4.5, {1, 0.3f, 0.1f, 0.08f}}});
+  const TransferFunction window(
+      {{0.0, {0, 0, 0, 0}}, {2.4, {0, 0, 0, 0}}, {2.45, {1, 1, 1, 0.3f}}, {2.5, {0, 0, 0, 0}}});
+  int cases = 0;
+  std::uint64_t taken = 0, all = 0;
+  for (const Camera* cam : {&oblique, &inside}) {
+    for (const TransferFunction* tf : {&sheath, &window}) {
+      for (Sampling s : {Sampling::kAdaptive, Sampling::kUniform}) {
+        for (double et : {1.0, 0.95}) {
+          for (bool shade : {false, true}) {
+            Scene on, off;
+            on.render.sampling = off.render.sampling = s;
+            on.render.earlyTermination = off.render.earlyTermination = et;
+            on.render.shade = off.render.shade = shade;
+            on.render.stepFactor = off.render.stepFactor = s == Sampling::kUniform ? 2 : 0.7;
+            off.render.skipEmpty = false;
+            const Image a = test::renderDataset(ds, "dens", *cam, *tf, on);
+            const Image b = test::renderDataset(ds, "dens", *cam, *tf, off);
+            const std::string what = std::to_string(cases++);
+            EXPECT_EQ(test::maxAbsDiff(a, b), 0.0) << what;
+            EXPECT_LT(on.renderStats.samples, off.renderStats.samples) << what;
+            taken += on.renderStats.samples, all += off.renderStats.samples;
+            double sum = 0;
+            for (std::size_t i = 3; i < a.rgba.size(); i += 4) sum += a.rgba[i];
+            EXPECT_GT(sum, 1.0) << what << ": something is drawn";
+          }
+        }
+      }
+    }
+  }
+  EXPECT_LT(taken, all * 8 / 10) << "samples taken of all";
+}
+
 // The uniform form's 8-bit mesh is stored in tiles; tiles the transfer function leaves
 // transparent are skipped (empty-space skipping), exactly.
 TEST(Raycaster, UniformFormSkipsTransparentTilesExactly) {
@@ -189,6 +239,7 @@ TEST(Raycaster, UniformFormSkipsTransparentTilesExactly) {
   on.load.form = off.load.form = Form::kUniform;
   on.render.sampling = off.render.sampling = Sampling::kUniform;
   off.load.cull = false;
+  off.render.skipEmpty = false;  // as --no-cull
   Image a = test::renderDataset(ds, "dens", cam, tf, on);
   Image b = test::renderDataset(ds, "dens", cam, tf, off);
   EXPECT_LE(test::maxAbsDiff(a, b), 1e-6);

@@ -111,6 +111,9 @@ TEST(RenderJob, PrintsItselfBackAndValidatesOnce) {
             "--compositor radix-k --distribution cost --image-partition tile --segment-buffer "
             "1400 --radix 2");
   EXPECT_EQ(j.validate(), "");
+  EXPECT_FALSE(j.renderOptions().skipEmpty) << "--no-cull samples every cell";
+  j.cull = true;
+  EXPECT_TRUE(j.renderOptions().skipEmpty);
   j.radices = {4};
   EXPECT_EQ(j.validate(),
             "--radix: the factors multiply to 4, not 2 (the largest power of two <= the number of "
