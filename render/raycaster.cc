@@ -80,21 +80,44 @@ struct PixelRay {
   bool hit = false, midpointOnly = false;
 };
 
-// What a render works out once and shares between its tracers: the pre-integration tables (the
-// 8-bit one if any loaded block is 8-bit, the float one if any is float), or under point
-// integration the boxes that hold each 8-bit block's visible cells (occupancy.h).
+// What a render works out once and shares between its tracers: the 8-bit transfer function
+// table and its optical depths, the table of each step blocks are point-sampled with, the
+// pre-integration tables (the 8-bit one if any loaded block is 8-bit, the float one if any is
+// float), or under point integration the boxes that hold each 8-bit block's visible cells
+// (occupancy.h).
 struct Tables {
+  std::array<Rgba, 256> entries;  // tableFor(tf, quantizer)
+  std::array<double, 256> depth;  // optical depth per unit length of each entry
+  // Per step: the entries with the opacity of a sample standing for exactly that step.
+  std::vector<std::pair<double, std::array<StepEntry, 256>>> steps;
   std::optional<Preintegration> q8, flt;
   // Per block: where its chord is sampled, padded by a thousandth of a cell so that no sample
   // the kernel's float positions put in a visible cell falls outside; none: the whole block.
   std::vector<std::optional<Box3>> occupied;
 };
 
+// The step block b is sampled with.
+double stepOf(const Volume& v, const VolumeBlock& b, const RenderOptions& o) {
+  return o.sampling == Sampling::kUniform ? v.finestCell * o.stepFactor
+                                          : std::min({b.cell.x, b.cell.y, b.cell.z}) * o.stepFactor;
+}
+
+// The entries with their opacities corrected for a sample standing for exactly `step`.
+std::array<StepEntry, 256> stepEntries(const std::array<Rgba, 256>& table, double step,
+                                       double ref) {
+  std::array<StepEntry, 256> t;
+  for (int i = 0; i < 256; ++i) {
+    const Rgba& c = table[i];
+    t[i] = {c.r, c.g, c.b, static_cast<float>(correctOpacity(c.a, step, ref))};
+  }
+  return t;
+}
+
 // The visible cells' box of every loaded 8-bit block whose value range holds a transparent
 // entry (the others are visible throughout); an empty box where none is visible.
-std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v, const TransferFunction& tf) {
+std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v,
+                                               const std::array<Rgba, 256>& table) {
   std::vector<std::optional<Box3>> boxes(v.blocks.size());
-  const std::array<Rgba, 256> table = tableFor(tf, v.quantizer);
   tbb::parallel_for(std::size_t{0}, v.blocks.size(), [&](std::size_t id) {
     const VolumeBlock& b = v.blocks[id];
     if (!b.loaded || !b.q8) return;
@@ -119,15 +142,29 @@ std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v, const TransferFu
 
 Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOptions& o) {
   Tables t;
-  if (o.integration != Integration::kPreintegrated) {
-    if (o.skipEmpty) t.occupied = occupiedBoxes(v, tf);
-    return t;
+  t.entries = tableFor(tf, v.quantizer);
+  const double ref = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
+  for (int i = 0; i < 256; ++i) {
+    const double a = t.entries[i].a;
+    t.depth[i] = a >= 1 ? std::numeric_limits<double>::max() : -std::log1p(-a) / ref;
   }
   bool q8 = false, flt = false;
   for (const VolumeBlock& b : v.blocks) {
     if (b.loaded) (b.q8 ? q8 : flt) = true;
   }
-  if (q8) t.q8.emplace(Preintegration::forQ8(tableFor(tf, v.quantizer)));
+  if (o.integration != Integration::kPreintegrated) {
+    if (o.skipEmpty) t.occupied = occupiedBoxes(v, t.entries);
+    if (o.shade) return t;
+    for (const VolumeBlock& b : v.blocks) {
+      if (!b.loaded || !b.q8) continue;
+      const double step = stepOf(v, b, o);
+      if (std::none_of(t.steps.begin(), t.steps.end(),
+                       [&](const auto& s) { return s.first == step; }))
+        t.steps.emplace_back(step, stepEntries(t.entries, step, ref));
+    }
+    return t;
+  }
+  if (q8) t.q8.emplace(Preintegration::forQ8(t.entries));
   const bool known = v.valueMin <= v.valueMax;
   const double inf = std::numeric_limits<double>::infinity();
   if (flt)
@@ -140,18 +177,8 @@ class Tracer {
  public:
   Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o,
          const Tables& tables)
-      : v_(v),
-        cam_(c),
-        rays_(c),
-        tf_(tf),
-        o_(o),
-        tables_(tables),
-        table_(tableFor(tf, v.quantizer)) {
+      : v_(v), cam_(c), rays_(c), tf_(tf), o_(o), tables_(tables), table_(tables.entries) {
     ref_ = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
-    for (int i = 0; i < 256; ++i) {
-      const double a = table_[i].a;
-      depth_[i] = a >= 1 ? std::numeric_limits<double>::max() : -std::log1p(-a) / ref_;
-    }
     uniformStep_ = v.finestCell * o.stepFactor;
     // The overlay's colour premultiplied, in linear light.
     const float a = o.overlay.color[3];
@@ -159,12 +186,7 @@ class Tracer {
     overlay_.rgba[3] = a;
   }
 
-  // The step a block is sampled with.
-  double stepFor(const VolumeBlock& b) const {
-    return o_.sampling == Sampling::kUniform
-               ? uniformStep_
-               : std::min({b.cell.x, b.cell.y, b.cell.z}) * o_.stepFactor;
-  }
+  double stepFor(const VolumeBlock& b) const { return stepOf(v_, b, o_); }
 
   // The ray through pixel (x, y) and its domain chord (computed once per pixel and view).
   PixelRay prepare(int x, int y) const {
@@ -397,7 +419,7 @@ class Tracer {
     if (const StepEntry* table = bk.table) {
       Q8Ray r = q8Ray(b, bk, stopT);
       r.table = table;
-      r.depth = depth_.data();
+      r.depth = tables_.depth.data();
       std::uint64_t count = 0;
       forEachSample(
           t0, t1, step, live0, live1,
@@ -486,16 +508,15 @@ class Tracer {
 
   // The transfer function table with opacities corrected for a sample standing for exactly
   // `step` (one per step: adaptive sampling has one per level).
+  // (Tables::steps has every step of the render's loaded blocks; others are made here.)
   const StepEntry* stepTable(double step) {
-    for (auto& [s, t] : stepTables_) {
+    for (const auto& [s, t] : tables_.steps) {
       if (s == step) return t.data();
     }
-    std::array<StepEntry, 256> t;
-    for (int i = 0; i < 256; ++i) {
-      const Rgba& c = table_[i];
-      t[i] = {c.r, c.g, c.b, static_cast<float>(correctOpacity(c.a, step, ref_))};
+    for (const auto& [s, t] : stepTables_) {
+      if (s == step) return t.data();
     }
-    stepTables_.emplace_back(step, t);
+    stepTables_.emplace_back(step, stepEntries(table_, step, ref_));
     return stepTables_.back().second.data();
   }
 
@@ -507,8 +528,7 @@ class Tracer {
   const TransferFunction& tf_;
   const RenderOptions& o_;
   const Tables& tables_;
-  std::array<Rgba, 256> table_;
-  std::array<double, 256> depth_;  // optical depth per unit length of each table entry
+  const std::array<Rgba, 256>& table_;
   std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
   RaySegment overlay_;
