@@ -29,3 +29,5 @@ amrcast_library(render_mpi
   PRIVATE MPI::MPI_CXX)
 # A sample's position is rounded the same way in every version of the kernel (q8_kernel.cc).
 set_source_files_properties(q8_kernel.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The visible-cell scan reads every vertex of every loaded block; -O3 vectorizes its row loops.
+set_source_files_properties(occupancy.cc PROPERTIES COMPILE_OPTIONS -O3)

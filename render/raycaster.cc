@@ -125,6 +125,8 @@ std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v,
     for (int q = b.qmin; q <= b.qmax; ++q) anyTransparent = anyTransparent || !(table[q].a > 0);
     if (!anyTransparent) return;
     const CellBox c = occupiedCells(b.q8, b.verts, table);
+    if (c.lo == Index3{0, 0, 0} && c.hi == Index3{b.verts.i - 1, b.verts.j - 1, b.verts.k - 1})
+      return;  // visible throughout
     if (c.empty()) {
       boxes[id] = Box3{b.box.lo, b.box.lo};
       return;
