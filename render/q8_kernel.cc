@@ -23,10 +23,11 @@ namespace {
 constexpr int kPacket = 8;
 constexpr double kShortRun = 3;  // runs of up to this many samples skip the packets
 
-// The block-local position of sample k, worked out in double and rounded to float, the same way
-// in every version and for every lane (this file is compiled without floating-point
-// contraction), so that a sample's value depends on k alone, not on where its run or packet
-// starts: the ray caster may skip the transparent ends of a run and get the same image.
+// The block-local position of sample k, worked out in double from k and rounded to float, for
+// every lane alike (the AVX2 packet does the same in its lanes), so that a sample's value
+// depends on k alone, not on where its run or packet starts: the ray caster may skip the
+// transparent ends of a run and get the same image. (A run is always cast by one of the paths,
+// chosen by its whole length: Q8Ray::runSamples.)
 struct Position {
   float u, v, w;
 };
@@ -231,8 +232,8 @@ class Avx2Classifier {
   __attribute__((target("avx2,fma"))) static __m256 axis(__m256d t0, __m256d t1, double o,
                                                          double d) {
     const __m256d ov = _mm256_set1_pd(o), dv = _mm256_set1_pd(d);
-    return _mm256_set_m128(_mm256_cvtpd_ps(_mm256_add_pd(ov, _mm256_mul_pd(t1, dv))),
-                           _mm256_cvtpd_ps(_mm256_add_pd(ov, _mm256_mul_pd(t0, dv))));
+    return _mm256_set_m128(_mm256_cvtpd_ps(_mm256_fmadd_pd(t1, dv, ov)),
+                           _mm256_cvtpd_ps(_mm256_fmadd_pd(t0, dv, ov)));
   }
 
   // The values at the ray parameters t[0 … n) (n ≤ 8), stored in q[0 … n).

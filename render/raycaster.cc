@@ -666,9 +666,10 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
       for (int x = x0; x < x1; ++x) {
         const int p = (y - ty0) * S + (x - tx0);
         if (done[p]) continue;
-        double live0, live1, t0, t1;
-        if (!(e.inner ? tr.visible(rays[p], e.block, &live0, &live1)
-                      : Tracer::chord(rays[p], block, &live0, &live1)) ||
+        // An inner block's visible cells first (the cheaper miss), then the block's chord.
+        double live0 = -std::numeric_limits<double>::infinity(),
+               live1 = std::numeric_limits<double>::infinity(), t0, t1;
+        if ((e.inner && !tr.visible(rays[p], e.block, &live0, &live1)) ||
             !Tracer::chord(rays[p], block, &t0, &t1))
           continue;
         const int n = tr.segments(rays[p], e.block, t0, t1, out, samples, segments, live0, live1);
