@@ -540,6 +540,17 @@ class Tracer {
 
 }  // namespace
 
+namespace {
+
+// TBB kept to options.threads while the result lives (none for 0: all cores).
+std::unique_ptr<tbb::global_control> threadLimit(const RenderOptions& options) {
+  if (options.threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(options.threads));
+}
+
+}  // namespace
+
 void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int* y1) {
   double fx0, fy0, fx1, fy1;
   if (cam.screenBounds(b, &fx0, &fy0, &fx1, &fy1) < 8) {
@@ -557,6 +568,8 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
                 const std::function<void()>& poll, RenderStats* stats) {
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
+  // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
+  const auto limit = threadLimit(options);
   const Tables tables = tablesFor(volume, tf, options);
   Tracer tr(volume, camera, tf, options, tables);
   std::uint64_t samples = 0, segs = 0, produced = 0;
@@ -731,11 +744,7 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
         options.stepFactor, estimate, options.maxSamples);
     throw UsageError(msg);
   }
-  std::unique_ptr<tbb::global_control> limit;
-  if (options.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                  static_cast<std::size_t>(options.threads));
-  }
+  const auto limit = threadLimit(options);
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   const Tables tables = tablesFor(volume, tf, options);
