@@ -72,9 +72,13 @@ def vtk_render(mesh, spacing, origin, tf, quant, cam, size, step, repeat, thread
     img.GetPointData().SetScalars(arr)
     color = vtk.vtkColorTransferFunction()
     opacity = vtk.vtkPiecewiseFunction()
+    # The points' colours are sRGB display values (transfer_function.h): amrcast composites them
+    # in linear light, and so must VTK, whose frame buffer is compared as linear.
+    def linear(c):
+        return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
     for v, r, g, b, a in tf:
         q = 255.0 * (v - quant["min"]) / (quant["max"] - quant["min"])
-        color.AddRGBPoint(q, r, g, b)
+        color.AddRGBPoint(q, linear(r), linear(g), linear(b))
         opacity.AddPoint(q, a)
     prop = vtk.vtkVolumeProperty()
     prop.SetColor(color)
