@@ -67,8 +67,6 @@ class Ladder {
     p.image = renderVolume(v_, cam_, tf_, o, &st);
     p.seconds = st.seconds;
     p.samples = std::max<std::uint64_t>(st.samples, 1);
-    seconds_ += p.seconds;
-    samples_ += p.samples;
     ++count_;
     return probes_.emplace(i, std::move(p)).first->second;
   }
@@ -83,17 +81,11 @@ class Ladder {
     return r > 1.25 ? d1 * r / (r - 1) : 5 * d1;
   }
 
-  // The cost model of this method: the marginal seconds per sample, the slope of the probes'
-  // times against their samples (least squares); their mean cost when the slope is not positive.
-  double secondsPerSample() const {
-    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (const auto& [i, p] : probes_) {
-      const double x = static_cast<double>(p.samples);
-      n += 1, sx += x, sy += p.seconds, sxx += x * x, sxy += x * p.seconds;
-    }
-    const double den = n * sxx - sx * sx;
-    const double slope = n >= 2 && den > 0 ? (n * sxy - sx * sy) / den : 0;
-    return slope > 0 ? slope : (samples_ > 0 ? seconds_ / static_cast<double>(samples_) : 0);
+  // This method's probe time for `samples` samples (probeSecondsFor).
+  double secondsFor(double samples) const {
+    std::vector<ProbeCost> costs;
+    for (const auto& [i, p] : probes_) costs.push_back({static_cast<double>(p.samples), p.seconds});
+    return probeSecondsFor(costs, samples);
   }
   int count() const { return count_; }
 
@@ -103,8 +95,6 @@ class Ladder {
   const TransferFunction& tf_;
   RenderOptions o_;
   std::map<int, Probe> probes_;
-  double seconds_ = 0;
-  std::uint64_t samples_ = 0;
   int count_ = 0;
 };
 
@@ -161,10 +151,10 @@ struct Search {
     }
   }
 
-  // The full-size render time of the ladder's probe at step i: its samples at the method's cost
-  // per sample.
+  // The full-size render time of the ladder's setting at step i: the method's probe time for
+  // that probe's samples, times the pixel ratio.
   double predictedSeconds(Ladder& ladder, int i) const {
-    return static_cast<double>(ladder.at(i).samples) * pixelRatio * ladder.secondsPerSample();
+    return pixelRatio * ladder.secondsFor(static_cast<double>(ladder.at(i).samples));
   }
 };
 
@@ -192,6 +182,19 @@ double quantizationEstimate(const Volume& q8, const Camera& probe, const Transfe
 }
 
 }  // namespace
+
+double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const ProbeCost& p : probes) {
+    n += 1, sx += p.samples, sy += p.seconds, sxx += p.samples * p.samples;
+    sxy += p.samples * p.seconds;
+  }
+  if (n == 0) return 0;
+  const double den = n * sxx - sx * sx;
+  const double slope = n >= 2 && den > 0 ? (n * sxy - sx * sy) / den : 0;
+  if (!(slope > 0)) return sy / n;
+  return std::max(0.0, (sy - slope * sx) / n) + slope * samples;
+}
 
 TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                              const LoadOptions& load, const TransferFunction& tf,

@@ -34,6 +34,17 @@ struct TargetChoice {
   std::string describe() const;  // "adaptive sampling, step 1, point, q8 data, …"
 };
 
+// One probe's work and time, for the cost model.
+struct ProbeCost {
+  double samples = 0, seconds = 0;
+};
+
+// The cost model of one integration method: the time of a probe with `samples` samples, from a
+// straight line fitted to the method's probes (least squares). Its intercept holds what does
+// not grow with the samples, the rays and the segments, which cost more under pre-integration
+// (a chord's two ends); the mean probe time where the line does not rise.
+double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples);
+
 // Loads the q8 volume (and the float one when the 8-bit cap is in the way and levels.vdb holds
 // the data) and probes. Throws UsageError when no setting tried is predicted to reach the
 // target, naming what the best one reaches.

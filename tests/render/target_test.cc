@@ -23,6 +23,20 @@ Image reference(const std::string& ds, const Camera& cam, const TransferFunction
   return test::renderDataset(ds, "dens", cam, tf, s);
 }
 
+// The cost model keeps what does not grow with the samples: a coarse pre-integrated setting
+// with few samples but costly segments must not look cheaper than it is.
+TEST(TargetPsnr, TheCostModelKeepsTheFixedCostOfRaysAndSegments) {
+  // 2 ms that do not grow with the samples, then 10 ns per sample.
+  const std::vector<ProbeCost> line = {{1e5, 3e-3}, {2e5, 4e-3}, {4e5, 6e-3}};
+  EXPECT_NEAR(probeSecondsFor(line, 0), 2e-3, 1e-12);
+  EXPECT_NEAR(probeSecondsFor(line, 1e6), 12e-3, 1e-12);
+  // Times that do not rise with the samples: their mean.
+  EXPECT_NEAR(probeSecondsFor({{1e5, 3e-3}, {2e5, 2e-3}}, 5e5), 2.5e-3, 1e-12);
+  EXPECT_EQ(probeSecondsFor({}, 1e5), 0);
+  // A line that would go below zero at no samples keeps a zero intercept, not a negative one.
+  EXPECT_NEAR(probeSecondsFor({{1e5, 1e-3}, {2e5, 3e-3}}, 0), 0, 1e-15);
+}
+
 TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
   synth::RandomOptions r1, r2;
   r1.seed = 3, r1.levels = 4, r1.maxBlocks = 200;
