@@ -6,7 +6,6 @@
 #include <sched.h>
 #include <sys/file.h>
 #include <sys/stat.h>
-#include <tbb/global_control.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -27,6 +26,7 @@
 #include "common/error.h"
 #include "common/folder_handle.h"
 #include "common/progress.h"
+#include "common/thread_limit.h"
 #include "convert/derived.h"
 #include "convert/streamed_pass.h"
 #include "convert/uniform_mesh.h"
@@ -1016,11 +1016,7 @@ ConvertResult convertCollective(ConvertOptions o) {
 
 ConvertResult convertDataset(const ConvertOptions& o) {
   // --threads bounds every parallel part (the vertex pass, levels.vdb's leaves, ranges).
-  std::unique_ptr<tbb::global_control> limit;
-  if (o.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                  static_cast<std::size_t>(o.threads));
-  }
+  const auto limit = limitThreads(o.threads);
   if (o.comm) return convertCollective(o);
   const auto t0 = Clock::now();
   if (o.output.empty()) throw UsageError("-o: an output folder is required");

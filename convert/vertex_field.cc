@@ -2,7 +2,6 @@
 #include "convert/vertex_field.h"
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -13,6 +12,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/thread_limit.h"
 
 namespace amrcast::convert {
 namespace {
@@ -350,17 +350,6 @@ struct Converter {
 
 }  // namespace
 
-namespace {
-
-// At most `threads` TBB workers while it lives (0: no limit).
-std::unique_ptr<tbb::global_control> threadLimit(int threads) {
-  if (threads <= 0) return nullptr;
-  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                               static_cast<std::size_t>(threads));
-}
-
-}  // namespace
-
 Index3 brickVerts(const Hierarchy& h) {
   return {h.blockCells.i + 1, h.blockCells.j + 1, h.dims == 3 ? h.blockCells.k + 1 : 1};
 }
@@ -370,7 +359,7 @@ void convertBlocks(const Hierarchy& h, const std::vector<const float*>& cells,
                    const VertexOptions& options) {
   if (h.dims < 2) throw UnsupportedError("cell-to-vertex conversion needs a 2D or 3D dataset");
   Converter conv{h, cells.data(), bricks.data(), brickVerts(h), options.mode, h.blockCells, {}, {}};
-  const auto limit = threadLimit(options.threads);
+  const auto limit = limitThreads(options.threads);
   // Coarse to fine: level ℓ reads only level-ℓ cells and coarser vertex bricks.
   const int nLevels = h.levelCount();
   std::vector<int> level;
@@ -459,7 +448,7 @@ VertexField computeVertexField(const Hierarchy& h, const Variable& v,
   convertBlocks(h, cells, bricks, all, options);
   // The range in parallel: TBB joins partial results left to right, so each bound is the first
   // one met, as in a serial loop (the same signed zero).
-  const auto limit = threadLimit(options.threads);
+  const auto limit = limitThreads(options.threads);
   using Range = std::pair<float, float>;
   const float inf = std::numeric_limits<float>::infinity();
   const Range r = tbb::parallel_reduce(

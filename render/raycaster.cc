@@ -2,7 +2,6 @@
 #include "render/raycaster.h"
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -11,8 +10,10 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include "common/error.h"
+#include "common/thread_limit.h"
 #include "common/trilinear.h"
 #include "render/block_sample.h"
 #include "render/occupancy.h"
@@ -375,7 +376,8 @@ class Tracer {
     bc_.block = &b;
     bc_.step = stepFor(b);
     bc_.inverseStep = 1 / bc_.step;
-    bc_.table = b.q8 && !o_.shade ? stepTable(bc_.step) : nullptr;
+    const bool point = o_.integration != Integration::kPreintegrated;
+    bc_.table = point && b.q8 && !o_.shade ? stepTable(bc_.step) : nullptr;
     bc_.inverseCell = {1 / b.cell.x, 1 / b.cell.y, 1 / b.cell.z};
     return bc_;
   }
@@ -509,17 +511,13 @@ class Tracer {
   }
 
   // The transfer function table with opacities corrected for a sample standing for exactly
-  // `step` (one per step: adaptive sampling has one per level).
-  // (Tables::steps has every step of the render's loaded blocks; others are made here.)
-  const StepEntry* stepTable(double step) {
+  // `step` (one per step: adaptive sampling has one per level), from Tables::steps, which has
+  // the step of every loaded 8-bit block under point integration without shading.
+  const StepEntry* stepTable(double step) const {
     for (const auto& [s, t] : tables_.steps) {
       if (s == step) return t.data();
     }
-    for (const auto& [s, t] : stepTables_) {
-      if (s == step) return t.data();
-    }
-    stepTables_.emplace_back(step, stepEntries(table_, step, ref_));
-    return stepTables_.back().second.data();
+    throw std::logic_error("the render's tables have no table for a step it samples");
   }
 
   const Volume& v_;
@@ -531,23 +529,11 @@ class Tracer {
   const RenderOptions& o_;
   const Tables& tables_;
   const std::array<Rgba, 256>& table_;
-  std::vector<std::pair<double, std::array<StepEntry, 256>>> stepTables_;
   double ref_ = 1, uniformStep_ = 1;
   RaySegment overlay_;
   const PixelRay* pr_ = nullptr;  // the current ray
   std::uint64_t* samples_ = nullptr;
 };
-
-}  // namespace
-
-namespace {
-
-// TBB kept to options.threads while the result lives (none for 0: all cores).
-std::unique_ptr<tbb::global_control> threadLimit(const RenderOptions& options) {
-  if (options.threads <= 0) return nullptr;
-  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                               static_cast<std::size_t>(options.threads));
-}
 
 }  // namespace
 
@@ -569,7 +555,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
   // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
-  const auto limit = threadLimit(options);
+  const auto limit = limitThreads(options.threads);
   const Tables tables = tablesFor(volume, tf, options);
   Tracer tr(volume, camera, tf, options, tables);
   std::uint64_t samples = 0, segs = 0, produced = 0;
@@ -744,7 +730,7 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
         options.stepFactor, estimate, options.maxSamples);
     throw UsageError(msg);
   }
-  const auto limit = threadLimit(options);
+  const auto limit = limitThreads(options.threads);
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
   const Tables tables = tablesFor(volume, tf, options);
