@@ -735,9 +735,12 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   Image img(camera.width, camera.height);
   const Tables tables = tablesFor(volume, tf, options);
   const Tiles tiles = binBlocks(volume, camera, options, tables);
+  const auto serialEnd = std::chrono::steady_clock::now();
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
+  std::atomic<std::int64_t> tileNs{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()),
                     [&](const tbb::blocked_range<int>& range) {
+                      const auto start = std::chrono::steady_clock::now();
                       Tracer tr(volume, camera, tf, options, tables);
                       std::uint64_t r = 0, s = 0, g = 0;
                       for (int t = range.begin(); t < range.end(); ++t)
@@ -745,8 +748,13 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
                       rays += r;
                       samples += s;
                       segments += g;
+                      tileNs += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::steady_clock::now() - start)
+                                    .count();
                     });
   if (stats) {
+    stats->setupSeconds = std::chrono::duration<double>(serialEnd - t0).count();
+    stats->tileSeconds = 1e-9 * static_cast<double>(tileNs.load());
     stats->rays = rays.load();
     stats->samples = samples.load();
     stats->segments = segments.load();

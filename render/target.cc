@@ -1,6 +1,10 @@
 // --target-psnr; see target.h.
 #include "render/target.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,7 +31,7 @@ namespace {
 // The ladder of step factors the probes walk down; a setting needs the two after it.
 constexpr double kSteps[] = {8, 4, 2, 1, 0.5, 0.25, 0.125};
 constexpr int kStepCount = sizeof kSteps / sizeof kSteps[0];
-constexpr int kShrink = 8;         // probe pixels: every 8th per axis
+constexpr int kShrink = 12;        // probe pixels: every 12th per axis
 constexpr double kMarginDb = 0.5;  // predicted PSNR must clear the target by this much
 
 double toDb(double rms) {
@@ -45,9 +49,24 @@ double rmsDifference(const Image& a, const Image& b) {
   return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
 }
 
+}  // namespace
+
+double extrapolatedError(const Image& a, const Image& b, const Image& c, double g) {
+  double sum = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    const double d = (static_cast<double>(a.rgba[i]) - b.rgba[i]) +
+                     g * (static_cast<double>(b.rgba[i]) - c.rgba[i]);
+    sum += d * d;
+  }
+  return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
+}
+
+namespace {
+
 struct Probe {
   Image image;
-  double seconds = 0;
+  double setupSeconds = 0;  // what does not grow with the pixels: the tables and the tiles' lists
+  double seconds = 0;       // the tiles' thread time
   std::uint64_t samples = 0;
 };
 
@@ -60,48 +79,77 @@ class Ladder {
   const Probe& at(int i) {
     auto it = probes_.find(i);
     if (it != probes_.end()) return it->second;
-    RenderOptions o = o_;
-    o.stepFactor = kSteps[i];
-    RenderStats st;
-    Probe p;
-    p.image = renderVolume(v_, cam_, tf_, o, &st);
-    p.seconds = st.seconds;
-    p.samples = std::max<std::uint64_t>(st.samples, 1);
-    ++count_;
-    return probes_.emplace(i, std::move(p)).first->second;
+    return probes_.emplace(i, render(i)).first->second;
+  }
+
+  // Renders the probes at steps [i, i + n) of each ladder that it does not hold yet, all at
+  // once: a probe has only a few tiles, too few to keep every thread busy on its own.
+  static void renderAll(const std::vector<Ladder*>& ladders, int i, int n) {
+    std::vector<std::pair<Ladder*, int>> missing;
+    for (Ladder* l : ladders) {
+      for (int j = i; j < std::min(i + n, kStepCount); ++j)
+        if (!l->probes_.count(j)) missing.emplace_back(l, j);
+    }
+    std::vector<Probe> done(missing.size());
+    tbb::parallel_for(std::size_t{0}, missing.size(), [&](std::size_t m) {
+      done[m] = missing[m].first->render(missing[m].second);
+    });
+    for (std::size_t m = 0; m < missing.size(); ++m)
+      missing[m].first->probes_.emplace(missing[m].second, std::move(done[m]));
   }
 
   // The RMS error left in the probe at step i against the converged image (Richardson).
   double predictedError(int i) {
-    const double d1 = rmsDifference(at(i).image, at(i + 1).image);
+    const Image &a = at(i).image, &b = at(i + 1).image, &c = at(i + 2).image;
+    const double d1 = rmsDifference(a, b);
     if (d1 == 0) return 0;
-    const double d2 = rmsDifference(at(i + 1).image, at(i + 2).image);
+    const double d2 = rmsDifference(b, c);
     const double r = d2 > 0 ? d1 / d2 : 1e9;
     // Slower than 1.25 per halving is not converging yet: a conservative 5 × the difference.
-    return r > 1.25 ? d1 * r / (r - 1) : 5 * d1;
+    if (!(r > 1.25)) return 5 * d1;
+    return extrapolatedError(a, b, c, r / (r - 1));
   }
 
-  // This method's probe time for `samples` samples (probeSecondsFor).
+  // This method's tile thread time for a probe of `samples` samples (probeSecondsFor).
   double secondsFor(double samples) const {
     std::vector<ProbeCost> costs;
     for (const auto& [i, p] : probes_) costs.push_back({static_cast<double>(p.samples), p.seconds});
     return probeSecondsFor(costs, samples);
   }
-  int count() const { return count_; }
+  // The mean time of what does not grow with the pixels.
+  double setupSeconds() const {
+    double sum = 0;
+    for (const auto& [i, p] : probes_) sum += p.setupSeconds;
+    return probes_.empty() ? 0 : sum / static_cast<double>(probes_.size());
+  }
+  int count() const { return static_cast<int>(probes_.size()); }
 
  private:
+  // The probe at step i. Its cost is its thread time: probes run side by side.
+  Probe render(int i) const {
+    RenderOptions o = o_;
+    o.stepFactor = kSteps[i];
+    RenderStats st;
+    Probe p;
+    p.image = renderVolume(v_, cam_, tf_, o, &st);
+    p.setupSeconds = st.setupSeconds;
+    p.seconds = st.tileSeconds;
+    p.samples = std::max<std::uint64_t>(st.samples, 1);
+    return p;
+  }
+
   const Volume& v_;
   const Camera& cam_;
   const TransferFunction& tf_;
   RenderOptions o_;
   std::map<int, Probe> probes_;
-  int count_ = 0;
 };
 
 struct Search {
   const TransferFunction& tf;
   const Camera& probe;
-  double targetDb, pixelRatio;
+  double targetDb;
+  double tileScale;  // a full render's tile time over a probe's tile thread time
   double etBound;  // early termination's error bound
   std::vector<TargetChoice> met;
   TargetChoice best;  // the highest predicted PSNR, for the refusal
@@ -120,6 +168,10 @@ struct Search {
     std::vector<bool> live(ladders.size(), true);
     double fastest = std::numeric_limits<double>::infinity();
     for (int i = 0; i + 2 < kStepCount; ++i) {
+      std::vector<Ladder*> needed;
+      for (std::size_t m = 0; m < ladders.size(); ++m)
+        if (live[m]) needed.push_back(ladders[m].get());
+      Ladder::renderAll(needed, i, 3);
       for (std::size_t m = 0; m < ladders.size(); ++m) {
         if (!live[m]) continue;
         Ladder& ladder = *ladders[m];
@@ -151,10 +203,11 @@ struct Search {
     }
   }
 
-  // The full-size render time of the ladder's setting at step i: the method's probe time for
-  // that probe's samples, times the pixel ratio.
+  // The full-size render time of the ladder's setting at step i: the method's set-up time, and
+  // its probes' tile time for that probe's samples scaled to the pixels and the threads.
   double predictedSeconds(Ladder& ladder, int i) const {
-    return pixelRatio * ladder.secondsFor(static_cast<double>(ladder.at(i).samples));
+    return ladder.setupSeconds() +
+           tileScale * ladder.secondsFor(static_cast<double>(ladder.at(i).samples));
   }
 };
 
@@ -177,8 +230,10 @@ double quantizationEstimate(const Volume& q8, const Camera& probe, const Transfe
   const double h = 0.5 * q8.quantizer.step();
   RenderOptions p = o;
   p.stepFactor = 1;
-  return 0.29 * rmsDifference(renderVolume(q8, probe, shifted(tf, -h), p),
-                              renderVolume(q8, probe, shifted(tf, h), p));
+  Image lo, hi;
+  tbb::parallel_invoke([&] { lo = renderVolume(q8, probe, shifted(tf, -h), p); },
+                       [&] { hi = renderVolume(q8, probe, shifted(tf, h), p); });
+  return 0.29 * rmsDifference(lo, hi);
 }
 
 }  // namespace
@@ -203,9 +258,14 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   Camera probe = view;
   probe.width = std::max(16, (view.width + kShrink - 1) / kShrink);
   probe.height = std::max(16, (view.height + kShrink - 1) / kShrink);
-  Search s{tf,       probe,
-           targetDb, static_cast<double>(view.width) * view.height / (probe.width * probe.height),
-           0,        {},
+  // Probes' tiles are timed by their thread time: a full render's is that over the threads.
+  const int threads = base.threads > 0 ? base.threads : tbb::this_task_arena::max_concurrency();
+  Search s{tf,
+           probe,
+           targetDb,
+           static_cast<double>(view.width) * view.height / (probe.width * probe.height) / threads,
+           0,
+           {},
            {}};
   // Early termination's error is at most 1 − threshold per pixel: kept 10 dB under the target.
   RenderOptions o = base;
@@ -226,7 +286,10 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
       flt = std::make_unique<Volume>(loadVolume(folder, var, lf, tf, view, nullptr));
       RenderOptions p = o;
       p.stepFactor = 1;
-      cap = rmsDifference(renderVolume(q8, probe, tf, p), renderVolume(*flt, probe, tf, p));
+      Image a, b;
+      tbb::parallel_invoke([&] { a = renderVolume(q8, probe, tf, p); },
+                           [&] { b = renderVolume(*flt, probe, tf, p); });
+      cap = rmsDifference(a, b);
       measured = true;
       s.probes += 2;
     } catch (const Error&) {

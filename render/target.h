@@ -1,12 +1,12 @@
 // --target-psnr: the fastest setting predicted to reach a PSNR (dB, peak 1, against a converged
 // render) on this dataset and view. The prediction comes from probes: low-resolution renders of
-// the same view (every 8th pixel per axis) down a ladder of step factors, for each integration
-// method. The error of the probe at step s against the converged image is estimated from the
-// differences between the probes at s, s/2 and s/4 (Richardson extrapolation: the difference
-// shrinks by a factor r per halving, so the error left at s is d(s, s/2) · r / (r − 1)). Errors
-// that halving the step cannot reveal are added to it: the 8-bit cache's (the q8 probe against
-// a float probe at the same settings) and early termination's bound. The predicted render time
-// is the probe's time scaled by the pixel count.
+// the same view (every 12th pixel per axis) down a ladder of step factors, for each integration
+// method, rendered side by side. The error of the probe at step s against the converged image is
+// estimated from the probes at s, s/2 and s/4 (Richardson extrapolation, pixel by pixel:
+// extrapolatedError). Errors that halving the step cannot reveal are added to it: the 8-bit
+// cache's (the q8 probe against a float probe at the same settings) and early termination's
+// bound. The predicted render time is the probes' set-up time (tables, tile lists) plus their
+// tiles' thread time scaled by the pixel count and over the threads.
 #pragma once
 
 #include <string>
@@ -33,6 +33,15 @@ struct TargetChoice {
   bool cacheMeasured = false;    // against float data, or estimated from q8 probes
   std::string describe() const;  // "adaptive sampling, step 1, point, q8 data, …"
 };
+
+// The RMS error (all four channels) left in image a, the probe at step s, from the probes b at
+// s/2 and c at s/4, with g = r / (r − 1) where r = d(a, b) / d(b, c) is the difference's shrink
+// per halving: the RMS of a − c∞, c∞ = c + (c − b) / (r − 1) being the converged image
+// extrapolated pixel by pixel, so a − c∞ = (a − b) + g · (b − c). Where the differences of
+// successive halvings point the same way (a bias shrinking by r per halving) this is
+// d(a, b) · g, the geometric series' sum; where they are uncorrelated (noise-like aliasing) it
+// is less, down to d(a, b) · sqrt(1 + 1 / (r − 1)²), as the error is.
+double extrapolatedError(const Image& a, const Image& b, const Image& c, double g);
 
 // One probe's work and time, for the cost model.
 struct ProbeCost {

@@ -37,6 +37,25 @@ TEST(TargetPsnr, TheCostModelKeepsTheFixedCostOfRaysAndSegments) {
   EXPECT_NEAR(probeSecondsFor({{1e5, 1e-3}, {2e5, 3e-3}}, 0), 0, 1e-15);
 }
 
+// The error left at step s, extrapolated pixel by pixel from the probes at s, s/2 and s/4: the
+// whole geometric series where the halvings' differences point the same way, less where they
+// are uncorrelated. Values are exact in float (multiples of 1/1024).
+TEST(TargetPsnr, TheExtrapolatedErrorFollowsHowTheDifferencesLineUp) {
+  // One pixel, every channel: c = 0, b = 1/1024, a = b + 2/1024. Shrink r = 2, g = 2: the
+  // converged value is c − (b − c) = −1/1024, and a is 4/1024 from it.
+  Image a(1, 1), b(1, 1), c(1, 1);
+  for (int ch = 0; ch < 4; ++ch) b.rgba[ch] = 1.0f / 1024, a.rgba[ch] = 3.0f / 1024;
+  EXPECT_NEAR(extrapolatedError(a, b, c, 2), 4.0 / 1024, 1e-15);
+  // Two pixels, channel 0: the first halving changes only pixel 0 (by 2/1024), the second only
+  // pixel 1 (by 1/1024). r = 2 again, but the error is sqrt((2² + 2²·1²) / 8) / 1024, not the
+  // aligned sum.
+  Image a2(2, 1), b2(2, 1), c2(2, 1);
+  a2.rgba[0] = 2.0f / 1024;
+  c2.rgba[4] = -1.0f / 1024;
+  EXPECT_NEAR(extrapolatedError(a2, b2, c2, 2), std::sqrt(8.0 / 8) / 1024, 1e-15);
+  EXPECT_EQ(extrapolatedError(Image(), Image(), Image(), 2), 0);
+}
+
 TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
   synth::RandomOptions r1, r2;
   r1.seed = 3, r1.levels = 4, r1.maxBlocks = 200;
