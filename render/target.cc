@@ -150,7 +150,7 @@ struct Search {
   const Camera& probe;
   double targetDb;
   double tileScale;  // a full render's tile time over a probe's tile thread time
-  double etBound;  // early termination's error bound
+  double etBound;    // early termination's error bound
   std::vector<TargetChoice> met;
   TargetChoice best;  // the highest predicted PSNR, for the refusal
   int probes = 0;
