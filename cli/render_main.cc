@@ -40,6 +40,9 @@ namespace {
 using namespace amrcast;
 using nlohmann::json;
 
+// --integration auto's step factor for a sharp transfer function, when none is given.
+constexpr double kSharpStepFactor = 0.5;
+
 struct Options {
   // `folder` is the dataset folder as read: a FolderHandle's path, so that a conversion replacing
   // the folder meanwhile cannot mix its files (docs/conversion.md, "Concurrent use").
@@ -93,7 +96,9 @@ void addOptions(CLI::App& app, Options& o) {
   app.add_option("--sampling", o.sampling, "adaptive | uniform")
       ->capture_default_str()
       ->check(CLI::IsMember({"adaptive", "uniform"}));
-  app.add_option("--step-factor", o.stepFactor, "sample step as a fraction of the cell size")
+  app.add_option("--step-factor", o.stepFactor,
+                 "sample step as a fraction of the cell size (0.5 where --integration auto "
+                 "pre-integrates a sharp transfer function)")
       ->capture_default_str();
   app.add_option("--target-psnr", o.targetPsnr,
                  "pick the fastest sampling, step factor, integration and data predicted to reach "
@@ -523,7 +528,13 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     const dataset::Quantizer q = dataset::Quantizer::make(
         mv->mapping == "log" ? dataset::Mapping::kLog : dataset::Mapping::kLinear, mv->quantMin,
         mv->quantMax, mv->quantFloor);
-    if (render::sharpOpacity(s.tf, q)) s.job.integration = render::Integration::kPreintegrated;
+    // A sharp transfer function: pre-integrated at step 0.5 unless a step is given, which on
+    // the bow shock's two 2%-wide peaks reaches 40 dB where step 1 reaches 34.5
+    // (docs/rendering.md).
+    if (render::sharpOpacity(s.tf, q)) {
+      s.job.integration = render::Integration::kPreintegrated;
+      if (!o.stepGiven) s.job.stepFactor = kSharpStepFactor;
+    }
   }
   if (o.maxLevel != 0 && (o.maxLevel < 1 || o.maxLevel > m.levels)) {
     throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +

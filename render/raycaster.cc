@@ -84,7 +84,7 @@ struct PixelRay {
 // What a render works out once and shares between its tracers: the 8-bit transfer function
 // table and its optical depths, the table of each step blocks are point-sampled with, the
 // pre-integration tables (the 8-bit one if any loaded block is 8-bit, the float one if any is
-// float), or under point integration the boxes that hold each 8-bit block's visible cells
+// float), and the boxes that hold each 8-bit block's visible cells
 // (occupancy.h).
 struct Tables {
   std::array<Rgba, 256> entries;  // tableFor(tf, quantizer)
@@ -155,8 +155,10 @@ Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOption
   for (const VolumeBlock& b : v.blocks) {
     if (b.loaded) (b.q8 ? q8 : flt) = true;
   }
+  // Both integrations: an interval between two samples outside the box lies in invisible cells,
+  // so every value it passes has opacity 0 and so has its pre-integrated extinction.
+  if (o.skipEmpty) t.occupied = occupiedBoxes(v, t.entries);
   if (o.integration != Integration::kPreintegrated) {
-    if (o.skipEmpty) t.occupied = occupiedBoxes(v, t.entries);
     if (o.shade) return t;
     for (const VolumeBlock& b : v.blocks) {
       if (!b.loaded || !b.q8) continue;
@@ -410,13 +412,14 @@ class Tracer {
     const double et = o_.earlyTermination;
     const double stopT = et < 1 ? 1 - et : -1;
     if (o_.integration == Integration::kPreintegrated) {
+      double kBegin, kEnd;
+      samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
+      if (!liveIntervals(step, live0, live1, &t0, &t1, &kBegin, &kEnd)) return seg;
       if (b.q8 && !o_.shade) {
-        double kBegin, kEnd;
-        samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
         *samples_ += static_cast<std::uint64_t>(castQ8Preintegrated(
             q8Ray(b, bk, stopT), *tables_.q8, t0, t1, kBegin, kEnd, 1 / ref_, &seg, o_.simd));
       } else {
-        preintegrated(b, t0, t1, step, stopT, &seg);
+        preintegrated(b, t0, t1, kBegin, kEnd, step, stopT, &seg);
       }
       return seg;
     }
@@ -456,6 +459,33 @@ class Tracer {
     return seg;
   }
 
+  // Pre-integration's intervals of the chord [*t0, *t1) with the samples k·step, k in
+  // [*kBegin, *kEnd), that meet [live0, live1] (visible()): from the last of the chord's points
+  // (its entry and its samples) at or before live0 to the first at or after live1. The
+  // intervals left out lie outside the visible cells' box (its padding is far above the
+  // kernel's rounding of positions): every value along them is in a cell that is transparent
+  // for all its values, so their extinction integral is 0 and the segment is the same to the
+  // bit. False when no interval is left.
+  static bool liveIntervals(double step, double live0, double live1, double* t0, double* t1,
+                            double* kBegin, double* kEnd) {
+    if (!(*kEnd > *kBegin)) return true;  // one interval, entry to exit
+    if (live0 >= *kBegin * step) {
+      double a = std::floor(live0 / step);
+      while ((a + 1) * step <= live0) a += 1;
+      while (a * step > live0) a -= 1;
+      a = std::min(a, *kEnd - 1);
+      *t0 = a * step, *kBegin = a + 1;
+    }
+    if (live1 <= (*kEnd - 1) * step) {
+      double e = std::ceil(live1 / step);
+      while (e * step < live1) e += 1;
+      while ((e - 1) * step >= live1) e -= 1;
+      e = std::max(e, *kBegin - 1);
+      *t1 = e * step, *kEnd = e;
+    }
+    return *t1 > *t0;
+  }
+
   // The t_k = k·step in [t0, t1): k in [*kBegin, *kEnd), decided with the same products as the
   // positions (the reciprocal only gives the first guess, so it may be off by one).
   static void samplesIn(double t0, double t1, double step, double inverseStep, double* kBegin,
@@ -469,11 +499,12 @@ class Tracer {
     *kBegin = b, *kEnd = e;
   }
 
-  // Pre-integration over the chord [t0, t1): the field at t0, at every t_k inside and at t1,
-  // and each interval between them integrated (preintegration.h), so that the chord is covered
-  // exactly and no sample stands for any length outside it.
-  void preintegrated(const VolumeBlock& b, double t0, double t1, double step, double stopT,
-                     SegmentAccum* seg) {
+  // Pre-integration over the chord [t0, t1) with the samples t_k = k·step, k in [kBegin, kEnd),
+  // between: the field at t0, at every t_k and at t1, and each interval between them integrated
+  // (preintegration.h), so that the chord is covered exactly and no sample stands for any length
+  // outside it.
+  void preintegrated(const VolumeBlock& b, double t0, double t1, double kBegin, double kEnd,
+                     double step, double stopT, SegmentAccum* seg) {
     const Preintegration& table = b.q8 ? *tables_.q8 : *tables_.flt;
     const double invRef = 1 / ref_;
     double shade = 1;
@@ -484,8 +515,6 @@ class Tracer {
       if (o_.shade) shade = shadeFactor(grad);
       return table.locate(b.q8 ? value : tf_.toScale(value));
     };
-    double kBegin, kEnd;
-    samplesIn(t0, t1, step, bc_.inverseStep, &kBegin, &kEnd);
     Preintegration::Pos prev = at(t0);
     double prevT = t0, prevShade = shade;
     std::uint64_t count = 1;

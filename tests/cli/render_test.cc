@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "common/image.h"
 #include "tests/test_util.h"
@@ -58,14 +59,19 @@ TEST_F(RenderCli, WritesExrPngAndTimingsThatSayHowTheyWereMade) {
 // says which in the EXR header and timings.json; a wrong name is refused by name.
 TEST_F(RenderCli, AutoIntegrationPreintegratesSharpTransferFunctions) {
   const std::string d = *dir_;
-  for (auto [opacity, method] :
-       {std::pair{"ramp", "point"}, std::pair{"peaks:1.5,3.0", "preintegrated"}}) {
-    const std::string out = d + "/auto-" + method;
-    test::CommandResult r = render("--size 32x32 --cmap viridis --opacity " + std::string(opacity) +
-                                   " -o " + out + ".exr --timings " + out + ".json --force");
+  // A sharp one also gets step factor 0.5, unless a step is given.
+  for (auto [opacity, method, step, given] :
+       {std::tuple{"ramp", "point", 1.0, ""}, std::tuple{"peaks:1.5,3.0", "preintegrated", 0.5, ""},
+        std::tuple{"peaks:1.5,3.0", "preintegrated", 1.0, " --step-factor 1"}}) {
+    const std::string out = d + "/auto-" + method + (*given ? "-given" : "");
+    test::CommandResult r =
+        render("--size 32x32 --cmap viridis --opacity " + std::string(opacity) + given + " -o " +
+               out + ".exr --timings " + out + ".json --force");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     std::ifstream in(out + ".json");
-    EXPECT_EQ(json::parse(in)["settings"]["integration"], method) << opacity;
+    const json settings = json::parse(in)["settings"];
+    EXPECT_EQ(settings["integration"], method) << opacity;
+    EXPECT_EQ(settings["step_factor"], step) << opacity << given;
     std::map<std::string, std::string> attrs;
     readExr(out + ".exr", &attrs);
     EXPECT_NE(attrs["amrcast:settings"].find("\"integration\":\"" + std::string(method) + "\""),

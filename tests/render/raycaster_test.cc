@@ -173,8 +173,9 @@ TEST(Raycaster, CullingIsExactAndCountsDrop) {
   EXPECT_GT(on.loadStats.culledView, 50);
 }
 
-// Point integration samples an 8-bit block only where the ray meets the box of its cells that
-// the transfer function can make visible: the same image, with fewer samples.
+// Both integrations sample an 8-bit block only where the ray meets the box of its cells that
+// the transfer function can make visible (pre-integration from the last point before the box
+// to the first after it): the same image, with fewer samples.
 TEST(Raycaster, EmptyCellsInsideBlocksAreSkippedExactly) {
   const std::string ds = test::makeDataset(synth::bowShock({}), "skip-empty");
   Camera oblique;
@@ -199,8 +200,12 @@ TEST(Raycaster, EmptyCellsInsideBlocksAreSkippedExactly) {
     for (const TransferFunction* tf : {&sheath, &window}) {
       for (Sampling s : {Sampling::kAdaptive, Sampling::kUniform}) {
         for (double et : {1.0, 0.95}) {
-          for (bool shade : {false, true}) {
+          for (int c = 0; c < 4; ++c) {
+            const bool shade = c % 2 == 1;
+            const Integration integration =
+                c < 2 ? Integration::kPoint : Integration::kPreintegrated;
             Scene on, off;
+            on.render.integration = off.render.integration = integration;
             on.render.sampling = off.render.sampling = s;
             on.render.earlyTermination = off.render.earlyTermination = et;
             on.render.shade = off.render.shade = shade;
