@@ -783,10 +783,11 @@ int renderOne(Options& o, int argc, char** argv) {
   progress.begin("rendering views", s.views.size());
   // One view's outputs appear together with the timings; a batch's views each on their own.
   AtomicFileSet pending;
+  render::RenderCache cache;  // the views share their tables
   for (std::size_t v = 0; v < s.views.size(); ++v) {
     render::RenderStats rs;
     const double cpu0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
-    Image img = render::renderVolume(vol, s.views[v], s.tf, s.job.renderOptions(), &rs);
+    Image img = render::renderVolume(vol, s.views[v], s.tf, s.job.renderOptions(), &rs, &cache);
     render::RankTimings t;
     t.cpuSeconds = static_cast<double>(std::clock()) / CLOCKS_PER_SEC - cpu0;
     t.loadSeconds = ls.seconds;
@@ -1007,10 +1008,11 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
     std::vector<render::ViewRecord> views;
     Progress progress(root && s.views.size() > 1);
     progress.begin("rendering views", s.views.size());
+    render::RenderCache cache;  // the views share their tables
     for (std::size_t v = 0; v < s.views.size(); ++v) {
       render::RankTimings mine = loaded;
       const Image img = render::renderShare(comm, vol, s.tf, s.views[v], s.job.renderOptions(),
-                                            s.job.parallelOptions(), &mine);
+                                            s.job.parallelOptions(), &mine, &cache);
       const std::string js = render::toJson(mine).dump();
       std::vector<render::Bytes> all = comm.gather(render::Bytes(js.begin(), js.end()), 0);
       error.clear();

@@ -43,7 +43,7 @@ Volume loadShare(Communicator& comm, const std::string& folder, const std::strin
 
 Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction& tf,
                   const Camera& camera, const RenderOptions& render,
-                  const ParallelOptions& parallel, RankTimings* t) {
+                  const ParallelOptions& parallel, RankTimings* t, RenderCache* cache) {
   RankTimings local;
   RankTimings& tm = t ? *t : local;
   tm.rank = comm.rank();
@@ -53,7 +53,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
   Image out;
   if (vol.form == Form::kUniform) {
     RenderStats rs;
-    Image mine = renderVolume(vol, camera, tf, render, &rs);
+    Image mine = renderVolume(vol, camera, tf, render, &rs, cache);
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     const auto tc = Clock::now();
@@ -74,7 +74,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     RenderStats rs;
     castBlocks(
         vol, mine, camera, tf, render, [&](int pixel, const RaySegment& s) { ex.add(pixel, s); },
-        [&] { ex.poll(); }, &rs);
+        [&] { ex.poll(); }, &rs, cache);
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     tm.blockCosts = std::move(rs.blocks);

@@ -42,9 +42,11 @@ Volume loadShare(Communicator& comm, const std::string& folder, const std::strin
                  LoadOptions load, const TransferFunction& tf, const std::vector<Camera>& views,
                  RankTimings* timings);
 // Renders one view of a loaded share and composites it (collective). Fills the render fields.
+// The views of a batch pass one cache (made for this volume) and share their tables.
 Image renderShare(Communicator& comm, const Volume& volume, const TransferFunction& tf,
                   const Camera& camera, const RenderOptions& render,
-                  const ParallelOptions& parallel, RankTimings* timings);
+                  const ParallelOptions& parallel, RankTimings* timings,
+                  RenderCache* cache = nullptr);
 // loadShare then renderShare for one view.
 Image renderParallel(Communicator& comm, const std::string& folder, const std::string& variable,
                      LoadOptions load, const TransferFunction& tf, const Camera& camera,

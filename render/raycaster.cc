@@ -178,6 +178,53 @@ Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOption
   return t;
 }
 
+}  // namespace
+
+// The last render's tables and what they were built from.
+struct RenderCache::State {
+  const Volume* volume = nullptr;
+  std::size_t blocks = 0;
+  std::vector<ControlPoint> points;
+  ValueScale scale = ValueScale::kLinear;
+  Integration integration = Integration::kPoint;
+  Sampling sampling = Sampling::kAdaptive;
+  double stepFactor = 0, referenceLength = 0;
+  bool shade = false, skipEmpty = false;
+  std::shared_ptr<const Tables> tables;
+
+  bool matches(const Volume& v, const TransferFunction& tf, const RenderOptions& o) const {
+    auto same = [](const ControlPoint& a, const ControlPoint& b) {
+      return a.value == b.value && a.color.r == b.color.r && a.color.g == b.color.g &&
+             a.color.b == b.color.b && a.color.a == b.color.a;
+    };
+    return tables && volume == &v && blocks == v.blocks.size() && scale == tf.scale() &&
+           points.size() == tf.points().size() &&
+           std::equal(points.begin(), points.end(), tf.points().begin(), same) &&
+           integration == o.integration && sampling == o.sampling && stepFactor == o.stepFactor &&
+           referenceLength == o.referenceLength && shade == o.shade && skipEmpty == o.skipEmpty;
+  }
+};
+
+RenderCache::RenderCache() : state_(std::make_unique<State>()) {}
+RenderCache::~RenderCache() = default;
+
+namespace {
+
+// The render's tables: the cache's when they were built from the same inputs, else new ones
+// (kept in the cache, if any).
+std::shared_ptr<const Tables> tablesFor(const Volume& v, const TransferFunction& tf,
+                                        const RenderOptions& o, RenderCache* cache) {
+  if (!cache) return std::make_shared<const Tables>(tablesFor(v, tf, o));
+  RenderCache::State& s = cache->state();
+  if (s.matches(v, tf, o)) return s.tables;
+  s.tables = std::make_shared<const Tables>(tablesFor(v, tf, o));
+  s.volume = &v, s.blocks = v.blocks.size();
+  s.points = tf.points(), s.scale = tf.scale();
+  s.integration = o.integration, s.sampling = o.sampling, s.stepFactor = o.stepFactor;
+  s.referenceLength = o.referenceLength, s.shade = o.shade, s.skipEmpty = o.skipEmpty;
+  return s.tables;
+}
+
 class Tracer {
  public:
   Tracer(const Volume& v, const Camera& c, const TransferFunction& tf, const RenderOptions& o,
@@ -580,12 +627,13 @@ void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int*
 
 void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
-                const std::function<void()>& poll, RenderStats* stats) {
+                const std::function<void()>& poll, RenderStats* stats, RenderCache* cache) {
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
   // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
   const auto limit = limitThreads(options.threads);
-  const Tables tables = tablesFor(volume, tf, options);
+  const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
+  const Tables& tables = *shared;
   Tracer tr(volume, camera, tf, options, tables);
   std::uint64_t samples = 0, segs = 0, produced = 0;
   RaySegment out[2];
@@ -734,7 +782,7 @@ ThreadPoolWarmUp::~ThreadPoolWarmUp() {
 }
 
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   const RenderOptions& options, RenderStats* stats) {
+                   const RenderOptions& options, RenderStats* stats, RenderCache* cache) {
   camera.validate();
   if (!(options.stepFactor > 0) || !std::isfinite(options.stepFactor)) {
     throw UsageError("--step-factor must be a positive number");
@@ -762,7 +810,8 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   const auto limit = limitThreads(options.threads);
   const auto t0 = std::chrono::steady_clock::now();
   Image img(camera.width, camera.height);
-  const Tables tables = tablesFor(volume, tf, options);
+  const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
+  const Tables& tables = *shared;
   const Tiles tiles = binBlocks(volume, camera, options, tables);
   const auto serialEnd = std::chrono::steady_clock::now();
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};

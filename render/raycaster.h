@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -89,9 +90,30 @@ class ThreadPoolWarmUp {
   std::thread thread_;
 };
 
-// Throws UsageError (before any work) when the step would need more than maxSamples.
+// What a render works out before it casts (the transfer function's tables, the step tables,
+// the pre-integration tables, the boxes of each block's visible cells), kept for the next
+// render: the views of a batch share them. Rebuilt when the volume, the transfer function or
+// the options they depend on (integration, sampling, step factor, reference length, shading,
+// skipping) differ from the last render's. Made for one loaded volume (it knows the volume by
+// its address), for one render at a time.
+class RenderCache {
+ public:
+  RenderCache();
+  ~RenderCache();
+  RenderCache(const RenderCache&) = delete;
+  RenderCache& operator=(const RenderCache&) = delete;
+  struct State;  // raycaster.cc
+  State& state() { return *state_; }
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
+// Throws UsageError (before any work) when the step would need more than maxSamples. With a
+// cache, the tables of the last render through it are reused where they apply.
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   const RenderOptions& options, RenderStats* stats = nullptr);
+                   const RenderOptions& options, RenderStats* stats = nullptr,
+                   RenderCache* cache = nullptr);
 
 // One block's contribution to one ray: premultiplied RGBA, at the depth where the ray enters it.
 struct RaySegment {
@@ -105,7 +127,8 @@ using SegmentSink = std::function<void(int pixel, const RaySegment& segment)>;
 // renderVolume. Early termination applies within a segment only. `poll` runs between rows.
 void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
-                const std::function<void()>& poll, RenderStats* stats = nullptr);
+                const std::function<void()>& poll, RenderStats* stats = nullptr,
+                RenderCache* cache = nullptr);
 
 // Half-open intersection [t0, t1) of a ray with a box: a ray lying in a face plane belongs to the
 // block above it, except on faces marked upperClosed (the domain's upper faces), so neighbours

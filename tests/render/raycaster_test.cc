@@ -228,6 +228,43 @@ TEST(Raycaster, EmptyCellsInsideBlocksAreSkippedExactly) {
   EXPECT_LT(taken, all * 8 / 10) << "samples taken of all";
 }
 
+// A batch's views share their tables through a RenderCache; what they were built from changing
+// (the transfer function, the step, the integration) rebuilds them. Every render equals the
+// same render without a cache, to the bit.
+TEST(Raycaster, ABatchSharesItsTablesAndRebuildsThemWhenTheirInputsChange) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "render-cache");
+  const TransferFunction sheath({{0.0, {0, 0, 0, 0}},
+                                 {2.0, {0, 0, 0, 0}},
+                                 {3.0, {0.2f, 0.8f, 0.4f, 0.02f}},
+                                 {4.5, {1, 0.3f, 0.1f, 0.08f}}});
+  const TransferFunction shifted({{0.0, {0, 0, 0, 0}},
+                                  {1.0, {0, 0, 0, 0}},
+                                  {2.0, {0.2f, 0.8f, 0.4f, 0.02f}},
+                                  {4.5, {1, 0.3f, 0.1f, 0.08f}}});
+  const Volume v =
+      loadVolume(ds, "dens", {}, sheath, Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 8, 8), nullptr);
+  Camera a = Camera::frame(v.domain, 64, 48), b = a;
+  b.eye = {3.2, -2.6, 1.9};
+  b.up = {0, 0, 1};
+  RenderOptions point, coarse, pre;
+  coarse.stepFactor = 2;
+  pre.integration = Integration::kPreintegrated;
+  RenderCache cache;
+  struct Step {
+    const Camera* cam;
+    const TransferFunction* tf;
+    const RenderOptions* o;
+  };
+  int i = 0;
+  for (const Step& s :
+       {Step{&a, &sheath, &point}, Step{&b, &sheath, &point}, Step{&b, &shifted, &point},
+        Step{&b, &shifted, &coarse}, Step{&a, &shifted, &pre}, Step{&a, &sheath, &pre}}) {
+    const Image cached = renderVolume(v, *s.cam, *s.tf, *s.o, nullptr, &cache);
+    const Image fresh = renderVolume(v, *s.cam, *s.tf, *s.o);
+    EXPECT_EQ(test::maxAbsDiff(cached, fresh), 0.0) << "render " << i++;
+  }
+}
+
 // The uniform form's 8-bit mesh is stored in tiles; tiles the transfer function leaves
 // transparent are skipped (empty-space skipping), exactly.
 TEST(Raycaster, UniformFormSkipsTransparentTilesExactly) {
