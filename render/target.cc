@@ -14,6 +14,7 @@
 
 #include "common/error.h"
 #include "common/image.h"
+#include "common/thread_limit.h"
 
 namespace amrcast::render {
 
@@ -255,6 +256,8 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                              const LoadOptions& load, const TransferFunction& tf,
                              const Camera& view, const RenderOptions& base, double targetDb) {
   const auto start = std::chrono::steady_clock::now();
+  // The probes run side by side in TBB's loops: kept to --threads like the render.
+  const auto limit = limitThreads(base.threads);
   Camera probe = view;
   probe.width = std::max(16, (view.width + kShrink - 1) / kShrink);
   probe.height = std::max(16, (view.height + kShrink - 1) / kShrink);
