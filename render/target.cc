@@ -239,6 +239,25 @@ double quantizationEstimate(const Volume& q8, const Camera& probe, const Transfe
 
 }  // namespace
 
+TargetChoice fastestOf(const std::vector<TargetChoice>& met) {
+  // Pre-integration at a step does all that point sampling at that step does (its samples,
+  // and its chord ends), and more per value: where both meet the target it cannot be faster,
+  // whatever the probes' timing noise says.
+  auto dominated = [&](const TargetChoice& c) {
+    return c.integration == Integration::kPreintegrated &&
+           std::any_of(met.begin(), met.end(), [&](const TargetChoice& o) {
+             return o.integration == Integration::kPoint && o.sampling == c.sampling &&
+                    o.data == c.data && o.stepFactor >= c.stepFactor;
+           });
+  };
+  const TargetChoice* best = nullptr;
+  for (const TargetChoice& c : met) {
+    if (dominated(c)) continue;
+    if (!best || c.predictedSeconds < best->predictedSeconds) best = &c;
+  }
+  return best ? *best : TargetChoice();
+}
+
 double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples) {
   double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (const ProbeCost& p : probes) {
@@ -315,10 +334,7 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
         std::floor(s.best.predictedPsnr - kMarginDb));
     throw UsageError(msg);
   }
-  TargetChoice c = *std::min_element(s.met.begin(), s.met.end(),
-                                     [](const TargetChoice& a, const TargetChoice& b) {
-                                       return a.predictedSeconds < b.predictedSeconds;
-                                     });
+  TargetChoice c = fastestOf(s.met);
   c.probeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   c.probes = s.probes;
   c.cacheErrorDb = toDb(cap);

@@ -54,6 +54,11 @@ struct ProbeCost {
 // (a chord's two ends); the mean probe time where the line does not rise.
 double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples);
 
+// The met setting with the least predicted time, leaving out a pre-integrated one where point
+// sampling with the same sampling and data meets the target at the same step or a coarser one
+// (it does all that work and more). A default TargetChoice when `met` is empty.
+TargetChoice fastestOf(const std::vector<TargetChoice>& met);
+
 // Loads the q8 volume (and the float one when the 8-bit cap is in the way and levels.vdb holds
 // the data) and probes. Throws UsageError when no setting tried is predicted to reach the
 // target, naming what the best one reaches.

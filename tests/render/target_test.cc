@@ -56,6 +56,33 @@ TEST(TargetPsnr, TheExtrapolatedErrorFollowsHowTheDifferencesLineUp) {
   EXPECT_EQ(extrapolatedError(Image(), Image(), Image(), 2), 0);
 }
 
+// Of the settings that meet the target, the fastest predicted; pre-integration never where point
+// sampling meets it at the same step or a coarser one, however close the predicted times.
+TEST(TargetPsnr, PreintegrationIsNotChosenWherePointSamplingMeetsTheTargetAtItsStep) {
+  auto choice = [](Integration m, double step, double seconds) {
+    TargetChoice c;
+    c.integration = m;
+    c.stepFactor = step;
+    c.predictedSeconds = seconds;
+    return c;
+  };
+  const TargetChoice point2 = choice(Integration::kPoint, 2, 0.020);
+  const TargetChoice pre2 = choice(Integration::kPreintegrated, 2, 0.019);  // timing noise
+  const TargetChoice point1 = choice(Integration::kPoint, 1, 0.030);
+  const TargetChoice pre4 = choice(Integration::kPreintegrated, 4, 0.025);
+  EXPECT_EQ(fastestOf({pre2, point2}).integration, Integration::kPoint);
+  EXPECT_EQ(fastestOf({pre2, point2}).stepFactor, 2);
+  // Point sampling only at a finer step: the pre-integrated setting may be faster.
+  EXPECT_EQ(fastestOf({point1, pre2}).integration, Integration::kPreintegrated);
+  EXPECT_EQ(fastestOf({point1, pre4}).stepFactor, 4);
+  // Otherwise the least predicted time.
+  EXPECT_EQ(fastestOf({point1, point2}).stepFactor, 2);
+  TargetChoice floatPoint = point2;
+  floatPoint.data = DataKind::kFloat;
+  EXPECT_EQ(fastestOf({floatPoint, pre2}).integration, Integration::kPreintegrated)
+      << "point sampling on other data does not rule it out";
+}
+
 TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
   synth::RandomOptions r1, r2;
   r1.seed = 3, r1.levels = 4, r1.maxBlocks = 200;
