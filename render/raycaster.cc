@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 
@@ -94,7 +95,7 @@ struct Tables {
   std::optional<Preintegration> q8, flt;
   // Per block: where its chord is sampled, padded by a thousandth of a cell so that no sample
   // the kernel's float positions put in a visible cell falls outside; none: the whole block.
-  std::vector<std::optional<Box3>> occupied;
+  std::shared_ptr<const std::vector<std::optional<Box3>>> occupied;  // none: no skipping
 };
 
 // The step block b is sampled with.
@@ -143,7 +144,9 @@ std::vector<std::optional<Box3>> occupiedBoxes(const Volume& v,
   return boxes;
 }
 
-Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOptions& o) {
+// `boxes`: the volume's boxes of visible cells under this transfer function, if known.
+Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOptions& o,
+                 std::shared_ptr<const std::vector<std::optional<Box3>>> boxes = nullptr) {
   Tables t;
   t.entries = tableFor(tf, v.quantizer);
   const double ref = o.referenceLength > 0 ? o.referenceLength : v.finestCell;
@@ -157,7 +160,11 @@ Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOption
   }
   // Both integrations: an interval between two samples outside the box lies in invisible cells,
   // so every value it passes has opacity 0 and so has its pre-integrated extinction.
-  if (o.skipEmpty) t.occupied = occupiedBoxes(v, t.entries);
+  if (o.skipEmpty)
+    t.occupied =
+        boxes
+            ? std::move(boxes)
+            : std::make_shared<const std::vector<std::optional<Box3>>>(occupiedBoxes(v, t.entries));
   if (o.integration != Integration::kPreintegrated) {
     if (o.shade) return t;
     for (const VolumeBlock& b : v.blocks) {
@@ -180,27 +187,35 @@ Tables tablesFor(const Volume& v, const TransferFunction& tf, const RenderOption
 
 }  // namespace
 
-// The last render's tables and what they were built from.
+// The last render's tables, the boxes of visible cells (which depend on the volume and the
+// transfer function alone, so renders with other options share them too) and what they were
+// built from. Renders may run side by side (--target-psnr's probes): the lock guards the state,
+// never the building, which runs parallel loops (a thread waiting in one may take up another
+// render that wants the lock).
 struct RenderCache::State {
+  std::mutex mutex;
   const Volume* volume = nullptr;
   std::size_t blocks = 0;
   std::vector<ControlPoint> points;
   ValueScale scale = ValueScale::kLinear;
+  std::shared_ptr<const std::vector<std::optional<Box3>>> boxes;
   Integration integration = Integration::kPoint;
   Sampling sampling = Sampling::kAdaptive;
   double stepFactor = 0, referenceLength = 0;
   bool shade = false, skipEmpty = false;
   std::shared_ptr<const Tables> tables;
 
-  bool matches(const Volume& v, const TransferFunction& tf, const RenderOptions& o) const {
+  bool sameScene(const Volume& v, const TransferFunction& tf) const {
     auto same = [](const ControlPoint& a, const ControlPoint& b) {
       return a.value == b.value && a.color.r == b.color.r && a.color.g == b.color.g &&
              a.color.b == b.color.b && a.color.a == b.color.a;
     };
-    return tables && volume == &v && blocks == v.blocks.size() && scale == tf.scale() &&
+    return volume == &v && blocks == v.blocks.size() && scale == tf.scale() &&
            points.size() == tf.points().size() &&
-           std::equal(points.begin(), points.end(), tf.points().begin(), same) &&
-           integration == o.integration && sampling == o.sampling && stepFactor == o.stepFactor &&
+           std::equal(points.begin(), points.end(), tf.points().begin(), same);
+  }
+  bool sameOptions(const RenderOptions& o) const {
+    return integration == o.integration && sampling == o.sampling && stepFactor == o.stepFactor &&
            referenceLength == o.referenceLength && shade == o.shade && skipEmpty == o.skipEmpty;
   }
 };
@@ -216,13 +231,26 @@ std::shared_ptr<const Tables> tablesFor(const Volume& v, const TransferFunction&
                                         const RenderOptions& o, RenderCache* cache) {
   if (!cache) return std::make_shared<const Tables>(tablesFor(v, tf, o));
   RenderCache::State& s = cache->state();
-  if (s.matches(v, tf, o)) return s.tables;
-  s.tables = std::make_shared<const Tables>(tablesFor(v, tf, o));
-  s.volume = &v, s.blocks = v.blocks.size();
-  s.points = tf.points(), s.scale = tf.scale();
+  std::shared_ptr<const std::vector<std::optional<Box3>>> boxes;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.sameScene(v, tf)) {
+      if (s.tables && s.sameOptions(o)) return s.tables;
+      boxes = s.boxes;
+    }
+  }
+  auto t = std::make_shared<const Tables>(tablesFor(v, tf, o, boxes));
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  if (!s.sameScene(v, tf)) {
+    s.volume = &v, s.blocks = v.blocks.size();
+    s.points = tf.points(), s.scale = tf.scale();
+    s.boxes = nullptr;
+  }
+  if (t->occupied) s.boxes = t->occupied;
+  s.tables = t;
   s.integration = o.integration, s.sampling = o.sampling, s.stepFactor = o.stepFactor;
   s.referenceLength = o.referenceLength, s.shade = o.shade, s.skipEmpty = o.skipEmpty;
-  return s.tables;
+  return t;
 }
 
 class Tracer {
@@ -302,8 +330,8 @@ class Tracer {
   bool visible(const PixelRay& p, int id, double* live0, double* live1) const {
     *live0 = -std::numeric_limits<double>::infinity();
     *live1 = std::numeric_limits<double>::infinity();
-    if (tables_.occupied.empty()) return true;
-    const std::optional<Box3>& box = tables_.occupied[static_cast<std::size_t>(id)];
+    if (!tables_.occupied) return true;
+    const std::optional<Box3>& box = (*tables_.occupied)[static_cast<std::size_t>(id)];
     if (!box) return true;
     const bool closed[3] = {true, true, true};
     return clip(*box, closed, p.ray, live0, live1);
@@ -696,7 +724,7 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
     const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
     // Rays that miss a block's visible cells take nothing from it (unless its edges are drawn).
     const std::optional<Box3>* occupied =
-        tables.occupied.empty() ? nullptr : &tables.occupied[static_cast<std::size_t>(id)];
+        tables.occupied ? &(*tables.occupied)[static_cast<std::size_t>(id)] : nullptr;
     const bool inner = occupied && occupied->has_value() && !options.overlay.draws(b);
     if (inner && !((*occupied)->hi.x > (*occupied)->lo.x)) continue;
     e.inner = inner;

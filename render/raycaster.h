@@ -94,8 +94,9 @@ class ThreadPoolWarmUp {
 // the pre-integration tables, the boxes of each block's visible cells), kept for the next
 // render: the views of a batch share them. Rebuilt when the volume, the transfer function or
 // the options they depend on (integration, sampling, step factor, reference length, shading,
-// skipping) differ from the last render's. Made for one loaded volume (it knows the volume by
-// its address), for one render at a time.
+// skipping) differ from the last render's; the boxes, which depend on the volume and the
+// transfer function alone, are kept across options (--target-psnr's probes share them). Made
+// for one loaded volume (it knows the volume by its address); renders may use it side by side.
 class RenderCache {
  public:
   RenderCache();

@@ -74,8 +74,9 @@ struct Probe {
 // The probes of one volume, sampling and integration method, rendered on demand.
 class Ladder {
  public:
-  Ladder(const Volume& v, const Camera& cam, const TransferFunction& tf, RenderOptions o)
-      : v_(v), cam_(cam), tf_(tf), o_(o) {}
+  Ladder(const Volume& v, const Camera& cam, const TransferFunction& tf, RenderOptions o,
+         RenderCache* cache)
+      : v_(v), cam_(cam), tf_(tf), o_(o), cache_(cache) {}
 
   const Probe& at(int i) {
     auto it = probes_.find(i);
@@ -132,7 +133,7 @@ class Ladder {
     o.stepFactor = kSteps[i];
     RenderStats st;
     Probe p;
-    p.image = renderVolume(v_, cam_, tf_, o, &st);
+    p.image = renderVolume(v_, cam_, tf_, o, &st, cache_);
     p.setupSeconds = st.setupSeconds;
     p.seconds = st.tileSeconds;
     p.samples = std::max<std::uint64_t>(st.samples, 1);
@@ -143,6 +144,7 @@ class Ladder {
   const Camera& cam_;
   const TransferFunction& tf_;
   RenderOptions o_;
+  RenderCache* cache_;  // the probes share the boxes of visible cells
   std::map<int, Probe> probes_;
 };
 
@@ -155,6 +157,7 @@ struct Search {
   std::vector<TargetChoice> met;
   TargetChoice best;  // the highest predicted PSNR, for the refusal
   int probes = 0;
+  RenderCache cache;
 
   // Walks the ladders of both integration methods down in step, to the first setting of each
   // predicted to meet the target; `floor` is the error halving cannot reveal (the 8-bit
@@ -164,7 +167,7 @@ struct Search {
     std::vector<std::unique_ptr<Ladder>> ladders;
     for (Integration m : {Integration::kPoint, Integration::kPreintegrated}) {
       o.integration = m;
-      ladders.push_back(std::make_unique<Ladder>(v, probe, tf, o));
+      ladders.push_back(std::make_unique<Ladder>(v, probe, tf, o, &cache));
     }
     std::vector<bool> live(ladders.size(), true);
     double fastest = std::numeric_limits<double>::infinity();
@@ -288,6 +291,8 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
            static_cast<double>(view.width) * view.height / (probe.width * probe.height) / threads,
            0,
            {},
+           {},
+           0,
            {}};
   // Early termination's error is at most 1 − threshold per pixel: kept 10 dB under the target.
   RenderOptions o = base;

@@ -3,6 +3,7 @@
 #include "render/raycaster.h"
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_invoke.h>
 
 #include <cmath>
 
@@ -263,6 +264,12 @@ TEST(Raycaster, ABatchSharesItsTablesAndRebuildsThemWhenTheirInputsChange) {
     const Image fresh = renderVolume(v, *s.cam, *s.tf, *s.o);
     EXPECT_EQ(test::maxAbsDiff(cached, fresh), 0.0) << "render " << i++;
   }
+  // Side by side through one cache (--target-psnr's probes), with options that differ.
+  Image x, y;
+  tbb::parallel_invoke([&] { x = renderVolume(v, a, sheath, coarse, nullptr, &cache); },
+                       [&] { y = renderVolume(v, b, sheath, pre, nullptr, &cache); });
+  EXPECT_EQ(test::maxAbsDiff(x, renderVolume(v, a, sheath, coarse)), 0.0);
+  EXPECT_EQ(test::maxAbsDiff(y, renderVolume(v, b, sheath, pre)), 0.0);
 }
 
 // The uniform form's 8-bit mesh is stored in tiles; tiles the transfer function leaves
