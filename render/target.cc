@@ -41,25 +41,28 @@ double toDb(double rms) {
 
 // The RMS difference over all four channels (compareImages without its SSIM, which would cost
 // more than the probes).
-double rmsDifference(const Image& a, const Image& b) {
+// The RMS of d(i) over the values of all four channels of a.
+template <typename Difference>
+double rmsOf(const Image& a, Difference&& d) {
   double sum = 0;
   for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-    const double d = static_cast<double>(a.rgba[i]) - b.rgba[i];
-    sum += d * d;
+    const double v = d(i);
+    sum += v * v;
   }
   return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
+}
+
+double rmsDifference(const Image& a, const Image& b) {
+  return rmsOf(a, [&](std::size_t i) { return static_cast<double>(a.rgba[i]) - b.rgba[i]; });
 }
 
 }  // namespace
 
 double extrapolatedError(const Image& a, const Image& b, const Image& c, double g) {
-  double sum = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-    const double d = (static_cast<double>(a.rgba[i]) - b.rgba[i]) +
-                     g * (static_cast<double>(b.rgba[i]) - c.rgba[i]);
-    sum += d * d;
-  }
-  return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
+  return rmsOf(a, [&](std::size_t i) {
+    return (static_cast<double>(a.rgba[i]) - b.rgba[i]) +
+           g * (static_cast<double>(b.rgba[i]) - c.rgba[i]);
+  });
 }
 
 namespace {
