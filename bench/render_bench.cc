@@ -20,7 +20,8 @@ namespace {
 using namespace amrcast;
 
 // state.range(0): samples per cell edge along the ray (the step is 1/range of a cell);
-// state.range(1): 1 for the AVX2 kernel (where the CPU has it), 0 for the portable one.
+// state.range(1): 1 for the AVX2 kernel (where the CPU has it), 0 for the portable one;
+// state.range(2): 1 for pre-integration, 0 for point integration.
 void BM_InnerLoopQ8(benchmark::State& state) {
   render::Volume v;
   v.domain = {{0, 0, 0}, {1, 1, 1}};
@@ -50,6 +51,8 @@ void BM_InnerLoopQ8(benchmark::State& state) {
   o.stepFactor = 1.0 / static_cast<double>(state.range(0));
   o.threads = 1;
   o.simd = state.range(1) != 0;
+  o.integration =
+      state.range(2) != 0 ? render::Integration::kPreintegrated : render::Integration::kPoint;
   std::uint64_t samples = 0;
   for (auto _ : state) {
     render::RenderStats s;
@@ -61,8 +64,8 @@ void BM_InnerLoopQ8(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_InnerLoopQ8)
-    ->ArgsProduct({{4, 32}, {1, 0}})
-    ->ArgNames({"per_cell", "simd"})
+    ->ArgsProduct({{4, 32}, {1, 0}, {0, 1}})
+    ->ArgNames({"per_cell", "simd", "preintegrated"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -33,10 +33,11 @@ enum class Integration { kPoint, kPreintegrated };
 
 class Preintegration {
  public:
-  // A position on the table: cell c (0 ≤ c < cells) and fraction f ∈ [0, 1] within it.
+  // A position on the table: cell c (0 ≤ c < cells) and fraction f ∈ [0, 1] within it. An
+  // aggregate without initializers, so that the casting loops' arrays of them cost nothing.
   struct Pos {
-    int cell = 0;
-    double f = 0;
+    int cell;
+    double f;
   };
 
   // Nodes x0 + n·(x1 − x0)/cells for n = 0 … cells, with their linear-light colour and opacity
@@ -69,6 +70,13 @@ class Preintegration {
   // Composites the interval from position a to position b, `length` reference lengths long,
   // behind what seg holds; the colour is scaled by `shade`.
   void addInterval(Pos a, Pos b, double length, SegmentAccum* seg, double shade = 1) const;
+  // The n intervals pos[l] → pos[l + 1], length[l] reference lengths long, each as
+  // addInterval without shading, with AVX2 and FMA (render/q8_kernel.cc, its only caller, defines
+  // it; it runs only where the CPU has them): the same numbers but for the rounding of fused
+  // multiply-adds and of libmvec's exp. Stops after the interval that leaves seg->t ≤ stopT;
+  // returns the intervals taken. n ≤ 8.
+  int addIntervalsAvx2(const Pos* pos, const double* length, int n, double stopT,
+                       SegmentAccum* seg) const;
 
   // The running integrals at a position: T (x units × extinction per reference length) and K.
   double runningExtinction(Pos p) const;

@@ -14,6 +14,8 @@
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
 #define AMRCAST_HAVE_AVX2_KERNEL 1
+// glibc's libmvec: exp in four double lanes, the AVX2 variant (linked through libm).
+extern "C" __attribute__((target("avx2"))) __m256d _ZGVdN4v_exp(__m256d x);
 #endif
 
 namespace amrcast::render {
@@ -236,18 +238,12 @@ class Avx2Classifier {
                            _mm256_cvtpd_ps(_mm256_fmadd_pd(t0, dv, ov)));
   }
 
-  // The values at the ray parameters t[0 … n) (n ≤ 8), stored in q[0 … n).
-  __attribute__((target("avx2,fma"))) void storeAt(const double* t, int n, float* q) const {
-    alignas(32) float u[kPacket], v[kPacket], w[kPacket];
-    for (int l = 0; l < kPacket; ++l) {
-      const double tl = t[l < n ? l : n - 1];
-      u[l] = static_cast<float>(r_.ox + tl * r_.dx);
-      v[l] = static_cast<float>(r_.oy + tl * r_.dy);
-      w[l] = static_cast<float>(r_.oz + tl * r_.dz);
-    }
-    alignas(32) float out[kPacket];
-    _mm256_store_ps(out, valuesAt(_mm256_load_ps(u), _mm256_load_ps(v), _mm256_load_ps(w)));
-    for (int l = 0; l < n; ++l) q[l] = out[l];
+  // The values at the ray parameters t[0 … 8) (32-byte aligned), stored in q[0 … 8), positions
+  // as in values().
+  __attribute__((target("avx2,fma"))) void storeAt(const double* t, float* q) const {
+    const __m256d t0 = _mm256_load_pd(t), t1 = _mm256_load_pd(t + 4);
+    _mm256_storeu_ps(q, valuesAt(axis(t0, t1, r_.ox, r_.dx), axis(t0, t1, r_.oy, r_.dy),
+                                 axis(t0, t1, r_.oz, r_.dz)));
   }
 
   // The values at block-local positions (cell units).
@@ -310,36 +306,47 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
                 static_cast<float>(r.oz + t * r.dz)));
 }
 
-// castQ8Preintegrated, with `values(t, n, q)` filling q[0 … n) with the values at the ray
-// parameters t[0 … n), n ≤ 8: the chord's entry, its t_k and its exit, in packets of eight.
-template <typename Values>
+// castQ8Preintegrated, with `values(t, q)` filling q[0 … 8) with the values at the ray
+// parameters t[0 … 8): the chord's entry, its t_k and its exit, in packets of eight (the last
+// packet padded with the exit); `add(pos, length, m, seg)` composites the m intervals
+// pos[l] → pos[l + 1], length[l] reference lengths long, stopping after one that leaves
+// seg->t ≤ ray.stopT, and returns how many it took. Software-pipelined like castAvx2: the values
+// of packet p + 1 are found before packet p is composited.
+template <typename Values, typename Add>
 [[gnu::always_inline]] inline std::int64_t preintegrate(const Q8Ray& r, const Preintegration& table,
                                                         double t0, double t1, double k0, double k1,
                                                         double invRef, SegmentAccum* seg,
-                                                        Values&& values) {
-  double t[kPacket];
-  float q[kPacket];
-  Preintegration::Pos prev;
+                                                        Values&& values, Add&& add) {
+  alignas(32) double t[2][kPacket];
+  alignas(32) float q[2][kPacket];
+  double length[kPacket];
+  Preintegration::Pos pos[kPacket + 1];  // pos[0]: the value before the packet
+  const double total = k1 - k0 + 2;      // entry, t_k, exit
+  auto packet = [&](double i, double* tp, float* qp) {
+    for (int l = 0; l < kPacket; ++l) {
+      const double m = i + l;
+      tp[l] = m == 0 ? t0 : m + 1 >= total ? t1 : (k0 + m - 1) * r.step;
+    }
+    values(tp, qp);
+  };
+  packet(0, t[0], q[0]);
   double prevT = t0;
   std::int64_t count = 0;
-  const double total = k1 - k0 + 2;  // entry, t_k, exit
-  for (double i = 0; i < total; i += kPacket) {
+  int cur = 0;
+  for (double i = 0; i < total; i += kPacket, cur ^= 1) {
+    if (i + kPacket < total) packet(i + kPacket, t[cur ^ 1], q[cur ^ 1]);
     const int n = static_cast<int>(std::min<double>(kPacket, total - i));
+    const double* tc = t[cur];
     for (int l = 0; l < n; ++l) {
-      const double m = i + l;
-      t[l] = m == 0 ? t0 : m + 1 == total ? t1 : (k0 + m - 1) * r.step;
+      pos[l + 1] = table.locate(q[cur][l]);
+      length[l] = (tc[l] - (l == 0 ? prevT : tc[l - 1])) * invRef;
     }
-    values(t, n, q);
-    for (int l = 0; l < n; ++l) {
-      const Preintegration::Pos cur = table.locate(q[l]);
-      ++count;
-      if (count > 1) {
-        table.addInterval(prev, cur, (t[l] - prevT) * invRef, seg);
-        if (seg->t <= r.stopT) return count;
-      }
-      prev = cur;
-      prevT = t[l];
-    }
+    const int first = i == 0 ? 1 : 0;  // the entry ends no interval
+    const int taken = add(pos + first, length + first, n - first, seg);
+    count += first + taken;
+    if (taken < n - first || seg->t <= r.stopT) return count;
+    pos[0] = pos[n];
+    prevT = tc[n - 1];
   }
   return count;
 }
@@ -351,8 +358,12 @@ __attribute__((target("avx2,fma"))) std::int64_t preintegrateAvx2(const Q8Ray& r
                                                                   double k1, double invRef,
                                                                   SegmentAccum* seg) {
   const Avx2Classifier classify(r);
-  return preintegrate(r, table, t0, t1, k0, k1, invRef, seg,
-                      [&](const double* t, int n, float* q) { classify.storeAt(t, n, q); });
+  return preintegrate(
+      r, table, t0, t1, k0, k1, invRef, seg,
+      [&](const double* t, float* q) { classify.storeAt(t, q); },
+      [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
+        return table.addIntervalsAvx2(pos, length, m, r.stopT, s);
+      });
 }
 #endif
 
@@ -362,6 +373,103 @@ bool fitsInt32(const Q8Ray& r) {
 }
 
 }  // namespace
+
+#ifdef AMRCAST_HAVE_AVX2_KERNEL
+// addInterval for up to eight intervals at once, in two passes. First, per interval, its four
+// integrals (τ and the three c·τ, which Node holds as four packed doubles) in one register.
+// Then the depths, the exponentials (glibc's libmvec, four lanes) and the colour weights for
+// all of them, with no branch on their values: an interval that addInterval would leave out
+// gets α = 0, which composites to the same bits as leaving it out (t·0 adds +0; t − t·0 = t).
+// Last, the compositing, one interval after the other. An interval that reaches an opaque
+// table cell takes addOpaque, as in addInterval.
+__attribute__((target("avx2,fma"))) int Preintegration::addIntervalsAvx2(const Pos* pos,
+                                                                         const double* length,
+                                                                         int n, double stopT,
+                                                                         SegmentAccum* seg) const {
+  constexpr int kMax = 8;
+  alignas(32) double s[kMax][4];  // the integrals over each interval
+  alignas(32) double s0[kMax] = {}, width[kMax], len[kMax] = {};
+  int opaque[kMax];  // −1, or 1 (rising) / 0 (falling) for an interval that reaches an opaque cell
+  double opaqueDx[kMax];
+  for (int l = 0; l < kMax; ++l) width[l] = 1;
+  for (int l = 0; l < n; ++l) {
+    const Pos a = pos[l], b = pos[l + 1];
+    const bool up = a.cell < b.cell || (a.cell == b.cell && a.f <= b.f);
+    const int loCell = up ? a.cell : b.cell, hiCell = up ? b.cell : a.cell;
+    const double loF = up ? a.f : b.f, hiF = up ? b.f : a.f;
+    const double dx = (1 - loF) + (hiCell - loCell - 1) + hiF;
+    opaque[l] = -1;
+    if (anyOpaque_ && length[l] > 0 &&
+        (up ? opaqueAbove_[loCell] <= hiCell : opaqueBelow_[hiCell] >= loCell)) {
+      opaque[l] = up ? 1 : 0, opaqueDx[l] = dx;
+      continue;
+    }
+    __m256d v;
+    if (dx < 1e-3) {
+      // Nearly equal ends: the integrands at the midpoint (see addInterval).
+      const double m = 0.5 * (loCell + loF + hiCell + hiF);
+      const int c = std::min(static_cast<int>(m), cells_ - 1);
+      const __m256d p = _mm256_loadu_pd(nodes_[c].val), q = _mm256_loadu_pd(nodes_[c + 1].val);
+      v = _mm256_fmadd_pd(_mm256_set1_pd(m - c), _mm256_sub_pd(q, p), p);
+    } else {
+      const Node &n0 = nodes_[loCell], &n1 = nodes_[loCell + 1];
+      const Node &m0 = nodes_[hiCell], &m1 = nodes_[hiCell + 1];
+      const __m256d v0 = _mm256_loadu_pd(n0.val), v1 = _mm256_loadu_pd(n1.val);
+      const __m256d w0 = _mm256_loadu_pd(m0.val), w1 = _mm256_loadu_pd(m1.val);
+      const __m256d fromLo = _mm256_mul_pd(
+          _mm256_set1_pd(1 - loF),
+          _mm256_fmadd_pd(_mm256_set1_pd(0.5 * (1 + loF)), _mm256_sub_pd(v1, v0), v0));
+      const __m256d toHi =
+          _mm256_mul_pd(_mm256_set1_pd(hiF),
+                        _mm256_fmadd_pd(_mm256_set1_pd(0.5 * hiF), _mm256_sub_pd(w1, w0), w0));
+      const __m256d cells = _mm256_sub_pd(_mm256_loadu_pd(m0.cum), _mm256_loadu_pd(n1.cum));
+      v = _mm256_add_pd(_mm256_add_pd(fromLo, cells), toHi);
+      width[l] = dx;
+    }
+    _mm256_store_pd(s[l], v);
+    s0[l] = _mm256_cvtsd_f64(v), len[l] = length[l];  // not read back from s: no store stall
+  }
+  alignas(32) double alpha[kMax], weight[kMax];
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1);
+  for (int h = 0; h < n; h += 4) {
+    const __m256d x = _mm256_load_pd(s0 + h), L = _mm256_load_pd(len + h);
+    const __m256d depth = _mm256_div_pd(_mm256_mul_pd(L, x), _mm256_load_pd(width + h));
+    // addInterval's tests: ∫τ > 0 and depth > 0 (false for NaN; so for a length ≤ 0 too). A
+    // lane that fails them gets depth 0, so α = 1 − exp(0) = 0 and weight 0 / 1 = 0.
+    const __m256d live =
+        _mm256_and_pd(_mm256_cmp_pd(x, zero, _CMP_GT_OQ), _mm256_cmp_pd(depth, zero, _CMP_GT_OQ));
+    const __m256d a =
+        _mm256_sub_pd(one, _ZGVdN4v_exp(_mm256_sub_pd(zero, _mm256_and_pd(live, depth))));
+    _mm256_store_pd(alpha + h, a);
+    _mm256_store_pd(weight + h, _mm256_div_pd(a, _mm256_blendv_pd(one, x, live)));
+  }
+  __m256d acc = _mm256_loadu_pd(&seg->r);
+  double t = seg->t;
+  for (int l = 0; l < n; ++l) {
+    if (__builtin_expect(opaque[l] >= 0, 0)) {
+      _mm256_storeu_pd(&seg->r, acc);
+      seg->t = t;
+      addOpaque(pos[l], pos[l + 1], opaque[l] == 1, opaqueDx[l], length[l], seg, 1);
+      acc = _mm256_loadu_pd(&seg->r);
+      t = seg->t;
+    } else {
+      // s · α/∫τ is (α, R, G, B): rotated to (R, G, B, ·) and α put back exactly.
+      const __m256d v = _mm256_mul_pd(_mm256_load_pd(s[l]), _mm256_set1_pd(weight[l]));
+      const __m256d c =
+          _mm256_blend_pd(_mm256_permute4x64_pd(v, 0x39), _mm256_set1_pd(alpha[l]), 8);
+      acc = _mm256_fmadd_pd(_mm256_set1_pd(t), c, acc);
+      t -= t * alpha[l];
+    }
+    if (t <= stopT) {
+      n = l + 1;
+      break;
+    }
+  }
+  _mm256_storeu_pd(&seg->r, acc);
+  seg->t = t;
+  return n;
+}
+#endif
 
 void sampleQ8(const Q8Ray& r, double t, double w, SegmentAccum* seg) {
   const float q = trilinear(
@@ -414,9 +522,18 @@ std::int64_t castQ8Preintegrated(const Q8Ray& r, const Preintegration& table, do
 #else
   (void)simd;
 #endif
-  return preintegrate(r, table, t0, t1, k0, k1, invRef, seg, [&](const double* t, int n, float* q) {
-    for (int l = 0; l < n; ++l) q[l] = valueAt(r, t[l]);
-  });
+  return preintegrate(
+      r, table, t0, t1, k0, k1, invRef, seg,
+      [&](const double* t, float* q) {
+        for (int l = 0; l < kPacket; ++l) q[l] = valueAt(r, t[l]);
+      },
+      [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
+        for (int l = 0; l < m; ++l) {
+          table.addInterval(pos[l], pos[l + 1], length[l], s);
+          if (s->t <= r.stopT) return l + 1;
+        }
+        return m;
+      });
 }
 
 std::int64_t castQ8(const Q8Ray& ray, double k0, double k1, double wFirst, double wLast,

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
+#include "render/q8_kernel.h"
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
 #include "tests/render/render_test_util.h"
@@ -135,6 +137,62 @@ TEST(Preintegration, AnIntervalThatReachesOpacityOneEndsTheRayThere) {
   const TransferFunction peak({{0, {1, 1, 1, 0}}, {0.50001, {1, 1, 1, 1}}, {1, {1, 1, 1, 0}}});
   const Preintegration pp = Preintegration::forFloat(peak, 0, 1, 16);
   EXPECT_EQ(one(pp, 0.2, 0.8, 1e-9).a, 1.0);
+}
+
+// The AVX2 kernel's batch of intervals against addInterval one at a time: ends equal, nearly
+// equal, on nodes and anywhere, lengths from 0 to 1e3 reference lengths, tables with and without
+// opaque cells, with and without early termination. Only rounding may differ.
+TEST(Preintegration, BatchesOfIntervalsMatchOneAtATime) {
+  if (!q8KernelSimd()) GTEST_SKIP() << "no AVX2 on this CPU";
+  const TransferFunction step(
+      {{0, {0, 1, 0, 0}}, {0.5, {0, 1, 0, 0.2f}}, {0.5, {1, 0, 0, 1}}, {1, {1, 0, 0, 1}}});
+  const Preintegration tables[] = {
+      Preintegration::forFloat(ramp(), 0, 1), Preintegration::forFloat(step, 0, 1),
+      Preintegration::forQ8(
+          tableFor(TransferFunction::preset("density", 0, 1),
+                   dataset::Quantizer::make(dataset::Mapping::kLinear, 0, 1, 0)))};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  int opaqueSeen = 0, stoppedEarly = 0;
+  for (const Preintegration& p : tables) {
+    const double hi = p.x1();
+    for (int trial = 0; trial < 3000; ++trial) {
+      const int n = 1 + trial % 8;
+      Pos pos[9];
+      double length[8];
+      double x = u(rng) * hi;
+      pos[0] = p.locate(x);
+      for (int l = 0; l < n; ++l) {
+        const int kind = static_cast<int>(rng() % 5);
+        x = kind == 0   ? x
+            : kind == 1 ? std::min(hi, x + 1e-13)
+            : kind == 2 ? std::round(u(rng) * p.cells()) * hi / p.cells()
+                        : u(rng) * hi;
+        pos[l + 1] = p.locate(x);
+        const int lk = static_cast<int>(rng() % 6);
+        length[l] = lk == 0 ? 0 : lk == 1 ? 1e-6 : lk == 2 ? 1e3 : u(rng) * 2;
+      }
+      for (double stopT : {-1.0, 0.5}) {
+        SegmentAccum one, batch;
+        int taken = 0;
+        for (int l = 0; l < n; ++l) {
+          p.addInterval(pos[l], pos[l + 1], length[l], &one);
+          ++taken;
+          if (one.t <= stopT) break;
+        }
+        const int batchTaken = p.addIntervalsAvx2(pos, length, n, stopT, &batch);
+        ASSERT_EQ(batchTaken, taken) << trial;
+        stoppedEarly += taken < n ? 1 : 0;
+        opaqueSeen += one.t == 0 ? 1 : 0;
+        for (auto [a, b] :
+             {std::pair{one.r, batch.r}, std::pair{one.g, batch.g}, std::pair{one.b, batch.b},
+              std::pair{one.a, batch.a}, std::pair{one.t, batch.t}})
+          ASSERT_NEAR(a, b, 1e-13 + 1e-12 * std::fabs(a)) << trial << " " << n;
+      }
+    }
+  }
+  EXPECT_GT(opaqueSeen, 100);
+  EXPECT_GT(stoppedEarly, 100);
 }
 
 TEST(Preintegration, LogScaleOverThirtyDecadesEachWay) {

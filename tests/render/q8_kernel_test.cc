@@ -301,20 +301,23 @@ TEST(Q8Kernel, WholeImagesAgreeWithAndWithoutSimd) {
   const TransferFunction tf = TransferFunction::preset("density", 0, 1);
   for (Sampling s : {Sampling::kUniform, Sampling::kAdaptive}) {
     for (double et : {1.0, 0.9}) {
-      RenderOptions o;
-      o.sampling = s;
-      o.stepFactor = 0.3;
-      o.earlyTermination = et;
-      RenderStats withStats, withoutStats;
-      const Image with = renderVolume(v, cam, tf, o, &withStats);
-      o.simd = false;
-      const Image without = renderVolume(v, cam, tf, o, &withoutStats);
-      float worst = 0;
-      for (std::size_t i = 0; i < with.rgba.size(); ++i)
-        worst = std::max(worst, std::fabs(with.rgba[i] - without.rgba[i]));
-      EXPECT_LT(worst, 1e-6) << int(s) << " " << et;
-      EXPECT_EQ(withStats.samples, withoutStats.samples);
-      EXPECT_GT(withStats.samples, 10000u);
+      for (Integration integration : {Integration::kPoint, Integration::kPreintegrated}) {
+        RenderOptions o;
+        o.sampling = s;
+        o.stepFactor = 0.3;
+        o.earlyTermination = et;
+        o.integration = integration;
+        RenderStats withStats, withoutStats;
+        const Image with = renderVolume(v, cam, tf, o, &withStats);
+        o.simd = false;
+        const Image without = renderVolume(v, cam, tf, o, &withoutStats);
+        float worst = 0;
+        for (std::size_t i = 0; i < with.rgba.size(); ++i)
+          worst = std::max(worst, std::fabs(with.rgba[i] - without.rgba[i]));
+        EXPECT_LT(worst, 1e-6) << int(s) << " " << et << " " << toString(integration);
+        EXPECT_EQ(withStats.samples, withoutStats.samples);
+        EXPECT_GT(withStats.samples, 10000u);
+      }
     }
   }
 }
