@@ -140,7 +140,8 @@ TEST(Preintegration, AnIntervalThatReachesOpacityOneEndsTheRayThere) {
 }
 
 // The AVX2 kernel's batch of intervals against addInterval one at a time: ends equal, nearly
-// equal, on nodes and anywhere, lengths from 0 to 1e3 reference lengths, tables with and without
+// equal, on nodes and anywhere, lengths from 0 to 1e3 reference lengths (and the lengths ≤ 0 and
+// NaN that addInterval ignores), tables with and without
 // opaque cells, with and without early termination. Only rounding may differ.
 TEST(Preintegration, BatchesOfIntervalsMatchOneAtATime) {
   if (!q8KernelSimd()) GTEST_SKIP() << "no AVX2 on this CPU";
@@ -169,8 +170,14 @@ TEST(Preintegration, BatchesOfIntervalsMatchOneAtATime) {
             : kind == 2 ? std::round(u(rng) * p.cells()) * hi / p.cells()
                         : u(rng) * hi;
         pos[l + 1] = p.locate(x);
-        const int lk = static_cast<int>(rng() % 6);
-        length[l] = lk == 0 ? 0 : lk == 1 ? 1e-6 : lk == 2 ? 1e3 : u(rng) * 2;
+        // Lengths ≤ 0 and NaN (which no caller passes) add nothing in both.
+        const int lk = static_cast<int>(rng() % 8);
+        length[l] = lk == 0   ? 0
+                    : lk == 1 ? 1e-6
+                    : lk == 2 ? 1e3
+                    : lk == 3 ? -1
+                    : lk == 4 ? std::nan("")
+                              : u(rng) * 2;
       }
       for (double stopT : {-1.0, 0.5}) {
         SegmentAccum one, batch;
