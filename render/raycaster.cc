@@ -460,18 +460,25 @@ class Tracer {
   }
 
   // The current ray in the 8-bit brick's cell coordinates.
+  // Every field written once (no zero-fill first: a `rep stos` per segment showed in profiles).
   Q8Ray q8Ray(const VolumeBlock& b, const BlockConstants& bk, double stopT) const {
-    Q8Ray r;
-    r.brick = b.q8;
-    r.nx = static_cast<int>(b.verts.i), r.ny = static_cast<int>(b.verts.j);
-    r.nz = static_cast<int>(b.verts.k);
     const Vec3& inv = bk.inverseCell;
-    r.ox = (pr_->ray.o.x - b.box.lo.x) * inv.x, r.dx = pr_->ray.d.x * inv.x;
-    r.oy = (pr_->ray.o.y - b.box.lo.y) * inv.y, r.dy = pr_->ray.d.y * inv.y;
-    r.oz = (pr_->ray.o.z - b.box.lo.z) * inv.z, r.dz = pr_->ray.d.z * inv.z;
-    r.step = bk.step;
-    r.stopT = stopT;
-    return r;
+    const Vec3 &o = pr_->ray.o, &d = pr_->ray.d, &lo = b.box.lo;
+    return {b.q8,
+            static_cast<int>(b.verts.i),
+            static_cast<int>(b.verts.j),
+            static_cast<int>(b.verts.k),
+            (o.x - lo.x) * inv.x,
+            (o.y - lo.y) * inv.y,
+            (o.z - lo.z) * inv.z,
+            d.x * inv.x,
+            d.y * inv.y,
+            d.z * inv.z,
+            bk.step,
+            nullptr,
+            nullptr,
+            stopT,
+            0};
   }
 
   // The block's own segment of the current ray over [t0, t1), sampled in [live0, live1].
