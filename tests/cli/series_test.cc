@@ -226,8 +226,14 @@ TEST(Series, AKilledConversionLeavesAValidSeries) {
   test::CommandResult again =
       test::run(test::tool("amrcast-convert") + files(d + "/run", 0, 40) + " -o " + d + "/S");
   ASSERT_EQ(again.exitCode, 0) << again.err;
-  EXPECT_NE(again.out.find(std::to_string(s.steps.size()) + " already there"), std::string::npos)
-      << again.out;
+  // Every step series.json listed is kept. So may be one more: a step's folder is complete
+  // before series.json is rewritten to list it, and the kill can fall between the two.
+  const std::size_t at = again.out.find(" already there");
+  ASSERT_NE(at, std::string::npos) << again.out;
+  const std::size_t from = again.out.find_last_of(", ", at - 1) + 1;
+  const std::size_t kept = std::stoul(again.out.substr(from, at - from));
+  EXPECT_GE(kept, s.steps.size()) << again.out;
+  EXPECT_LE(kept, s.steps.size() + 1) << again.out;
   EXPECT_TRUE(dataset::readSeries(d + "/S").oneQuantization);
   for (const auto& e : fs::directory_iterator(d + "/S"))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
