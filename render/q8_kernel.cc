@@ -306,12 +306,13 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
                 static_cast<float>(r.oz + t * r.dz)));
 }
 
-// castQ8Preintegrated, with `values(t, q)` filling q[0 … 8) with the values at the ray
-// parameters t[0 … 8): the chord's entry, its t_k and its exit, in packets of eight (the last
-// packet padded with the exit); `add(pos, length, m, seg)` composites the m intervals
-// pos[l] → pos[l + 1], length[l] reference lengths long, stopping after one that leaves
-// seg->t ≤ ray.stopT, and returns how many it took. Software-pipelined like castAvx2: the values
-// of packet p + 1 are found before packet p is composited.
+// castQ8Preintegrated, with `values(t, n, q)` filling at least q[0 … n) with the values at the
+// ray parameters t[0 … 8): the chord's entry, its t_k and its exit, in packets of eight (the
+// last packet, of n < 8, padded with the exit, so that the AVX2 version may take all eight);
+// `add(pos, length, m, seg)` composites the m intervals pos[l] → pos[l + 1], length[l] reference
+// lengths long, stopping after one that leaves seg->t ≤ ray.stopT, and returns how many it took.
+// Software-pipelined like castAvx2: the values of packet p + 1 are found before packet p is
+// composited.
 template <typename Values, typename Add>
 [[gnu::always_inline]] inline std::int64_t preintegrate(const Q8Ray& r, const Preintegration& table,
                                                         double t0, double t1, double k0, double k1,
@@ -327,7 +328,7 @@ template <typename Values, typename Add>
       const double m = i + l;
       tp[l] = m == 0 ? t0 : m + 1 >= total ? t1 : (k0 + m - 1) * r.step;
     }
-    values(tp, qp);
+    values(tp, static_cast<int>(std::min<double>(kPacket, total - i)), qp);
   };
   packet(0, t[0], q[0]);
   double prevT = t0;
@@ -360,7 +361,7 @@ __attribute__((target("avx2,fma"))) std::int64_t preintegrateAvx2(const Q8Ray& r
   const Avx2Classifier classify(r);
   return preintegrate(
       r, table, t0, t1, k0, k1, invRef, seg,
-      [&](const double* t, float* q) { classify.storeAt(t, q); },
+      [&](const double* t, int, float* q) { classify.storeAt(t, q); },
       [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
         return table.addIntervalsAvx2(pos, length, m, r.stopT, s);
       });
@@ -524,8 +525,8 @@ std::int64_t castQ8Preintegrated(const Q8Ray& r, const Preintegration& table, do
 #endif
   return preintegrate(
       r, table, t0, t1, k0, k1, invRef, seg,
-      [&](const double* t, float* q) {
-        for (int l = 0; l < kPacket; ++l) q[l] = valueAt(r, t[l]);
+      [&](const double* t, int n, float* q) {
+        for (int l = 0; l < n; ++l) q[l] = valueAt(r, t[l]);
       },
       [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
         for (int l = 0; l < m; ++l) {

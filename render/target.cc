@@ -39,8 +39,6 @@ double toDb(double rms) {
   return rms > 0 ? -20 * std::log10(rms) : 300;
 }
 
-// The RMS difference over all four channels (compareImages without its SSIM, which would cost
-// more than the probes).
 // The RMS of d(i) over the values of all four channels of a.
 template <typename Difference>
 double rmsOf(const Image& a, Difference&& d) {
@@ -52,6 +50,8 @@ double rmsOf(const Image& a, Difference&& d) {
   return a.rgba.empty() ? 0 : std::sqrt(sum / static_cast<double>(a.rgba.size()));
 }
 
+// The RMS difference over all four channels (compareImages without its SSIM, which would cost
+// more than the probes).
 double rmsDifference(const Image& a, const Image& b) {
   return rmsOf(a, [&](std::size_t i) { return static_cast<double>(a.rgba[i]) - b.rgba[i]; });
 }

@@ -190,7 +190,10 @@ TEST(Preintegration, BatchesOfIntervalsMatchOneAtATime) {
         const int batchTaken = p.addIntervalsAvx2(pos, length, n, stopT, &batch);
         ASSERT_EQ(batchTaken, taken) << trial;
         stoppedEarly += taken < n ? 1 : 0;
-        opaqueSeen += one.t == 0 ? 1 : 0;
+        // t = 0 exactly: an opaque cell (α = 1), not a long interval, where none is 1e3 long
+        // (a depth ≤ 2 · 16.6 leaves exp(−depth) far above the rounding of 1 − α).
+        const bool longOne = std::find(length, length + n, 1e3) != length + n;
+        opaqueSeen += one.t == 0 && !longOne ? 1 : 0;
         for (auto [a, b] :
              {std::pair{one.r, batch.r}, std::pair{one.g, batch.g}, std::pair{one.b, batch.b},
               std::pair{one.a, batch.a}, std::pair{one.t, batch.t}})
