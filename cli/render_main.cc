@@ -750,11 +750,12 @@ int sliceMain(Options& o, Scene& s) {
   return 0;
 }
 
-// --target-psnr: the probes' choice replaces the job's sampling settings, and is printed.
-void chooseForTarget(const Options& o, Scene& s) {
+// --target-psnr: the probes' choice replaces the job's sampling settings, and is printed; the
+// volume it was probed on is the render's.
+void chooseForTarget(const Options& o, Scene& s, render::ProbedVolume* probed) {
   const render::TargetChoice c =
-      render::chooseForTarget(o.folder, o.var, s.job.loadOptions(), s.tf, s.views.front(),
-                              s.job.renderOptions(), o.targetPsnr);
+      render::chooseForTarget(o.folder, o.var, s.job.loadOptions(), s.tf, s.views,
+                              s.job.renderOptions(), o.targetPsnr, probed);
   s.job.sampling = c.sampling;
   s.job.stepFactor = c.stepFactor;
   s.job.integration = c.integration;
@@ -774,10 +775,13 @@ int renderOne(Options& o, int argc, char** argv) {
   const render::ThreadPoolWarmUp warmUp(o.threads);
   Scene s = prepare(o, argc, argv, 1, false);
   if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
-  if (o.targetPsnr > 0) chooseForTarget(o, s);
+  render::ProbedVolume probed;
+  if (o.targetPsnr > 0) chooseForTarget(o, s, &probed);
   printWarnings(warnings(o, s));
-  render::LoadStats ls;
-  render::Volume vol = render::loadVolume(o.folder, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
+  render::LoadStats ls = probed.stats;
+  const render::Volume vol =
+      probed.volume ? std::move(*probed.volume)
+                    : render::loadVolume(o.folder, o.var, s.job.loadOptions(), s.tf, s.views, &ls);
   std::vector<render::ViewRecord> views;
   Progress progress(s.views.size() > 1);
   progress.begin("rendering views", s.views.size());

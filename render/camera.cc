@@ -81,33 +81,55 @@ double Camera::pixelWidth(double t) const {
   return 2 * t * std::tan(fovDeg * kPi / 360.0) / height;
 }
 
-bool Camera::project(Vec3 p, double* px, double* py) const {
-  const Vec3 f = forward();
-  const Vec3 r = normalize(cross(f, up));
-  const Vec3 u = cross(r, f);
-  const Vec3 q = p - eye;
-  const double z = dot(q, f);
-  const double aspect = static_cast<double>(width) / height;
-  double nx, ny;
-  if (ortho) {
-    const double hw = orthoWidth / 2, hh = hw / aspect;
-    nx = dot(q, r) / hw;
-    ny = dot(q, u) / hh;
-  } else {
-    if (z <= 0) return false;
-    const double th = std::tan(fovDeg * kPi / 360.0);
-    nx = dot(q, r) / (z * th * aspect);
-    ny = dot(q, u) / (z * th);
+namespace {
+
+// Camera::project with the camera's frame and field of view worked out once, for projecting
+// many points (the same numbers): a box's eight corners, a frame's blocks.
+class Projector {
+ public:
+  explicit Projector(const Camera& c)
+      : c_(c),
+        f_(c.forward()),
+        r_(normalize(cross(f_, c.up))),
+        u_(cross(r_, f_)),
+        aspect_(static_cast<double>(c.width) / c.height),
+        th_(c.ortho ? 0 : std::tan(c.fovDeg * kPi / 360.0)) {}
+
+  bool operator()(Vec3 p, double* px, double* py) const {
+    const Vec3 q = p - c_.eye;
+    const double z = dot(q, f_);
+    double nx, ny;
+    if (c_.ortho) {
+      const double hw = c_.orthoWidth / 2, hh = hw / aspect_;
+      nx = dot(q, r_) / hw;
+      ny = dot(q, u_) / hh;
+    } else {
+      if (z <= 0) return false;
+      nx = dot(q, r_) / (z * th_ * aspect_);
+      ny = dot(q, u_) / (z * th_);
+    }
+    *px = (nx + 1) / 2 * c_.width;
+    *py = (1 - ny) / 2 * c_.height;
+    return true;
   }
-  *px = (nx + 1) / 2 * width;
-  *py = (1 - ny) / 2 * height;
-  return true;
+
+ private:
+  const Camera& c_;
+  Vec3 f_, r_, u_;
+  double aspect_, th_;
+};
+
+}  // namespace
+
+bool Camera::project(Vec3 p, double* px, double* py) const {
+  return Projector(*this)(p, px, py);
 }
 
 int Camera::screenBounds(const Box3& b, double* x0, double* y0, double* x1, double* y1) const {
   *x0 = *y0 = 1e300;
   *x1 = *y1 = -1e300;
   int front = 0;
+  const Projector project(*this);
   for (int c = 0; c < 8; ++c) {
     const Vec3 p{(c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z};
     double px, py;

@@ -754,13 +754,15 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
   const int tx0 = (tile % tiles.across) * S, ty0 = (tile / tiles.across) * S;
   const int tx1 = std::min(tx0 + S, tiles.width), ty1 = std::min(ty0 + S, tiles.height);
   if (tiles.lists[static_cast<std::size_t>(tile)].empty()) return;  // the image starts clear
-  double acc[S * S][4] = {};
-  bool done[S * S] = {};
+  // Only the pixels of the tile inside the image are ever read: set as their rays are made.
+  double acc[S * S][4];
+  bool done[S * S];
   PixelRay* rays = tr.tileRays(S * S);
   int live = 0;
   for (int y = ty0; y < ty1; ++y) {
     for (int x = tx0; x < tx1; ++x) {
       const int p = (y - ty0) * S + (x - tx0);
+      acc[p][0] = acc[p][1] = acc[p][2] = acc[p][3] = 0;
       rays[p] = tr.prepare(x, y);
       done[p] = !rays[p].hit;
       live += rays[p].hit ? 1 : 0;

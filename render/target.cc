@@ -279,8 +279,10 @@ double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples) {
 
 TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                              const LoadOptions& load, const TransferFunction& tf,
-                             const Camera& view, const RenderOptions& base, double targetDb) {
+                             const std::vector<Camera>& views, const RenderOptions& base,
+                             double targetDb, ProbedVolume* probed) {
   const auto start = std::chrono::steady_clock::now();
+  const Camera& view = views.front();
   // The probes run side by side in TBB's loops: kept to --threads like the render.
   const auto limit = limitThreads(base.threads);
   Camera probe = view;
@@ -303,7 +305,9 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   s.etBound = 1 - o.earlyTermination;
   LoadOptions lq = load;
   lq.data = DataKind::kQ8;
-  const Volume q8 = loadVolume(folder, var, lq, tf, view, nullptr);
+  LoadStats q8Stats, fltStats;
+  auto q8Volume = std::make_unique<Volume>(loadVolume(folder, var, lq, tf, views, &q8Stats));
+  const Volume& q8 = *q8Volume;
   // The 8-bit cache's error: estimated from q8 probes; measured (a q8 probe against a float
   // one, where levels.vdb holds the data) when the estimate comes within 3 dB of the target.
   std::unique_ptr<Volume> flt;
@@ -313,7 +317,7 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   if (toDb(cap) < targetDb + kMarginDb + 3) try {
       LoadOptions lf = load;
       lf.data = DataKind::kFloat;
-      flt = std::make_unique<Volume>(loadVolume(folder, var, lf, tf, view, nullptr));
+      flt = std::make_unique<Volume>(loadVolume(folder, var, lf, tf, views, &fltStats));
       RenderOptions p = o;
       p.stepFactor = 1;
       Image a, b;
@@ -343,7 +347,14 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
     throw UsageError(msg);
   }
   TargetChoice c = fastestOf(s.met);
-  c.probeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (probed) {
+    const bool q = c.data == DataKind::kQ8;
+    probed->volume = q ? std::move(q8Volume) : std::move(flt);
+    probed->stats = q ? q8Stats : fltStats;
+    c.loadSeconds = probed->stats.seconds;
+  }
+  c.probeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
+                   c.loadSeconds;
   c.probes = s.probes;
   c.cacheErrorDb = toDb(cap);
   c.cacheMeasured = measured;

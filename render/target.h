@@ -9,6 +9,7 @@
 // tiles' thread time scaled by the pixel count and over the threads.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,9 +28,10 @@ struct TargetChoice {
   double earlyTermination = 0.99;
   double predictedPsnr = 0;  // dB
   double predictedSeconds = 0;
-  double probeSeconds = 0;  // the whole choice: loading, probes, comparisons
+  double probeSeconds = 0;  // the whole choice (loading, probes, comparisons) but loadSeconds
   int probes = 0;
-  double cacheErrorDb = 0;       // the 8-bit cache's error (as a PSNR) taken into account
+  double loadSeconds = 0;   // of the volume handed to the render (ProbedVolume), not in the above
+  double cacheErrorDb = 0;  // the 8-bit cache's error (as a PSNR) taken into account
   bool cacheMeasured = false;    // against float data, or estimated from q8 probes
   std::string describe() const;  // "adaptive sampling, step 1, point, q8 data, …"
 };
@@ -59,11 +61,26 @@ double probeSecondsFor(const std::vector<ProbeCost>& probes, double samples);
 // (it does all that work and more). A default TargetChoice when `met` is empty.
 TargetChoice fastestOf(const std::vector<TargetChoice>& met);
 
+// The volume the chosen setting's data was probed on, loaded as the render loads it (with every
+// view of the job), so that the render takes it instead of loading it again.
+struct ProbedVolume {
+  std::unique_ptr<Volume> volume;  // null: the choice's data was not loaded
+  LoadStats stats;
+};
+
 // Loads the q8 volume (and the float one when the 8-bit cap is in the way and levels.vdb holds
-// the data) and probes. Throws UsageError when no setting tried is predicted to reach the
-// target, naming what the best one reaches.
+// the data) for `views` and probes the first view. Throws UsageError when no setting tried is
+// predicted to reach the target, naming what the best one reaches. With `probed`, hands over
+// the volume of the chosen data; its load is then the render's, and not in probeSeconds.
 TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
                              const LoadOptions& load, const TransferFunction& tf,
-                             const Camera& view, const RenderOptions& base, double targetDb);
+                             const std::vector<Camera>& views, const RenderOptions& base,
+                             double targetDb, ProbedVolume* probed = nullptr);
+inline TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
+                                    const LoadOptions& load, const TransferFunction& tf,
+                                    const Camera& view, const RenderOptions& base,
+                                    double targetDb) {
+  return chooseForTarget(folder, var, load, tf, std::vector<Camera>{view}, base, targetDb);
+}
 
 }  // namespace amrcast::render

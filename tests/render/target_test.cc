@@ -118,6 +118,44 @@ TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
   }
 }
 
+// With `probed`, the choice hands over the volume of the data it chose, loaded as the render
+// loads it (for every view of the job, though only the first is probed): rendering it gives the
+// image a fresh load gives, for a q8 choice and for a float one.
+TEST(TargetPsnr, TheProbedVolumeIsTheOneTheRenderWouldLoad) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "target-probed");
+  const Volume v = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
+  const TransferFunction tf = TransferFunction::preset("density", v.quantizer.min, v.quantizer.max);
+  const Camera whole = Camera::frame(v.domain, 64, 64);
+  Camera close = whole;  // sees a part of the domain: its load alone culls blocks
+  close.eye = {0.9, 0.6, 1.5}, close.lookAt = {-0.4, 0, 0}, close.fovDeg = 20;
+  const std::vector<Camera> views = {close, whole};
+  LoadStats closeOnly;
+  loadVolume(ds, "dens", {}, tf, close, &closeOnly);
+  std::vector<DataKind> chosen;
+  for (double target : {45.0, 72.0}) {
+    ProbedVolume probed;
+    const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, views, {}, target, &probed);
+    chosen.push_back(c.data);
+    ASSERT_TRUE(probed.volume) << target;
+    LoadOptions lo;
+    lo.data = c.data;
+    LoadStats freshStats;
+    const Volume fresh = loadVolume(ds, "dens", lo, tf, views, &freshStats);
+    EXPECT_EQ(probed.stats.loaded, freshStats.loaded) << target;
+    EXPECT_LT(closeOnly.loaded, freshStats.loaded) << "the first view's load alone holds less";
+    EXPECT_EQ(c.loadSeconds, probed.stats.seconds);
+    RenderOptions o;
+    o.sampling = c.sampling, o.stepFactor = c.stepFactor, o.integration = c.integration;
+    o.earlyTermination = c.earlyTermination;
+    for (const Camera& cam : views) {
+      EXPECT_EQ(renderVolume(*probed.volume, cam, tf, o).rgba, renderVolume(fresh, cam, tf, o).rgba)
+          << target << " " << toString(c.integration) << " step " << c.stepFactor;
+    }
+  }
+  EXPECT_EQ(chosen, (std::vector<DataKind>{DataKind::kQ8, DataKind::kFloat}))
+      << "45 dB is within the 8-bit cache's reach, 72 dB beyond it";
+}
+
 TEST(TargetPsnr, ATargetBeyondReachIsRefusedSayingWhatIsReachable) {
   const std::string ds = test::makeDataset(synth::bowShock({}), "target-beyond");
   const Volume v = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
