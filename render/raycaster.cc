@@ -299,10 +299,14 @@ class Tracer {
 
   const Volume& volume() const { return v_; }
 
-  // A buffer of n rays, kept for the tracer's life (a tile's rays).
-  PixelRay* tileRays(int n) {
-    tileRays_.resize(static_cast<std::size_t>(n));
-    return tileRays_.data();
+  // A buffer of n rays (a tile's), kept for the thread's life: a render makes a tracer per
+  // range of tiles, and a probe's ranges are single tiles, so a buffer per tracer cost an
+  // allocation and a 112 KiB clear per tile. A tile is cast without a break on its thread, so
+  // no other tile takes the buffer meanwhile.
+  static PixelRay* tileRays(int n) {
+    thread_local std::vector<PixelRay> rays;
+    if (rays.size() < static_cast<std::size_t>(n)) rays.resize(static_cast<std::size_t>(n));
+    return rays.data();
   }
 
   // The ray segments one block gives pixel (x, y): the block-edge overlay (if any) and the
@@ -633,7 +637,6 @@ class Tracer {
 
   const Volume& v_;
   const Camera& cam_;
-  std::vector<PixelRay> tileRays_;
   BlockConstants bc_;
   RayGenerator rays_;
   const TransferFunction& tf_;
