@@ -30,6 +30,7 @@
 #include "convert/derived.h"
 #include "convert/streamed_pass.h"
 #include "convert/uniform_mesh.h"
+#include "dataset/f32_cache.h"
 #include "dataset/float_grids.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
@@ -467,13 +468,36 @@ void recordCache(const Quantizer& q, const fs::path& dir, float vertexMin, float
   e.quantStep = q.step();
 }
 
-// Writes <var>.q8 from `source`.
+// With `floats`, <var>.f32 (the float bricks of `source`, for renders of float data without
+// OpenVDB) beside <var>.q8, which is written; without, none.
+void writeFloatCache(const Plan& p, const Q8Header& head, const fs::path& dir,
+                     const BrickSource& source, bool floats, dataset::ManifestVariable* entry) {
+  entry->f32File = floats ? dataset::f32FileName(entry->name) : "";
+  entry->f32Bytes = 0;
+  if (!floats) return;
+  const fs::path path = dir / entry->f32File;
+  dataset::F32Writer writer(path.string(), entry->name, p.blocks, head.brickVerts);
+  const std::size_t window = 4096;
+  std::vector<float> values;
+  for (std::size_t first = 0; first < p.blocks; first += window) {
+    const std::size_t count = std::min<std::size_t>(window, p.blocks - first);
+    values.resize(count * p.vertsPerBlock);
+    source(first, count, values.data());
+    for (std::size_t i = 0; i < count; ++i) writer.add(values.data() + i * p.vertsPerBlock);
+  }
+  const dataset::Q8File q8((dir / entry->q8File).string(), dataset::Q8File::Verify::kStructure);
+  writer.commit(q8.crc());
+  entry->f32Bytes = fileSize(path);
+}
+
+// Writes <var>.q8 from `source`, and with `floats` <var>.f32.
 void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const BrickSource& source,
-                float vertexMin, float vertexMax, dataset::ManifestVariable* entry) {
+                float vertexMin, float vertexMax, bool floats, dataset::ManifestVariable* entry) {
   entry->q8File = dataset::q8FileName(entry->name);
   dataset::Q8Writer writer((dir / entry->q8File).string(), head, p.blocks);
   encodeBricks(p, head.quantizer, source, 0, p.blocks, writer);
   writer.commit();
+  writeFloatCache(p, head, dir, source, floats, entry);
   recordCache(head.quantizer, dir, vertexMin, vertexMax, entry);
 }
 
@@ -483,7 +507,7 @@ void writeCache(const Plan& p, const Q8Header& head, const fs::path& dir, const 
 // bricks there, and rank 0 writes the header, table and checksum. The bytes of writeCache().
 void writeCacheShared(render::Communicator& comm, const Plan& p, const Q8Header& head,
                       const fs::path& dir, const BrickSource& source, float vertexMin,
-                      float vertexMax, dataset::ManifestVariable* entry) {
+                      float vertexMax, bool floats, dataset::ManifestVariable* entry) {
   entry->q8File = dataset::q8FileName(entry->name);
   const std::string file = (dir / entry->q8File).string();
   const auto [begin, end] = shareOf(&comm, p.blocks);
@@ -510,6 +534,8 @@ void writeCacheShared(render::Communicator& comm, const Plan& p, const Q8Header&
   const std::vector<render::Bytes> all = comm.gather(summary, 0);
   if (comm.rank() != 0) return;
   dataset::Q8Writer::finishShared(file, head, p.blocks, all);
+  // Rank 0 alone, as it writes levels.vdb: every rank's bricks are in the spill file.
+  writeFloatCache(p, head, dir, source, floats, entry);
   recordCache(head.quantizer, dir, vertexMin, vertexMax, entry);
 }
 
@@ -612,7 +638,7 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
 
   t0 = Clock::now();
   const Q8Header head = q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
-  writeCache(p, head, dir, bricksOf(p, v.field), v.field.min, v.field.max, &v.entry);
+  writeCache(p, head, dir, bricksOf(p, v.field), v.field.min, v.field.max, o.levelsVdb, &v.entry);
   t->q8 += seconds(t0);
   if (p.uniform(name)) {
     t0 = Clock::now();
@@ -682,9 +708,9 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
     spill.read(first, count, out);
   };
   if (o.comm) {
-    writeCacheShared(*o.comm, p, head, dir, source, s.vertexMin, s.vertexMax, &e);
+    writeCacheShared(*o.comm, p, head, dir, source, s.vertexMin, s.vertexMax, o.levelsVdb, &e);
   } else {
-    writeCache(p, head, dir, source, s.vertexMin, s.vertexMax, &e);
+    writeCache(p, head, dir, source, s.vertexMin, s.vertexMax, o.levelsVdb, &e);
   }
   t->q8 += seconds(t0);
   progress.end();
@@ -1156,7 +1182,8 @@ int requantizeDataset(const std::string& folder,
     v.field = vertexFieldOf(dir, p, *e, m.levels);
     Q8Header head = cache.header();
     head.quantizer = quantizers.at(e->name);
-    writeCache(p, head, tmp.path, bricksOf(p, v.field), v.field.min, v.field.max, &v.entry);
+    writeCache(p, head, tmp.path, bricksOf(p, v.field), v.field.min, v.field.max,
+               !e->f32File.empty(), &v.entry);
     if (!e->uniformQ8File.empty()) writeUniform(o, p, head, tmp.path, progress, &v);
     checkInterrupted();
     *e = v.entry;

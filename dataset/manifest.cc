@@ -45,6 +45,10 @@ json optionsJson(const Manifest& m) {
 
 json variableJson(const ManifestVariable& v) {
   json files = {{"q8", v.q8File}, {"q8_bytes", v.q8Bytes}};
+  if (!v.f32File.empty()) {
+    files["f32"] = v.f32File;
+    files["f32_bytes"] = v.f32Bytes;
+  }
   if (!v.uniformQ8File.empty()) {
     files["uniform_q8"] = v.uniformQ8File;
     files["uniform_q8_bytes"] = v.uniformQ8Bytes;
@@ -137,6 +141,10 @@ ManifestVariable parseVariable(const JsonFields& f, const json& v, const std::st
   const json& files = f.object(v, "files", p);
   mv.q8File = fileName(f, files, "q8", fp);
   mv.q8Bytes = f.count(files, "q8_bytes", fp);
+  if (f.has(files, "f32")) {
+    mv.f32File = fileName(f, files, "f32", fp);
+    mv.f32Bytes = f.count(files, "f32_bytes", fp);
+  }
   if (f.has(files, "uniform_q8")) {
     mv.uniformQ8File = fileName(f, files, "uniform_q8", fp);
     mv.uniformQ8Bytes = f.count(files, "uniform_q8_bytes", fp);

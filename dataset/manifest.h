@@ -55,8 +55,9 @@ struct ManifestVariable {
   // The quantizer of its .q8 files.
   std::string mapping = "linear";  // linear | log
   double quantMin = 0, quantMax = 0, quantFloor = 0, quantStep = 0;
-  std::string q8File, uniformQ8File, uniformVdbFile;  // uniform ones empty when not written
-  std::uint64_t q8Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
+  // The .f32 and uniform ones empty when not written.
+  std::string q8File, f32File, uniformQ8File, uniformVdbFile;
+  std::uint64_t q8Bytes = 0, f32Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
 };
 
 struct ManifestOutput {

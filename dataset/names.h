@@ -17,6 +17,10 @@ inline std::string inFolder(const std::string& folder, const std::string& file) 
 inline std::string q8FileName(const std::string& var) {
   return var + ".q8";
 }
+// The float brick cache of a variable: dens.f32.
+inline std::string f32FileName(const std::string& var) {
+  return var + ".f32";
+}
 // The uniform mesh of a variable: uniform-dens.q8 and uniform-dens.vdb.
 inline std::string uniformQ8FileName(const std::string& var) {
   return "uniform-" + var + ".q8";

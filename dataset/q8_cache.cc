@@ -15,6 +15,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "dataset/bytes.h"
 
 namespace amrcast::dataset {
 namespace {
@@ -27,43 +28,12 @@ enum : std::uint8_t { kRaw = 0, kConstant = 1, kBlosc = 2 };  // how a brick is 
 constexpr std::uint64_t kHeaderSize = 256;
 constexpr std::uint64_t kEntrySize = 40;
 constexpr std::uint64_t kTrailerSize = 8;
-constexpr std::uint64_t kAlign = 64;
 constexpr std::int64_t kMaxVerts = 1 << 20;
-
-std::uint64_t align(std::uint64_t x) {
-  return (x + kAlign - 1) / kAlign * kAlign;
-}
-
-// Little-endian field access (amrcast targets little-endian machines; memcpy keeps it
-// alignment-safe).
-template <typename T>
-void put(std::vector<std::uint8_t>& b, std::uint64_t off, T v) {
-  std::memcpy(b.data() + off, &v, sizeof(T));
-}
-template <typename T>
-T get(const std::uint8_t* b, std::uint64_t off) {
-  T v;
-  std::memcpy(&v, b + off, sizeof(T));
-  return v;
-}
-
-std::uint32_t crc(const std::uint8_t* data, std::uint64_t n) {
-  uLong c = crc32(0L, Z_NULL, 0);
-  while (n > 0) {
-    const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(n, 1u << 30));
-    c = crc32(c, data, chunk);
-    data += chunk;
-    n -= chunk;
-  }
-  return static_cast<std::uint32_t>(c);
-}
-
-// Checked a*b and a+b for sizes taken from a file.
-bool mulOk(std::uint64_t a, std::uint64_t b, std::uint64_t* out) {
-  if (a != 0 && b > std::numeric_limits<std::uint64_t>::max() / a) return false;
-  *out = a * b;
-  return true;
-}
+using bytes::align;
+using bytes::crc;
+using bytes::get;
+using bytes::mulOk;
+using bytes::put;
 
 // Brick i stored: nothing for a constant brick, Blosc's output where it is smaller, else raw.
 std::vector<std::uint8_t> storeBrick(const std::uint8_t* d, std::uint64_t n, const Q8Block& b,
@@ -199,12 +169,7 @@ struct Q8Writer::Impl {
 
   void write(const std::uint8_t* d, std::uint64_t bytes) {
     ok = ok && (bytes == 0 || std::fwrite(d, 1, bytes, f) == bytes);
-    for (std::uint64_t left = bytes; left > 0;) {
-      const uInt chunk = static_cast<uInt>(std::min<std::uint64_t>(left, 1u << 30));
-      dataCrc = crc32(dataCrc, d, chunk);
-      d += chunk;
-      left -= chunk;
-    }
+    dataCrc = bytes::crcOn(dataCrc, d, bytes);
     end += bytes;
   }
 
@@ -456,7 +421,7 @@ Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
     std::uint32_t stored;
     std::memcpy(&stored, b + size_ - kTrailerSize, 4);
     if (get<std::uint32_t>(b, size_ - 4) != 0) fail("bad trailer");
-    if (verify == Verify::kFull && crc(b, size_ - kTrailerSize) != stored) {
+    if (verify == Verify::kFull && bytes::crc(b, size_ - kTrailerSize) != stored) {
       fail("checksum mismatch (the file is damaged)");
     }
 
@@ -598,6 +563,10 @@ void Q8File::readTable(std::uint64_t brickBytes) {
     if (!ok) throw FormatError(where + "bad stored brick (kind " + std::to_string(kind) + ")");
   }
   if (n > 0 && offsets_[0] != dataOffset_) throw FormatError(path_ + ": bad data offset");
+}
+
+std::uint32_t Q8File::crc() const {
+  return get<std::uint32_t>(base_, size_ - kTrailerSize);
 }
 
 std::uint64_t Q8File::storedBytes(std::size_t i) const {

@@ -132,6 +132,8 @@ class Q8File {
     return decoded(i);
   }
   std::uint64_t fileSize() const { return size_; }
+  // The CRC-32 its trailer holds (of every byte before it; checked on opening with kFull).
+  std::uint32_t crc() const;
   // Stored bytes of brick i (a compressed cache's may be 0: a constant brick).
   std::uint64_t storedBytes(std::size_t i) const;
 

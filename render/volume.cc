@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/hierarchy.h"
+#include "dataset/f32_cache.h"
 #include "dataset/float_grids.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
@@ -301,7 +302,7 @@ void loadUniform(const dataset::Manifest& m, const dataset::ManifestVariable& mv
 }
 
 // The adaptive form: the visible blocks this rank holds, as mapped 8-bit bricks or float bricks
-// from levels.vdb.
+// from the .f32 cache (mapped, no OpenVDB), or from levels.vdb where the dataset has none.
 void loadAdaptive(const dataset::Manifest& m, const dataset::ManifestVariable& mv,
                   const std::string& folder, const LoadOptions& o, const TransferFunction& tf,
                   const std::vector<Camera>& views, Volume* vol, LoadStats* st) {
@@ -312,7 +313,10 @@ void loadAdaptive(const dataset::Manifest& m, const dataset::ManifestVariable& m
   std::vector<bool> visible;
   const Hierarchy h = placeBlocks(m, q8Path, o, tf, views, cap, vol, &visible, st);
   std::unique_ptr<dataset::FloatGrids> vdb;
-  if (o.data == DataKind::kFloat) {
+  std::unique_ptr<dataset::F32File> f32;
+  if (o.data == DataKind::kFloat && !mv.f32File.empty()) {
+    f32 = std::make_unique<dataset::F32File>(dataset::inFolder(folder, mv.f32File), *vol->cache);
+  } else if (o.data == DataKind::kFloat) {
     std::vector<std::string> grids;
     for (int l = 0; l <= cap; ++l) grids.push_back(dataset::levelGridName(mv.name, l));
     vdb = dataset::openFloatGrids(dataset::inFolder(folder, dataset::kLevelsVdbFile), grids);
@@ -341,6 +345,10 @@ void loadAdaptive(const dataset::Manifest& m, const dataset::ManifestVariable& m
       b.q8 = vol->cache->brick(i);
       st->bytesRead += n;
       checkBrick(b, n, q8Path, i);
+    } else if (f32) {
+      const float* values = f32->brick(i);
+      b.values.assign(values, values + n);
+      st->bytesRead += n * 4;
     } else {
       b.values.resize(n);
       const Index3 origin{b.coord.i * m.blockSize.i, b.coord.j * m.blockSize.j,

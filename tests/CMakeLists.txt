@@ -31,6 +31,7 @@ amrcast_test(flash_tests
 add_dependencies(flash_tests amrcast-convert amrcast-render amrcast-info)
 target_link_libraries(flash_tests PRIVATE amrcast::render)
 amrcast_test(dataset_tests
+  dataset/f32_cache_test.cc
   dataset/q8_cache_test.cc
   dataset/levels_vdb_test.cc
   dataset/manifest_test.cc)

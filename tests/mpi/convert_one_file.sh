@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One FLASH file converted under mpirun -np 1…4 (the ranks share the vertex pass) equals the
-# one-process conversion: every .q8 byte, levels.vdb byte for byte apart from the UUID OpenVDB
+# one-process conversion: every .q8 and .f32 byte, levels.vdb byte for byte apart from the UUID OpenVDB
 # writes into each file's header, and the manifest apart from its time stamp, timings, command
 # line and peak RSS. On the bow shock, a random tree of 3×2×2 root blocks and a 2:1-balanced
 # tree of 16³ blocks; with --compress lz4 and zstd on the random tree. A NaN under --nonfinite error ends every rank with one message, and a
@@ -26,12 +26,16 @@ EOF
 
 same_dataset() {  # DATASET_A DATASET_B WHAT
   local a="$1" b="$2" what="$3" q
-  for q in "$a"/*.q8; do
+  for q in "$a"/*.q8 "$a"/*.f32; do
     if ! cmp -s "$q" "$b/$(basename "$q")"; then
       echo "FAIL $what: $(basename "$q") differs"
       failed=1
     fi
   done
+  if [[ $(ls "$a"/*.f32 | wc -l) -ne $(ls "$a"/*.q8 | wc -l) ]]; then
+    echo "FAIL $what: not every .q8 cache has its .f32 cache"
+    failed=1
+  fi
   # OpenVDB's header holds a random UUID at bytes 22…57; everything else must be equal.
   local other
   other=$( (cmp -l "$a/levels.vdb" "$b/levels.vdb" 2>&1 || true) | awk '$1 < 22 || $1 > 57' | wc -l)

@@ -6,8 +6,11 @@
 #include <tbb/parallel_invoke.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "common/error.h"
+#include "dataset/manifest.h"
 #include "synth/datasets.h"
 #include "synth/tree_builder.h"
 #include "tests/render/render_test_util.h"
@@ -138,6 +141,41 @@ TEST(Raycaster, UniformSamplingGivesTheSameImageOnBothForms) {
   double sum = 0;
   for (int i = 3; i < static_cast<int>(a.rgba.size()); i += 4) sum += a.rgba[i];
   EXPECT_GT(sum, 10.0) << "the image is not empty";
+}
+
+// Float data comes from the .f32 cache where the dataset has one (no OpenVDB: levels.vdb is not
+// read), and from levels.vdb where it has none; both give the same floats, so the same images,
+// whole and at a level cap.
+TEST(Raycaster, FloatDataFromTheF32CacheEqualsLevelsVdbs) {
+  namespace fs = std::filesystem;
+  const std::string ds = test::makeDataset(synth::bowShock({}), "f32");
+  ASSERT_TRUE(fs::exists(ds + "/dens.f32"));
+  const std::string vdbOnly = ds + "-vdb-only";
+  fs::remove_all(vdbOnly);
+  fs::copy(ds, vdbOnly);
+  dataset::Manifest m = dataset::readManifest(vdbOnly);
+  m.variables[0].f32File.clear();
+  dataset::writeManifest(vdbOnly, m);
+  fs::remove(vdbOnly + "/dens.f32");
+  // levels.vdb made unreadable in the dataset with the cache: its float renders must not need it.
+  std::ofstream(ds + "/levels.vdb", std::ios::trunc) << "not a vdb file";
+  const Camera cam = Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 48, 40);
+  const TransferFunction tf = TransferFunction::preset("density", 0.2, 4.4);
+  for (int cap : {-1, 3}) {
+    Scene cached, vdb;
+    cached.load.data = vdb.load.data = DataKind::kFloat;
+    cached.load.maxLevel = vdb.load.maxLevel = cap;
+    const Image a = test::renderDataset(ds, "dens", cam, tf, cached);
+    const Image b = test::renderDataset(vdbOnly, "dens", cam, tf, vdb);
+    EXPECT_EQ(a.rgba, b.rgba) << "level cap " << cap;
+    EXPECT_EQ(cached.loadStats.bytesRead, vdb.loadStats.bytesRead);
+    EXPECT_GT(cached.loadStats.loaded, 20);
+  }
+  Scene noVdb;
+  noVdb.load.data = DataKind::kFloat;
+  fs::copy_file(ds + "/levels.vdb", vdbOnly + "/levels.vdb", fs::copy_options::overwrite_existing);
+  EXPECT_THROW(test::renderDataset(vdbOnly, "dens", cam, tf, noVdb), FormatError)
+      << "without the cache, levels.vdb is read";
 }
 
 TEST(Raycaster, CullingIsExactAndCountsDrop) {
