@@ -32,7 +32,7 @@ namespace {
 // The ladder of step factors the probes walk down; a setting needs the two after it.
 constexpr double kSteps[] = {8, 4, 2, 1, 0.5, 0.25, 0.125};
 constexpr int kStepCount = sizeof kSteps / sizeof kSteps[0];
-constexpr int kShrink = 12;        // probe pixels: every 12th per axis
+constexpr int kShrink = 14;        // probe pixels: every 14th per axis (12 until session 14)
 constexpr double kMarginDb = 0.5;  // predicted PSNR must clear the target by this much
 
 double toDb(double rms) {
@@ -167,11 +167,8 @@ struct Search {
   // cache's). A method stops as soon as its next step is predicted to take longer than a
   // setting that already meets the target.
   void walkMethods(const Volume& v, RenderOptions o, DataKind data, double floor) {
-    std::vector<std::unique_ptr<Ladder>> ladders;
-    for (Integration m : {Integration::kPoint, Integration::kPreintegrated}) {
-      o.integration = m;
-      ladders.push_back(std::make_unique<Ladder>(v, probe, tf, o, &cache));
-    }
+    std::vector<std::unique_ptr<Ladder>> ladders = std::move(prefetched);
+    if (ladders.empty()) ladders = laddersFor(v, o);
     std::vector<bool> live(ladders.size(), true);
     double fastest = std::numeric_limits<double>::infinity();
     for (int i = 0; i + 2 < kStepCount; ++i) {
@@ -209,6 +206,27 @@ struct Search {
       probes += l->count();
     }
   }
+
+  // The ladders of both integration methods for v and o.
+  std::vector<std::unique_ptr<Ladder>> laddersFor(const Volume& v, RenderOptions o) {
+    std::vector<std::unique_ptr<Ladder>> ladders;
+    for (Integration m : {Integration::kPoint, Integration::kPreintegrated}) {
+      o.integration = m;
+      ladders.push_back(std::make_unique<Ladder>(v, probe, tf, o, &cache));
+    }
+    return ladders;
+  }
+
+  // The first walk's first round of probes (steps 8, 4 and 2 of both methods on v and o),
+  // rendered ahead (beside the 8-bit cache's estimate, which the walk needs only to judge them);
+  // the next walkMethods takes them. Only for the v and o it is then called with.
+  void prefetch(const Volume& v, const RenderOptions& o) {
+    prefetched = laddersFor(v, o);
+    std::vector<Ladder*> all;
+    for (const auto& l : prefetched) all.push_back(l.get());
+    Ladder::renderAll(all, 0, 3);
+  }
+  std::vector<std::unique_ptr<Ladder>> prefetched;
 
   // The full-size render time of the ladder's setting at step i: the method's set-up time, and
   // its probes' tile time for that probe's samples scaled to the pixels and the threads.
@@ -298,6 +316,7 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
            {},
            {},
            0,
+           {},
            {}};
   // Early termination's error is at most 1 − threshold per pixel: kept 10 dB under the target.
   RenderOptions o = base;
@@ -311,7 +330,10 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   // The 8-bit cache's error: estimated from q8 probes; measured (a q8 probe against a float
   // one, where levels.vdb holds the data) when the estimate comes within 3 dB of the target.
   std::unique_ptr<Volume> flt;
-  double cap = quantizationEstimate(q8, probe, tf, o);
+  double cap = 0;
+  o.sampling = Sampling::kAdaptive;  // the first walk's (below)
+  tbb::parallel_invoke([&] { cap = quantizationEstimate(q8, probe, tf, o); },
+                       [&] { s.prefetch(q8, o); });
   bool measured = false;
   s.probes += 2;
   if (toDb(cap) < targetDb + kMarginDb + 3) try {

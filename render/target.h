@@ -1,6 +1,6 @@
 // --target-psnr: the fastest setting predicted to reach a PSNR (dB, peak 1, against a converged
 // render) on this dataset and view. The prediction comes from probes: low-resolution renders of
-// the same view (every 12th pixel per axis) down a ladder of step factors, for each integration
+// the same view (every 14th pixel per axis) down a ladder of step factors, for each integration
 // method, rendered side by side. The error of the probe at step s against the converged image is
 // estimated from the probes at s, s/2 and s/4 (Richardson extrapolation, pixel by pixel:
 // extrapolatedError). Errors that halving the step cannot reveal are added to it: the 8-bit
