@@ -12,6 +12,7 @@
 #include "common/folder_handle.h"
 #include "common/json_fields.h"
 #include "common/progress.h"
+#include "dataset/f32_cache.h"
 #include "dataset/manifest.h"
 #include "dataset/names.h"
 #include "dataset/q8_cache.h"
@@ -48,7 +49,8 @@ std::pair<std::int64_t, std::int64_t> levelCounts(const Hierarchy& h, int level)
   return {nb, nl};
 }
 
-// What --check finds wrong in a dataset folder: every .q8 file fully validated, levels.vdb there.
+// What --check finds wrong in a dataset folder: every .q8 file fully validated, and every .f32
+// file against its .q8 (checksum and every brick), levels.vdb there.
 std::vector<std::string> checkDataset(const std::string& folder,
                                       const amrcast::dataset::Manifest& m) {
   std::vector<std::string> problems;
@@ -59,6 +61,11 @@ std::vector<std::string> checkDataset(const std::string& folder,
         amrcast::dataset::Q8File q(folder + "/" + f);
         if (q.header().variable != v.name)
           problems.push_back(folder + "/" + f + ": holds variable '" + q.header().variable + "'");
+        if (f == v.q8File && !v.f32File.empty()) {
+          const amrcast::dataset::F32File floats(folder + "/" + v.f32File, q,
+                                                 amrcast::dataset::F32File::Verify::kFull);
+          for (std::size_t b = 0; b < q.blocks().size(); ++b) floats.brick(b);
+        }
       } catch (const amrcast::Error& e) {
         problems.push_back(e.what());
       }

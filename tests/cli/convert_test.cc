@@ -103,6 +103,29 @@ TEST_F(ConvertCli, DefaultBowShockStorageIsWellUnderOnePercent) {
   EXPECT_NE(info.out.find("361 (316 leaves) in 7 levels"), std::string::npos) << info.out;
 }
 
+// The float brick cache beside the 8-bit one, listed with its size; --check reads it whole and
+// names it when damaged.
+TEST_F(ConvertCli, TheFloatCacheIsWrittenListedAndChecked) {
+  ASSERT_EQ(test::run(test::tool("amrcast-synth") + " bowshock -q -o " + dir_ + "/bow").exitCode,
+            0);
+  test::CommandResult r = convert(dir_ + "/bow -o " + dir_ + "/ds --vars dens");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const dataset::Manifest m = dataset::readManifest(dir_ + "/ds");
+  ASSERT_EQ(m.variable("dens")->f32File, "dens.f32");
+  EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.f32")),
+            m.variable("dens")->f32Bytes);
+  EXPECT_EQ(m.variable("dens")->f32Bytes, 128u + 361u * 2944u + 8u);
+  test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
+  EXPECT_EQ(info.exitCode, 0) << info.err;
+  std::string bytes = slurp(dir_ + "/ds/dens.f32");
+  bytes[128 + 2944 * 100 + 8] ^= 1;  // the lowest mantissa bit: only the checksum sees it
+  std::ofstream(dir_ + "/ds/dens.f32", std::ios::binary | std::ios::trunc) << bytes;
+  info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
+  EXPECT_EQ(info.exitCode, 1);
+  EXPECT_NE((info.out + info.err).find(dir_ + "/ds/dens.f32: checksum mismatch"), std::string::npos)
+      << info.out << info.err;
+}
+
 // --compress: the same bricks and the same image from a far smaller cache; the storage table's
 // ratio is the measured file's.
 TEST_F(ConvertCli, CompressedCacheRendersTheSameImage) {
