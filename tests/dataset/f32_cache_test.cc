@@ -149,5 +149,41 @@ TEST(F32Cache, ADamagedOrForeignFileIsRefusedNamingWhatIsWrong) {
   expectMessage(formatError([&] { F32File(w.f32, q8); }), "belongs to another .q8 cache");
 }
 
+// Every byte of the header and the trailer flipped three ways: the full check refuses each file
+// (the checksum covers every byte before the trailer, the trailer's last four are zero), and the
+// structural one, which a render uses, refuses it or hands out bricks that are checked against
+// the .q8 cache; never a crash or a read outside the file (the suite runs under ASan too).
+TEST(F32Cache, EveryCorruptedHeaderOrTrailerByteIsRefusedOrHarmless) {
+  const Written w = writeBoth(test::scratchDir("f32-flips"));
+  const Q8File q8(w.q8);
+  const std::string good = readAll(w.f32);
+  std::vector<std::size_t> offsets;
+  for (std::size_t i = 0; i < 128; ++i) offsets.push_back(i);
+  for (std::size_t i = good.size() - 8; i < good.size(); ++i) offsets.push_back(i);
+  // What the structural check does not read: the name's padding after its NUL, the reserved
+  // fields, and the checksum itself. Every other byte is a field it checks.
+  auto unread = [&](std::size_t at) {
+    return (at > 20 && at < 47) || (at >= 84 && at < 88) || (at >= 112 && at < 128) ||
+           (at >= good.size() - 8 && at < good.size() - 4);
+  };
+  for (std::size_t at : offsets) {
+    for (int flip : {0x01, 0x80, 0xff}) {
+      std::string bad = good;
+      bad[at] = static_cast<char>(bad[at] ^ flip);
+      writeAll(w.f32, bad);
+      EXPECT_NE(formatError([&] { F32File(w.f32, q8, F32File::Verify::kFull); }), "")
+          << "byte " << at << " ^ " << flip;
+      bool accepted = false;
+      try {
+        const F32File f(w.f32, q8);
+        accepted = true;
+        for (std::size_t b = 0; b < q8.blocks().size(); ++b) f.brick(b);
+      } catch (const FormatError&) {
+      }
+      EXPECT_EQ(accepted, unread(at)) << "byte " << at << " ^ " << flip;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace amrcast::dataset
