@@ -85,6 +85,7 @@ int run(int argc, char** argv) {
       "  levels.vdb     per-level vertex FloatGrids <var>.L<level> and topology FloatGrids "
       "blocks.L<level>\n"
       "  <var>.q8       the 8-bit brick cache ((n+1)^3 bytes per block; docs/formats.md)\n"
+      "  <var>.f32      the same bricks as float32, for float renders without OpenVDB\n"
       "  uniform-<var>.q8 / .vdb  with --uniform / --uniform-vdb: the field on the finest lattice\n"
       "The folder is written under a temporary name and renamed when complete; an existing\n"
       "dataset is replaced only with --force.\n"
@@ -113,6 +114,10 @@ int run(int argc, char** argv) {
   app.add_option("--uniform-vars", o.uniformVariables,
                  "variables for --uniform (default: all converted)")
       ->delimiter(',');
+  bool noFloatCache = false;
+  app.add_flag("--no-float-cache", noFloatCache,
+               "do not write <var>.f32 (4 bytes per vertex): float renders then read levels.vdb, "
+               "and load OpenVDB (about 0.1 s more per render)");
   app.add_flag("--uniform-vdb", o.uniformVdb,
                "also write the uniform mesh as an OpenVDB FloatGrid (implies --uniform)");
   app.add_option(
@@ -151,6 +156,7 @@ int run(int argc, char** argv) {
       vertexMode == "average" ? convert::VertexMode::kAverage : convert::VertexMode::kConforming;
   o.quantize = quantize == "log" ? dataset::Mapping::kLog : dataset::Mapping::kLinear;
   o.compress = dataset::parseCodec(compress);
+  o.floatCache = !noFloatCache;
   o.nonFinite = nonfinite == "zero"    ? dataset::NonFinitePolicy::kZero
                 : nonfinite == "clamp" ? dataset::NonFinitePolicy::kClamp
                                        : dataset::NonFinitePolicy::kError;

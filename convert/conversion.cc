@@ -638,7 +638,7 @@ VariablePass convertVariable(const ConvertOptions& o, const Plan& p, const Flash
 
   t0 = Clock::now();
   const Q8Header head = q8Header(o, p, name, quantizerFor(o, v.field), v.entry.nonFiniteRepaired);
-  writeCache(p, head, dir, bricksOf(p, v.field), v.field.min, v.field.max, o.levelsVdb, &v.entry);
+  writeCache(p, head, dir, bricksOf(p, v.field), v.field.min, v.field.max, o.floatCache, &v.entry);
   t->q8 += seconds(t0);
   if (p.uniform(name)) {
     t0 = Clock::now();
@@ -708,9 +708,9 @@ dataset::ManifestVariable streamVariable(const ConvertOptions& o, const Plan& p,
     spill.read(first, count, out);
   };
   if (o.comm) {
-    writeCacheShared(*o.comm, p, head, dir, source, s.vertexMin, s.vertexMax, o.levelsVdb, &e);
+    writeCacheShared(*o.comm, p, head, dir, source, s.vertexMin, s.vertexMax, o.floatCache, &e);
   } else {
-    writeCache(p, head, dir, source, s.vertexMin, s.vertexMax, o.levelsVdb, &e);
+    writeCache(p, head, dir, source, s.vertexMin, s.vertexMax, o.floatCache, &e);
   }
   t->q8 += seconds(t0);
   progress.end();

@@ -42,6 +42,9 @@ struct ConvertOptions {
   // false: no levels.vdb (nor OpenVDB loaded): for amrcast-render PLOTFILE of 8-bit data, whose
   // private dataset is read from its .q8 cache only.
   bool levelsVdb = true;
+  // Write <var>.f32 beside each <var>.q8 (docs/formats.md): float renders then map it instead of
+  // loading OpenVDB for levels.vdb.
+  bool floatCache = true;
   std::string commandLine;
   // Under mpirun: the ranks convert the one file together (collective; rank 0 writes the
   // dataset and gets the result). The dataset equals a one-process conversion's.

@@ -35,7 +35,10 @@ extern "C" __attribute__((visibility("default"))) bool amrcastConvertPlotfile(
     o.variables = {variable};
     o.uniform = uniform;
     o.uniformVdb = uniform && floatData;
-    o.levelsVdb = floatData;  // 8-bit renders read the .q8 cache only: OpenVDB is never loaded
+    // 8-bit renders read the .q8 cache only, adaptive float ones the .f32 cache: OpenVDB is
+    // loaded only for the uniform form's float mesh (uniform-<var>.vdb).
+    o.levelsVdb = false;
+    o.floatCache = floatData;
     o.threads = threads;
     o.progress = false;
     o.commandLine = "amrcast-render " + plotfile + " (converted for this render)";

@@ -126,6 +126,31 @@ TEST_F(RenderCli, HalfWritesHalfFloatChannels) {
   EXPECT_LT(fs::file_size(d + "/half.exr"), fs::file_size(d + "/full.exr"));
 }
 
+// Only what the scene requires: a render of float data maps the .f32 cache and never loads the
+// OpenVDB library (the dynamic loader's own log, LD_DEBUG=files, lists every library a process
+// opens, dlopen included), from a dataset folder and from a FLASH file; a dataset converted with
+// --no-float-cache has no cache, and its float renders load OpenVDB for levels.vdb.
+TEST_F(RenderCli, FloatRendersLoadOpenVdbOnlyWithoutTheFloatCache) {
+  const std::string d = *dir_;
+  test::CommandResult c = test::run(test::tool("amrcast-convert") + " -q " + d + "/bow -o " + d +
+                                    "/no-f32 --vars dens --no-float-cache");
+  ASSERT_EQ(c.exitCode, 0) << c.err;
+  ASSERT_FALSE(fs::exists(d + "/no-f32/dens.f32"));
+  ASSERT_TRUE(fs::exists(d + "/ds/dens.f32"));
+  auto opensOpenVdb = [&](const std::string& input) {
+    test::CommandResult r =
+        test::run("LD_DEBUG=files " + test::tool("amrcast-render") + " " + input +
+                  " --data float --size 32x32 --force -o " + d + "/ld.exr");
+    EXPECT_EQ(r.exitCode, 0) << input << ": " << r.err.substr(r.err.size() - 400);
+    EXPECT_NE(r.err.find("file=libamrcast_render.so"), std::string::npos)
+        << "the loader's log is there";
+    return r.err.find("file=libopenvdb") != std::string::npos;
+  };
+  EXPECT_FALSE(opensOpenVdb(d + "/ds"));
+  EXPECT_FALSE(opensOpenVdb(d + "/bow"));
+  EXPECT_TRUE(opensOpenVdb(d + "/no-f32"));
+}
+
 // amrcast-render PLOTFILE: the variable converted as amrcast-convert converts it, into a
 // temporary folder that is gone afterwards; the image is the dataset's.
 TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
