@@ -820,7 +820,8 @@ dataset::Manifest makeManifest(const ConvertOptions& o, const Plan& p, const Fla
                o.allowUnbalanced,
                o.maxMemory ? o.maxMemory : physicalMemory() / 2,  // as given: not per rank
                o.threads,
-               dataset::toString(o.compress)};
+               dataset::toString(o.compress),
+               o.floatCache};
   m.dims = h.dims;
   m.geometry = info.geometry();
   m.domain = h.domain;

@@ -40,7 +40,8 @@ json optionsJson(const Manifest& m) {
           {"uniform", o.uniform},        {"uniform_variables", o.uniformVariables},
           {"uniform_vdb", o.uniformVdb}, {"nonfinite", o.nonFinite},
           {"compress", o.compress},      {"allow_unbalanced", o.allowUnbalanced},
-          {"max_memory", o.maxMemory},   {"threads", o.threads}};
+          {"float_cache", o.floatCache}, {"max_memory", o.maxMemory},
+          {"threads", o.threads}};
 }
 
 json variableJson(const ManifestVariable& v) {
@@ -207,6 +208,7 @@ void parseRecord(const JsonFields& f, const json& j, Manifest* m) {
   if (f.has(o, "variables")) mo.variables = f.texts(o, "variables", "options");
   if (f.has(o, "quantize")) mo.quantize = f.text(o, "quantize", "options");
   if (f.has(o, "compress")) mo.compress = f.text(o, "compress", "options");
+  if (f.has(o, "float_cache")) mo.floatCache = f.boolean(o, "float_cache", "options");
   if (f.has(o, "log_floor")) mo.logFloor = f.number(o, "log_floor", "options");
   if (f.has(o, "uniform")) mo.uniform = f.boolean(o, "uniform", "options");
   if (f.has(o, "uniform_variables"))

@@ -37,6 +37,7 @@ struct ManifestOptions {
   std::uint64_t maxMemory = 0;
   int threads = 0;
   std::string compress = "none";  // the .q8 files' codec (--compress)
+  bool floatCache = false;        // <var>.f32 written (absent before session 14: false)
 };
 
 struct ManifestLevel {

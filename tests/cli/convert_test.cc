@@ -115,6 +115,14 @@ TEST_F(ConvertCli, TheFloatCacheIsWrittenListedAndChecked) {
   EXPECT_EQ(static_cast<std::uint64_t>(fs::file_size(dir_ + "/ds/dens.f32")),
             m.variable("dens")->f32Bytes);
   EXPECT_EQ(m.variable("dens")->f32Bytes, 128u + 361u * 2944u + 8u);
+  EXPECT_TRUE(m.options.floatCache);
+  r = convert(dir_ + "/bow -o " + dir_ + "/none --vars dens --no-float-cache");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const dataset::Manifest none = dataset::readManifest(dir_ + "/none");
+  EXPECT_FALSE(none.options.floatCache);
+  EXPECT_EQ(none.variable("dens")->f32File, "");
+  EXPECT_FALSE(fs::exists(dir_ + "/none/dens.f32"));
+  EXPECT_EQ(none.text.find("f32"), std::string::npos) << "the manifest names no .f32 file";
   test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
   EXPECT_EQ(info.exitCode, 0) << info.err;
   std::string bytes = slurp(dir_ + "/ds/dens.f32");
