@@ -746,10 +746,11 @@ void finishStreamed(const ConvertOptions& o, const Plan& p, const fs::path& dir,
 dataset::StorageTable storageTable(const Plan& p,
                                    const std::vector<dataset::ManifestVariable>& vars,
                                    std::uint64_t vdbBytes) {
-  std::uint64_t leaves = 0, q8Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
+  std::uint64_t leaves = 0, q8Bytes = 0, f32Bytes = 0, uniformQ8Bytes = 0, uniformVdbBytes = 0;
   for (const Block& b : p.h.blocks) leaves += b.leaf ? 1 : 0;
   for (const dataset::ManifestVariable& v : vars) {
     q8Bytes += v.q8Bytes;
+    f32Bytes += v.f32Bytes;
     uniformQ8Bytes += v.uniformQ8Bytes;
     uniformVdbBytes += v.uniformVdbBytes;
   }
@@ -781,6 +782,7 @@ dataset::StorageTable storageTable(const Plan& p,
   const double nu = static_cast<double>(p.uniformVars.size());
   if (uniformQ8Bytes) s.uniformQ8Bytes = static_cast<double>(uniformQ8Bytes) / nu;
   if (uniformVdbBytes) s.uniformVdbBytes = static_cast<double>(uniformVdbBytes) / nu;
+  if (f32Bytes) s.f32Bytes = static_cast<double>(f32Bytes) / nv;
   return s;
 }
 

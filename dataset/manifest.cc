@@ -100,6 +100,7 @@ json storageJson(const StorageTable& s) {
       {"ratio_uniform_float_to_vdb", s.ratioUniformFloatToVdb},
   };
   if (s.uniformQ8Bytes) j["uniform_q8_bytes"] = *s.uniformQ8Bytes;
+  if (s.f32Bytes) j["f32_bytes"] = *s.f32Bytes;
   if (s.uniformVdbBytes) j["uniform_vdb_bytes"] = *s.uniformVdbBytes;
   return j;
 }
@@ -183,6 +184,7 @@ StorageTable parseStorage(const JsonFields& f, const json& j) {
   t.ratioUniformCellsToAmrCells = num("ratio_uniform_cells_to_amr_cells");
   t.ratioUniformFloatToVdb = num("ratio_uniform_float_to_vdb");
   if (f.has(s, "uniform_q8_bytes")) t.uniformQ8Bytes = num("uniform_q8_bytes");
+  if (f.has(s, "f32_bytes")) t.f32Bytes = num("f32_bytes");
   if (f.has(s, "uniform_vdb_bytes")) t.uniformVdbBytes = num("uniform_vdb_bytes");
   return t;
 }

@@ -77,6 +77,7 @@ struct StorageTable {
   double ratioUniformU8ToQ8 = 0, ratioUniformFloatToVertexFloat = 0,
          ratioUniformCellsToAmrCells = 0, ratioUniformFloatToVdb = 0;
   std::optional<double> uniformQ8Bytes, uniformVdbBytes;  // measured, when written
+  std::optional<double> f32Bytes;                         // the .f32 caches, when written
 };
 
 struct ConversionTimings {

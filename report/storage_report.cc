@@ -48,6 +48,10 @@ StorageReport storageReport(const dataset::Manifest& m) {
       {"AMR blocks, uint8 vertices (.q8 cache)", std::string(nb) + " · " + vertsF, t.vertexU8Bytes,
        t.q8Bytes},
   };
+  if (t.f32Bytes)
+    rows.insert(rows.end() - 1,
+                {"AMR blocks, float32 vertices (.f32 cache)",
+                 std::string(nb) + " · " + vertsF + " · 4", t.vertexFloatBytes, *t.f32Bytes});
   std::ostringstream md, csv;
   md << "# Storage: " << m.folder << "\n\n"
      << m.blocks << " blocks (" << m.leaves << " leaves) in " << m.levels << " levels of " << n.i
@@ -58,7 +62,8 @@ StorageReport storageReport(const dataset::Manifest& m) {
      << "Sizes are per variable. Measured: the uniform float row is `uniform-<var>.vdb` (OpenVDB, "
      << "compressed) when written, the AMR float-vertex row is `levels.vdb` per variable (OpenVDB, "
         "with "
-     << "topology grids), the uint8 rows are the `.q8` files ("
+     << "topology grids)" << (t.f32Bytes ? ", the `.f32` row the float brick caches" : "")
+     << ", the uint8 rows are the `.q8` files ("
      << (m.options.compress == "none"
              ? std::string("header, table, 64-byte-aligned bricks")
              : "header, table, bricks compressed one by one with " + m.options.compress +

@@ -123,6 +123,18 @@ TEST_F(ConvertCli, TheFloatCacheIsWrittenListedAndChecked) {
   EXPECT_EQ(none.variable("dens")->f32File, "");
   EXPECT_FALSE(fs::exists(dir_ + "/none/dens.f32"));
   EXPECT_EQ(none.text.find("f32"), std::string::npos) << "the manifest names no .f32 file";
+  // The storage report measures it beside the formula (4 bytes per vertex, and the file's header
+  // and 64-byte padding), and has no such row without it.
+  ASSERT_TRUE(m.storage.f32Bytes.has_value());
+  EXPECT_EQ(*m.storage.f32Bytes, static_cast<double>(m.variable("dens")->f32Bytes));
+  test::CommandResult rep = test::run(test::tool("amrcast-report") + " storage " + dir_ + "/ds");
+  ASSERT_EQ(rep.exitCode, 0) << rep.err;
+  EXPECT_NE(rep.out.find("| AMR blocks, float32 vertices (.f32 cache) | 361 · 729 · 4 | 1.00 MiB | "
+                         "1.01 MiB |"),
+            std::string::npos)
+      << rep.out;
+  rep = test::run(test::tool("amrcast-report") + " storage " + dir_ + "/none");
+  EXPECT_EQ(rep.out.find(".f32 cache"), std::string::npos) << rep.out;
   test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
   EXPECT_EQ(info.exitCode, 0) << info.err;
   std::string bytes = slurp(dir_ + "/ds/dens.f32");
