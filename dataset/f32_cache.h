@@ -34,9 +34,9 @@ class F32Writer {
   std::unique_ptr<Impl> impl_;
 };
 
-// A memory-mapped .f32 file, checked against the .q8 file it belongs to before any byte is
-// trusted: its layout, variable, block count, brick size and the .q8 file's checksum; with
-// kFull, its own CRC-32 too. Throws FormatError naming the file and the field.
+// A memory-mapped .f32 file (q8 must outlive it), checked against the .q8 file it belongs to
+// before any byte is trusted: its layout, variable, block count, brick size and the .q8 file's
+// checksum; with kFull, its own CRC-32 too. Throws FormatError naming the file and the field.
 class F32File {
  public:
   enum class Verify { kFull, kStructure };

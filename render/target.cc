@@ -328,7 +328,8 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
   auto q8Volume = std::make_unique<Volume>(loadVolume(folder, var, lq, tf, views, &q8Stats));
   const Volume& q8 = *q8Volume;
   // The 8-bit cache's error: estimated from q8 probes; measured (a q8 probe against a float
-  // one, where levels.vdb holds the data) when the estimate comes within 3 dB of the target.
+  // one, where the dataset holds float data: .f32 or levels.vdb) when the estimate comes within
+  // 3 dB of the target.
   std::unique_ptr<Volume> flt;
   double cap = 0;
   o.sampling = Sampling::kAdaptive;  // the first walk's (below)
@@ -364,7 +365,7 @@ TargetChoice chooseForTarget(const std::string& folder, const std::string& var,
         "--target-psnr %g: the best setting tried (%s) is predicted to reach %.1f dB on "
         "this view%s; ask for at most %.0f dB",
         targetDb, s.best.describe().c_str(), s.best.predictedPsnr,
-        flt ? "" : " (levels.vdb has no float data, so the 8-bit cache's error bounds it)",
+        flt ? "" : " (the dataset has no float data, so the 8-bit cache's error bounds it)",
         std::floor(s.best.predictedPsnr - kMarginDb));
     throw UsageError(msg);
   }

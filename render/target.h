@@ -68,7 +68,7 @@ struct ProbedVolume {
   LoadStats stats;
 };
 
-// Loads the q8 volume (and the float one when the 8-bit cap is in the way and levels.vdb holds
+// Loads the q8 volume (and the float one when the 8-bit cap is in the way and the dataset holds
 // the data) for `views` and probes the first view. Throws UsageError when no setting tried is
 // predicted to reach the target, naming what the best one reaches. With `probed`, hands over
 // the volume of the chosen data; its load is then the render's, and not in probeSeconds.
