@@ -36,8 +36,12 @@ namespace {
 struct ClipRay {
   ClipRay() = default;
   ClipRay(Vec3 origin, Vec3 direction) : o(origin), d(direction) {
-    // A component so small that its reciprocal overflows is taken as parallel, like 0.
-    for (int a = 0; a < 3; ++a) inv[a] = d[a] != 0 && std::isfinite(1 / d[a]) ? 1 / d[a] : 0;
+    // A component so small that its reciprocal overflows is taken as parallel, like 0 (whose
+    // reciprocal is infinite too). One division per axis.
+    for (int a = 0; a < 3; ++a) {
+      const double r = 1 / d[a];
+      inv[a] = std::isfinite(r) ? r : 0;
+    }
   }
   Vec3 o, d, inv;  // inv[a] = 1 / d[a]; 0 where the ray runs parallel to axis a
 };
