@@ -151,8 +151,12 @@ int describeDataset(const Options& o) {
       std::printf("dimensions:    2D, %s geometry (rendered as a map)\n", m.geometry.c_str());
     std::printf("variables:     %zu\n", m.variables.size());
     for (const amrcast::dataset::ManifestVariable& v : m.variables) {
-      const std::string extra = (v.uniformQ8File.empty() ? "" : "  " + v.uniformQ8File) +
-                                (v.derived.empty() ? "" : "  derived: " + v.derived);
+      const std::string extra =
+          (v.f32File.empty()
+               ? ""
+               : "  " + v.f32File + " " + amrcast::formatBytes(static_cast<double>(v.f32Bytes))) +
+          (v.uniformQ8File.empty() ? "" : "  " + v.uniformQ8File) +
+          (v.derived.empty() ? "" : "  derived: " + v.derived);
       std::printf("  %-6s [%g, %g] %s  %s %s%s\n", v.name.c_str(), v.vertexMin, v.vertexMax,
                   v.mapping.c_str(), v.q8File.c_str(),
                   amrcast::formatBytes(static_cast<double>(v.q8Bytes)).c_str(), extra.c_str());

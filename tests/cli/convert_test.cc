@@ -137,6 +137,7 @@ TEST_F(ConvertCli, TheFloatCacheIsWrittenListedAndChecked) {
   EXPECT_EQ(rep.out.find(".f32 cache"), std::string::npos) << rep.out;
   test::CommandResult info = test::run(test::tool("amrcast-info") + " --check " + dir_ + "/ds");
   EXPECT_EQ(info.exitCode, 0) << info.err;
+  EXPECT_NE(info.out.find("dens.q8 285.13 KiB  dens.f32 1.01 MiB"), std::string::npos) << info.out;
   std::string bytes = slurp(dir_ + "/ds/dens.f32");
   bytes[128 + 2944 * 100 + 8] ^= 1;  // the lowest mantissa bit: only the checksum sees it
   std::ofstream(dir_ + "/ds/dens.f32", std::ios::binary | std::ios::trunc) << bytes;
