@@ -13,7 +13,7 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
   CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DAMRCAST_FUZZ=ON -DAMRCAST_SANITIZE=ON -DAMRCAST_BUILD_BENCH=OFF >/dev/null
 fi
-targets=(${AMRCAST_FUZZ_TARGETS:-q8 manifest transfer_function camera block_table flash_reader})
+targets=(${AMRCAST_FUZZ_TARGETS:-q8 f32 manifest transfer_function camera block_table flash_reader})
 cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]/#/fuzz_}" >/dev/null
 mkdir -p "$root/fuzz-artifacts"
 status=0

@@ -10,7 +10,7 @@ target_link_libraries(fuzz_regression_tests PRIVATE amrcast_fuzz_targets)
 target_compile_definitions(fuzz_regression_tests PRIVATE AMRCAST_FUZZ_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 
 if(AMRCAST_FUZZ)
-  foreach(target q8 manifest transfer_function camera block_table flash_reader)
+  foreach(target q8 f32 manifest transfer_function camera block_table flash_reader)
     add_executable(fuzz_${target} fuzz_${target}.cc)
     target_link_libraries(fuzz_${target} PRIVATE amrcast_fuzz_targets)
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

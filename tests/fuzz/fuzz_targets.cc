@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "dataset/f32_cache.h"
 #include "dataset/manifest.h"
 #include "dataset/q8_cache.h"
 #include "flash/block_table.h"
@@ -86,6 +87,68 @@ Outcome q8Reader(const std::uint8_t* data, std::size_t size) {
     }
   }
   std::remove(scratch().c_str());
+  return full;
+}
+
+const std::string& f32Companion() {
+  static const std::string path = [] {
+    const std::string p = scratch() + ".companion.q8";
+    dataset::Q8Header h;
+    h.variable = "dens";
+    h.domain = {{0, 0, 0}, {1, 1, 1}};
+    h.blockCells = {2, 2, 2};
+    h.brickVerts = {3, 3, 3};
+    h.quantizer = dataset::Quantizer::make(dataset::Mapping::kLinear, 0, 26, 0);
+    std::vector<std::uint8_t> brick(27);
+    for (int j = 0; j < 27; ++j) brick[static_cast<std::size_t>(j)] = h.quantizer.quantize(j);
+    dataset::Q8Block b;
+    dataset::writeQ8(p, h, {b}, {brick.data()});
+    return p;
+  }();
+  return path;
+}
+
+std::string validF32ForCompanion() {
+  const std::string p = scratch() + ".seed.f32";
+  float values[27];
+  for (int j = 0; j < 27; ++j) values[j] = static_cast<float>(j);
+  dataset::F32Writer w(p, "dens", 1, {3, 3, 3});
+  w.add(values);
+  w.commit(dataset::Q8File(f32Companion()).crc());
+  FILE* f = std::fopen(p.c_str(), "rb");
+  std::string bytes;
+  for (int ch; f && (ch = std::fgetc(f)) != EOF;) bytes.push_back(static_cast<char>(ch));
+  if (f) std::fclose(f);
+  std::remove(p.c_str());
+  return bytes;
+}
+
+Outcome f32Reader(const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch() + ".f32";
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return Outcome::kRejected;
+  if (size) std::fwrite(data, 1, size, f);
+  std::fclose(f);
+  const dataset::Q8File q8(f32Companion());
+  Outcome full = Outcome::kRejected;
+  for (auto verify : {dataset::F32File::Verify::kFull, dataset::F32File::Verify::kStructure}) {
+    try {
+      const dataset::F32File file(path, q8, verify);
+      // What a renderer takes: every brick, each checked against the .q8 brick.
+      for (std::size_t b = 0; b < q8.blocks().size(); ++b) {
+        try {
+          const float* v = file.brick(b);
+          require(std::isfinite(v[0]) && std::isfinite(v[26]), "a brick handed out is finite");
+        } catch (const FormatError&) {
+        }
+      }
+      if (verify == dataset::F32File::Verify::kFull) full = Outcome::kAccepted;
+    } catch (const FormatError&) {
+      require(verify == dataset::F32File::Verify::kFull || full == Outcome::kRejected,
+              "a fully verified file passes the structural check");
+    }
+  }
+  std::remove(path.c_str());
   return full;
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 namespace amrcast::fuzz {
 
@@ -14,6 +15,12 @@ enum class Outcome { kRejected, kAccepted };
 const char* toString(Outcome o);
 
 Outcome q8Reader(const std::uint8_t* data, std::size_t size);
+// The bytes are a .f32 cache, read against a fixed .q8 cache of one 3³-vertex block
+// (f32Companion()). Accepted: it passes the full check.
+Outcome f32Reader(const std::uint8_t* data, std::size_t size);
+// The companion .q8 file (written once per process) and a valid .f32 file for it: the seed.
+const std::string& f32Companion();
+std::string validF32ForCompanion();
 Outcome manifestReader(const std::uint8_t* data, std::size_t size);
 Outcome transferFunctionParser(const std::uint8_t* data, std::size_t size);
 Outcome cameraParser(const std::uint8_t* data, std::size_t size);

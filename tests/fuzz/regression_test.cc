@@ -59,6 +59,13 @@ int runAll(const std::string& target, Outcome (*fn)(const std::uint8_t*, std::si
 TEST(FuzzRegression, Q8Reader) {
   EXPECT_GE(runAll("q8", q8Reader), 3);
 }
+TEST(FuzzRegression, F32Reader) {
+  EXPECT_GE(runAll("f32", f32Reader), 3);
+  // The seed is what the writer writes for the companion .q8 today.
+  std::ifstream in(fs::path(AMRCAST_FUZZ_CORPUS) / "f32" / "valid.f32", std::ios::binary);
+  const std::string seed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(seed, validF32ForCompanion());
+}
 TEST(FuzzRegression, ManifestReader) {
   EXPECT_GE(runAll("manifest", manifestReader), 3);
 }
@@ -78,7 +85,7 @@ TEST(FuzzRegression, FlashReader) {
 
 TEST(FuzzRegression, EmptyAndTinyInputs) {
   const std::uint8_t zero[1] = {0};
-  for (auto fn : {q8Reader, manifestReader, transferFunctionParser, blockTable}) {
+  for (auto fn : {q8Reader, f32Reader, manifestReader, transferFunctionParser, blockTable}) {
     EXPECT_EQ(fn(zero, 0), Outcome::kRejected);
     EXPECT_EQ(fn(zero, 1), Outcome::kRejected);
   }
