@@ -2,7 +2,7 @@
 # Blosc (Debian's libblosc-dev, which OpenVDB uses too) compresses .q8 bricks (--compress).
 find_library(AMRCAST_BLOSC_LIBRARY blosc REQUIRED)
 amrcast_library(dataset
-  SOURCES f32_cache.cc float_grids.cc manifest.cc q8_cache.cc series.cc
+  SOURCES bytes.cc f32_cache.cc float_grids.cc manifest.cc q8_cache.cc series.cc
   PUBLIC amrcast::common
   PRIVATE ZLIB::ZLIB ${AMRCAST_BLOSC_LIBRARY})
 

@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
 
 namespace amrcast::dataset::bytes {
@@ -49,5 +51,22 @@ inline std::uint32_t crc(const std::uint8_t* data, std::uint64_t n) {
 inline bool mulOk(std::uint64_t a, std::uint64_t b, std::uint64_t* out) {
   return !__builtin_mul_overflow(a, b, out);
 }
+
+// The regular file at path mapped read-only, whole (*size bytes; munmap it). Throws FormatError
+// naming the file when it cannot be opened or mapped, is not a regular file, or holds fewer than
+// minSize bytes ("too small to be an amrcast <kind>").
+const std::uint8_t* mapReadOnly(const std::string& path, std::uint64_t minSize, const char* kind,
+                                std::uint64_t* size);
+
+// The 8-byte trailer of a file whose head (written last, at offset 0) is followed by dataBytes of
+// data with CRC-32 dataCrc: the CRC-32 of the whole file before the trailer, then four zero bytes.
+void trailerFor(const std::vector<std::uint8_t>& head, uLong dataCrc, std::uint64_t dataBytes,
+                std::uint8_t out[8]);
+
+// Ends a file written data first (f positioned after the data; ok: every write so far
+// succeeded): the trailer there, the head at offset 0, then f closed (and set to null). Throws
+// Error naming path when any of it failed.
+void finishFile(std::FILE*& f, bool ok, const std::vector<std::uint8_t>& head,
+                const std::uint8_t trailer[8], const std::string& path);
 
 }  // namespace amrcast::dataset::bytes

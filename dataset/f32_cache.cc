@@ -1,10 +1,7 @@
 // The .f32 brick cache; layout in docs/formats.md.
 #include "dataset/f32_cache.h"
 
-#include <fcntl.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
@@ -95,39 +92,15 @@ void F32Writer::commit(std::uint32_t q8Crc) {
   put<std::uint64_t>(head, 96, m.stride);
   const std::uint64_t data = m.count * m.stride;
   put<std::uint64_t>(head, 104, kHeaderSize + data + kTrailerSize);
-  uLong c = bytes::crcOn(crc32(0L, Z_NULL, 0), head.data(), head.size());
-  c = crc32_combine(c, m.dataCrc, static_cast<z_off_t>(data));
-  std::uint8_t trailer[8] = {};
-  const std::uint32_t c32 = static_cast<std::uint32_t>(c);
-  std::memcpy(trailer, &c32, 4);
-  bool ok = m.ok && std::fwrite(trailer, 1, 8, m.f) == 8;
-  ok = ok && std::fseek(m.f, 0, SEEK_SET) == 0 &&
-       std::fwrite(head.data(), 1, head.size(), m.f) == head.size();
-  ok = (std::fflush(m.f) == 0) && ok;
-  ok = (std::fclose(m.f) == 0) && ok;
-  m.f = nullptr;
-  if (!ok) throw Error(m.path + ": cannot write (" + std::strerror(errno) + ")");
+  std::uint8_t trailer[8];
+  bytes::trailerFor(head, m.dataCrc, data, trailer);
+  bytes::finishFile(m.f, m.ok, head, trailer, m.path);
   m.out.commit();
 }
 
 F32File::F32File(const std::string& path, const Q8File& q8, Verify verify) : path_(path), q8_(q8) {
   auto fail = [&](const std::string& what) -> void { throw FormatError(path + ": " + what); };
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) fail(std::string("cannot open (") + std::strerror(errno) + ")");
-  struct stat st {};
-  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    fail("not a regular file");
-  }
-  size_ = static_cast<std::uint64_t>(st.st_size);
-  if (size_ < kHeaderSize + kTrailerSize) {
-    ::close(fd);
-    fail("too small to be an amrcast .f32 cache (" + std::to_string(size_) + " bytes)");
-  }
-  void* m = mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-  ::close(fd);
-  if (m == MAP_FAILED) fail(std::string("cannot map (") + std::strerror(errno) + ")");
-  base_ = static_cast<const std::uint8_t*>(m);
+  base_ = bytes::mapReadOnly(path, kHeaderSize + kTrailerSize, ".f32 cache", &size_);
   try {
     const std::uint8_t* b = base_;
     if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .f32 cache (bad magic)");

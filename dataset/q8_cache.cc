@@ -176,12 +176,7 @@ struct Q8Writer::Impl {
   // The trailer: the CRC-32 of the whole file before it (the head's, then the bricks' after
   // it) and four zero bytes.
   void trailer(const std::vector<std::uint8_t>& head, std::uint8_t bytes[8]) const {
-    uLong c = crc32(0L, Z_NULL, 0);
-    c = crc32(c, head.data(), static_cast<uInt>(head.size()));
-    c = crc32_combine(c, dataCrc, static_cast<z_off_t>(end - dataOffset));
-    const std::uint32_t c32 = static_cast<std::uint32_t>(c);
-    std::memset(bytes, 0, 8);
-    std::memcpy(bytes, &c32, 4);
+    bytes::trailerFor(head, dataCrc, end - dataOffset, bytes);
   }
 
   // The header and the block table, padded to the first brick.
@@ -369,13 +364,7 @@ void Q8Writer::commit() {
   const std::vector<std::uint8_t> head = m.head();
   std::uint8_t trailer[8];
   m.trailer(head, trailer);
-  bool ok = m.ok && std::fwrite(trailer, 1, 8, m.f) == 8;
-  ok = ok && std::fseek(m.f, 0, SEEK_SET) == 0 &&
-       std::fwrite(head.data(), 1, head.size(), m.f) == head.size();
-  ok = (std::fflush(m.f) == 0) && ok;
-  ok = (std::fclose(m.f) == 0) && ok;
-  m.f = nullptr;
-  if (!ok) throw Error(m.path + ": cannot write (" + std::strerror(errno) + ")");
+  bytes::finishFile(m.f, m.ok, head, trailer, m.path);
   m.out.commit();
 }
 
@@ -389,22 +378,7 @@ void writeQ8(const std::string& path, const Q8Header& h, std::vector<Q8Block> bl
 
 Q8File::Q8File(const std::string& path, Verify verify) : path_(path) {
   auto fail = [&](const std::string& what) -> void { throw FormatError(path + ": " + what); };
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) fail(std::string("cannot open (") + std::strerror(errno) + ")");
-  struct stat st {};
-  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    fail("not a regular file");
-  }
-  size_ = static_cast<std::uint64_t>(st.st_size);
-  if (size_ < kHeaderSize + kTrailerSize) {
-    ::close(fd);
-    fail("too small to be an amrcast .q8 cache (" + std::to_string(size_) + " bytes)");
-  }
-  void* m = mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-  ::close(fd);
-  if (m == MAP_FAILED) fail(std::string("cannot map (") + std::strerror(errno) + ")");
-  base_ = static_cast<const std::uint8_t*>(m);
+  base_ = bytes::mapReadOnly(path, kHeaderSize + kTrailerSize, ".q8 cache", &size_);
   try {
     const std::uint8_t* b = base_;
     if (std::memcmp(b, kMagic, 8) != 0) fail("not an amrcast .q8 cache (bad magic)");

@@ -19,6 +19,10 @@ struct CommandResult {
 // Runs a shell command line, capturing stdout and stderr.
 CommandResult run(const std::string& commandLine);
 
+// A file's bytes, and a file made of bytes (replaced whole).
+std::string readBytes(const std::string& path);
+void writeBytes(const std::string& path, const std::string& bytes);
+
 // Path of a built tool (amrcast-info, amrcast-synth, ...).
 std::string tool(const std::string& name);
 // Path of a file in tests/data.

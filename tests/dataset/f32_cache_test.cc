@@ -57,14 +57,8 @@ Written writeBoth(const std::string& dir, std::uint32_t crcOverride = 0) {
   return w;
 }
 
-std::string readAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-void writeAll(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc)
-      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
+using test::readBytes;
+using test::writeBytes;
 
 // The message of the FormatError that f throws ("" when it throws none).
 std::string formatError(const std::function<void()>& f) {
@@ -95,9 +89,9 @@ TEST(F32Cache, ADamagedOrForeignFileIsRefusedNamingWhatIsWrong) {
   const std::string dir = test::scratchDir("f32-bad");
   const Written w = writeBoth(dir);
   const Q8File q8(w.q8);
-  const std::string good = readAll(w.f32);
+  const std::string good = readBytes(w.f32);
   auto opened = [&](const std::string& bytes, F32File::Verify v = F32File::Verify::kStructure) {
-    writeAll(w.f32, bytes);
+    writeBytes(w.f32, bytes);
     return formatError([&] { F32File(w.f32, q8, v); });
   };
   auto expectMessage = [&](const std::string& message, const std::string& part) {
@@ -145,7 +139,7 @@ TEST(F32Cache, ADamagedOrForeignFileIsRefusedNamingWhatIsWrong) {
   }
   // Bricks of another conversion: the recorded checksum is not the .q8 file's.
   const Written other = writeBoth(test::scratchDir("f32-other"), q8.crc() + 1);
-  writeAll(w.f32, readAll(other.f32));
+  writeBytes(w.f32, readBytes(other.f32));
   expectMessage(formatError([&] { F32File(w.f32, q8); }), "belongs to another .q8 cache");
 }
 
@@ -156,7 +150,7 @@ TEST(F32Cache, ADamagedOrForeignFileIsRefusedNamingWhatIsWrong) {
 TEST(F32Cache, EveryCorruptedHeaderOrTrailerByteIsRefusedOrHarmless) {
   const Written w = writeBoth(test::scratchDir("f32-flips"));
   const Q8File q8(w.q8);
-  const std::string good = readAll(w.f32);
+  const std::string good = readBytes(w.f32);
   std::vector<std::size_t> offsets;
   for (std::size_t i = 0; i < 128; ++i) offsets.push_back(i);
   for (std::size_t i = good.size() - 8; i < good.size(); ++i) offsets.push_back(i);
@@ -170,7 +164,7 @@ TEST(F32Cache, EveryCorruptedHeaderOrTrailerByteIsRefusedOrHarmless) {
     for (int flip : {0x01, 0x80, 0xff}) {
       std::string bad = good;
       bad[at] = static_cast<char>(bad[at] ^ flip);
-      writeAll(w.f32, bad);
+      writeBytes(w.f32, bad);
       EXPECT_NE(formatError([&] { F32File(w.f32, q8, F32File::Verify::kFull); }), "")
           << "byte " << at << " ^ " << flip;
       bool accepted = false;

@@ -48,14 +48,8 @@ std::string writeField(const std::string& path, const Hierarchy& h, const Vertex
   return path;
 }
 
-std::string readAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-void writeAll(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc)
-      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
+using test::readBytes;
+using test::writeBytes;
 
 TEST(Q8Cache, LinearRoundTripIsWithinHalfAStep) {
   Hierarchy h = synth::bowShock({});
@@ -184,7 +178,7 @@ TEST(Q8Cache, SharesPlacedAtTheirExclusiveScanOffsetsMakeTheOneWriterFile) {
     std::vector<std::vector<std::uint8_t>> summaries(3);
     for (int r = 2; r >= 0; --r) summaries[r] = shares[r]->placeShare(file, n, offsets[r]);
     Q8Writer::finishShared(file, head, n, summaries);
-    EXPECT_EQ(readAll(file), readAll(one)) << toString(c);
+    EXPECT_EQ(readBytes(file), readBytes(one)) << toString(c);
     EXPECT_NO_THROW(Q8File(file, Q8File::Verify::kFull));
   }
 }
@@ -197,7 +191,7 @@ TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
   synth::addField(h, "d", [](Vec3 p) { return p.x + 2 * p.y; });
   VertexField f = computeVertexField(h, h.variables[0]);
   const std::string dir = test::scratchDir("q8corrupt");
-  const std::string good = readAll(writeField(
+  const std::string good = readBytes(writeField(
       dir + "/d.q8", h, f, Quantizer::make(Mapping::kLinear, f.min, f.max, 0), GetParam()));
   ASSERT_GT(good.size(), 300u);
   EXPECT_NO_THROW(Q8File(dir + "/d.q8"));
@@ -206,7 +200,7 @@ TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
     for (unsigned char flip : {0x01, 0x80, 0xFF}) {
       std::string b = good;
       b[i] = static_cast<char>(b[i] ^ flip);
-      writeAll(bad, b);
+      writeBytes(bad, b);
       try {
         Q8File file(bad);
         ADD_FAILURE() << "byte " << i << " ^ " << int(flip) << " was accepted";
@@ -222,22 +216,22 @@ TEST_P(Q8Corruption, EveryCorruptedByteIsRejected) {
       std::string b = good;
       const std::size_t at = 256 + 40 * i + k;
       b[at] = static_cast<char>(b[at] ^ (k == 7 ? 0x03 : 0x01));
-      writeAll(bad, b);
+      writeBytes(bad, b);
       EXPECT_THROW(Q8File(bad, Q8File::Verify::kStructure), FormatError)
           << "block " << i << " byte " << k;
     }
   }
   for (std::size_t n : {std::size_t(0), std::size_t(7), std::size_t(100), good.size() - 1}) {
-    writeAll(bad, good.substr(0, n));
+    writeBytes(bad, good.substr(0, n));
     EXPECT_THROW(Q8File{bad}, FormatError) << "truncated to " << n;
   }
-  writeAll(bad, good + "x");
+  writeBytes(bad, good + "x");
   EXPECT_THROW(Q8File{bad}, FormatError);
   EXPECT_THROW(Q8File{dir + "/missing.q8"}, FormatError);
   // Another version (bytes 8..11) is refused with the versions read named.
   std::string v3 = good;
   v3[8] = 3;
-  writeAll(bad, v3);
+  writeBytes(bad, v3);
   try {
     Q8File file(bad);
     ADD_FAILURE() << "version 3 was accepted";
