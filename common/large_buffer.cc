@@ -9,10 +9,12 @@
 namespace amrcast {
 namespace {
 
-constexpr std::size_t kHugePage = std::size_t{2} << 20, kPage = 4096;
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
 
+// Whole huge pages: a tail in 4 KiB pages faults page by page (about 10 µs each on the
+// development VM; a 5.9 MB buffer's last 1.9 MB took 4 ms, its first 4 MB 0.2 ms).
 std::size_t pagesFor(std::size_t bytes) {
-  return (bytes + kPage - 1) / kPage * kPage;
+  return (bytes + kHugePage - 1) / kHugePage * kHugePage;
 }
 
 }  // namespace
