@@ -46,6 +46,14 @@ struct ClipRay {
   Vec3 o, d, inv;  // inv[a] = 1 / d[a]; 0 where the ray runs parallel to axis a
 };
 
+// ceil(x), as a first guess that callers correct: without SSE4.1 (this build targets plain
+// x86-64) std::ceil is a libm call, about 23 instructions, twice per chord.
+[[gnu::always_inline]] inline double ceilGuess(double x) {
+  if (!(std::fabs(x) < 0x1p52)) return x;  // already whole, or not finite
+  const double c = static_cast<double>(static_cast<std::int64_t>(x));
+  return c < x ? c + 1 : c;
+}
+
 // One axis of the slab test; false if the ray runs parallel to it outside the box.
 [[gnu::always_inline]] inline bool clipAxis(double o, double inv, double lo, double hi,
                                             bool upperClosed, double* t0, double* t1) {
@@ -580,10 +588,10 @@ class Tracer {
   // positions (the reciprocal only gives the first guess, so it may be off by one).
   static void samplesIn(double t0, double t1, double step, double inverseStep, double* kBegin,
                         double* kEnd) {
-    double b = std::ceil(t0 * inverseStep);
+    double b = ceilGuess(t0 * inverseStep);
     while (b * step < t0) b += 1;
     while (b > 0 && (b - 1) * step >= t0) b -= 1;
-    double e = std::max(b, std::ceil(t1 * inverseStep));
+    double e = std::max(b, ceilGuess(t1 * inverseStep));
     while (e * step < t1) e += 1;
     while (e > b && (e - 1) * step >= t1) e -= 1;
     *kBegin = b, *kEnd = e;
@@ -667,51 +675,11 @@ void footprint(const Camera& cam, const Box3& b, int* x0, int* y0, int* x1, int*
   *y1 = std::min(cam.height, static_cast<int>(std::ceil(fy1)) + 1);
 }
 
-void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
-                const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
-                const std::function<void()>& poll, RenderStats* stats, RenderCache* cache) {
-  camera.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
-  const auto limit = limitThreads(options.threads);
-  const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
-  const Tables& tables = *shared;
-  Tracer tr(volume, camera, tf, options, tables);
-  std::uint64_t samples = 0, segs = 0, produced = 0;
-  RaySegment out[2];
-  std::vector<BlockCost> costs;
-  for (int id : blocks) {
-    const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
-    if (!b.loaded) continue;
-    const auto tb = std::chrono::steady_clock::now();
-    const std::uint64_t samples0 = samples, produced0 = produced;
-    int x0, y0, x1, y1;
-    footprint(camera, b.box, &x0, &y0, &x1, &y1);
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) {
-        const int n = tr.segments(x, y, id, out, &samples, &segs);
-        for (int i = 0; i < n; ++i) emit(y * camera.width + x, out[i]);
-        produced += static_cast<std::uint64_t>(n);
-      }
-      if (poll) poll();
-    }
-    costs.push_back({id,
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count(),
-                     samples - samples0, produced - produced0});
-  }
-  if (stats) {
-    stats->blocks = std::move(costs);
-    stats->samples = samples;
-    stats->segments = produced;
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-}
-
 namespace {
 
 // The image in square tiles, each with the blocks whose footprint meets it, front to back: the
-// unit of work of the one-process renderer. A tile is cast by one thread from its first block to
-// its last, so the image does not depend on the thread count.
+// unit of work of both renderers. A tile is cast by one thread from its first block to its last,
+// so the image does not depend on the thread count, and each of its pixels' rays is made once.
 struct Tiles {
   static constexpr int kSize = 32;
   struct Entry {
@@ -723,16 +691,19 @@ struct Tiles {
   int count() const { return across * down; }
 };
 
+// The tiles of the blocks `take` accepts, among those loaded or drawn by the overlay.
+template <typename Take>
 Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions& options,
-                const Tables& tables) {
+                const Tables& tables, Take&& take) {
   Tiles t;
   t.width = camera.width, t.height = camera.height;
   t.across = (camera.width + Tiles::kSize - 1) / Tiles::kSize;
   t.down = (camera.height + Tiles::kSize - 1) / Tiles::kSize;
   t.lists.resize(static_cast<std::size_t>(t.count()));
   // Blocks not loaded (culled) may still draw their edges under the overlay.
-  const std::vector<int> order = frontToBack(
-      volume, camera, [&](const VolumeBlock& b) { return b.loaded || options.overlay.draws(b); });
+  const std::vector<int> order = frontToBack(volume, camera, [&](const VolumeBlock& b) {
+    return (b.loaded || options.overlay.draws(b)) && take(static_cast<int>(&b - &volume.blocks[0]));
+  });
   for (int id : order) {
     Tiles::Entry e{id, 0, 0, 0, 0, false};
     const VolumeBlock& b = volume.blocks[static_cast<std::size_t>(id)];
@@ -752,69 +723,157 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
   return t;
 }
 
+// A tile's pixels within the image, and their rays (made once per tile).
+struct TileRays {
+  int x0, y0, x1, y1;  // the pixels [x0, x1) × [y0, y1)
+  PixelRay* rays;      // pixel (x, y) at (y − y0)·kSize + (x − x0)
+  int hit = 0;         // how many of them meet the domain
+  static int at(int x, int y, int x0, int y0) { return (y - y0) * Tiles::kSize + (x - x0); }
+};
+
+TileRays tileRays(Tracer& tr, const Tiles& tiles, int tile) {
+  constexpr int S = Tiles::kSize;
+  TileRays t;
+  t.x0 = (tile % tiles.across) * S, t.y0 = (tile / tiles.across) * S;
+  t.x1 = std::min(t.x0 + S, tiles.width), t.y1 = std::min(t.y0 + S, tiles.height);
+  t.rays = tr.tileRays(S * S);
+  for (int y = t.y0; y < t.y1; ++y) {
+    for (int x = t.x0; x < t.x1; ++x) {
+      PixelRay& r = t.rays[TileRays::at(x, y, t.x0, t.y0)];
+      r = tr.prepare(x, y);
+      t.hit += r.hit ? 1 : 0;
+    }
+  }
+  return t;
+}
+
+// For each pixel of the tile in entry e's footprint whose ray crosses the block and that `skip`
+// does not exclude: the segments it gives the pixel (Tracer::segments), handed to take(p, out, n)
+// with p the pixel's index in the tile.
+template <typename Skip, typename Take>
+[[gnu::always_inline]] inline void castEntry(Tracer& tr, const TileRays& t, const Tiles::Entry& e,
+                                             std::uint64_t* samples, std::uint64_t* segments,
+                                             Skip&& skip, Take&& take) {
+  const VolumeBlock& block = tr.volume().blocks[static_cast<std::size_t>(e.block)];
+  const int x0 = std::max(e.x0, t.x0), x1 = std::min(e.x1, t.x1);
+  const int y0 = std::max(e.y0, t.y0), y1 = std::min(e.y1, t.y1);
+  RaySegment out[2];
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const int p = TileRays::at(x, y, t.x0, t.y0);
+      if (skip(p)) continue;
+      // An inner block's visible cells first (the cheaper miss), then the block's chord.
+      double live0 = -std::numeric_limits<double>::infinity(),
+             live1 = std::numeric_limits<double>::infinity(), t0, t1;
+      if ((e.inner && !tr.visible(t.rays[p], e.block, &live0, &live1)) ||
+          !Tracer::chord(t.rays[p], block, &t0, &t1))
+        continue;
+      const int n = tr.segments(t.rays[p], e.block, t0, t1, out, samples, segments, live0, live1);
+      if (n > 0) take(p, out, n);
+    }
+  }
+}
+
 // Casts one tile block by block, front to back: each block's segment is composited "over" its
 // pixels' running colour, and a pixel whose opacity has reached the early-termination threshold
 // takes no further segment: the rule the segment compositor of the parallel path applies too.
 void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& options, Image* img,
               std::uint64_t* rayCount, std::uint64_t* samples, std::uint64_t* segments) {
   constexpr int S = Tiles::kSize;
-  const int tx0 = (tile % tiles.across) * S, ty0 = (tile / tiles.across) * S;
-  const int tx1 = std::min(tx0 + S, tiles.width), ty1 = std::min(ty0 + S, tiles.height);
   if (tiles.lists[static_cast<std::size_t>(tile)].empty()) return;  // the image starts clear
+  const TileRays t = tileRays(tr, tiles, tile);
   // Only the pixels of the tile inside the image are ever read: set as their rays are made.
   double acc[S * S][4];
   bool done[S * S];
-  PixelRay* rays = tr.tileRays(S * S);
-  int live = 0;
-  for (int y = ty0; y < ty1; ++y) {
-    for (int x = tx0; x < tx1; ++x) {
-      const int p = (y - ty0) * S + (x - tx0);
+  for (int y = t.y0; y < t.y1; ++y) {
+    for (int x = t.x0; x < t.x1; ++x) {
+      const int p = TileRays::at(x, y, t.x0, t.y0);
       acc[p][0] = acc[p][1] = acc[p][2] = acc[p][3] = 0;
-      rays[p] = tr.prepare(x, y);
-      done[p] = !rays[p].hit;
-      live += rays[p].hit ? 1 : 0;
+      done[p] = !t.rays[p].hit;
     }
   }
+  int live = t.hit;
   *rayCount += static_cast<std::uint64_t>(live);
   const double et = options.earlyTermination;
-  RaySegment out[2];
   for (const Tiles::Entry& e : tiles.lists[static_cast<std::size_t>(tile)]) {
-    const VolumeBlock& block = tr.volume().blocks[static_cast<std::size_t>(e.block)];
-    const int x0 = std::max(e.x0, tx0), x1 = std::min(e.x1, tx1);
-    const int y0 = std::max(e.y0, ty0), y1 = std::min(e.y1, ty1);
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) {
-        const int p = (y - ty0) * S + (x - tx0);
-        if (done[p]) continue;
-        // An inner block's visible cells first (the cheaper miss), then the block's chord.
-        double live0 = -std::numeric_limits<double>::infinity(),
-               live1 = std::numeric_limits<double>::infinity(), t0, t1;
-        if ((e.inner && !tr.visible(rays[p], e.block, &live0, &live1)) ||
-            !Tracer::chord(rays[p], block, &t0, &t1))
-          continue;
-        const int n = tr.segments(rays[p], e.block, t0, t1, out, samples, segments, live0, live1);
-        for (int i = 0; i < n; ++i) {
-          over(acc[p], out[i].rgba, acc[p]);
-          if (et < 1 && acc[p][3] >= et) {
-            done[p] = true;
-            --live;
-            break;
+    castEntry(
+        tr, t, e, samples, segments, [&](int p) { return done[p]; },
+        [&](int p, const RaySegment* out, int n) {
+          for (int i = 0; i < n; ++i) {
+            over(acc[p], out[i].rgba, acc[p]);
+            if (et < 1 && acc[p][3] >= et) {
+              done[p] = true;
+              --live;
+              break;
+            }
           }
-        }
-      }
-    }
+        });
     if (live == 0) break;  // every pixel opaque: the blocks behind are skipped
   }
-  for (int y = ty0; y < ty1; ++y) {
-    for (int x = tx0; x < tx1; ++x) {
+  for (int y = t.y0; y < t.y1; ++y) {
+    for (int x = t.x0; x < t.x1; ++x) {
       float* d = img->pixel(x, y);
-      const double* a = acc[(y - ty0) * S + (x - tx0)];
+      const double* a = acc[TileRays::at(x, y, t.x0, t.y0)];
       for (int c = 0; c < 4; ++c) d[c] = static_cast<float>(a[c]);
     }
   }
 }
 
 }  // namespace
+
+// Tile by tile, as renderVolume casts, so that each pixel's ray is made once per tile rather than
+// once per block (this path made it per pixel and block, and tested every pixel of a block's whole
+// footprint: 2.9× the one-process time on one thread for the same samples and segments). Each
+// block's cost is the sum over its tiles; the tiles' rays are in no block's.
+void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
+                const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
+                const std::function<void()>& poll, RenderStats* stats, RenderCache* cache) {
+  camera.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
+  const auto limit = limitThreads(options.threads);
+  const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
+  const Tables& tables = *shared;
+  // Where each block of this rank sits in `blocks` (-1: not this rank's, or not loaded).
+  std::vector<int> slot(volume.blocks.size(), -1);
+  std::vector<BlockCost> costs;
+  for (int id : blocks) {
+    if (!volume.blocks[static_cast<std::size_t>(id)].loaded) continue;
+    slot[static_cast<std::size_t>(id)] = static_cast<int>(costs.size());
+    costs.push_back({id, 0, 0, 0});
+  }
+  const Tiles tiles = binBlocks(volume, camera, options, tables,
+                                [&](int id) { return slot[static_cast<std::size_t>(id)] >= 0; });
+  Tracer tr(volume, camera, tf, options, tables);
+  std::uint64_t samples = 0, segs = 0, produced = 0;
+  for (int tile = 0; tile < tiles.count(); ++tile) {
+    const std::vector<Tiles::Entry>& list = tiles.lists[static_cast<std::size_t>(tile)];
+    if (list.empty()) continue;
+    const TileRays t = tileRays(tr, tiles, tile);
+    for (const Tiles::Entry& e : list) {
+      const auto tb = std::chrono::steady_clock::now();
+      const std::uint64_t samples0 = samples, produced0 = produced;
+      castEntry(
+          tr, t, e, &samples, &segs, [&](int p) { return !t.rays[p].hit; },
+          [&](int p, const RaySegment* out, int n) {
+            const int pixel = (t.y0 + p / Tiles::kSize) * camera.width + t.x0 + p % Tiles::kSize;
+            for (int i = 0; i < n; ++i) emit(pixel, out[i]);
+            produced += static_cast<std::uint64_t>(n);
+          });
+      BlockCost& c = costs[static_cast<std::size_t>(slot[static_cast<std::size_t>(e.block)])];
+      c.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+      c.samples += samples - samples0;
+      c.segments += produced - produced0;
+    }
+    if (poll) poll();
+  }
+  if (stats) {
+    stats->blocks = std::move(costs);
+    stats->samples = samples;
+    stats->segments = produced;
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+}
 
 ThreadPoolWarmUp::ThreadPoolWarmUp(int threads) {
   if (threads == 1) return;
@@ -856,7 +915,7 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   Image img(camera.width, camera.height);
   const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
   const Tables& tables = *shared;
-  const Tiles tiles = binBlocks(volume, camera, options, tables);
+  const Tiles tiles = binBlocks(volume, camera, options, tables, [](int) { return true; });
   const auto serialEnd = std::chrono::steady_clock::now();
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
   std::atomic<std::int64_t> tileNs{0};

@@ -53,7 +53,9 @@ SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, i
       out_(static_cast<std::size_t>(comm.size())) {}
 
 void SegmentExchange::append(int pixel, const RaySegment& s) {
-  mine_.emplace_back(pixel, s);
+  if (mine_.empty() || mine_.back().size() == kChunk) mine_.emplace_back().reserve(kChunk);
+  mine_.back().emplace_back(pixel, s);
+  ++mineCount_;
 }
 
 void SegmentExchange::add(int pixel, const RaySegment& s) {
@@ -82,6 +84,10 @@ void SegmentExchange::receive(const Bytes& b) {
   std::size_t pos = 0;
   while (pos < b.size()) {
     const int pixel = take<std::int32_t>(b, &pos);
+    if (pixel < 0 || pixel >= width_ * height_)
+      throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
+                  ", outside the " + std::to_string(width_) + "x" + std::to_string(height_) +
+                  " image");
     RaySegment s;
     s.depth = take<double>(b, &pos);
     for (float& c : s.rgba) c = take<float>(b, &pos);
@@ -122,32 +128,77 @@ void SegmentExchange::finish() {
   }
 }
 
+// The records by pixel, and by depth within a pixel, ties in arrival order (what a stable sort by
+// (pixel, depth) gives): counted into place by pixel, then each pixel's few segments, which
+// mostly arrive front to back already, sorted by insertion.
+std::vector<SegmentExchange::Record, LargeBufferAllocator<SegmentExchange::Record>>
+SegmentExchange::sortedByPixelAndDepth() {
+  using Index = std::vector<std::size_t, LargeBufferAllocator<std::size_t>>;  // 2 MiB at 512²
+  Index start(static_cast<std::size_t>(width_) * height_ + 1, 0);
+  for (const Chunk& c : mine_) {
+    for (const Record& r : c) ++start[static_cast<std::size_t>(r.first) + 1];
+  }
+  for (std::size_t p = 1; p < start.size(); ++p) start[p] += start[p - 1];
+  std::vector<Record, LargeBufferAllocator<Record>> out(mineCount_);
+  Index next(start.begin(), start.end() - 1);
+  for (const Chunk& c : mine_) {
+    for (const Record& r : c) out[next[static_cast<std::size_t>(r.first)]++] = r;
+  }
+  mine_.clear();
+  mineCount_ = 0;
+  const auto byDepth = [](const Record& a, const Record& b) {
+    return a.second.depth < b.second.depth;
+  };
+  for (std::size_t p = 0; p + 1 < start.size(); ++p) {
+    if (start[p + 1] - start[p] > 16) {  // many ranks' streams interleaved: no quadratic case
+      std::stable_sort(out.begin() + static_cast<std::ptrdiff_t>(start[p]),
+                       out.begin() + static_cast<std::ptrdiff_t>(start[p + 1]), byDepth);
+      continue;
+    }
+    for (std::size_t i = start[p] + 1; i < start[p + 1]; ++i) {
+      const Record r = out[i];
+      std::size_t j = i;
+      for (; j > start[p] && out[j - 1].second.depth > r.second.depth; --j) out[j] = out[j - 1];
+      out[j] = r;
+    }
+  }
+  return out;
+}
+
 Image SegmentExchange::composite(double earlyTermination) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::stable_sort(mine_.begin(), mine_.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first < b.first : a.second.depth < b.second.depth;
-  });
+  const std::vector<Record, LargeBufferAllocator<Record>> sorted = sortedByPixelAndDepth();
+  // Rank 0 writes its own pixels into the image; the others send theirs (pixel, RGBA).
+  const bool root = comm_.rank() == 0;
+  Image img = root ? Image(width_, height_) : Image();
   Bytes px;
-  for (std::size_t i = 0; i < mine_.size();) {
-    const int pixel = mine_[i].first;
+  for (std::size_t i = 0; i < sorted.size();) {
+    const int pixel = sorted[i].first;
     double acc[4] = {0, 0, 0, 0};
     bool done = false;
-    for (; i < mine_.size() && mine_[i].first == pixel; ++i) {
+    for (; i < sorted.size() && sorted[i].first == pixel; ++i) {
       if (done) continue;
-      over(acc, mine_[i].second.rgba, acc);
+      over(acc, sorted[i].second.rgba, acc);
       done = earlyTermination < 1 && acc[3] >= earlyTermination;
+    }
+    if (root) {
+      float* d = img.rgba.data() + static_cast<std::size_t>(pixel) * 4;
+      for (int c = 0; c < 4; ++c) d[c] = static_cast<float>(acc[c]);
+      continue;
     }
     put(px, static_cast<std::int32_t>(pixel));
     for (double c : acc) put(px, static_cast<float>(c));
   }
   compositeSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<Bytes> all = comm_.gather(px, 0);
-  if (comm_.rank() != 0) return {};
-  Image img(width_, height_);
+  if (!root) return {};
   for (const Bytes& b : all) {
     std::size_t pos = 0;
     while (pos + 20 <= b.size()) {
       const int pixel = take<std::int32_t>(b, &pos);
+      if (pixel < 0 || pixel >= width_ * height_)
+        throw Error("segment exchange: a composited pixel " + std::to_string(pixel) +
+                    " outside the image");
       float* d = img.rgba.data() + static_cast<std::size_t>(pixel) * 4;
       for (int c = 0; c < 4; ++c) d[c] = take<float>(b, &pos);
     }

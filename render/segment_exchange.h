@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/image.h"
+#include "common/large_buffer.h"
 #include "render/comm/communicator.h"
 #include "render/raycaster.h"
 
@@ -38,6 +39,8 @@ class SegmentExchange {
 
  private:
   void append(int pixel, const RaySegment& s);
+  std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>
+  sortedByPixelAndDepth();
   void sendBuffer(int dest);
   void receive(const Bytes& b);
 
@@ -46,7 +49,14 @@ class SegmentExchange {
   int width_, height_;
   std::size_t bufferBytes_;
   std::vector<Bytes> out_;
-  std::vector<std::pair<int, RaySegment>> mine_;  // segments of pixels this rank owns
+  // The segments of pixels this rank owns, in arrival order, in chunks of kChunk records that
+  // are never moved (a growing vector copied them at every doubling) and sit in huge pages (a
+  // 4 KiB page fault costs about 10 µs on the development VM: 184 k segments took 15 ms).
+  using Record = std::pair<int, RaySegment>;
+  using Chunk = std::vector<Record, LargeBufferAllocator<Record>>;
+  static constexpr std::size_t kChunk = (std::size_t{2} << 20) / sizeof(Record);
+  std::vector<Chunk> mine_;
+  std::size_t mineCount_ = 0;
   std::uint64_t produced_ = 0;
   int doneFrom_ = 0;
   double compositeSeconds_ = 0;

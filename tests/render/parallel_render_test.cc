@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "synth/datasets.h"
 #include "tests/render/render_test_util.h"
 
@@ -268,6 +270,42 @@ TEST(ParallelRender, BufferingCutsTheMessageCount) {
   for (const RankTimings& t : b.timings) mb += t.comm.messagesSent;
   EXPECT_GT(ma, 10 * mb);
   EXPECT_LT(test::maxAbsDiff(a.image, b.image), 1e-6);
+}
+
+// The scaling model's calibration: each block a rank casts is listed once, with the samples and
+// segments that casting that block alone gives (its tiles' shares summed), and the lists add up
+// to the ranks' totals.
+TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
+  gEarlyTermination = 0.99;
+  gTf = &opaque();
+  const RunResult r = parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{});
+  LoadOptions lo;
+  const Volume v = loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
+  RenderOptions ro;
+  ro.sampling = Sampling::kAdaptive;
+  ro.threads = 1;
+  ro.earlyTermination = gEarlyTermination;
+  std::set<int> seen;
+  std::uint64_t samples = 0, withSamples = 0;
+  for (const RankTimings& t : r.timings) {
+    std::uint64_t rankSamples = 0;
+    for (const BlockCost& c : t.blockCosts) {
+      EXPECT_TRUE(seen.insert(c.block).second) << "block " << c.block << " listed twice";
+      RenderStats alone;
+      castBlocks(
+          v, {c.block}, camera(), sceneTf(), ro, [](int, const RaySegment&) {}, {}, &alone);
+      EXPECT_EQ(c.samples, alone.samples) << "block " << c.block;
+      EXPECT_EQ(c.segments, alone.segments) << "block " << c.block;
+      rankSamples += c.samples;
+      withSamples += c.samples > 0 ? 1 : 0;
+    }
+    EXPECT_EQ(rankSamples, t.samples) << "rank " << t.rank;
+    samples += rankSamples;
+  }
+  EXPECT_GT(withSamples, 20u);
+  EXPECT_GT(samples, 0u);
+  gTf = nullptr;
+  gEarlyTermination = 1;
 }
 
 }  // namespace

@@ -99,6 +99,47 @@ TEST(SegmentExchange, DepthOrderForEveryRankCountPartitionAndBuffer) {
   }
 }
 
+// What a stable sort by depth gives: equal depths keep the order they were added in (a block's
+// edge overlay and its own segment share its entry depth, overlay first). Pixel 3 takes 40
+// segments (more than the per-pixel insertion sort takes), pixel 5 a few ties among others.
+TEST(SegmentExchange, EqualDepthsKeepTheirOrderAndLongListsAreSortedToo) {
+  std::vector<std::pair<int, RaySegment>> added;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0, 1);
+  auto segment = [&](double depth) {
+    RaySegment s;
+    s.depth = depth;
+    s.rgba[3] = 0.2f + 0.6f * u(rng);
+    for (int c = 0; c < 3; ++c) s.rgba[c] = s.rgba[3] * u(rng);
+    return s;
+  };
+  for (int i = 0; i < 40; ++i) added.emplace_back(3, segment(1 + (i * 7 % 40) / 8));  // ties
+  for (double d : {2.0, 1.0, 2.0, 2.0, 0.5, 1.0}) added.emplace_back(5, segment(d));
+  Image expected(kW, kH);
+  for (int pixel : {3, 5}) {
+    std::vector<RaySegment> v;
+    for (auto& [p, s] : added)
+      if (p == pixel) v.push_back(s);
+    std::stable_sort(v.begin(), v.end(),
+                     [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
+    double acc[4] = {0, 0, 0, 0};
+    for (const RaySegment& s : v) {
+      const double t = 1 - acc[3];
+      for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
+    }
+    for (int c = 0; c < 4; ++c) expected.rgba[pixel * 4 + c] = static_cast<float>(acc[c]);
+  }
+  Image got;
+  runInProcess(1, [&](Communicator& comm) {
+    SegmentExchange ex(comm, ImagePartition::kPixel, kW, kH, 0);
+    for (auto& [p, s] : added) ex.add(p, s);
+    ex.finish();
+    got = ex.composite(1.0);
+  });
+  ASSERT_EQ(got.rgba.size(), expected.rgba.size());
+  for (std::size_t k = 0; k < got.rgba.size(); ++k) EXPECT_EQ(got.rgba[k], expected.rgba[k]) << k;
+}
+
 TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
   for (int P : {1, 3, 8, 17}) {
     for (ImagePartition ip :
