@@ -373,20 +373,13 @@ void FlashFile::Impl::readNames(FlashInfo& info, hsize_t nb) {
   if (!(us.size() == 2 && us[1] == 1) && us.size() != 1) {
     fail("dataset 'unknown names' has shape " + h5::shapeString(us) + ", expected (variables, 1)");
   }
-  const std::size_t width = h5::typeSize(un.get());
-  h5::Id h5t = h5::type(H5Dget_type(un.get()));
-  if (H5Tis_variable_str(h5t.get()) > 0)
-    fail("dataset 'unknown names' holds variable-length strings; FLASH writes fixed-length ones");
-  std::vector<char> names(us[0] * (width + 1), '\0');
-  h5::Id mt = h5::stringType(width + 1);
-  if (us[0] && H5Dread(un.get(), mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, names.data()) < 0) {
-    fail("cannot read dataset 'unknown names'");
-  }
+  // FLASH writes fixed-length strings; other writers (h5py from Python strings) variable-length.
+  std::vector<std::string> names;
+  if (!h5::readStrings(un.get(), &names)) fail("cannot read dataset 'unknown names'");
   bool firstVar = true;
   for (hsize_t v = 0; v < us[0]; ++v) {
-    const char* raw = names.data() + v * (width + 1);
-    std::string padded(raw, strnlen(raw, width));
-    std::string name = trim(raw, width);
+    const std::string& padded = names[v];
+    std::string name = trim(padded.c_str(), padded.size());
     if (name.empty())
       fail("dataset 'unknown names' holds an empty name at row " + std::to_string(v));
     std::string ds = h5::exists(file.get(), padded) ? padded : name;

@@ -1,6 +1,7 @@
 // HDF5 helpers; see h5.h.
 #include "flash/h5.h"
 
+#include <cstring>
 #include <mutex>
 #include <sstream>
 
@@ -63,6 +64,35 @@ Id stringType(std::size_t size) {
   H5Tset_size(t.get(), size);
   H5Tset_strpad(t.get(), H5T_STR_NULLTERM);
   return t;
+}
+
+bool readStrings(hid_t ds, std::vector<std::string>* out) {
+  out->clear();
+  const std::vector<hsize_t> s = shape(ds);
+  hsize_t n = 1;
+  for (hsize_t d : s) n *= d;
+  if (n == 0) return true;
+  Id fileType = type(H5Dget_type(ds));
+  if (!fileType) return false;
+  if (H5Tis_variable_str(fileType.get()) > 0) {
+    Id mt = type(H5Tcopy(H5T_C_S1));
+    H5Tset_size(mt.get(), H5T_VARIABLE);
+    std::vector<char*> ptrs(n, nullptr);
+    if (H5Dread(ds, mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0) return false;
+    for (char* p : ptrs) out->emplace_back(p ? p : "");
+    Id sp = space(H5Dget_space(ds));
+    H5Dvlen_reclaim(mt.get(), sp.get(), H5P_DEFAULT, ptrs.data());
+    return true;
+  }
+  const std::size_t width = H5Tget_size(fileType.get());
+  std::vector<char> raw(n * (width + 1), '\0');
+  Id mt = stringType(width + 1);
+  if (H5Dread(ds, mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0) return false;
+  for (hsize_t i = 0; i < n; ++i) {
+    const char* p = raw.data() + i * (width + 1);
+    out->emplace_back(p, strnlen(p, width));
+  }
+  return true;
 }
 
 }  // namespace amrcast::flash::h5

@@ -68,4 +68,9 @@ std::size_t typeSize(hid_t ds);
 // Fixed-length string type of `size` bytes, null-terminated (FLASH's S4, S80, S400).
 Id stringType(std::size_t size);
 
+// Every element of a string dataset, fixed-length (FLASH writes these; bytes after the first
+// NUL dropped) or variable-length (as h5py writes Python strings; a null pointer reads as "").
+// False if HDF5 cannot read it.
+bool readStrings(hid_t ds, std::vector<std::string>* out);
+
 }  // namespace amrcast::flash::h5

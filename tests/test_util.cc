@@ -142,6 +142,17 @@ void replaceInts(const std::string& file, const std::string& dataset,
   replace(file, dataset, shape, H5T_STD_I32LE, H5T_NATIVE_INT, values.data());
 }
 
+void replaceStrings(const std::string& file, const std::string& dataset,
+                    const std::vector<unsigned long long>& shape,
+                    const std::vector<std::string>& values) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  std::vector<const char*> ptrs;
+  for (const std::string& v : values) ptrs.push_back(v.c_str());
+  replace(file, dataset, shape, t, t, ptrs.data());
+  H5Tclose(t);
+}
+
 void replaceDoubles(const std::string& file, const std::string& dataset,
                     const std::vector<unsigned long long>& shape, const std::vector<double>& values,
                     bool float32) {

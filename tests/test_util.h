@@ -35,6 +35,10 @@ void replaceInts(const std::string& file, const std::string& dataset,
 void replaceDoubles(const std::string& file, const std::string& dataset,
                     const std::vector<unsigned long long>& shape, const std::vector<double>& values,
                     bool float32);
+// Variable-length strings, as h5py writes a list of Python strings.
+void replaceStrings(const std::string& file, const std::string& dataset,
+                    const std::vector<unsigned long long>& shape,
+                    const std::vector<std::string>& values);
 std::vector<int> readInts(const std::string& file, const std::string& dataset);
 std::vector<double> readDoubles(const std::string& file, const std::string& dataset);
 std::vector<unsigned long long> shapeOf(const std::string& file, const std::string& dataset);

@@ -4,6 +4,7 @@
 // mistake shared by the reader and the writer cannot pass.
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "flash/flash_file.h"
 #include "tests/test_util.h"
 
@@ -37,6 +38,31 @@ TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
         ASSERT_EQ(two[cells + c], mine[2 * cells + c]);
       }
     }
+  }
+}
+
+// Other writers: h5py writes a list of Python strings as variable-length strings. The variable
+// names read from them find the same datasets and values as FLASH's fixed-length ones.
+TEST(RealFlashFiles, VariableLengthNamesReadLikeFixedLengthOnes) {
+  const std::string original = test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005");
+  const std::string copy = test::scratchDir("vlen-names") + "/sedov2d_hdf5_plt_cnt_0005";
+  test::writeBytes(copy, test::readBytes(original));
+  const FlashFile fixed(original);
+  std::vector<std::string> padded;
+  for (const std::string& v : fixed.info().variables)
+    padded.push_back(v + std::string(4 - v.size(), ' '));
+  test::replaceStrings(copy, "unknown names", {padded.size(), 1}, padded);
+  {
+    const FlashFile vlen(copy);
+    EXPECT_EQ(vlen.info().variables, fixed.info().variables);
+    EXPECT_EQ(vlen.readVariable("pres"), fixed.readVariable("pres"));
+  }  // closed before the file is edited again
+  test::replaceStrings(copy, "unknown names", {2, 1}, {"dens", ""});
+  try {
+    FlashFile bad(copy);
+    FAIL() << "an empty name was accepted";
+  } catch (const amrcast::FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty name at row 1"), std::string::npos) << e.what();
   }
 }
 
