@@ -109,23 +109,36 @@ struct FlashFile::Impl {
       char text[kName];
       double real;
       long long integer;
+      char *nameV, *textV;  // where the file's strings are variable-length (h5py's)
     };
     h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Row)));
-    h5::Id str = h5::stringType(kName);
-    H5Tinsert(mtype.get(), "name", offsetof(Row, name), str.get());
+    h5::Id str = h5::stringType(kName), vstr = h5::variableStringType();
+    const bool vName = h5::memberIsVariableString(ftype.get(), "name");
+    const bool vText = kind == H5T_STRING && h5::memberIsVariableString(ftype.get(), "value");
+    H5Tinsert(mtype.get(), "name", vName ? offsetof(Row, nameV) : offsetof(Row, name),
+              vName ? vstr.get() : str.get());
     if (kind == H5T_INTEGER)
       H5Tinsert(mtype.get(), "value", offsetof(Row, integer), H5T_NATIVE_LLONG);
     if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), "value", offsetof(Row, real), H5T_NATIVE_DOUBLE);
-    if (kind == H5T_STRING) H5Tinsert(mtype.get(), "value", offsetof(Row, text), str.get());
+    if (kind == H5T_STRING)
+      H5Tinsert(mtype.get(), "value", vText ? offsetof(Row, textV) : offsetof(Row, text),
+                vText ? vstr.get() : str.get());
     std::vector<Row> rows(s[0]);
+    for (Row& r : rows) r.nameV = r.textV = nullptr;
     if (!rows.empty() &&
         H5Dread(ds.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()) < 0) {
       fail("cannot read table '" + name + "' (wrong value type, or a damaged file)");
     }
     for (Row& r : rows) {
+      if (vName) h5::copyString(r.nameV, r.name, kName);
+      if (vText) h5::copyString(r.textV, r.text, kName);
       r.name[kName - 1] = r.text[kName - 1] = '\0';
-      fn(trim(r.name, kName), r);
     }
+    if (vName || vText) {
+      h5::Id sp = h5::space(H5Dget_space(ds.get()));
+      H5Dvlen_reclaim(mtype.get(), sp.get(), H5P_DEFAULT, rows.data());
+    }
+    for (Row& r : rows) fn(trim(r.name, kName), r);
   }
 
   // One field of a one-row compound dataset ("sim info", "simulation parameters").
@@ -146,16 +159,26 @@ struct FlashFile::Impl {
       char text[kText];
       double real;
       long long integer;
+      char* textV;  // where the file's string is variable-length (h5py's)
     };
     std::vector<Cell> cells(n);
+    for (Cell& c : cells) c.textV = nullptr;
     h5::Id mtype = h5::type(H5Tcreate(H5T_COMPOUND, sizeof(Cell)));
-    h5::Id str = h5::stringType(kText);
+    h5::Id str = h5::stringType(kText), vstr = h5::variableStringType();
+    const bool vText = kind == H5T_STRING && h5::memberIsVariableString(ftype.get(), field);
     if (kind == H5T_INTEGER)
       H5Tinsert(mtype.get(), field, offsetof(Cell, integer), H5T_NATIVE_LLONG);
     if (kind == H5T_FLOAT) H5Tinsert(mtype.get(), field, offsetof(Cell, real), H5T_NATIVE_DOUBLE);
-    if (kind == H5T_STRING) H5Tinsert(mtype.get(), field, offsetof(Cell, text), str.get());
+    if (kind == H5T_STRING)
+      H5Tinsert(mtype.get(), field, vText ? offsetof(Cell, textV) : offsetof(Cell, text),
+                vText ? vstr.get() : str.get());
     if (H5Dread(ds.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, cells.data()) < 0) {
       return false;
+    }
+    if (vText) {
+      h5::copyString(cells[0].textV, cells[0].text, kText);
+      h5::Id sp = h5::space(H5Dget_space(ds.get()));
+      H5Dvlen_reclaim(mtype.get(), sp.get(), H5P_DEFAULT, cells.data());
     }
     cells[0].text[kText - 1] = '\0';
     if (real) *real = cells[0].real;

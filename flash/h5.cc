@@ -66,6 +66,25 @@ Id stringType(std::size_t size) {
   return t;
 }
 
+Id variableStringType() {
+  Id t = type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  return t;
+}
+
+bool memberIsVariableString(hid_t compound, const char* member) {
+  const int i = H5Tget_member_index(compound, member);
+  if (i < 0) return false;
+  Id m = type(H5Tget_member_type(compound, static_cast<unsigned>(i)));
+  return m && H5Tis_variable_str(m.get()) > 0;
+}
+
+void copyString(const char* from, char* to, std::size_t size) {
+  const std::size_t n = from ? strnlen(from, size - 1) : 0;
+  if (n) std::memcpy(to, from, n);
+  to[n] = '\0';
+}
+
 bool readStrings(hid_t ds, std::vector<std::string>* out) {
   out->clear();
   const std::vector<hsize_t> s = shape(ds);
@@ -75,8 +94,7 @@ bool readStrings(hid_t ds, std::vector<std::string>* out) {
   Id fileType = type(H5Dget_type(ds));
   if (!fileType) return false;
   if (H5Tis_variable_str(fileType.get()) > 0) {
-    Id mt = type(H5Tcopy(H5T_C_S1));
-    H5Tset_size(mt.get(), H5T_VARIABLE);
+    Id mt = variableStringType();
     std::vector<char*> ptrs(n, nullptr);
     if (H5Dread(ds, mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0) return false;
     for (char* p : ptrs) out->emplace_back(p ? p : "");

@@ -68,6 +68,14 @@ std::size_t typeSize(hid_t ds);
 // Fixed-length string type of `size` bytes, null-terminated (FLASH's S4, S80, S400).
 Id stringType(std::size_t size);
 
+// A variable-length string type (h5py's for Python strings), and whether a compound type's
+// member is one.
+Id variableStringType();
+bool memberIsVariableString(hid_t compound, const char* member);
+// A variable-length string read into a fixed buffer of `size` bytes, NUL-terminated and cut to
+// fit; a null pointer as "".
+void copyString(const char* from, char* to, std::size_t size);
+
 // Every element of a string dataset, fixed-length (FLASH writes these; bytes after the first
 // NUL dropped) or variable-length (as h5py writes Python strings; a null pointer reads as "").
 // False if HDF5 cannot read it.

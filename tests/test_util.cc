@@ -153,6 +153,64 @@ void replaceStrings(const std::string& file, const std::string& dataset,
   H5Tclose(t);
 }
 
+void makeStringsVariableLength(const std::string& file, const std::string& dataset) {
+  hid_t f = openRW(file);
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  hid_t ft = H5Dget_type(ds), sp = H5Dget_space(ds);
+  const std::size_t rows = static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp));
+  const std::size_t size = H5Tget_size(ft);
+  std::vector<char> fixed(rows * size);
+  H5Dread(ds, ft, H5S_ALL, H5S_ALL, H5P_DEFAULT, fixed.data());
+  // The new layout: each string member becomes a char* (8 bytes), the rest keep their types.
+  hid_t vstr = H5Tcopy(H5T_C_S1);
+  H5Tset_size(vstr, H5T_VARIABLE);
+  const int members = H5Tget_nmembers(ft);
+  std::vector<std::size_t> from, to, bytes;
+  std::vector<bool> isString;
+  std::size_t row = 0;
+  for (int m = 0; m < members; ++m) {
+    hid_t mt = H5Tget_member_type(ft, static_cast<unsigned>(m));
+    isString.push_back(H5Tget_class(mt) == H5T_STRING);
+    from.push_back(H5Tget_member_offset(ft, static_cast<unsigned>(m)));
+    bytes.push_back(H5Tget_size(mt));
+    to.push_back(row);
+    row += isString.back() ? sizeof(char*) : bytes.back();
+    H5Tclose(mt);
+  }
+  hid_t vt = H5Tcreate(H5T_COMPOUND, row);
+  for (int m = 0; m < members; ++m) {
+    char* name = H5Tget_member_name(ft, static_cast<unsigned>(m));
+    hid_t mt = H5Tget_member_type(ft, static_cast<unsigned>(m));
+    H5Tinsert(vt, name, to[m], isString[m] ? vstr : mt);
+    H5Tclose(mt);
+    H5free_memory(name);
+  }
+  std::vector<std::string> texts;
+  texts.reserve(rows * members);
+  std::vector<char> var(rows * row);
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (int m = 0; m < members; ++m) {
+      const char* src = fixed.data() + r * size + from[m];
+      char* dst = var.data() + r * row + to[m];
+      if (!isString[m]) {
+        std::memcpy(dst, src, bytes[m]);
+        continue;
+      }
+      texts.emplace_back(src, strnlen(src, bytes[m]));
+      const char* p = texts.back().c_str();
+      std::memcpy(dst, &p, sizeof p);
+    }
+  }
+  H5Dclose(ds);
+  H5Ldelete(f, dataset.c_str(), H5P_DEFAULT);
+  ds = H5Dcreate2(f, dataset.c_str(), vt, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, vt, H5S_ALL, H5S_ALL, H5P_DEFAULT, var.data());
+  for (hid_t id : {vt, vstr, ft}) H5Tclose(id);
+  H5Dclose(ds);
+  H5Sclose(sp);
+  H5Fclose(f);
+}
+
 void replaceDoubles(const std::string& file, const std::string& dataset,
                     const std::vector<unsigned long long>& shape, const std::vector<double>& values,
                     bool float32) {

@@ -39,6 +39,9 @@ void replaceDoubles(const std::string& file, const std::string& dataset,
 void replaceStrings(const std::string& file, const std::string& dataset,
                     const std::vector<unsigned long long>& shape,
                     const std::vector<std::string>& values);
+// A compound dataset rewritten with its fixed-length string members as variable-length ones
+// (as h5py writes a structured array of Python strings); other members as they were.
+void makeStringsVariableLength(const std::string& file, const std::string& dataset);
 std::vector<int> readInts(const std::string& file, const std::string& dataset);
 std::vector<double> readDoubles(const std::string& file, const std::string& dataset);
 std::vector<unsigned long long> shapeOf(const std::string& file, const std::string& dataset);

@@ -41,9 +41,9 @@ TEST(RealFlashFiles, EveryValueEqualsADirectHdf5Read) {
   }
 }
 
-// Other writers: h5py writes a list of Python strings as variable-length strings. The variable
-// names read from them find the same datasets and values as FLASH's fixed-length ones.
-TEST(RealFlashFiles, VariableLengthNamesReadLikeFixedLengthOnes) {
+// Other writers: h5py writes Python strings as variable-length strings. Variable names, the
+// parameter tables and 'sim info' read from them equal what FLASH's fixed-length ones give.
+TEST(RealFlashFiles, VariableLengthStringsReadLikeFixedLengthOnes) {
   const std::string original = test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005");
   const std::string copy = test::scratchDir("vlen-names") + "/sedov2d_hdf5_plt_cnt_0005";
   test::writeBytes(copy, test::readBytes(original));
@@ -52,9 +52,24 @@ TEST(RealFlashFiles, VariableLengthNamesReadLikeFixedLengthOnes) {
   for (const std::string& v : fixed.info().variables)
     padded.push_back(v + std::string(4 - v.size(), ' '));
   test::replaceStrings(copy, "unknown names", {padded.size(), 1}, padded);
+  for (const char* table : {"sim info", "integer runtime parameters", "real runtime parameters",
+                            "string runtime parameters", "logical runtime parameters",
+                            "integer scalars", "real scalars", "string scalars", "logical scalars"})
+    test::makeStringsVariableLength(copy, table);
   {
     const FlashFile vlen(copy);
-    EXPECT_EQ(vlen.info().variables, fixed.info().variables);
+    const FlashInfo &a = vlen.info(), &b = fixed.info();
+    EXPECT_EQ(a.variables, b.variables);
+    EXPECT_EQ(a.integers, b.integers);
+    EXPECT_EQ(a.reals, b.reals);
+    EXPECT_EQ(a.strings, b.strings);
+    EXPECT_EQ(a.flashVersion, b.flashVersion);
+    EXPECT_EQ(a.setupCall, b.setupCall);
+    EXPECT_EQ(a.creationTime, b.creationTime);
+    EXPECT_EQ(a.nstep, b.nstep);
+    EXPECT_EQ(a.time, b.time);
+    EXPECT_GT(a.strings.size(), 3u);
+    EXPECT_FALSE(a.flashVersion.empty());
     EXPECT_EQ(vlen.readVariable("pres"), fixed.readVariable("pres"));
   }  // closed before the file is edited again
   test::replaceStrings(copy, "unknown names", {2, 1}, {"dens", ""});
