@@ -723,12 +723,15 @@ Tiles binBlocks(const Volume& volume, const Camera& camera, const RenderOptions&
   return t;
 }
 
-// A tile's pixels within the image, and their rays (made once per tile).
+// A tile's pixels within the image, and the rays of those its blocks' footprints meet (made once
+// per tile: a rank of the parallel path with one small block in a tile makes only its few).
 struct TileRays {
-  int x0, y0, x1, y1;  // the pixels [x0, x1) × [y0, y1)
-  PixelRay* rays;      // pixel (x, y) at (y − y0)·kSize + (x − x0)
-  int hit = 0;         // how many of them meet the domain
+  int x0, y0, x1, y1;      // the tile's pixels in the image: [x0, x1) × [y0, y1)
+  int rx0, ry0, rx1, ry1;  // those with a ray: the footprints' bounding rectangle in the tile
+  PixelRay* rays;          // pixel (x, y) at (y − y0)·kSize + (x − x0)
+  int hit = 0;             // how many rays meet the domain
   static int at(int x, int y, int x0, int y0) { return (y - y0) * Tiles::kSize + (x - x0); }
+  bool made(int x, int y) const { return x >= rx0 && x < rx1 && y >= ry0 && y < ry1; }
 };
 
 TileRays tileRays(Tracer& tr, const Tiles& tiles, int tile) {
@@ -736,15 +739,27 @@ TileRays tileRays(Tracer& tr, const Tiles& tiles, int tile) {
   TileRays t;
   t.x0 = (tile % tiles.across) * S, t.y0 = (tile / tiles.across) * S;
   t.x1 = std::min(t.x0 + S, tiles.width), t.y1 = std::min(t.y0 + S, tiles.height);
+  t.rx0 = t.x1, t.ry0 = t.y1, t.rx1 = t.x0, t.ry1 = t.y0;
+  for (const Tiles::Entry& e : tiles.lists[static_cast<std::size_t>(tile)]) {
+    t.rx0 = std::min(t.rx0, std::max(e.x0, t.x0)), t.rx1 = std::max(t.rx1, std::min(e.x1, t.x1));
+    t.ry0 = std::min(t.ry0, std::max(e.y0, t.y0)), t.ry1 = std::max(t.ry1, std::min(e.y1, t.y1));
+  }
   t.rays = tr.tileRays(S * S);
-  for (int y = t.y0; y < t.y1; ++y) {
-    for (int x = t.x0; x < t.x1; ++x) {
+  for (int y = t.ry0; y < t.ry1; ++y) {
+    for (int x = t.rx0; x < t.rx1; ++x) {
       PixelRay& r = t.rays[TileRays::at(x, y, t.x0, t.y0)];
       r = tr.prepare(x, y);
       t.hit += r.hit ? 1 : 0;
     }
   }
   return t;
+}
+
+// How many pixels of entry e's footprint lie in the tile.
+double pixelsIn(const Tiles::Entry& e, const TileRays& t) {
+  const int w = std::min(e.x1, t.rx1) - std::max(e.x0, t.rx0);
+  const int h = std::min(e.y1, t.ry1) - std::max(e.y0, t.ry0);
+  return w > 0 && h > 0 ? static_cast<double>(w) * h : 0;
 }
 
 // For each pixel of the tile in entry e's footprint whose ray crosses the block and that `skip`
@@ -755,8 +770,8 @@ template <typename Skip, typename Take>
                                              std::uint64_t* samples, std::uint64_t* segments,
                                              Skip&& skip, Take&& take) {
   const VolumeBlock& block = tr.volume().blocks[static_cast<std::size_t>(e.block)];
-  const int x0 = std::max(e.x0, t.x0), x1 = std::min(e.x1, t.x1);
-  const int y0 = std::max(e.y0, t.y0), y1 = std::min(e.y1, t.y1);
+  const int x0 = std::max(e.x0, t.rx0), x1 = std::min(e.x1, t.rx1);
+  const int y0 = std::max(e.y0, t.ry0), y1 = std::min(e.y1, t.ry1);
   RaySegment out[2];
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
@@ -789,7 +804,7 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
     for (int x = t.x0; x < t.x1; ++x) {
       const int p = TileRays::at(x, y, t.x0, t.y0);
       acc[p][0] = acc[p][1] = acc[p][2] = acc[p][3] = 0;
-      done[p] = !t.rays[p].hit;
+      done[p] = !t.made(x, y) || !t.rays[p].hit;
     }
   }
   int live = t.hit;
@@ -849,7 +864,14 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   for (int tile = 0; tile < tiles.count(); ++tile) {
     const std::vector<Tiles::Entry>& list = tiles.lists[static_cast<std::size_t>(tile)];
     if (list.empty()) continue;
+    const auto tr0 = std::chrono::steady_clock::now();
     const TileRays t = tileRays(tr, tiles, tile);
+    // The rays' time is shared among the tile's blocks by the pixels of theirs in it, so that
+    // the blocks' costs add up to the whole cast.
+    const double raySeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
+    double pixels = 0;
+    for (const Tiles::Entry& e : list) pixels += pixelsIn(e, t);
     for (const Tiles::Entry& e : list) {
       const auto tb = std::chrono::steady_clock::now();
       const std::uint64_t samples0 = samples, produced0 = produced;
@@ -861,7 +883,8 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
             produced += static_cast<std::uint64_t>(n);
           });
       BlockCost& c = costs[static_cast<std::size_t>(slot[static_cast<std::size_t>(e.block)])];
-      c.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+      c.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count() +
+                   (pixels > 0 ? raySeconds * pixelsIn(e, t) / pixels : 0);
       c.samples += samples - samples0;
       c.segments += produced - produced0;
     }
