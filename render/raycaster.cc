@@ -2,6 +2,8 @@
 #include "render/raycaster.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -836,6 +838,60 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
 
 }  // namespace
 
+namespace {
+
+// The segments a thread casts in a batch of tiles, (pixel, segment) in casting order: kept for
+// the thread's batches, in huge pages (fresh 4 KiB pages cost ~10 µs each to fault in on the
+// development VM, and faults serialize the threads: a buffer per tile made two threads no
+// faster than one).
+using SegmentBuffer =
+    std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>;
+
+// One tile of the parallel path: where its segments are, and what each of its blocks cost.
+struct alignas(64) TileCast {  // a cache line of its own: each is written by one thread
+  const SegmentBuffer* buffer = nullptr;
+  std::size_t begin = 0, end = 0;  // its segments: (*buffer)[begin, end)
+  std::vector<BlockCost> blocks;   // one per entry of the tile, in order
+  std::uint64_t samples = 0;
+};
+
+void castTileSegments(Tracer& tr, const Tiles& tiles, int tile, SegmentBuffer* segments,
+                      TileCast* out) {
+  out->buffer = segments;
+  out->begin = segments->size();
+  out->blocks.clear();
+  out->samples = 0;
+  const std::vector<Tiles::Entry>& list = tiles.lists[static_cast<std::size_t>(tile)];
+  const auto tr0 = std::chrono::steady_clock::now();
+  const TileRays t = tileRays(tr, tiles, tile);
+  // The rays' time is shared among the tile's blocks by the pixels of theirs in it, so that the
+  // blocks' costs add up to the whole cast.
+  const double raySeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
+  double pixels = 0;
+  for (const Tiles::Entry& e : list) pixels += pixelsIn(e, t);
+  std::uint64_t segs = 0;
+  for (const Tiles::Entry& e : list) {
+    const auto tb = std::chrono::steady_clock::now();
+    const std::uint64_t samples0 = out->samples;
+    const std::size_t produced0 = segments->size();
+    castEntry(
+        tr, t, e, &out->samples, &segs, [&](int p) { return !t.rays[p].hit; },
+        [&](int p, const RaySegment* seg, int n) {
+          const int pixel = (t.y0 + p / Tiles::kSize) * tiles.width + t.x0 + p % Tiles::kSize;
+          for (int i = 0; i < n; ++i) segments->emplace_back(pixel, seg[i]);
+        });
+    out->blocks.push_back(
+        {e.block,
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count() +
+             (pixels > 0 ? raySeconds * pixelsIn(e, t) / pixels : 0),
+         out->samples - samples0, segments->size() - produced0});
+  }
+  out->end = segments->size();
+}
+
+}  // namespace
+
 // Tile by tile, as renderVolume casts, so that each pixel's ray is made once per tile rather than
 // once per block (this path made it per pixel and block, and tested every pixel of a block's whole
 // footprint: 2.9× the one-process time on one thread for the same samples and segments). Each
@@ -845,7 +901,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
                 const std::function<void()>& poll, RenderStats* stats, RenderCache* cache) {
   camera.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  // The tables' block scan is the one parallel loop here: a rank keeps to its --threads.
+  // A rank keeps to its --threads (under mpirun, 1 unless given).
   const auto limit = limitThreads(options.threads);
   const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
   const Tables& tables = *shared;
@@ -859,35 +915,44 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   }
   const Tiles tiles = binBlocks(volume, camera, options, tables,
                                 [&](int id) { return slot[static_cast<std::size_t>(id)] >= 0; });
-  Tracer tr(volume, camera, tf, options, tables);
-  std::uint64_t samples = 0, segs = 0, produced = 0;
+  // Tiles are cast in batches, in parallel on the rank's --threads; each tile keeps its segments
+  // and its blocks' costs, which are then handed on in tile order, as one thread would, so the
+  // order segments arrive in does not depend on the thread count. The exchange polls between
+  // batches.
+  std::vector<int> work;
   for (int tile = 0; tile < tiles.count(); ++tile) {
-    const std::vector<Tiles::Entry>& list = tiles.lists[static_cast<std::size_t>(tile)];
-    if (list.empty()) continue;
-    const auto tr0 = std::chrono::steady_clock::now();
-    const TileRays t = tileRays(tr, tiles, tile);
-    // The rays' time is shared among the tile's blocks by the pixels of theirs in it, so that
-    // the blocks' costs add up to the whole cast.
-    const double raySeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
-    double pixels = 0;
-    for (const Tiles::Entry& e : list) pixels += pixelsIn(e, t);
-    for (const Tiles::Entry& e : list) {
-      const auto tb = std::chrono::steady_clock::now();
-      const std::uint64_t samples0 = samples, produced0 = produced;
-      castEntry(
-          tr, t, e, &samples, &segs, [&](int p) { return !t.rays[p].hit; },
-          [&](int p, const RaySegment* out, int n) {
-            const int pixel = (t.y0 + p / Tiles::kSize) * camera.width + t.x0 + p % Tiles::kSize;
-            for (int i = 0; i < n; ++i) emit(pixel, out[i]);
-            produced += static_cast<std::uint64_t>(n);
-          });
-      BlockCost& c = costs[static_cast<std::size_t>(slot[static_cast<std::size_t>(e.block)])];
-      c.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count() +
-                   (pixels > 0 ? raySeconds * pixelsIn(e, t) / pixels : 0);
-      c.samples += samples - samples0;
-      c.segments += produced - produced0;
+    if (!tiles.lists[static_cast<std::size_t>(tile)].empty()) work.push_back(tile);
+  }
+  const int threads = static_cast<int>(std::max<std::size_t>(
+      1, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+  const std::size_t batch = static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads);
+  std::vector<TileCast> cast(batch);
+  tbb::enumerable_thread_specific<SegmentBuffer> buffers;
+  std::uint64_t samples = 0, produced = 0;
+  for (std::size_t first = 0; first < work.size(); first += batch) {
+    const std::size_t n = std::min(batch, work.size() - first);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          SegmentBuffer& mine = buffers.local();
+          if (mine.capacity() == 0) mine.reserve((std::size_t{2} << 20) / sizeof(mine[0]));
+          Tracer tr(volume, camera, tf, options, tables);
+          for (std::size_t i = range.begin(); i < range.end(); ++i)
+            castTileSegments(tr, tiles, work[first + i], &mine, &cast[i]);
+        },
+        tbb::simple_partitioner());
+    for (std::size_t i = 0; i < n; ++i) {
+      const TileCast& tc = cast[i];
+      for (std::size_t k = tc.begin; k < tc.end; ++k)
+        emit((*tc.buffer)[k].first, (*tc.buffer)[k].second);
+      produced += tc.end - tc.begin;
+      samples += tc.samples;
+      for (const BlockCost& e : tc.blocks) {
+        BlockCost& c = costs[static_cast<std::size_t>(slot[static_cast<std::size_t>(e.block)])];
+        c.seconds += e.seconds, c.samples += e.samples, c.segments += e.segments;
+      }
     }
+    for (SegmentBuffer& b : buffers) b.clear();
     if (poll) poll();
   }
   if (stats) {

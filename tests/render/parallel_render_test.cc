@@ -56,6 +56,7 @@ const TransferFunction& opaque() {
 const TransferFunction* gTf = nullptr;  // instead of tf(), when set
 double gEarlyTermination = 1;
 Integration gIntegration = Integration::kPoint;
+int gThreads = 1;  // each rank's
 
 const TransferFunction& sceneTf() {
   return gTf ? *gTf : tf();
@@ -95,9 +96,8 @@ RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& p
     lo.distribution = d;
     RenderOptions ro;
     ro.sampling = sampling;
-    ro.threads = 1;
+    ro.threads = gThreads;
     ro.earlyTermination = gEarlyTermination;
-    ro.integration = gIntegration;
     ro.integration = gIntegration;
     Image img = renderParallel(comm, dataset(), "dens", lo, sceneTf(), camera(), ro, po,
                                &run.timings[comm.rank()]);
@@ -304,6 +304,22 @@ TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
   }
   EXPECT_GT(withSamples, 20u);
   EXPECT_GT(samples, 0u);
+  // Ranks of several threads cast their tiles in parallel and hand on the same segments, in the
+  // same order: the same image to the bit, and the same samples per block.
+  gThreads = 3;
+  const RunResult threaded = parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{});
+  gThreads = 1;
+  EXPECT_EQ(test::maxAbsDiff(threaded.image, r.image), 0.0);
+  for (int rank = 0; rank < 3; ++rank) {
+    const auto& a = r.timings[rank].blockCosts;
+    const auto& b = threaded.timings[rank].blockCosts;
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].block, b[i].block);
+      EXPECT_EQ(a[i].samples, b[i].samples);
+      EXPECT_EQ(a[i].segments, b[i].segments);
+    }
+  }
   gTf = nullptr;
   gEarlyTermination = 1;
 }
