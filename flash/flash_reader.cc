@@ -264,7 +264,19 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
 
 // The block count, block size and dimensionality; returns the block count.
 hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
-  // Block count from "refine level", the one dataset every version has.
+  // Block count from "refine level", the one dataset every version has. FLASH's particle files
+  // (`*_hdf5_part_*`) hold particles and the run's parameters but no mesh at all.
+  if (!h5::exists(file.get(), "refine level") &&
+      (h5::exists(file.get(), "tracer particles") || h5::exists(file.get(), "localnp"))) {
+    std::string what = "a FLASH particle file";
+    if (h5::exists(file.get(), "tracer particles")) {
+      const std::vector<hsize_t> s = h5::shape(open("tracer particles").get());
+      if (s.size() == 2)
+        what +=
+            " (" + std::to_string(s[0]) + " particles of " + std::to_string(s[1]) + " properties)";
+    }
+    fail(what + ", without mesh data; amrcast reads the mesh of plot and checkpoint files");
+  }
   h5::Id rl = open("refine level");
   std::vector<hsize_t> rlShape = h5::shape(rl.get());
   if (rlShape.size() != 1) {

@@ -116,6 +116,20 @@ TEST_F(BadInput, MissingDataset) {
   expectRejected(path, "missing dataset 'refine level'");
 }
 
+// FLASH's particle files (`*_hdf5_part_*`) keep the run's parameters and its particles but no
+// mesh: named as what they are, not as a file missing 'refine level'.
+TEST_F(BadInput, AParticleFileIsNamedAsSuch) {
+  const std::string path = write("run_hdf5_part_0003");
+  for (const char* mesh : {"refine level", "node type", "gid", "bounding box", "coordinates",
+                           "block size", "unknown names", "dens"})
+    test::deleteDataset(path, mesh);
+  test::replaceDoubles(path, "tracer particles", {250, 9}, std::vector<double>(250 * 9, 0.5),
+                       false);
+  expectRejected(path,
+                 "a FLASH particle file (250 particles of 9 properties), without mesh "
+                 "data; amrcast reads the mesh of plot and checkpoint files");
+}
+
 TEST_F(BadInput, MissingVariableDataset) {
   const std::string path = write("no_dens");
   test::deleteDataset(path, "dens");
