@@ -895,7 +895,7 @@ void castTileSegments(Tracer& tr, const Tiles& tiles, int tile, SegmentBuffer* s
 // Tile by tile, as renderVolume casts, so that each pixel's ray is made once per tile rather than
 // once per block (this path made it per pixel and block, and tested every pixel of a block's whole
 // footprint: 2.9× the one-process time on one thread for the same samples and segments). Each
-// block's cost is the sum over its tiles; the tiles' rays are in no block's.
+// block's cost is the sum over its tiles, with its share of their rays (castTileSegments).
 void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
                 const std::function<void()>& poll, RenderStats* stats, RenderCache* cache) {

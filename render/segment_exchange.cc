@@ -131,15 +131,14 @@ void SegmentExchange::finish() {
 // The records by pixel, and by depth within a pixel, ties in arrival order (what a stable sort by
 // (pixel, depth) gives): counted into place by pixel, then each pixel's few segments, which
 // mostly arrive front to back already, sorted by insertion.
-std::vector<SegmentExchange::Record, LargeBufferAllocator<SegmentExchange::Record>>
-SegmentExchange::sortedByPixelAndDepth() {
+SegmentExchange::Records SegmentExchange::sortedByPixelAndDepth() {
   using Index = std::vector<std::size_t, LargeBufferAllocator<std::size_t>>;  // 2 MiB at 512²
   Index start(static_cast<std::size_t>(width_) * height_ + 1, 0);
   for (const Chunk& c : mine_) {
     for (const Record& r : c) ++start[static_cast<std::size_t>(r.first) + 1];
   }
   for (std::size_t p = 1; p < start.size(); ++p) start[p] += start[p - 1];
-  std::vector<Record, LargeBufferAllocator<Record>> out(mineCount_);
+  Records out(mineCount_);
   Index next(start.begin(), start.end() - 1);
   for (const Chunk& c : mine_) {
     for (const Record& r : c) out[next[static_cast<std::size_t>(r.first)]++] = r;
@@ -167,7 +166,7 @@ SegmentExchange::sortedByPixelAndDepth() {
 
 Image SegmentExchange::composite(double earlyTermination) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Record, LargeBufferAllocator<Record>> sorted = sortedByPixelAndDepth();
+  const Records sorted = sortedByPixelAndDepth();
   // Rank 0 writes its own pixels into the image; the others send theirs (pixel, RGBA).
   const bool root = comm_.rank() == 0;
   Image img = root ? Image(width_, height_) : Image();

@@ -38,9 +38,10 @@ class SegmentExchange {
   static constexpr std::size_t kRecord = 4 + 8 + 16;  // bytes per segment: pixel, depth, RGBA
 
  private:
+  using Record = std::pair<int, RaySegment>;  // pixel, segment
+  using Records = std::vector<Record, LargeBufferAllocator<Record>>;
   void append(int pixel, const RaySegment& s);
-  std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>
-  sortedByPixelAndDepth();
+  Records sortedByPixelAndDepth();
   void sendBuffer(int dest);
   void receive(const Bytes& b);
 
@@ -52,8 +53,7 @@ class SegmentExchange {
   // The segments of pixels this rank owns, in arrival order, in chunks of kChunk records that
   // are never moved (a growing vector copied them at every doubling) and sit in huge pages (a
   // 4 KiB page fault costs about 10 µs on the development VM: 184 k segments took 15 ms).
-  using Record = std::pair<int, RaySegment>;
-  using Chunk = std::vector<Record, LargeBufferAllocator<Record>>;
+  using Chunk = Records;
   static constexpr std::size_t kChunk = (std::size_t{2} << 20) / sizeof(Record);
   std::vector<Chunk> mine_;
   std::size_t mineCount_ = 0;
