@@ -34,6 +34,7 @@ struct FlashFile::Impl {
 
   int readHeader(FlashInfo& info) const;
   hsize_t readShape(FlashInfo& info, int version) const;
+  void blockCellsFromVariables(hsize_t nb, long long* nxb, long long* nyb, long long* nzb) const;
   void readTable(FlashInfo& info, int version, hsize_t nb, BlockTable& table) const;
   void readNames(FlashInfo& info, hsize_t nb);
 
@@ -263,6 +264,26 @@ int FlashFile::Impl::readHeader(FlashInfo& info) const {
 }
 
 // The block count, block size and dimensionality; returns the block count.
+// Files written by other tools may leave out FLASH's integer scalars: the block size is then that
+// of the first variable listed in 'unknown names', (blocks, nzb, nyb, nxb). Unchanged if there
+// is none of that shape.
+void FlashFile::Impl::blockCellsFromVariables(hsize_t nb, long long* nxb, long long* nyb,
+                                              long long* nzb) const {
+  if (!h5::exists(file.get(), "unknown names")) return;
+  std::vector<std::string> names;
+  if (!h5::readStrings(open("unknown names").get(), &names)) return;
+  for (const std::string& padded : names) {
+    const std::string name = trim(padded.c_str(), padded.size());
+    const std::string ds = h5::exists(file.get(), padded) ? padded : name;
+    if (name.empty() || !h5::exists(file.get(), ds)) continue;
+    const std::vector<hsize_t> s = h5::shape(open(ds).get());
+    if (s.size() != 4 || s[0] != nb) return;
+    *nzb = static_cast<long long>(s[1]), *nyb = static_cast<long long>(s[2]);
+    *nxb = static_cast<long long>(s[3]);
+    return;
+  }
+}
+
 hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
   // Block count from "refine level", the one dataset every version has. FLASH's particle files
   // (`*_hdf5_part_*`) hold particles and the run's parameters but no mesh at all.
@@ -314,6 +335,10 @@ hsize_t FlashFile::Impl::readShape(FlashInfo& info, int version) const {
       std::vector<hsize_t> s = h5::shape(bb.get());
       if (s.size() == 3) dims = static_cast<long long>(s[1]);
     }
+  }
+  if (!info.integers.count("nxb") && !info.integers.count("nyb") && !info.integers.count("nzb") &&
+      version != 7) {
+    blockCellsFromVariables(nb, &nxb, &nyb, &nzb);
   }
   if (nxb <= 0 || nyb <= 0 || nzb <= 0) {
     fail("the block size (integer scalars nxb, nyb, nzb) is missing or not positive");

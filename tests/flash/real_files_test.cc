@@ -81,6 +81,26 @@ TEST(RealFlashFiles, VariableLengthStringsReadLikeFixedLengthOnes) {
   }
 }
 
+// Other writers may leave out FLASH's integer scalars: the block size and dimensionality then come
+// from the variables' shape, (blocks, nzb, nyb, nxb), and the blocks read as before.
+TEST(RealFlashFiles, WithoutIntegerScalarsTheBlockSizeIsTheVariablesShape) {
+  const std::string original = test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005");
+  const std::string copy = test::scratchDir("no-int-scalars") + "/sedov2d_hdf5_plt_cnt_0005";
+  test::writeBytes(copy, test::readBytes(original));
+  test::deleteDataset(copy, "integer scalars");
+  const FlashFile fixed(original), bare(copy);
+  EXPECT_EQ(bare.info().blockCells.i, fixed.info().blockCells.i);
+  EXPECT_EQ(bare.info().blockCells.j, fixed.info().blockCells.j);
+  EXPECT_EQ(bare.info().blockCells.k, fixed.info().blockCells.k);
+  EXPECT_EQ(bare.info().dims, 2);
+  EXPECT_EQ(bare.info().blockCount, fixed.info().blockCount);
+  EXPECT_EQ(bare.readVariable("dens"), fixed.readVariable("dens"));
+  const FlashData a = readFlash(copy), b = readFlash(original);
+  EXPECT_TRUE(a.usable);
+  EXPECT_EQ(a.violations.size(), b.violations.size());
+  EXPECT_EQ(test::compareHierarchies(a.hierarchy, b.hierarchy), "");
+}
+
 TEST(RealFlashFiles, CellsPinnedFromH5dump) {
   // h5dump -d dens -s "64,0,7,0" -c "1,1,1,1" tests/data/sedov2d_flash44_hdf5_plt_cnt_0005, …
   const FlashFile sedov(test::dataFile("sedov2d_flash44_hdf5_plt_cnt_0005"));
