@@ -840,12 +840,10 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
 
 namespace {
 
-// The segments a thread casts in a batch of tiles, (pixel, segment) in casting order: kept for
-// the thread's batches, in huge pages (fresh 4 KiB pages cost ~10 µs each to fault in on the
-// development VM, and faults serialize the threads: a buffer per tile made two threads no
-// faster than one).
-using SegmentBuffer =
-    std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>;
+// The segments a thread casts in a batch of tiles, (pixel, segment) in casting order, kept for
+// the thread's batches (faults of fresh pages serialize the threads: a buffer per tile made two
+// threads no faster than one).
+using SegmentBuffer = SegmentRecords;
 
 // One tile of the parallel path: where its segments are, and what each of its blocks cost.
 struct alignas(64) TileCast {  // a cache line of its own: each is written by one thread

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/image.h"
+#include "common/large_buffer.h"
 #include "render/camera.h"
 #include "render/preintegration.h"
 #include "render/transfer_function.h"
@@ -122,6 +123,10 @@ struct RaySegment {
   float rgba[4] = {0, 0, 0, 0};
 };
 using SegmentSink = std::function<void(int pixel, const RaySegment& segment)>;
+// (pixel, segment) records in huge pages: the parallel path's per-thread batches and the
+// segment exchange's store (a 4 KiB page fault costs about 10 µs on the development VM).
+using SegmentRecords =
+    std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>;
 
 // Ray-casts each given block on its own (paper §5): for every pixel of its screen footprint
 // whose ray meets it, the segment it contributes, with the same samples and weights as

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "common/image.h"
-#include "common/large_buffer.h"
 #include "render/comm/communicator.h"
 #include "render/raycaster.h"
 
@@ -39,7 +38,7 @@ class SegmentExchange {
 
  private:
   using Record = std::pair<int, RaySegment>;  // pixel, segment
-  using Records = std::vector<Record, LargeBufferAllocator<Record>>;
+  using Records = SegmentRecords;
   void append(int pixel, const RaySegment& s);
   Records sortedByPixelAndDepth();
   void sendBuffer(int dest);

@@ -29,23 +29,26 @@ std::vector<std::pair<int, RaySegment>> segmentsOf(int rank) {
   return out;
 }
 
+// Pixel p of img: the segments v composited front to back, equal depths in the order given.
+void compositeInto(Image& img, int p, std::vector<RaySegment> v) {
+  std::stable_sort(v.begin(), v.end(),
+                   [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
+  double acc[4] = {0, 0, 0, 0};
+  for (const RaySegment& s : v) {
+    const double t = 1 - acc[3];
+    for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
+  }
+  for (int c = 0; c < 4; ++c)
+    img.rgba[static_cast<std::size_t>(p) * 4 + c] = static_cast<float>(acc[c]);
+}
+
 Image serial(int P) {
   std::map<int, std::vector<RaySegment>> per;
   for (int r = 0; r < P; ++r) {
     for (auto& [p, s] : segmentsOf(r)) per[p].push_back(s);
   }
   Image img(kW, kH);
-  for (auto& [p, v] : per) {
-    std::sort(v.begin(), v.end(),
-              [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
-    double acc[4] = {0, 0, 0, 0};
-    for (const RaySegment& s : v) {
-      const double t = 1 - acc[3];
-      for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
-    }
-    for (int c = 0; c < 4; ++c)
-      img.rgba[static_cast<std::size_t>(p) * 4 + c] = static_cast<float>(acc[c]);
-  }
+  for (auto& [p, v] : per) compositeInto(img, p, v);
   return img;
 }
 
@@ -120,14 +123,7 @@ TEST(SegmentExchange, EqualDepthsKeepTheirOrderAndLongListsAreSortedToo) {
     std::vector<RaySegment> v;
     for (auto& [p, s] : added)
       if (p == pixel) v.push_back(s);
-    std::stable_sort(v.begin(), v.end(),
-                     [](const RaySegment& a, const RaySegment& b) { return a.depth < b.depth; });
-    double acc[4] = {0, 0, 0, 0};
-    for (const RaySegment& s : v) {
-      const double t = 1 - acc[3];
-      for (int c = 0; c < 4; ++c) acc[c] += t * s.rgba[c];
-    }
-    for (int c = 0; c < 4; ++c) expected.rgba[pixel * 4 + c] = static_cast<float>(acc[c]);
+    compositeInto(expected, pixel, v);
   }
   Image got;
   runInProcess(1, [&](Communicator& comm) {
