@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstring>
 #include <utility>
 
 #include "common/error.h"
@@ -88,15 +89,26 @@ Bytes pack(const Image& img, const Rect& r) {
   return b;
 }
 
+namespace {
+
+// A piece's rectangle; *pos is left at its first pixel. Throws unless the piece holds exactly
+// the rectangle's pixels.
+Rect pieceRect(const Bytes& b, std::size_t* pos) {
+  Rect r;
+  r.x0 = take<int>(b, pos), r.y0 = take<int>(b, pos), r.x1 = take<int>(b, pos),
+  r.y1 = take<int>(b, pos);
+  const std::size_t n = r.empty() ? 0 : static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * 4;
+  if (b.size() != *pos + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
+  return r;
+}
+
+}  // namespace
+
 Rect unpack(const Bytes& b, std::vector<float>* pixels) {
   std::size_t pos = 0;
-  Rect r;
-  r.x0 = take<int>(b, &pos), r.y0 = take<int>(b, &pos), r.x1 = take<int>(b, &pos),
-  r.y1 = take<int>(b, &pos);
-  const std::size_t n = r.empty() ? 0 : static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * 4;
-  if (b.size() != pos + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
-  pixels->resize(n);
-  if (n)
+  const Rect r = pieceRect(b, &pos);
+  pixels->resize(b.size() - pos);
+  if (pos < b.size())
     std::copy(b.begin() + static_cast<long>(pos), b.end(),
               reinterpret_cast<std::uint8_t*>(pixels->data()));
   return r;
@@ -124,42 +136,59 @@ void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<floa
 void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces) {
   std::sort(pieces.begin(), pieces.end(),
             [](const Piece& a, const Piece& b) { return a.front < b.front; });
-  Image acc(img.width, img.height);
+  if (region.empty()) return;
+  // The accumulator covers the region alone, at offset (x0, y0).
+  const int x0 = region.x0, y0 = region.y0;
+  Image acc(region.x1 - x0, region.y1 - y0);
+  const Rect local{0, 0, acc.width, acc.height};
   for (const Piece& p : pieces) {
     if (p.own) {
       // Own pixels, behind what is accumulated.
       for (int y = region.y0; y < region.y1; ++y)
         for (int x = region.x0; x < region.x1; ++x) {
-          float* d = acc.pixel(x, y);
+          float* d = acc.pixel(x - x0, y - y0);
           over(d, img.pixel(x, y), d);
         }
     } else {
-      overPiece(acc, region, p.rect, p.px, false);
+      const Rect pr{p.rect.x0 - x0, p.rect.y0 - y0, p.rect.x1 - x0, p.rect.y1 - y0};
+      overPiece(acc, local, pr, p.px, false);
     }
   }
   for (int y = region.y0; y < region.y1; ++y) {
-    std::copy_n(acc.pixel(region.x0, y), (region.x1 - region.x0) * 4, img.pixel(region.x0, y));
+    std::copy_n(acc.pixel(0, y - y0), acc.width * 4, img.pixel(region.x0, y));
   }
 }
 
-Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height) {
+Image gatherRegions(Communicator& comm, Image& img, const Rect& mine, int width, int height) {
+  // Rank 0's own region stays where it is, in its image, which becomes the result: it sends
+  // only an empty piece, and one process copies nothing.
+  const bool root = comm.rank() == 0;
+  const Rect sent = root ? Rect{} : mine;
   Bytes b;
-  const int hdr[4] = {mine.x0, mine.y0, mine.x1, mine.y1};
+  const int hdr[4] = {sent.x0, sent.y0, sent.x1, sent.y1};
   for (int v : hdr) put(b, v);
-  for (int y = mine.y0; y < mine.y1 && !mine.empty(); ++y) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(mine.x0, y));
-    b.insert(b.end(), p, p + static_cast<std::size_t>(mine.x1 - mine.x0) * 4 * sizeof(float));
+  if (!sent.empty()) {
+    b.reserve(b.size() + static_cast<std::size_t>(sent.x1 - sent.x0) * (sent.y1 - sent.y0) * 4 *
+                             sizeof(float));
+  }
+  for (int y = sent.y0; y < sent.y1 && !sent.empty(); ++y) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(sent.x0, y));
+    b.insert(b.end(), p, p + static_cast<std::size_t>(sent.x1 - sent.x0) * 4 * sizeof(float));
   }
   std::vector<Bytes> all = comm.gather(b, 0);
-  if (comm.rank() != 0) return {};
-  Image out(width, height);
-  std::vector<float> px;
+  if (!root) return {};
+  // The ranks' final regions tile the image, so the others' regions cover every pixel of rank
+  // 0's image outside its own, where its partial pixels still are.
+  Image out = std::move(img);
   for (const Bytes& piece : all) {
-    const Rect r = unpack(piece, &px);
-    if (r.empty()) continue;  // a strip of no pixels (more ranks than rows)
+    std::size_t pos = 0;
+    const Rect r = pieceRect(piece, &pos);
+    if (r.empty()) continue;  // rank 0's, or a strip of no pixels (more ranks than rows)
+    if (r.x0 < 0 || r.y0 < 0 || r.x1 > width || r.y1 > height)
+      throw Error("compositing: a region lies outside the image");
+    const std::size_t rowBytes = static_cast<std::size_t>(r.x1 - r.x0) * 4 * sizeof(float);
     for (int y = r.y0; y < r.y1; ++y) {
-      std::copy_n(&px[static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0) * 4],
-                  static_cast<std::size_t>(r.x1 - r.x0) * 4, out.pixel(r.x0, y));
+      std::memcpy(out.pixel(r.x0, y), piece.data() + pos + (y - r.y0) * rowBytes, rowBytes);
     }
   }
   return out;

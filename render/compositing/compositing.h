@@ -22,7 +22,8 @@ struct Rect {
 };
 
 struct CompositeInput {
-  Image* image = nullptr;     // this rank's full-size partial image (premultiplied); overwritten
+  Image* image = nullptr;     // this rank's full-size partial image (premultiplied); overwritten,
+                              // and on rank 0 moved into the result
   std::vector<int> position;  // position[rank] front to back, for every rank
   std::vector<int> radices;   // radix-k factors (powers of two), product = the largest power of
                               // two ≤ P; empty: all 4s then a 2
@@ -57,8 +58,8 @@ struct Piece {
 };
 // Composites the pieces front to back over `region` into `img` (own pixels read from img).
 void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces);
-// Assembles each rank's final region on rank 0.
-Image gatherRegions(Communicator& comm, const Image& img, const Rect& mine, int width, int height);
+// Assembles each rank's final region on rank 0, in rank 0's image (moved into the result).
+Image gatherRegions(Communicator& comm, Image& img, const Rect& mine, int width, int height);
 // Tag values of the strategies' messages.
 constexpr int kTagFold = 100, kTagStage = 101;
 

@@ -87,6 +87,21 @@ TEST(Compositing, DirectSendForEveryRankCount) {
   for (int P : {29, 53}) check(Compositor::kDirectSend, P);
 }
 
+TEST(Compositing, AGatheredRegionOutsideTheImageIsRefused) {
+  // Rank 1's image is a row taller than rank 0's: its region reaches past rank 0's image.
+  std::string message;
+  try {
+    runInProcess(2, [](Communicator& comm) {
+      Image mine(8, comm.rank() == 0 ? 4 : 5);
+      const Rect region = comm.rank() == 0 ? Rect{0, 0, 8, 2} : Rect{0, 2, 8, 5};
+      compositing::gatherRegions(comm, mine, region, 8, 4);
+    });
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  EXPECT_EQ(message, "compositing: a region lies outside the image");
+}
+
 TEST(Partition, EqualCellCountsAndATiling) {
   for (int P = 1; P <= 24; ++P) {
     const Index3 cells{64, 48, 40};
