@@ -57,7 +57,8 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     const auto tc = Clock::now();
-    const KdPartition kd = partitionLattice(vol.partitionGrid, vol.domain, comm.size());
+    const KdPartition kd =
+        partitionLattice(vol.partitionGrid, vol.domain, comm.size(), vol.partitionCost);
     CompositeInput in;
     in.image = &mine;
     in.position = kd.visibility(camera);

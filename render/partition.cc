@@ -15,7 +15,8 @@ struct Builder {
   KdPartition& kd;
   const Box3& domain;
   Index3 cells;
-  std::vector<int> weight;
+  std::vector<int> weight;              // ranks per super-leaf: 1, or 2 where one folds
+  const std::vector<double>& cellCost;  // per cell of the lattice (i fastest); empty: equal
 
   Vec3 world(Index3 c) const {
     Vec3 p;
@@ -34,9 +35,12 @@ struct Builder {
     return static_cast<int>(kd.nodes.size()) - 1;
   }
 
-  // Splits [lo, hi) along its longest axis at `fraction` (cells rounded, at least one each side
-  // when the axis allows it).
-  int split(Index3 lo, Index3 hi, double fraction, Index3* mid) {
+  // Splits [lo, hi) so that the lower side holds `fraction` of it: of its cells, along its
+  // longest axis (cells rounded, at least one each side when the axis allows it); or, with
+  // cell costs, of its cost, along the axis and plane that come nearest (ties: the longer axis,
+  // then the plane nearest the cell split), each side keeping at least as many cells as the
+  // ranks it is for (`lowerRanks`, `upperRanks`).
+  int split(Index3 lo, Index3 hi, double fraction, int lowerRanks, int upperRanks, Index3* mid) {
     int axis = 0;
     for (int a = 1; a < 3; ++a) {
       if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
@@ -46,7 +50,51 @@ struct Builder {
     if (len >= 2) m = std::min(std::max(m, lo[axis] + 1), hi[axis] - 1);
     *mid = lo;
     (*mid)[axis] = m;
+    if (!cellCost.empty()) costSplit(lo, hi, fraction, lowerRanks, upperRanks, mid, &axis);
     return axis;
+  }
+
+  // The cost split of split(), where one exists (the region costs something).
+  void costSplit(Index3 lo, Index3 hi, double fraction, int lowerRanks, int upperRanks, Index3* mid,
+                 int* axis) {
+    auto cost = [&](Index3 c) {
+      return cellCost[static_cast<std::size_t>((c.k * cells.j + c.j) * cells.i + c.i)];
+    };
+    double best = 2, bestLen = 0, bestOff = 0;
+    for (int a = 0; a < 3; ++a) {
+      const std::int64_t len = hi[a] - lo[a];
+      if (len < 2) continue;
+      // The cost of each slab across axis a.
+      std::vector<double> slab(static_cast<std::size_t>(len), 0.0);
+      Index3 c;
+      for (c.k = lo.k; c.k < hi.k; ++c.k)
+        for (c.j = lo.j; c.j < hi.j; ++c.j)
+          for (c.i = lo.i; c.i < hi.i; ++c.i)
+            slab[static_cast<std::size_t>(c[a] - lo[a])] += cost(c);
+      const double total = std::accumulate(slab.begin(), slab.end(), 0.0);
+      if (!(total > 0)) return;
+      const double across = static_cast<double>(hi.i - lo.i) * static_cast<double>(hi.j - lo.j) *
+                            static_cast<double>(hi.k - lo.k) / static_cast<double>(len);
+      const double cellSplit = static_cast<double>(len) * fraction;
+      double below = 0;
+      for (std::int64_t s = 1; s < len; ++s) {
+        below += slab[static_cast<std::size_t>(s - 1)];
+        if (static_cast<double>(s) * across < lowerRanks ||
+            static_cast<double>(len - s) * across < upperRanks)
+          continue;
+        const double miss = std::fabs(below / total - fraction);
+        const double off = std::fabs(static_cast<double>(s) - cellSplit);
+        const bool better =
+            miss < best - 1e-12 ||
+            (miss < best + 1e-12 && (static_cast<double>(len) > bestLen ||
+                                     (static_cast<double>(len) == bestLen && off < bestOff)));
+        if (!better) continue;
+        best = miss, bestLen = static_cast<double>(len), bestOff = off;
+        *axis = a;
+        *mid = lo;
+        (*mid)[a] = lo[a] + s;
+      }
+    }
   }
 
   int node(int axis, Index3 at, int lower, int upper) {
@@ -63,7 +111,7 @@ struct Builder {
     if (b - a == 1) {
       if (weight[a] == 1) return leaf(a, lo, hi);
       Index3 mid;
-      const int axis = split(lo, hi, 0.5, &mid);
+      const int axis = split(lo, hi, 0.5, 1, 1, &mid);
       Index3 hiLower = hi, loUpper = lo;
       hiLower[axis] = mid[axis];
       loUpper[axis] = mid[axis];
@@ -75,7 +123,7 @@ struct Builder {
     const double wl = std::accumulate(weight.begin() + a, weight.begin() + m, 0.0);
     const double wt = std::accumulate(weight.begin() + a, weight.begin() + b, 0.0);
     Index3 mid;
-    const int axis = split(lo, hi, wl / wt, &mid);
+    const int axis = split(lo, hi, wl / wt, static_cast<int>(wl), static_cast<int>(wt - wl), &mid);
     Index3 hiLower = hi, loUpper = lo;
     hiLower[axis] = mid[axis];
     loUpper[axis] = mid[axis];
@@ -96,15 +144,20 @@ std::uint64_t morton(Index3 c) {
 
 }  // namespace
 
-KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks) {
+KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks,
+                             const std::vector<double>& cellCost) {
   if (ranks < 1) throw UsageError("the number of ranks must be positive");
+  if (!cellCost.empty() && cellCost.size() != static_cast<std::size_t>(cells.i) *
+                                                  static_cast<std::size_t>(cells.j) *
+                                                  static_cast<std::size_t>(cells.k))
+    throw Error("k-d partition: one cost per cell is needed");
   KdPartition kd;
   kd.ranks = ranks;
   while (kd.p2 * 2 <= ranks) kd.p2 *= 2;
   kd.cellLo.resize(ranks);
   kd.cellHi.resize(ranks);
   kd.box.resize(ranks);
-  Builder b{kd, domain, cells, std::vector<int>(static_cast<std::size_t>(kd.p2), 1)};
+  Builder b{kd, domain, cells, std::vector<int>(static_cast<std::size_t>(kd.p2), 1), cellCost};
   for (int i = 0; i < ranks - kd.p2; ++i) b.weight[i] = 2;
   kd.root = b.build(0, kd.p2, {0, 0, 0}, cells);
   return kd;

@@ -1,5 +1,6 @@
 // Data distribution (DESIGN §6): the k-d partition of the uniform mesh into P subdomains of equal
-// cell counts, with its visibility order for a view, and the distributions of AMR leaf blocks.
+// cell counts or equal costs, with its visibility order for a view, and the distributions of
+// AMR leaf blocks.
 #pragma once
 
 #include <string>
@@ -29,7 +30,11 @@ struct KdPartition {
   std::vector<int> visibility(const Camera& camera) const;
 };
 
-KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks);
+// Subdomains of equal cell counts; or, given a cost per cell (i fastest, ≥ 0; the uniform form's
+// tiles: 1 where the transfer function and view show the tile, else 0), of nearly equal costs
+// where planes between cells allow it.
+KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks,
+                             const std::vector<double>& cellCost = {});
 
 enum class Distribution { kRoundRobin, kMorton, kCost };
 Distribution parseDistribution(const std::string& name);

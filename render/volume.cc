@@ -232,8 +232,6 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
     throw UsageError(q8Path + ": the uniform mesh has " + std::to_string(count) +
                      " tiles, fewer than the " + std::to_string(o.ranks) + " ranks");
   }
-  KdPartition kd;
-  if (o.ranks > 1) kd = partitionLattice(tiles, m.domain, o.ranks);
   const std::array<Rgba, 256> table = tableFor(tf, vol->quantizer);
   const std::uint64_t n =
       static_cast<std::uint64_t>(hd.brickVerts.i) * hd.brickVerts.j * hd.brickVerts.k;
@@ -258,8 +256,24 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
     b.qmax = e.qmax;
     b.sampled = true;
     vol->roots.push_back(static_cast<int>(i));
-    if (!shown(b, *vol, o, tf, table, views, st)) continue;
-    b.visible = true;
+    b.visible = shown(b, *vol, o, tf, table, views, st);
+  }
+  // Under mpirun the k-d subdomains balance the tiles shown: an empty half of the domain costs
+  // nothing to render (on the bow shock, equal halves gave one rank 196 tiles, the other 16).
+  KdPartition kd;
+  if (o.ranks > 1) {
+    vol->partitionCost.assign(static_cast<std::size_t>(count), 0.0);
+    for (const VolumeBlock& b : vol->blocks) {
+      if (b.visible)
+        vol->partitionCost[static_cast<std::size_t>((b.coord.k * tiles.j + b.coord.j) * tiles.i +
+                                                    b.coord.i)] = 1;
+    }
+    kd = partitionLattice(tiles, m.domain, o.ranks, vol->partitionCost);
+  }
+  for (std::size_t i = 0; i < vol->blocks.size(); ++i) {
+    VolumeBlock& b = vol->blocks[i];
+    if (!b.visible) continue;
+    const dataset::Q8Block& e = q8.blocks()[i];
     if (o.ranks > 1) {
       const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
       bool mine = true;

@@ -124,6 +124,65 @@ TEST(Partition, EqualCellCountsAndATiling) {
   }
 }
 
+// Every rank has cells, and the subdomains hold the lattice's cells once.
+void expectATiling(const KdPartition& kd, Index3 cells) {
+  std::int64_t total = 0;
+  for (int r = 0; r < kd.ranks; ++r) {
+    const std::int64_t n = (kd.cellHi[r].i - kd.cellLo[r].i) * (kd.cellHi[r].j - kd.cellLo[r].j) *
+                           (kd.cellHi[r].k - kd.cellLo[r].k);
+    EXPECT_GT(n, 0) << "P " << kd.ranks << " rank " << r;
+    total += n;
+  }
+  EXPECT_EQ(total, cells.i * cells.j * cells.k) << "P " << kd.ranks;
+}
+
+// The cost of each rank's subdomain under a cost per cell.
+std::vector<double> subdomainCosts(const KdPartition& kd, Index3 cells,
+                                   const std::vector<double>& cost) {
+  std::vector<double> sum(static_cast<std::size_t>(kd.ranks), 0.0);
+  for (int r = 0; r < kd.ranks; ++r) {
+    Index3 c;
+    for (c.k = kd.cellLo[r].k; c.k < kd.cellHi[r].k; ++c.k)
+      for (c.j = kd.cellLo[r].j; c.j < kd.cellHi[r].j; ++c.j)
+        for (c.i = kd.cellLo[r].i; c.i < kd.cellHi[r].i; ++c.i)
+          sum[r] += cost[static_cast<std::size_t>((c.k * cells.j + c.j) * cells.i + c.i)];
+  }
+  return sum;
+}
+
+TEST(Partition, CostsPerCellAreBalancedAcrossTheRanks) {
+  // The uniform form's 8³ tiles, of which only a slab two tiles thick at low x is shown (the
+  // bow shock's tiles lie on one side too): equal cells would give half the ranks nothing.
+  const Index3 tiles{8, 8, 8};
+  std::vector<double> cost(512, 0.0);
+  for (std::size_t t = 0; t < cost.size(); ++t) cost[t] = t % 8 < 2 ? 1 : 0;
+  for (int P : {2, 4, 8, 16}) {
+    const KdPartition kd = partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, P, cost);
+    for (double c : subdomainCosts(kd, tiles, cost)) EXPECT_EQ(c, 128.0 / P) << "P " << P;
+  }
+  // Random costs, every rank count up to 64 (folds included): every rank has cells, the
+  // subdomains tile the lattice, and the costliest is no costlier than with equal cells.
+  std::mt19937 rng(5);
+  for (int P = 1; P <= 64; P += (P < 12 ? 1 : 13)) {
+    for (double& c : cost) c = rng() % 4 == 0 ? static_cast<double>(rng() % 10) : 0;
+    const KdPartition kd = partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, P, cost);
+    expectATiling(kd, tiles);
+    const std::vector<double> balanced = subdomainCosts(kd, tiles, cost);
+    const std::vector<double> equal =
+        subdomainCosts(partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, P), tiles, cost);
+    EXPECT_LE(*std::max_element(balanced.begin(), balanced.end()),
+              *std::max_element(equal.begin(), equal.end()))
+        << "P " << P;
+  }
+  // As many ranks as cells: the first slab holds half the cost but only a quarter of the cells,
+  // too few for the half of the ranks a split there would give it.
+  std::vector<double> slab(64);
+  for (std::size_t t = 0; t < slab.size(); ++t) slab[t] = t % 4 == 0 ? 3 : 1;
+  expectATiling(partitionLattice({4, 4, 4}, {{0, 0, 0}, {1, 1, 1}}, 64, slab), {4, 4, 4});
+  EXPECT_THROW(partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, 2, std::vector<double>(7, 1.0)),
+               Error);
+}
+
 TEST(Partition, NearlyEqualOnThePapersLattice) {
   for (int P : {2, 3, 5, 7, 8, 12, 32}) {
     const KdPartition kd = partitionLattice({512, 512, 512}, {{0, 0, 0}, {1, 1, 1}}, P);

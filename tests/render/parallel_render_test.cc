@@ -34,7 +34,10 @@ const std::string& dataset() {
   return gForm == Form::kUniform ? smallTree() : bowShock();
 }
 
+const Camera* gCamera = nullptr;  // instead of camera()'s, when set
+
 Camera camera() {
+  if (gCamera) return *gCamera;
   return gForm == Form::kUniform ? Camera::frame({{-1, -0.5, -0.5}, {1, 0.5, 0.5}}, 40, 32)
                                  : Camera::frame({{-1, -1, -1}, {1, 1, 1}}, 40, 32);
 }
@@ -199,6 +202,58 @@ TEST(ParallelRender, AdaptiveFormPreintegratedEqualsSerial) {
 // The uniform form's subdomain images cannot know the opacity in front of them, so with early
 // termination a ray may stop in one subdomain and not in another: the image then differs from
 // the one-process image by at most 1 − threshold (docs/parallel.md).
+// A transfer function that shows 15 of the small tree's 64 tiles, most of them on one side: the
+// k-d subdomains balance the tiles shown, and the image does not change.
+TEST(ParallelRender, UniformFormSubdomainsShareTheTilesShown) {
+  const TransferFunction highValues(
+      {{2.3, {0.2f, 0.3f, 0.9f, 0.0f}}, {3.0, {1.0f, 0.3f, 0.1f, 0.1f}}});
+  gTf = &highValues;
+  // At P = 2 the eye stands where the planes that equal cells and equal costs split at give
+  // opposite visibility orders: the compositing must take the ranks' partition.
+  gForm = Form::kUniform;
+  LoadOptions lo;
+  lo.form = Form::kUniform;
+  lo.ranks = 2;
+  const Volume v = loadVolume(dataset(), "dens", lo, highValues, camera(), nullptr);
+  auto root = [](const KdPartition& kd) { return kd.nodes[static_cast<std::size_t>(kd.root)]; };
+  const KdPartition::Node costs =
+      root(partitionLattice(v.partitionGrid, v.domain, 2, v.partitionCost));
+  const KdPartition::Node cells = root(partitionLattice(v.partitionGrid, v.domain, 2));
+  ASSERT_TRUE(costs.axis != cells.axis || costs.split != cells.split);
+  Camera between = camera();
+  between.lookAt = {0, 0, 0};
+  between.eye = {0.4, 2.5, 0.3};
+  if (costs.axis == cells.axis) {
+    between.eye[costs.axis] = 0.5 * (costs.split + cells.split);
+  } else {
+    // Above the cost plane (rank 1 in front), below the cell plane (rank 0 in front).
+    between.eye[costs.axis] = v.domain.hi[costs.axis] + 1.5;
+    between.eye[cells.axis] = v.domain.lo[cells.axis] - 1.5;
+  }
+  between.fovDeg = 60;
+  gCamera = &between;
+  const Image serial = serialImage(Form::kUniform, Sampling::kUniform);
+  ASSERT_GT(alphaSum(serial), 1.0);
+  for (int P : {2, 4}) {
+    for (Compositor c : {Compositor::kBinarySwap, Compositor::kDirectSend}) {
+      ParallelOptions po;
+      po.compositor = c;
+      RunResult r = parallel(P, Form::kUniform, Sampling::kUniform, po);
+      std::int64_t fewest = 1 << 30, most = 0, total = 0;
+      for (const RankTimings& t : r.timings) {
+        fewest = std::min(fewest, t.blocksHeld);
+        most = std::max(most, t.blocksHeld);
+        total += t.blocksHeld;
+      }
+      EXPECT_EQ(total, 15);
+      EXPECT_LE(most - fewest, 1) << "P " << P;  // equal cells gave 15 and 0 at P = 2
+      EXPECT_LT(test::maxAbsDiff(r.image, serial), 1e-5) << "compositor " << int(c) << " P " << P;
+    }
+  }
+  gTf = nullptr;
+  gCamera = nullptr;
+}
+
 TEST(ParallelRender, UniformFormWithEarlyTerminationStaysWithinTheBound) {
   gTf = &opaque();
   gEarlyTermination = 0.99;
