@@ -56,7 +56,7 @@ struct Volume {
   std::vector<int> roots;
   Index3 uniformCells;   // uniform form: cells of the whole lattice
   Index3 partitionGrid;  // uniform form: what the k-d partition splits (cells, or tiles)
-  std::vector<double> partitionCost;  // the tiles': 1 where shown, else 0 (empty: cells)
+  std::vector<double> partitionCost;       // the tiles': 1 where shown, else 0 (empty: cells)
   std::shared_ptr<dataset::Q8File> cache;  // keeps the mapping alive
 };
 
