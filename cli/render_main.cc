@@ -61,6 +61,7 @@ struct Options {
   std::set<std::string> given;  // the options on the command line (without dashes)
   // Parallel.
   std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
+  std::string subdomains = "balanced";
   std::string plotfile;  // the FLASH file named in place of a dataset folder
   std::string steps;     // a series' frames, A:B[:S]
   // A series' frame: the series' cell range of the variable and the domain all its steps share
@@ -203,6 +204,11 @@ void addOptions(CLI::App& app, Options& o) {
   par->add_option("--compositor", o.compositor, "uniform form: binary-swap | radix-k | direct-send")
       ->capture_default_str()
       ->check(CLI::IsMember({"binary-swap", "radix-k", "direct-send"}));
+  par->add_option("--subdomains", o.subdomains,
+                  "uniform form: balanced (equal shares of the tiles shown) | equal (equal "
+                  "cells, the paper's)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"balanced", "equal"}));
   par->add_option("--distribution", o.distribution, "adaptive form: round-robin | morton | cost")
       ->capture_default_str()
       ->check(CLI::IsMember({"round-robin", "morton", "cost"}));
@@ -298,10 +304,14 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
   }
   if (has("fov") && has("ortho")) refuse("--fov", "with --ortho (an orthographic view)");
   if (has("orbit") && o.orbit == 0) throw UsageError("--orbit must lie between 1 and 100000");
-  for (const char* p :
-       {"compositor", "radix", "distribution", "image-partition", "segment-buffer"}) {
+  for (const char* p : {"compositor", "radix", "subdomains", "distribution", "image-partition",
+                        "segment-buffer"}) {
     if (has(p) && !underMpi) refuse(std::string("--") + p, "in one process (only under mpirun)");
   }
+  if (has("subdomains") && !uniform)
+    refuse("--subdomains",
+           "on the adaptive form, whose blocks are dealt by --distribution; it splits the "
+           "uniform form");
   for (const char* p : {"compositor", "radix"}) {
     if (has(p) && !uniform)
       refuse(std::string("--") + p,
@@ -388,6 +398,7 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.ranks = ranks;
   j.compositor = render::parseCompositor(o.compositor);
   j.distribution = render::parseDistribution(o.distribution);
+  j.subdomains = render::parseSubdomains(o.subdomains);
   j.partition = render::parseImagePartition(o.partition);
   j.segmentBuffer = o.segmentBuffer;
   if (!o.radix.empty()) {

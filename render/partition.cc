@@ -188,6 +188,18 @@ std::vector<int> KdPartition::visibility(const Camera& camera) const {
 }
 
 namespace {
+constexpr NameTable<Subdomains, 2> kSubdomainNames{
+    "--subdomains", {{Subdomains::kBalanced, "balanced"}, {Subdomains::kEqual, "equal"}}};
+}  // namespace
+
+Subdomains parseSubdomains(const std::string& name) {
+  return kSubdomainNames.parse(name);
+}
+const char* toString(Subdomains s) {
+  return kSubdomainNames.name(s);
+}
+
+namespace {
 constexpr NameTable<Distribution, 3> kDistributionNames{"--distribution",
                                                         {{Distribution::kRoundRobin, "round-robin"},
                                                          {Distribution::kMorton, "morton"},

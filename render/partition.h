@@ -36,6 +36,12 @@ struct KdPartition {
 KdPartition partitionLattice(Index3 cells, const Box3& domain, int ranks,
                              const std::vector<double>& cellCost = {});
 
+// The uniform form's k-d subdomains: of nearly equal numbers of the tiles the transfer function
+// and views show (the default), or of equal cells (the paper's).
+enum class Subdomains { kBalanced, kEqual };
+Subdomains parseSubdomains(const std::string& name);
+const char* toString(Subdomains s);
+
 enum class Distribution { kRoundRobin, kMorton, kCost };
 Distribution parseDistribution(const std::string& name);
 const char* toString(Distribution d);

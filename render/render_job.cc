@@ -163,7 +163,8 @@ std::string RenderJob::toCommandLine() const {
   if (!cull) c += " --no-cull";
   if (threads > 0) c += " --threads " + std::to_string(threads);
   if (ranks > 1) {
-    c += std::string(" --compositor ") + render::toString(compositor) + " --distribution " +
+    c += std::string(" --compositor ") + render::toString(compositor) + " --subdomains " +
+         render::toString(subdomains) + " --distribution " +
          render::toString(distribution) + " --image-partition " + render::toString(partition) +
          " --segment-buffer " + std::to_string(segmentBuffer);
     if (!radices.empty()) c += " --radix " + radixText(radices);
@@ -200,6 +201,7 @@ nlohmann::json RenderJob::toJson() const {
           {"ranks", ranks},
           {"compositor", render::toString(compositor)},
           {"distribution", render::toString(distribution)},
+          {"subdomains", render::toString(subdomains)},
           {"image_partition", render::toString(partition)},
           {"segment_buffer", segmentBuffer},
           {"radix", radixText(radices)},
@@ -264,6 +266,9 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
     }
   }
   if (f.has(j, "cull")) job.cull = f.boolean(j, "cull", path);
+  // Records written before --subdomains had equal cells.
+  job.subdomains =
+      f.has(j, "subdomains") ? named("subdomains", parseSubdomains) : Subdomains::kEqual;
   if (f.has(j, "views")) job.views = f.count(j, "views", path);
   if (f.has(j, "radix") && !f.text(j, "radix", path).empty()) {
     std::istringstream in(f.text(j, "radix", path));
@@ -275,7 +280,7 @@ RenderJob RenderJob::fromJson(const nlohmann::json& j, const JsonFields& f,
 
 // Aggregate initialisation, in the members' order (volume.h, raycaster.h, parallel_render.h).
 LoadOptions RenderJob::loadOptions() const {
-  return {form, data, maxLevel > 0 ? maxLevel - 1 : -1, cull, 0, 1, distribution};
+  return {form, data, maxLevel > 0 ? maxLevel - 1 : -1, cull, 0, 1, distribution, subdomains};
 }
 
 RenderOptions RenderJob::renderOptions() const {

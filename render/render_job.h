@@ -54,6 +54,7 @@ struct RenderJob {
   Compositor compositor = Compositor::kBinarySwap;
   std::vector<int> radices;  // radix-k factors; empty: the default
   Distribution distribution = Distribution::kRoundRobin;
+  Subdomains subdomains = Subdomains::kBalanced;
   ImagePartition partition = ImagePartition::kPixel;
   std::size_t segmentBuffer = 64 * 1024;
   // The scene, as resolved: the first view's camera options and the number of views; the

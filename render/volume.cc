@@ -258,10 +258,13 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
     vol->roots.push_back(static_cast<int>(i));
     b.visible = shown(b, *vol, o, tf, table, views, st);
   }
-  // Under mpirun the k-d subdomains balance the tiles shown: an empty half of the domain costs
-  // nothing to render (on the bow shock, equal halves gave one rank 196 tiles, the other 16).
+  // Under mpirun the k-d subdomains balance the tiles shown (unless asked for equal cells): an
+  // empty half of the domain costs nothing to render (on the bow shock, equal halves gave one
+  // rank 196 tiles, the other 16).
   KdPartition kd;
-  if (o.ranks > 1) {
+  if (o.ranks > 1 && o.subdomains == Subdomains::kEqual) {
+    kd = partitionLattice(tiles, m.domain, o.ranks);
+  } else if (o.ranks > 1) {
     vol->partitionCost.assign(static_cast<std::size_t>(count), 0.0);
     for (const VolumeBlock& b : vol->blocks) {
       if (b.visible)

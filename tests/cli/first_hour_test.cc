@@ -232,6 +232,7 @@ TEST_F(FirstHour, MessagesNameWhatIsWrongAndOptionsWithoutEffectAreRefused) {
       {"--var density" + o, "has no variable 'density' (it has: dens, pres, velx,", 1},
       {"--tf " + d + "/none.tf" + o, d + "/none.tf: no such file", 1},
       {"--compositor radix-k" + o, "--compositor: has no effect in one process", 1},
+      {"--subdomains equal" + o, "--subdomains: has no effect in one process", 1},
       {"--ortho 3 --fov 20" + o, "--fov: has no effect with --ortho", 1},
       {"--orbit 0" + o, "--orbit must lie between 1 and 100000", 1},
       {"--background 255,255,255" + o,

@@ -44,6 +44,10 @@ for c in binary-swap radix-k direct-send; do
   check "$out/serial-uniform-et.exr" "$out/u-et-$c.exr" "$out/u-et-$c.json" \
     "uniform form, $c, early termination (bound 0.01)" 0.010001
 done
+# The paper's subdomains of equal cells (the default balances the tiles shown).
+mpiexec --oversubscribe -np "$P" "$bin/amrcast-render" "$ds" "${uniform[@]}" --subdomains equal \
+  --early-termination 1 "${common[@]}" -o "$out/u-equal.exr" --timings "$out/u-equal.json" >/dev/null
+check "$out/serial-uniform.exr" "$out/u-equal.exr" "$out/u-equal.json" "uniform form, equal cells"
 "$bin/amrcast-render" "$ds" --tf "$out/opaque.tf" "${common[@]}" -o "$out/serial-adaptive.exr"
 for d in round-robin morton cost; do
   for p in pixel scanline tile; do
@@ -53,4 +57,4 @@ for d in round-robin morton cost; do
   done
 done
 echo "$passed passed, $failed failed"
-[[ $failed -eq 0 && $passed -eq 15 ]]
+[[ $failed -eq 0 && $passed -eq 16 ]]

@@ -60,6 +60,7 @@ const TransferFunction* gTf = nullptr;  // instead of tf(), when set
 double gEarlyTermination = 1;
 Integration gIntegration = Integration::kPoint;
 int gThreads = 1;  // each rank's
+Subdomains gSubdomains = Subdomains::kBalanced;
 
 const TransferFunction& sceneTf() {
   return gTf ? *gTf : tf();
@@ -97,6 +98,7 @@ RunResult parallel(int P, Form form, Sampling sampling, const ParallelOptions& p
     LoadOptions lo;
     lo.form = form;
     lo.distribution = d;
+    lo.subdomains = gSubdomains;
     RenderOptions ro;
     ro.sampling = sampling;
     ro.threads = gThreads;
@@ -246,10 +248,16 @@ TEST(ParallelRender, UniformFormSubdomainsShareTheTilesShown) {
         total += t.blocksHeld;
       }
       EXPECT_EQ(total, 15);
-      EXPECT_LE(most - fewest, 1) << "P " << P;  // equal cells gave 15 and 0 at P = 2
+      EXPECT_LE(most - fewest, 1) << "P " << P;
       EXPECT_LT(test::maxAbsDiff(r.image, serial), 1e-5) << "compositor " << int(c) << " P " << P;
     }
   }
+  // The paper's equal cells, asked for: one rank holds every tile shown.
+  gSubdomains = Subdomains::kEqual;
+  const RunResult equal = parallel(2, Form::kUniform, Sampling::kUniform, ParallelOptions{});
+  gSubdomains = Subdomains::kBalanced;
+  EXPECT_EQ(std::max(equal.timings[0].blocksHeld, equal.timings[1].blocksHeld), 15);
+  EXPECT_LT(test::maxAbsDiff(equal.image, serial), 1e-5);
   gTf = nullptr;
   gCamera = nullptr;
 }

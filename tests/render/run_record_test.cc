@@ -30,6 +30,7 @@ RunRecord sample() {
   j.compositor = Compositor::kRadixK;
   j.radices = {2};
   j.distribution = Distribution::kCost;
+  j.subdomains = Subdomains::kEqual;
   j.partition = ImagePartition::kTile;
   j.segmentBuffer = 1400;
   j.camera = "--eye 1,2,3 --look-at 0,0,0 --up 0,0,1 --fov 30 --size 64x32";
@@ -88,6 +89,12 @@ TEST(RunRecord, RoundTripsEveryField) {
   EXPECT_EQ(back.settings.radices, std::vector<int>{2});
   EXPECT_EQ(back.settings.partition, ImagePartition::kTile);
   EXPECT_EQ(back.settings.integration, Integration::kPreintegrated);
+  EXPECT_EQ(back.settings.subdomains, Subdomains::kEqual);
+  // A record written before --subdomains: its uniform form had equal cells.
+  nlohmann::json old = run.toJson();
+  old["settings"].erase("subdomains");
+  const RunRecord back2 = RunRecord::parse(old.dump(), "old.json");
+  EXPECT_EQ(back2.settings.subdomains, Subdomains::kEqual);
 }
 
 TEST(RunRecord, ASingleViewIsMergedAtTheTopLevel) {
@@ -108,7 +115,8 @@ TEST(RenderJob, PrintsItselfBackAndValidatesOnce) {
             "64x32 --max-level 4 --early-termination 1 --shade --overlay blocks --overlay-color "
             "0.85,0.85,0.85,0.8 "
             "--overlay-width 1.5 --no-cull "
-            "--compositor radix-k --distribution cost --image-partition tile --segment-buffer "
+            "--compositor radix-k --subdomains equal --distribution cost --image-partition tile "
+            "--segment-buffer "
             "1400 --radix 2");
   EXPECT_EQ(j.validate(), "");
   EXPECT_FALSE(j.renderOptions().skipEmpty) << "--no-cull samples every cell";
