@@ -304,8 +304,8 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
   }
   if (has("fov") && has("ortho")) refuse("--fov", "with --ortho (an orthographic view)");
   if (has("orbit") && o.orbit == 0) throw UsageError("--orbit must lie between 1 and 100000");
-  for (const char* p : {"compositor", "radix", "subdomains", "distribution", "image-partition",
-                        "segment-buffer"}) {
+  for (const char* p :
+       {"compositor", "radix", "subdomains", "distribution", "image-partition", "segment-buffer"}) {
     if (has(p) && !underMpi) refuse(std::string("--") + p, "in one process (only under mpirun)");
   }
   if (has("subdomains") && !uniform)

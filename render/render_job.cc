@@ -164,9 +164,9 @@ std::string RenderJob::toCommandLine() const {
   if (threads > 0) c += " --threads " + std::to_string(threads);
   if (ranks > 1) {
     c += std::string(" --compositor ") + render::toString(compositor) + " --subdomains " +
-         render::toString(subdomains) + " --distribution " +
-         render::toString(distribution) + " --image-partition " + render::toString(partition) +
-         " --segment-buffer " + std::to_string(segmentBuffer);
+         render::toString(subdomains) + " --distribution " + render::toString(distribution) +
+         " --image-partition " + render::toString(partition) + " --segment-buffer " +
+         std::to_string(segmentBuffer);
     if (!radices.empty()) c += " --radix " + radixText(radices);
   }
   return c;

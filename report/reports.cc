@@ -30,6 +30,11 @@ int caseOrder(const std::string& name) {
   return 3;
 }
 
+// The uniform form's k-d subdomains as the wait report names them.
+std::string subdomainsName(const std::string& subdomains) {
+  return subdomains == "equal" ? "equal cells" : subdomains;
+}
+
 // Every P = 1 run of a case (repeats), for calibration.
 std::vector<const ViewRun*> onesOf(const std::vector<ViewRun>& runs, const std::string& name,
                                    const std::string& distribution = "") {
@@ -253,8 +258,9 @@ Report waitReport(const std::vector<ViewRun>& runs, const WaitOptions& o) {
   int style = 0;
   for (const ViewRun& r : runs) {
     const std::string label =
-        r.caseName() +
-        (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution + " blocks");
+        r.caseName() + ", " +
+        (r.form == "uniform" ? "k-d partition, " + subdomainsName(r.subdomains)
+                             : r.distribution + " blocks");
     double mx = 0, mn = 1e300, sum = 0, rmax = 0, rsum = 0;
     Series s{label + " (P = " + std::to_string(r.ranks) + ")", {}, {},
              std::string(kPointStyles[style % 4]) + "-",       {}, "C" + std::to_string(style)};
@@ -296,8 +302,10 @@ Report waitReport(const std::vector<ViewRun>& runs, const WaitOptions& o) {
       const Prediction p =
           predict(calibrate(onesOf(o.calibrationRuns, r.caseName(), r.distribution), o.measured),
                   o.modelRanks, o.machine);
-      const std::string label =
-          r.caseName() + (r.form == "uniform" ? ", k-d partition" : ", " + r.distribution);
+      // The model splits the uniform form into equal cells, whatever the run's --subdomains.
+      const std::string distribution =
+          r.form == "uniform" ? "k-d partition, " + subdomainsName("equal") : r.distribution;
+      const std::string label = r.caseName() + ", " + distribution;
       Series s{label, {}, {}, std::string(kLineStyles[style % 4]), {}, "C" + std::to_string(style)};
       ++style;
       double mx = 0, sum = 0;
@@ -311,8 +319,7 @@ Report waitReport(const std::vector<ViewRun>& runs, const WaitOptions& o) {
       int waiting = 0, idle = 0;
       for (double w : p.wait) waiting += w > 0.5 * mx ? 1 : 0;
       for (double t : p.rankRender) idle += t > 0 ? 0 : 1;
-      md << "| " << r.caseName() << " | "
-         << (r.form == "uniform" ? "k-d partition" : r.distribution) << " | " << fmt(mx) << " | "
+      md << "| " << r.caseName() << " | " << distribution << " | " << fmt(mx) << " | "
          << fmt(sum / static_cast<double>(p.wait.size())) << " | " << waiting << " | " << idle
          << " |\n";
       pred.series.push_back(s);

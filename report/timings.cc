@@ -70,6 +70,7 @@ std::vector<ViewRun> viewRuns(const render::RunRecord& run, const std::string& w
   base.sampling = render::toString(s.sampling);
   base.data = render::toString(s.data);
   base.distribution = render::toString(s.distribution);
+  base.subdomains = render::toString(s.subdomains);
   base.compositor = render::toString(s.compositor);
   base.imagePartition = render::toString(s.partition);
   base.vertexMode = s.vertexMode;

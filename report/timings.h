@@ -24,6 +24,7 @@ struct ViewRun {
   // Settings.
   std::string form, sampling, data, distribution, compositor, imagePartition, vertexMode;
   std::string integration = "point";
+  std::string subdomains = "equal";  // the uniform form's k-d subdomains: balanced | equal
   double stepFactor = 1, earlyTermination = 1;
   bool reference = false;
   int ranks = 1;

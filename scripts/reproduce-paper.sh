@@ -27,7 +27,7 @@ seconds() { date +%s.%N; }
 
 [[ "${AMRCAST_SKIP_BUILD:-0}" == 1 ]] || "$root/scripts/build.sh" >/dev/null
 rm -rf "$out"
-mkdir -p "$out/fig7" "$out/tradeoff" "$out/orbit" "$res"
+mkdir -p "$out/fig7" "$out/fig8" "$out/tradeoff" "$out/orbit" "$res"
 view=(--size "$size" --eye 2.2,2.0,4.2 --look-at -0.1,0,0 --force)
 
 say "synthesize and convert"
@@ -60,8 +60,13 @@ done
   --predict "$bench/t3e.json" --predict "$bench/modern.json" \
   -o "$res/scaling.md" --csv "$res/scaling.csv" --plot "$res/scaling.png" >/dev/null
 
-say "Fig. 8: wait per rank, k-d partition against round-robin blocks"
+say "Fig. 8: wait per rank, k-d partitions (balanced, and the paper's equal cells) against round-robin blocks"
+mpiexec --oversubscribe -np "$maxp" "$bin/amrcast-render" "$out/bowshock" --threads 1 \
+  --form uniform --sampling uniform --subdomains equal "${view[@]}" \
+  -o "$out/fig8/uniform-form-equal-cells-P$maxp.exr" \
+  --timings "$out/fig8/uniform-form-equal-cells-P$maxp.json" >/dev/null
 "$bin/amrcast-report" wait "$out/fig7/uniform-form-uniform-sampling-P$maxp-r1.json" \
+  "$out/fig8/uniform-form-equal-cells-P$maxp.json" \
   "$out/fig7/adaptive-form-adaptive-sampling-P$maxp-r1.json" \
   --model --machine "$res/machine.json" --predict "$bench/t3e.json" --ranks 256 \
   --calibration "$out/fig7/uniform-form-uniform-sampling-P1-r1.json" \

@@ -13,6 +13,7 @@ nlohmann::json fakeTimings(const FakeRun& f) {
   job.form = render::parseForm(f.form);
   job.sampling = render::parseSampling(f.sampling);
   job.distribution = render::parseDistribution(f.distribution);
+  job.subdomains = render::parseSubdomains(f.subdomains);
   job.compositor = render::parseCompositor(f.compositor);
   job.vertexMode = f.vertexMode;
   job.stepFactor = f.stepFactor;

@@ -10,6 +10,7 @@ namespace amrcast::report::test {
 
 struct FakeRun {
   std::string form = "adaptive", sampling = "adaptive", distribution = "round-robin";
+  std::string subdomains = "balanced";
   std::string compositor = "binary-swap", output = "img.exr", vertexMode = "conforming";
   double stepFactor = 1, segmentBuffer = 1400;
   std::vector<double> render{1.0}, composite{0.1}, wait{0.0};

@@ -85,6 +85,18 @@ TEST(Reports, WaitListsEveryRank) {
                        "0 | 1.50 | `w.json` |"))
       << rep.markdown;
   EXPECT_TRUE(contains(rep.csv, ",3,1,0.25,2,measured\n")) << rep.csv;
+  // The uniform form's runs name their k-d subdomains.
+  f.form = "uniform", f.sampling = "uniform";
+  const ViewRun balanced = parseTimings(test::fakeTimings(f).dump(), "b.json").at(0);
+  f.subdomains = "equal";
+  const ViewRun equal = parseTimings(test::fakeTimings(f).dump(), "e.json").at(0);
+  const Report both = waitReport({balanced, equal}, {});
+  EXPECT_TRUE(
+      contains(both.markdown, "| uniform form, uniform sampling, k-d partition, balanced | 3"))
+      << both.markdown;
+  EXPECT_TRUE(
+      contains(both.markdown, "| uniform form, uniform sampling, k-d partition, equal cells | 3"))
+      << both.markdown;
 }
 
 TEST(Reports, TradeoffMeasuresEachImageAgainstTheReference) {
