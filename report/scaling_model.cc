@@ -213,6 +213,11 @@ Calibration calibrate(const ViewRun& run, const Machine& measured) {
     }
     c.secondsPerSegment =
         run.segments > 0 ? run.compositeSeconds / static_cast<double>(run.segments) : 0.0;
+    // What the render spent outside the blocks' casts (binning them into tiles, the tables, the
+    // hand-over of segments): every rank does it for its share, so each pays it whole.
+    double cast = 0;
+    for (const render::BlockCost& b : r0.blockCosts) cast += b.seconds;
+    c.renderOverhead = std::max(0.0, run.renderSeconds - cast);
   } else {
     const double step = run.finestCell * run.stepFactor;
     const double n = subdomainSamples(run.camera, {run.domain}, step).at(0);
@@ -255,6 +260,7 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
         info, std::vector<bool>(info.size(), true), P, render::parseDistribution(run.distribution),
         run.camera, run.levels);
     std::vector<double> segs(static_cast<std::size_t>(P), 0.0);
+    for (double& t : p.rankRender) t = c.renderOverhead * m.cpuScale;
     double total = 0;
     for (std::size_t i = 0; i < info.size(); ++i) {
       p.rankRender[owner[i]] += c.blockSeconds[i] * m.cpuScale;

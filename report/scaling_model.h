@@ -4,7 +4,8 @@
 // compositing) and the per-rank wait of Fig. 8.
 //
 // Per rank, for the adaptive form (blocks dealt by the run's --distribution):
-//   render_r   = s · Σ_{b ∈ r} t_b                        (t_b: the block's measured cast time)
+//   render_r   = s · (t_0 + Σ_{b ∈ r} t_b)                (t_b: the block's measured cast time;
+//                t_0: the rest of the P = 1 render — binning, tables — which every rank pays)
 //   exchange_r = max(render_r + m_r·L, bytes_r / B)       (segments sent while rendering; m_r
 //                messages of at most --segment-buffer bytes to each other rank, plus "done")
 //   total      = max_r exchange_r + s · c_seg · S / P + gather
@@ -43,6 +44,7 @@ struct Calibration {
   ViewRun run;
   std::vector<double> blockSeconds, blockSegments;  // adaptive: per run.visible entry
   double secondsPerSegment = 0;                     // adaptive: composite at the pixel owner
+  double renderOverhead = 0;  // adaptive: the P = 1 render outside the blocks' casts, per rank
   double secondsPerSample = 0;                      // uniform: per geometric sample
   double blendPerPixel = 0;                         // from the measured machine
 };

@@ -73,6 +73,26 @@ TEST(ScalingModel, AdaptiveFormByHand) {
   EXPECT_NEAR(predict(c, 1, slow).total, 3 * 10.4, 1e-12);
 }
 
+TEST(ScalingModel, TheRenderOutsideTheBlocksIsPaidByEveryRank) {
+  // The blocks' casts add up to 10 s of a 12 s render: every rank pays the other 2 s.
+  test::FakeRun f;
+  f.blocks = {{1, 100}, {2, 100}, {3, 100}, {4, 100}};
+  f.segments = 400;
+  f.render = {12};
+  f.composite = {0.4};
+  const Machine m = machine(0, 1e30);
+  const Calibration c = calibrate(parseTimings(test::fakeTimings(f).dump(), "t.json").at(0), m);
+  EXPECT_DOUBLE_EQ(c.renderOverhead, 2);
+  EXPECT_DOUBLE_EQ(predict(c, 1, m).render, 12);
+  const Prediction p = predict(c, 2, m);  // round-robin: 4 s and 6 s of blocks
+  EXPECT_DOUBLE_EQ(p.rankRender[0], 6);
+  EXPECT_DOUBLE_EQ(p.rankRender[1], 8);
+  // A render shorter than its blocks' sum (they were timed apart) leaves no overhead.
+  f.render = {9};
+  EXPECT_DOUBLE_EQ(
+      calibrate(parseTimings(test::fakeTimings(f).dump(), "t.json").at(0), m).renderOverhead, 0);
+}
+
 TEST(ScalingModel, RepeatsCalibrateEachBlockByItsFastestCast) {
   test::FakeRun a, b;
   a.blocks = {{1, 10}, {5, 10}};
