@@ -47,6 +47,26 @@ struct LargeBufferAllocator {
   }
 };
 
+// The same memory with std::allocator's value-initialization (resize(n) zero-fills): for byte
+// buffers whose code relies on that, such as messages.
+template <typename T>
+struct LargeValueAllocator {
+  using value_type = T;
+  LargeValueAllocator() = default;
+  template <typename U>
+  LargeValueAllocator(const LargeValueAllocator<U>&) {}  // NOLINT: allocators convert
+  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { freeLarge(p, n * sizeof(T)); }
+  template <typename U>
+  bool operator==(const LargeValueAllocator<U>&) const {
+    return true;
+  }
+  template <typename U>
+  bool operator!=(const LargeValueAllocator<U>&) const {
+    return false;
+  }
+};
+
 // A field's values (a variable's cells, a vertex field): hundreds of MiB on large files, where
 // 4 KiB page faults took a quarter of a conversion (80 001 blocks, one variable: 5.1 s, 3.9 s
 // with every allocation in huge pages).

@@ -531,9 +531,12 @@ void writeCacheShared(render::Communicator& comm, const Plan& p, const Q8Header&
   }
   render::agree(comm, error);
   share.reset();  // and its spool
-  const std::vector<render::Bytes> all = comm.gather(summary, 0);
+  const std::vector<render::Bytes> all =
+      comm.gather(render::Bytes(summary.begin(), summary.end()), 0);
   if (comm.rank() != 0) return;
-  dataset::Q8Writer::finishShared(file, head, p.blocks, all);
+  std::vector<std::vector<std::uint8_t>> summaries;
+  for (const render::Bytes& b : all) summaries.emplace_back(b.begin(), b.end());
+  dataset::Q8Writer::finishShared(file, head, p.blocks, summaries);
   // Rank 0 alone, as it writes levels.vdb: every rank's bricks are in the spill file.
   writeFloatCache(p, head, dir, source, floats, entry);
   recordCache(head.quantizer, dir, vertexMin, vertexMax, entry);

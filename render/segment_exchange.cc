@@ -170,7 +170,10 @@ Image SegmentExchange::composite(double earlyTermination) {
   // Rank 0 writes its own pixels into the image; the others send theirs (pixel, RGBA).
   const bool root = comm_.rank() == 0;
   Image img = root ? Image(width_, height_) : Image();
-  Bytes px;
+  // Other ranks' pixels as records copied whole (a put per value took 2.8 ms of rank 1's 6 ms at
+  // P = 2 on the bow shock): at most one per segment, trimmed at the end.
+  Bytes px(root ? 0 : sorted.size() * sizeof(PixelRecord));
+  std::size_t pixels = 0;
   for (std::size_t i = 0; i < sorted.size();) {
     const int pixel = sorted[i].first;
     double acc[4] = {0, 0, 0, 0};
@@ -185,21 +188,26 @@ Image SegmentExchange::composite(double earlyTermination) {
       for (int c = 0; c < 4; ++c) d[c] = static_cast<float>(acc[c]);
       continue;
     }
-    put(px, static_cast<std::int32_t>(pixel));
-    for (double c : acc) put(px, static_cast<float>(c));
+    const PixelRecord rec{pixel,
+                          {static_cast<float>(acc[0]), static_cast<float>(acc[1]),
+                           static_cast<float>(acc[2]), static_cast<float>(acc[3])}};
+    std::memcpy(px.data() + pixels++ * sizeof(PixelRecord), &rec, sizeof rec);
   }
+  px.resize(pixels * sizeof(PixelRecord));
   compositeSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<Bytes> all = comm_.gather(px, 0);
   if (!root) return {};
   for (const Bytes& b : all) {
-    std::size_t pos = 0;
-    while (pos + 20 <= b.size()) {
-      const int pixel = take<std::int32_t>(b, &pos);
-      if (pixel < 0 || pixel >= width_ * height_)
-        throw Error("segment exchange: a composited pixel " + std::to_string(pixel) +
+    if (b.size() % sizeof(PixelRecord) != 0)
+      throw Error("segment exchange: a message of composited pixels has the wrong size");
+    for (std::size_t pos = 0; pos < b.size(); pos += sizeof(PixelRecord)) {
+      PixelRecord rec;
+      std::memcpy(&rec, b.data() + pos, sizeof rec);
+      if (rec.pixel < 0 || rec.pixel >= width_ * height_)
+        throw Error("segment exchange: a composited pixel " + std::to_string(rec.pixel) +
                     " outside the image");
-      float* d = img.rgba.data() + static_cast<std::size_t>(pixel) * 4;
-      for (int c = 0; c < 4; ++c) d[c] = take<float>(b, &pos);
+      std::memcpy(img.rgba.data() + static_cast<std::size_t>(rec.pixel) * 4, rec.rgba,
+                  sizeof rec.rgba);
     }
   }
   return img;

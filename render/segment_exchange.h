@@ -38,6 +38,11 @@ class SegmentExchange {
 
  private:
   using Record = std::pair<int, RaySegment>;  // pixel, segment
+  struct PixelRecord {                        // a composited pixel on its way to rank 0
+    std::int32_t pixel;
+    float rgba[4];
+  };
+  static_assert(sizeof(PixelRecord) == 20, "sent as 20 bytes");
   using Records = SegmentRecords;
   void append(int pixel, const RaySegment& s);
   Records sortedByPixelAndDepth();

@@ -44,7 +44,7 @@ struct Calibration {
   ViewRun run;
   std::vector<double> blockSeconds, blockSegments;  // adaptive: per run.visible entry
   double secondsPerSegment = 0;                     // adaptive: composite at the pixel owner
-  double renderOverhead = 0;  // adaptive: the P = 1 render outside the blocks' casts, per rank
+  double renderOverhead = 0;                        // adaptive: render outside the casts, per rank
   double secondsPerSample = 0;                      // uniform: per geometric sample
   double blendPerPixel = 0;                         // from the measured machine
 };

@@ -11,10 +11,13 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/large_buffer.h"
 
 namespace amrcast::render {
 
-using Bytes = std::vector<std::uint8_t>;
+// Messages of up to megabytes (image pieces, segment batches, gathers): large ones in huge pages,
+// whose first touch costs a fraction of 4 KiB pages' faults (large_buffer.h).
+using Bytes = std::vector<std::uint8_t, LargeValueAllocator<std::uint8_t>>;
 constexpr int kAnySource = -1;
 
 struct CommStats {
