@@ -60,7 +60,8 @@ struct Builder {
     auto cost = [&](Index3 c) {
       return cellCost[static_cast<std::size_t>((c.k * cells.j + c.j) * cells.i + c.i)];
     };
-    double best = 2, bestLen = 0, bestOff = 0;
+    double best = 2, bestOff = 0;
+    std::int64_t bestLen = 0;
     for (int a = 0; a < 3; ++a) {
       const std::int64_t len = hi[a] - lo[a];
       if (len < 2) continue;
@@ -86,10 +87,9 @@ struct Builder {
         const double off = std::fabs(static_cast<double>(s) - cellSplit);
         const bool better =
             miss < best - 1e-12 ||
-            (miss < best + 1e-12 && (static_cast<double>(len) > bestLen ||
-                                     (static_cast<double>(len) == bestLen && off < bestOff)));
+            (miss < best + 1e-12 && (len > bestLen || (len == bestLen && off < bestOff)));
         if (!better) continue;
-        best = miss, bestLen = static_cast<double>(len), bestOff = off;
+        best = miss, bestLen = len, bestOff = off;
         *axis = a;
         *mid = lo;
         (*mid)[a] = lo[a] + s;
