@@ -179,6 +179,14 @@ TEST(Partition, CostsPerCellAreBalancedAcrossTheRanks) {
   std::vector<double> slab(64);
   for (std::size_t t = 0; t < slab.size(); ++t) slab[t] = t % 4 == 0 ? 3 : 1;
   expectATiling(partitionLattice({4, 4, 4}, {{0, 0, 0}, {1, 1, 1}}, 64, slab), {4, 4, 4});
+  // Nothing shown: the subdomains of equal cells.
+  for (int P : {2, 5, 8}) {
+    const KdPartition none =
+        partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, P, std::vector<double>(512, 0.0));
+    const KdPartition equal = partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, P);
+    EXPECT_EQ(none.cellLo, equal.cellLo) << "P " << P;
+    EXPECT_EQ(none.cellHi, equal.cellHi) << "P " << P;
+  }
   EXPECT_THROW(partitionLattice(tiles, {{0, 0, 0}, {1, 1, 1}}, 2, std::vector<double>(7, 1.0)),
                Error);
 }
