@@ -79,6 +79,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     tm.blockCosts = std::move(rs.blocks);
+    tm.setupSeconds = rs.setupSeconds;
     const auto tc = Clock::now();
     ex.finish();
     out = ex.composite(render.earlyTermination);

@@ -34,6 +34,7 @@ struct RankTimings {
   std::int64_t blocksHeld = 0;
   LoadStats load;
   std::vector<BlockCost> blockCosts;  // adaptive form: each block this rank cast
+  double setupSeconds = 0;  // adaptive form: the render's tables and tiles, before any cast
 };
 
 // Reads this rank's share for the given views (collective: a failure on any rank is agreed on,

@@ -913,6 +913,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
   }
   const Tiles tiles = binBlocks(volume, camera, options, tables,
                                 [&](int id) { return slot[static_cast<std::size_t>(id)] >= 0; });
+  const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Tiles are cast in batches, in parallel on the rank's --threads; each tile keeps its segments
   // and its blocks' costs, which are then handed on in tile order, as one thread would, so the
   // order segments arrive in does not depend on the thread count. The exchange polls between
@@ -957,6 +958,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
     stats->blocks = std::move(costs);
     stats->samples = samples;
     stats->segments = produced;
+    stats->setupSeconds = setup;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 }

@@ -69,9 +69,10 @@ struct RenderStats {
   std::uint64_t samples = 0;
   std::uint64_t segments = 0;
   double seconds = 0;
-  // renderVolume: the time of what does not grow with the pixels (the tables and the tiles'
-  // blocks), and the thread time of the tiles (summed over the threads), which grows with the
-  // pixels and does not depend on what else runs at the same time, as `seconds` does.
+  // renderVolume and castBlocks: the time of what does not grow with the pixels (the tables
+  // and the tiles' blocks); renderVolume: the thread time of the tiles (summed over the
+  // threads), which grows with the pixels and does not depend on what else runs at the same
+  // time, as `seconds` does.
   double setupSeconds = 0, tileSeconds = 0;
   std::vector<BlockCost> blocks;  // castBlocks only, in the order cast
 };

@@ -36,6 +36,7 @@ json toJson(const RankTimings& t) {
     for (const BlockCost& b : t.blockCosts)
       c.push_back({b.block, b.seconds, b.samples, b.segments});
     j["blocks_cast"] = c;
+    j["setup_s"] = t.setupSeconds;
   }
   return j;
 }
@@ -77,6 +78,7 @@ RankTimings parseRank(const JsonFields& f, const json& j, const std::string& q) 
   r.segments = static_cast<std::uint64_t>(f.number(j, "segments", q, 0));
   r.blocksHeld = static_cast<std::int64_t>(f.number(j, "blocks_held", q, 0));
   r.comm.waitSeconds = r.waitSeconds;
+  r.setupSeconds = optional("setup_s");
   if (!f.has(j, "blocks_cast")) return r;
   const json& c = f.array(j, "blocks_cast", q);
   for (std::size_t k = 0; k < c.size(); ++k) {

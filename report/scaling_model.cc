@@ -213,11 +213,15 @@ Calibration calibrate(const ViewRun& run, const Machine& measured) {
     }
     c.secondsPerSegment =
         run.segments > 0 ? run.compositeSeconds / static_cast<double>(run.segments) : 0.0;
-    // What the render spent outside the blocks' casts (binning them into tiles, the tables, the
-    // hand-over of segments): every rank does it for its share, so each pays it whole.
+    // The render outside the blocks' casts: the tables and the tiles, which every rank makes
+    // (timings.json's setup_s), and handing the segments on, the rest, per segment.
     double cast = 0;
     for (const render::BlockCost& b : r0.blockCosts) cast += b.seconds;
-    c.renderOverhead = std::max(0.0, run.renderSeconds - cast);
+    c.renderSetup = std::min(r0.setupSeconds, run.renderSeconds);
+    c.secondsPerHandover = run.segments > 0
+                               ? std::max(0.0, run.renderSeconds - cast - c.renderSetup) /
+                                     static_cast<double>(run.segments)
+                               : 0.0;
   } else {
     const double step = run.finestCell * run.stepFactor;
     const double n = subdomainSamples(run.camera, {run.domain}, step).at(0);
@@ -260,10 +264,11 @@ Prediction predict(const Calibration& c, int P, const Machine& m) {
         info, std::vector<bool>(info.size(), true), P, render::parseDistribution(run.distribution),
         run.camera, run.levels);
     std::vector<double> segs(static_cast<std::size_t>(P), 0.0);
-    for (double& t : p.rankRender) t = c.renderOverhead * m.cpuScale;
+    for (double& t : p.rankRender) t = c.renderSetup * m.cpuScale;
     double total = 0;
     for (std::size_t i = 0; i < info.size(); ++i) {
-      p.rankRender[owner[i]] += c.blockSeconds[i] * m.cpuScale;
+      p.rankRender[owner[i]] +=
+          (c.blockSeconds[i] + c.secondsPerHandover * c.blockSegments[i]) * m.cpuScale;
       segs[owner[i]] += c.blockSegments[i];
       total += c.blockSegments[i];
     }

@@ -4,8 +4,9 @@
 // compositing) and the per-rank wait of Fig. 8.
 //
 // Per rank, for the adaptive form (blocks dealt by the run's --distribution):
-//   render_r   = s · (t_0 + Σ_{b ∈ r} t_b)                (t_b: the block's measured cast time;
-//                t_0: the rest of the P = 1 render — binning, tables — which every rank pays)
+//   render_r   = s · (t_0 + Σ_{b ∈ r} (t_b + c_out · n_b)) (t_b: the block's measured cast time;
+//                t_0: the tables and tiles, which every rank makes; c_out: handing a segment on,
+//                the rest of the P = 1 render per segment; n_b: the block's segments)
 //   exchange_r = max(render_r + m_r·L, bytes_r / B)       (segments sent while rendering; m_r
 //                messages of at most --segment-buffer bytes to each other rank, plus "done")
 //   total      = max_r exchange_r + s · c_seg · S / P + gather
@@ -44,7 +45,8 @@ struct Calibration {
   ViewRun run;
   std::vector<double> blockSeconds, blockSegments;  // adaptive: per run.visible entry
   double secondsPerSegment = 0;                     // adaptive: composite at the pixel owner
-  double renderOverhead = 0;                        // adaptive: render outside the casts, per rank
+  double renderSetup = 0;                           // adaptive: tables and tiles, every rank
+  double secondsPerHandover = 0;                    // adaptive: handing a segment on
   double secondsPerSample = 0;                      // uniform: per geometric sample
   double blendPerPixel = 0;                         // from the measured machine
 };

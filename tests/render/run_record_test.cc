@@ -60,7 +60,7 @@ RunRecord sample() {
       t.comm.bytesSent = 4096, t.comm.bytesReceived = 2048;
       t.comm.messagesSent = 7, t.comm.messagesReceived = 5;
       t.segments = 123u + r, t.samples = 45678, t.blocksHeld = 30 + r;
-      if (r == 1) t.blockCosts = {{3, 0.5, 100, 10}, {7, 0.25, 50, 5}};
+      if (r == 1) t.blockCosts = {{3, 0.5, 100, 10}, {7, 0.25, 50, 5}}, t.setupSeconds = 0.0625;
       view.ranks.push_back(t);
     }
     view.summarize();
@@ -82,6 +82,7 @@ TEST(RunRecord, RoundTripsEveryField) {
   EXPECT_DOUBLE_EQ(v.totalSeconds, 4);
   EXPECT_EQ(v.segments, 123u + 124u + 125u);
   EXPECT_EQ(v.ranks[1].blockCosts.size(), 2u);
+  EXPECT_DOUBLE_EQ(v.ranks[1].setupSeconds, 0.0625);
   EXPECT_EQ(v.ranks[2].comm.messagesReceived, 5u);
   EXPECT_EQ(back.visible[1].coord, (Index3{63, 1, 2}));
   EXPECT_EQ(back.dataset.blockSize, (Index3{8, 8, 8}));

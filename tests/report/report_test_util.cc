@@ -39,6 +39,7 @@ nlohmann::json fakeTimings(const FakeRun& f) {
     t.samples = 1000;
     t.blocksHeld = 1;
     if (r == 0) {
+      t.setupSeconds = f.setup;
       for (std::size_t b = 0; b < f.blocks.size(); ++b)
         t.blockCosts.push_back({static_cast<int>(b), f.blocks[b].first, 10, f.blocks[b].second});
     }

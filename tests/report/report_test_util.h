@@ -18,6 +18,7 @@ struct FakeRun {
   int width = 10, height = 10;
   // Visible blocks: {seconds, segments} per block on rank 0 (one rank only).
   std::vector<std::pair<double, std::uint64_t>> blocks;
+  double setup = 0;  // rank 0's tables and tiles (setup_s)
 };
 
 nlohmann::json fakeTimings(const FakeRun& f);

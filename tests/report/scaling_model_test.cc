@@ -73,24 +73,31 @@ TEST(ScalingModel, AdaptiveFormByHand) {
   EXPECT_NEAR(predict(c, 1, slow).total, 3 * 10.4, 1e-12);
 }
 
-TEST(ScalingModel, TheRenderOutsideTheBlocksIsPaidByEveryRank) {
-  // The blocks' casts add up to 10 s of a 12 s render: every rank pays the other 2 s.
+TEST(ScalingModel, TheRenderOutsideTheBlocksIsPaidByEveryRankAndPerSegment) {
+  // The blocks' casts add up to 10 s of a 12 s render, 1 s of it the tables and tiles: every
+  // rank pays that second, and the last one is 1/400 s per segment handed on.
   test::FakeRun f;
   f.blocks = {{1, 100}, {2, 100}, {3, 100}, {4, 100}};
   f.segments = 400;
   f.render = {12};
+  f.setup = 1;
   f.composite = {0.4};
   const Machine m = machine(0, 1e30);
   const Calibration c = calibrate(parseTimings(test::fakeTimings(f).dump(), "t.json").at(0), m);
-  EXPECT_DOUBLE_EQ(c.renderOverhead, 2);
+  EXPECT_DOUBLE_EQ(c.renderSetup, 1);
+  EXPECT_DOUBLE_EQ(c.secondsPerHandover, 1.0 / 400);
   EXPECT_DOUBLE_EQ(predict(c, 1, m).render, 12);
-  const Prediction p = predict(c, 2, m);  // round-robin: 4 s and 6 s of blocks
-  EXPECT_DOUBLE_EQ(p.rankRender[0], 6);
-  EXPECT_DOUBLE_EQ(p.rankRender[1], 8);
-  // A render shorter than its blocks' sum (they were timed apart) leaves no overhead.
+  // Round-robin: 4 s and 6 s of blocks, 200 segments each.
+  const Prediction p = predict(c, 2, m);
+  EXPECT_DOUBLE_EQ(p.rankRender[0], 1 + 4 + 0.5);
+  EXPECT_DOUBLE_EQ(p.rankRender[1], 1 + 6 + 0.5);
+  // At P = 8 the four ranks without blocks still make the tables and tiles.
+  EXPECT_DOUBLE_EQ(predict(c, 8, m).rankRender[7], 1);
+  // A render shorter than its parts (timed apart) hands segments on for nothing.
   f.render = {9};
   EXPECT_DOUBLE_EQ(
-      calibrate(parseTimings(test::fakeTimings(f).dump(), "t.json").at(0), m).renderOverhead, 0);
+      calibrate(parseTimings(test::fakeTimings(f).dump(), "t.json").at(0), m).secondsPerHandover,
+      0);
 }
 
 TEST(ScalingModel, RepeatsCalibrateEachBlockByItsFastestCast) {
