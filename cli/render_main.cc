@@ -312,6 +312,9 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
     refuse("--subdomains",
            "on the adaptive form, whose blocks are dealt by --distribution; it splits the "
            "uniform form");
+  if (has("subdomains") && o.subdomains == "balanced" && (o.data == "float" || o.reference))
+    refuse("--subdomains balanced",
+           "with float data, whose uniform mesh is read in subdomains of equal cells");
   for (const char* p : {"compositor", "radix"}) {
     if (has(p) && !uniform)
       refuse(std::string("--") + p,
@@ -398,7 +401,9 @@ render::RenderJob makeJob(const Options& o, int ranks) {
   j.ranks = ranks;
   j.compositor = render::parseCompositor(o.compositor);
   j.distribution = render::parseDistribution(o.distribution);
-  j.subdomains = render::parseSubdomains(o.subdomains);
+  // Float data's uniform mesh is read as one lattice, split into equal cells (what is recorded).
+  j.subdomains = j.data == render::DataKind::kFloat ? render::Subdomains::kEqual
+                                                    : render::parseSubdomains(o.subdomains);
   j.partition = render::parseImagePartition(o.partition);
   j.segmentBuffer = o.segmentBuffer;
   if (!o.radix.empty()) {

@@ -87,6 +87,20 @@ else
   echo "FAIL --subdomains on the adaptive form: exit code $code, $lines message line(s)"
   failed=$((failed + 1))
 fi
+set +e
+timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --form uniform --sampling uniform \
+  --data float --subdomains balanced --size 64x64 -o "$work/z.exr" 2>"$work/err6" >/dev/null </dev/null
+code=$?
+set -e
+cat "$work/err6"
+lines=$(grep -c "amrcast-render:" "$work/err6" || true)
+if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
+   && grep -q -- "--subdomains balanced: has no effect with float data" "$work/err6"; then
+  passed=$((passed + 1))
+else
+  echo "FAIL --subdomains balanced with float data: exit code $code, $lines message line(s)"
+  failed=$((failed + 1))
+fi
 # A 2D dataset is a map, drawn in one process: refused by every rank, one message.
 "$bin/amrcast-synth" sedov --dims 2 --levels 3 -q -o "$work/s2d"
 "$bin/amrcast-convert" -q "$work/s2d" -o "$work/ds2d" --vars dens
@@ -105,4 +119,4 @@ else
   failed=$((failed + 1))
 fi
 echo "$passed passed, $failed failed"
-[[ $failed -eq 0 && $passed -eq 5 ]]
+[[ $failed -eq 0 && $passed -eq 6 ]]
