@@ -60,7 +60,7 @@ struct Options {
        stepGiven = false, half = false, pngAlpha = false, colorbar = false, axes = false;
   std::set<std::string> given;  // the options on the command line (without dashes)
   // Parallel.
-  std::string compositor = "binary-swap", distribution = "round-robin", partition = "pixel", radix;
+  std::string compositor = "binary-swap", distribution = "cost", partition = "pixel", radix;
   std::string subdomains = "balanced";
   std::string plotfile;  // the FLASH file named in place of a dataset folder
   std::string steps;     // a series' frames, A:B[:S]
@@ -209,9 +209,11 @@ void addOptions(CLI::App& app, Options& o) {
                   "cells, the paper's)")
       ->capture_default_str()
       ->check(CLI::IsMember({"balanced", "equal"}));
-  par->add_option("--distribution", o.distribution, "adaptive form: round-robin | morton | cost")
+  par->add_option("--distribution", o.distribution,
+                  "adaptive form: cost (Morton ranges balanced by projected area) | round-robin "
+                  "(the paper's) | morton")
       ->capture_default_str()
-      ->check(CLI::IsMember({"round-robin", "morton", "cost"}));
+      ->check(CLI::IsMember({"cost", "round-robin", "morton"}));
   par->add_option("--image-partition", o.partition,
                   "adaptive form: pixel | scanline | tile ownership")
       ->capture_default_str()

@@ -53,7 +53,7 @@ struct RenderJob {
   int ranks = 1;
   Compositor compositor = Compositor::kBinarySwap;
   std::vector<int> radices;  // radix-k factors; empty: the default
-  Distribution distribution = Distribution::kRoundRobin;
+  Distribution distribution = Distribution::kCost;
   Subdomains subdomains = Subdomains::kBalanced;
   ImagePartition partition = ImagePartition::kPixel;
   std::size_t segmentBuffer = 64 * 1024;

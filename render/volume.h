@@ -68,7 +68,7 @@ struct LoadOptions {
   // This rank's share (DESIGN §6): the adaptive form's visible blocks dealt by `distribution`,
   // the uniform form's k-d subdomain (with one ghost vertex layer). Only that is read.
   int rank = 0, ranks = 1;
-  Distribution distribution = Distribution::kRoundRobin;
+  Distribution distribution = Distribution::kCost;
   Subdomains subdomains = Subdomains::kBalanced;  // the uniform form's, when tiled
   // A slice map (slice.h): only the blocks the plane `axis = sliceValue` cuts are loaded, and
   // opacity does not cull (a map shows every value). -1: a volume render.

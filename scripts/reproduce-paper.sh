@@ -60,17 +60,24 @@ done
   --predict "$bench/t3e.json" --predict "$bench/modern.json" \
   -o "$res/scaling.md" --csv "$res/scaling.csv" --plot "$res/scaling.png" >/dev/null
 
-say "Fig. 8: wait per rank, k-d partitions (balanced, and the paper's equal cells) against round-robin blocks"
+say "Fig. 8: wait per rank: the uniform form's k-d subdomains and the adaptive form's blocks, the defaults and the paper's"
 mpiexec --oversubscribe -np "$maxp" "$bin/amrcast-render" "$out/bowshock" --threads 1 \
   --form uniform --sampling uniform --subdomains equal "${view[@]}" \
   -o "$out/fig8/uniform-form-equal-cells-P$maxp.exr" \
   --timings "$out/fig8/uniform-form-equal-cells-P$maxp.json" >/dev/null
+for P in 1 "$maxp"; do  # P = 1 calibrates the model's round-robin prediction
+  mpiexec --oversubscribe -np "$P" "$bin/amrcast-render" "$out/bowshock" --threads 1 \
+    --distribution round-robin "${view[@]}" -o "$out/fig8/adaptive-form-round-robin-P$P.exr" \
+    --timings "$out/fig8/adaptive-form-round-robin-P$P.json" >/dev/null
+done
 "$bin/amrcast-report" wait "$out/fig7/uniform-form-uniform-sampling-P$maxp-r1.json" \
   "$out/fig8/uniform-form-equal-cells-P$maxp.json" \
   "$out/fig7/adaptive-form-adaptive-sampling-P$maxp-r1.json" \
+  "$out/fig8/adaptive-form-round-robin-P$maxp.json" \
   --model --machine "$res/machine.json" --predict "$bench/t3e.json" --ranks 256 \
   --calibration "$out/fig7/uniform-form-uniform-sampling-P1-r1.json" \
   "$out/fig7/adaptive-form-adaptive-sampling-P1-r1.json" \
+  "$out/fig8/adaptive-form-round-robin-P1.json" \
   -o "$res/wait.md" --csv "$res/wait.csv" --plot "$res/wait.png" >/dev/null
 
 say "reference renderer (float data, step 0.1 of the finest cell, no early termination)"
