@@ -18,37 +18,8 @@ void* allocateLarge(std::size_t bytes);
 void freeLarge(void* p, std::size_t bytes) noexcept;
 constexpr std::size_t kLargeBuffer = std::size_t{1} << 20;
 
-template <typename T>
-struct LargeBufferAllocator {
-  using value_type = T;
-  LargeBufferAllocator() = default;
-  template <typename U>
-  LargeBufferAllocator(const LargeBufferAllocator<U>&) {}  // NOLINT: allocators convert
-  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
-  void deallocate(T* p, std::size_t n) noexcept { freeLarge(p, n * sizeof(T)); }
-  // Default-initialized, not zero-filled: resize(n) leaves a buffer's values to whoever fills
-  // it, so that its pages are first touched (faulted in) by the parallel code that fills them
-  // rather than by a serial fill of hundreds of MiB. A value given is still copied in.
-  template <typename U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <typename U, typename... Args>
-  void construct(U* p, Args&&... args) {
-    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-  }
-  template <typename U>
-  bool operator==(const LargeBufferAllocator<U>&) const {
-    return true;
-  }
-  template <typename U>
-  bool operator!=(const LargeBufferAllocator<U>&) const {
-    return false;
-  }
-};
-
-// The same memory with std::allocator's value-initialization (resize(n) zero-fills): for byte
-// buffers whose code relies on that, such as messages.
+// allocateLarge's memory for std::vector, value-initialized as with std::allocator (resize(n)
+// zero-fills): for byte buffers whose code relies on that, such as messages.
 template <typename T>
 struct LargeValueAllocator {
   using value_type = T;
@@ -64,6 +35,24 @@ struct LargeValueAllocator {
   template <typename U>
   bool operator!=(const LargeValueAllocator<U>&) const {
     return false;
+  }
+};
+
+// The same memory, default-initialized, not zero-filled: resize(n) leaves a buffer's values to
+// whoever fills it, so that its pages are first touched (faulted in) by the parallel code that
+// fills them rather than by a serial fill of hundreds of MiB. A value given is still copied in.
+template <typename T>
+struct LargeBufferAllocator : LargeValueAllocator<T> {
+  LargeBufferAllocator() = default;
+  template <typename U>
+  LargeBufferAllocator(const LargeBufferAllocator<U>&) {}  // NOLINT: allocators convert
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
 };
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <ctime>
 
+#include "common/error.h"
 #include "render/partition.h"
 
 namespace amrcast::render {
@@ -57,11 +58,12 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     const auto tc = Clock::now();
-    const KdPartition kd =
-        partitionLattice(vol.partitionGrid, vol.domain, comm.size(), vol.partitionCost);
+    if (vol.partition.ranks != comm.size())
+      throw Error("the uniform form was loaded for " + std::to_string(vol.partition.ranks) +
+                  " ranks, not " + std::to_string(comm.size()));
     CompositeInput in;
     in.image = &mine;
-    in.position = kd.visibility(camera);
+    in.position = vol.partition.visibility(camera);  // the subdomains the ranks loaded
     in.radices = parallel.radices;
     out = composite(parallel.compositor, comm, in);
     tm.compositeSeconds = since(tc);

@@ -49,8 +49,7 @@ double since(std::chrono::steady_clock::time_point t0) {
 void takeSubdomain(const dataset::ManifestVariable& mv, const std::string& folder,
                    const LoadOptions& o, const Volume& vol, VolumeBlock* b, LoadStats* st) {
   const Index3 lattice = b->verts;
-  const KdPartition kd =
-      partitionLattice({lattice.i - 1, lattice.j - 1, lattice.k - 1}, vol.domain, o.ranks);
+  const KdPartition& kd = vol.partition;
   const Index3 lo = kd.cellLo[o.rank], hi = kd.cellHi[o.rank];
   b->box = kd.box[o.rank];
   b->verts = {hi.i - lo.i + 1, hi.j - lo.j + 1, hi.k - lo.k + 1};
@@ -92,6 +91,7 @@ void loadUniformBrick(const dataset::Manifest& m, const dataset::ManifestVariabl
   const std::uint64_t n = static_cast<std::uint64_t>(b.verts.i) * b.verts.j * b.verts.k;
   vol->uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
   vol->partitionGrid = vol->uniformCells;
+  vol->partition = partitionLattice(vol->partitionGrid, vol->domain, o.ranks);
   if (o.ranks > 1) {
     takeSubdomain(mv, folder, o, *vol, &b, st);
   } else if (o.data == DataKind::kQ8) {
@@ -261,18 +261,17 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
   // Under mpirun the k-d subdomains balance the tiles shown (unless asked for equal cells): an
   // empty half of the domain costs nothing to render (on the bow shock, equal halves gave one
   // rank 196 tiles, the other 16).
-  KdPartition kd;
-  if (o.ranks > 1 && o.subdomains == Subdomains::kEqual) {
-    kd = partitionLattice(tiles, m.domain, o.ranks);
-  } else if (o.ranks > 1) {
-    vol->partitionCost.assign(static_cast<std::size_t>(count), 0.0);
+  std::vector<double> shownTiles;
+  if (o.ranks > 1 && o.subdomains == Subdomains::kBalanced) {
+    shownTiles.assign(static_cast<std::size_t>(count), 0.0);
     for (const VolumeBlock& b : vol->blocks) {
       if (b.visible)
-        vol->partitionCost[static_cast<std::size_t>((b.coord.k * tiles.j + b.coord.j) * tiles.i +
-                                                    b.coord.i)] = 1;
+        shownTiles[static_cast<std::size_t>((b.coord.k * tiles.j + b.coord.j) * tiles.i +
+                                            b.coord.i)] = 1;
     }
-    kd = partitionLattice(tiles, m.domain, o.ranks, vol->partitionCost);
   }
+  vol->partition = partitionLattice(tiles, m.domain, o.ranks, shownTiles);
+  const KdPartition& kd = vol->partition;
   for (std::size_t i = 0; i < vol->blocks.size(); ++i) {
     VolumeBlock& b = vol->blocks[i];
     if (!b.visible) continue;

@@ -54,9 +54,9 @@ struct Volume {
   double valueMin = 0, valueMax = -1;  // float data: the range of its vertex values; else empty
   std::vector<VolumeBlock> blocks;
   std::vector<int> roots;
-  Index3 uniformCells;   // uniform form: cells of the whole lattice
-  Index3 partitionGrid;  // uniform form: what the k-d partition splits (cells, or tiles)
-  std::vector<double> partitionCost;       // the tiles': 1 where shown, else 0 (empty: cells)
+  Index3 uniformCells;    // uniform form: cells of the whole lattice
+  Index3 partitionGrid;   // uniform form: what the k-d partition splits (cells, or tiles)
+  KdPartition partition;  // uniform form: the k-d subdomains the ranks loaded (1 unsplit)
   std::shared_ptr<dataset::Q8File> cache;  // keeps the mapping alive
 };
 

@@ -43,80 +43,41 @@ else
   echo "FAIL damaged brick: exit code $code after ${elapsed}s, $lines message line(s)"
   failed=$((failed + 1))
 fi
+# refused WHAT MESSAGE ARG...: `mpiexec -np 2 amrcast-render ARG...` exits non-zero on every
+# rank with one message line holding MESSAGE, and writes no image.
+refused() {
+  local what="$1" message="$2" code lines
+  shift 2
+  rm -f "$work/z.exr"
+  set +e
+  timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$@" --size 64x64 \
+    -o "$work/z.exr" 2>"$work/err2" >/dev/null </dev/null
+  code=$?
+  set -e
+  cat "$work/err2"
+  lines=$(grep -c "amrcast-render:" "$work/err2" || true)
+  if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
+     && grep -q -- "$message" "$work/err2"; then
+    passed=$((passed + 1))
+  else
+    echo "FAIL $what: exit code $code, $lines message line(s)"
+    failed=$((failed + 1))
+  fi
+}
 plotfile="$(dirname "$ds")/bow"
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$plotfile" --size 64x64 -o "$work/y.exr" \
-  2>"$work/err2" >/dev/null </dev/null
-code=$?
-set -e
-cat "$work/err2"
-lines=$(grep -c "amrcast-render:" "$work/err2" || true)
-if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/y.exr" ]] \
-   && grep -q "$plotfile: under mpirun, render a dataset folder" "$work/err2"; then
-  passed=$((passed + 1))
-else
-  echo "FAIL FLASH file under mpirun: exit code $code, $lines message line(s)"
-  failed=$((failed + 1))
-fi
-# An option without effect in the mode chosen: refused by every rank, one message.
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --compositor radix-k \
-  --size 64x64 -o "$work/z.exr" 2>"$work/err3" >/dev/null </dev/null
-code=$?
-set -e
-cat "$work/err3"
-lines=$(grep -c "amrcast-render:" "$work/err3" || true)
-if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
-   && grep -q -- "--compositor: has no effect on the adaptive form" "$work/err3"; then
-  passed=$((passed + 1))
-else
-  echo "FAIL --compositor on the adaptive form: exit code $code, $lines message line(s)"
-  failed=$((failed + 1))
-fi
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --subdomains equal \
-  --size 64x64 -o "$work/z.exr" 2>"$work/err5" >/dev/null </dev/null
-code=$?
-set -e
-cat "$work/err5"
-lines=$(grep -c "amrcast-render:" "$work/err5" || true)
-if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
-   && grep -q -- "--subdomains: has no effect on the adaptive form" "$work/err5"; then
-  passed=$((passed + 1))
-else
-  echo "FAIL --subdomains on the adaptive form: exit code $code, $lines message line(s)"
-  failed=$((failed + 1))
-fi
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --form uniform --sampling uniform \
-  --data float --subdomains balanced --size 64x64 -o "$work/z.exr" 2>"$work/err6" >/dev/null </dev/null
-code=$?
-set -e
-cat "$work/err6"
-lines=$(grep -c "amrcast-render:" "$work/err6" || true)
-if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/z.exr" ]] \
-   && grep -q -- "--subdomains balanced: has no effect with float data" "$work/err6"; then
-  passed=$((passed + 1))
-else
-  echo "FAIL --subdomains balanced with float data: exit code $code, $lines message line(s)"
-  failed=$((failed + 1))
-fi
-# A 2D dataset is a map, drawn in one process: refused by every rank, one message.
+refused "FLASH file under mpirun" "$plotfile: under mpirun, render a dataset folder" "$plotfile"
+# Options without effect in the mode chosen.
+refused "--compositor on the adaptive form" "--compositor: has no effect on the adaptive form" \
+  "$ds" --compositor radix-k
+refused "--subdomains on the adaptive form" "--subdomains: has no effect on the adaptive form" \
+  "$ds" --subdomains equal
+refused "--subdomains balanced with float data" \
+  "--subdomains balanced: has no effect with float data" \
+  "$ds" --form uniform --sampling uniform --data float --subdomains balanced
+# A 2D dataset is a map, drawn in one process.
 "$bin/amrcast-synth" sedov --dims 2 --levels 3 -q -o "$work/s2d"
 "$bin/amrcast-convert" -q "$work/s2d" -o "$work/ds2d" --vars dens
-set +e
-timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$work/ds2d" \
-  -o "$work/m.exr" 2>"$work/err4" >/dev/null </dev/null
-code=$?
-set -e
-cat "$work/err4"
-lines=$(grep -c "amrcast-render:" "$work/err4" || true)
-if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] && [[ ! -e "$work/m.exr" ]] \
-   && grep -q -- "a 2D dataset: maps are drawn in one process, not under mpirun" "$work/err4"; then
-  passed=$((passed + 1))
-else
-  echo "FAIL a 2D dataset under mpirun: exit code $code, $lines message line(s)"
-  failed=$((failed + 1))
-fi
+refused "a 2D dataset under mpirun" "a 2D dataset: maps are drawn in one process, not under mpirun" \
+  "$work/ds2d"
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 && $passed -eq 6 ]]

@@ -218,8 +218,7 @@ TEST(ParallelRender, UniformFormSubdomainsShareTheTilesShown) {
   lo.ranks = 2;
   const Volume v = loadVolume(dataset(), "dens", lo, highValues, camera(), nullptr);
   auto root = [](const KdPartition& kd) { return kd.nodes[static_cast<std::size_t>(kd.root)]; };
-  const KdPartition::Node costs =
-      root(partitionLattice(v.partitionGrid, v.domain, 2, v.partitionCost));
+  const KdPartition::Node costs = root(v.partition);
   const KdPartition::Node cells = root(partitionLattice(v.partitionGrid, v.domain, 2));
   ASSERT_TRUE(costs.axis != cells.axis || costs.split != cells.split);
   Camera between = camera();
