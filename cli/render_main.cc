@@ -1021,6 +1021,15 @@ int parallelMain(render::Communicator& comm, int argc, char** argv) {
     render::RankTimings loaded;
     const render::Volume vol =
         render::loadShare(comm, o.folder, o.var, s.job.loadOptions(), s.tf, s.views, &loaded);
+    if (vol.form == render::Form::kUniform && vol.subdomains != s.job.subdomains) {
+      // One brick (a cache written before tiling) is split into equal cells: the record says so.
+      if (root && o.given.count("subdomains"))
+        std::fprintf(stderr,
+                     "amrcast-render: note: %s holds the uniform mesh as one brick (converted "
+                     "before tiling), split into subdomains of equal cells, not balanced\n",
+                     o.dataset.c_str());
+      s.job.subdomains = vol.subdomains;
+    }
     std::uint64_t bytesRead = 0;
     {
       const std::string mine = std::to_string(loaded.bytesRead);

@@ -92,6 +92,7 @@ void loadUniformBrick(const dataset::Manifest& m, const dataset::ManifestVariabl
   vol->uniformCells = {b.verts.i - 1, b.verts.j - 1, b.verts.k - 1};
   vol->partitionGrid = vol->uniformCells;
   vol->partition = partitionLattice(vol->partitionGrid, vol->domain, o.ranks);
+  vol->subdomains = Subdomains::kEqual;
   if (o.ranks > 1) {
     takeSubdomain(mv, folder, o, *vol, &b, st);
   } else if (o.data == DataKind::kQ8) {
@@ -271,6 +272,7 @@ void loadUniformTiles(const dataset::Manifest& m, const std::string& q8Path, con
     }
   }
   vol->partition = partitionLattice(tiles, m.domain, o.ranks, shownTiles);
+  vol->subdomains = o.subdomains;
   const KdPartition& kd = vol->partition;
   for (std::size_t i = 0; i < vol->blocks.size(); ++i) {
     VolumeBlock& b = vol->blocks[i];

@@ -57,6 +57,9 @@ struct Volume {
   Index3 uniformCells;    // uniform form: cells of the whole lattice
   Index3 partitionGrid;   // uniform form: what the k-d partition splits (cells, or tiles)
   KdPartition partition;  // uniform form: the k-d subdomains the ranks loaded (1 unsplit)
+  // Uniform form: what those subdomains balance. One brick (float data, or a dense cache written
+  // before tiling) is split into equal cells whatever LoadOptions::subdomains asks.
+  Subdomains subdomains = Subdomains::kEqual;
   std::shared_ptr<dataset::Q8File> cache;  // keeps the mapping alive
 };
 

@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <set>
 
+#include "dataset/q8_cache.h"
 #include "synth/datasets.h"
 #include "tests/render/render_test_util.h"
 
@@ -279,6 +281,68 @@ TEST(ParallelRender, UniformFormWithEarlyTerminationStaysWithinTheBound) {
   }
   gTf = nullptr;
   gEarlyTermination = 1;
+}
+
+// A copy of the small tree whose uniform mesh is one dense brick, as caches were written before
+// tiling (docs/formats.md); its tiles put back together.
+std::string denseCopy() {
+  namespace fs = std::filesystem;
+  const fs::path to = fs::path(smallTree()).parent_path() / "parallel-uniform-dense";
+  fs::remove_all(to);
+  fs::copy(smallTree(), to, fs::copy_options::recursive);
+  const std::string path = (to / "uniform-dens.q8").string();
+  dataset::Q8Header h;
+  std::vector<std::uint8_t> lattice;
+  {
+    const dataset::Q8File tiles(path);
+    h = tiles.header();
+    const Index3 t = h.blockCells, v = h.brickVerts;
+    const Index3 n{h.rootBlocks.i * t.i + 1, h.rootBlocks.j * t.j + 1, h.rootBlocks.k * t.k + 1};
+    lattice.resize(static_cast<std::size_t>(n.i * n.j * n.k));
+    for (std::size_t b = 0; b < tiles.blocks().size(); ++b) {
+      const Index3 c = tiles.blocks()[b].coord;
+      for (std::int64_t k = 0; k < v.k; ++k)
+        for (std::int64_t j = 0; j < v.j; ++j)
+          for (std::int64_t i = 0; i < v.i; ++i)
+            lattice[static_cast<std::size_t>(((c.k * t.k + k) * n.j + c.j * t.j + j) * n.i +
+                                             c.i * t.i + i)] =
+                tiles.brick(b)[(k * v.j + j) * v.i + i];
+    }
+    h.dense = true;
+    h.brickVerts = n;
+    h.blockCells = {n.i - 1, n.j - 1, n.k - 1};
+    h.rootBlocks = {1, 1, 1};
+  }
+  dataset::writeQ8(path, h, {dataset::Q8Block{0, true, {0, 0, 0}, 0, 0}}, {lattice.data()});
+  return to.string();
+}
+
+// A dense brick is split into subdomains of equal cells, whatever was asked, and the volume says
+// so (the record takes it from there); it renders as the tiles do.
+TEST(ParallelRender, ADenseUniformMeshIsSplitIntoEqualCells) {
+  const std::string dense = denseCopy();
+  gForm = Form::kUniform;
+  LoadOptions lo;
+  lo.form = Form::kUniform;
+  lo.ranks = 2;
+  lo.subdomains = Subdomains::kBalanced;
+  EXPECT_EQ(loadVolume(smallTree(), "dens", lo, tf(), camera(), nullptr).subdomains,
+            Subdomains::kBalanced);
+  const Volume v = loadVolume(dense, "dens", lo, tf(), camera(), nullptr);
+  EXPECT_EQ(v.subdomains, Subdomains::kEqual);
+  const KdPartition::Node split = v.partition.nodes[static_cast<std::size_t>(v.partition.root)];
+  EXPECT_EQ(split.axis, 0);  // the tree's 2 × 1 × 1 roots: halves at x = 0
+  EXPECT_DOUBLE_EQ(split.split, 0.5 * (v.domain.lo.x + v.domain.hi.x));
+  LoadOptions one;
+  one.form = Form::kUniform;
+  RenderOptions ro;
+  ro.sampling = Sampling::kUniform;
+  const Image tiled = renderVolume(loadVolume(smallTree(), "dens", one, tf(), camera(), nullptr),
+                                   camera(), tf(), ro);
+  const Image brick =
+      renderVolume(loadVolume(dense, "dens", one, tf(), camera(), nullptr), camera(), tf(), ro);
+  ASSERT_GT(alphaSum(tiled), 1.0);
+  EXPECT_LT(test::maxAbsDiff(brick, tiled), 1e-6);
 }
 
 // The uniform form is split on its tiles (64 for this tree): more ranks than tiles are refused
