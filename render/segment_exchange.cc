@@ -11,7 +11,6 @@
 
 namespace amrcast::render {
 namespace {
-constexpr int kTagSegments = 200;
 constexpr int kTile = 16;
 }  // namespace
 
@@ -66,31 +65,37 @@ void SegmentExchange::add(int pixel, const RaySegment& s) {
     return;
   }
   Bytes& b = out_[static_cast<std::size_t>(dest)];
-  put(b, static_cast<std::int32_t>(pixel));
-  put(b, s.depth);
-  for (float c : s.rgba) put(b, c);
+  // A buffer's room is taken once (growing it from empty copied each buffer about twice), and a
+  // record goes in as one copy of its bytes (a put per field cost six).
+  if (b.capacity() == 0) b.reserve(std::max(bufferBytes_, kRecord));
+  std::uint8_t record[kRecord];
+  const std::int32_t p = pixel;
+  std::memcpy(record, &p, 4);
+  std::memcpy(record + 4, &s.depth, 8);
+  std::memcpy(record + 12, s.rgba, 16);
+  b.insert(b.end(), record, record + kRecord);
   if (b.size() + kRecord > bufferBytes_) sendBuffer(dest);
 }
 
 void SegmentExchange::sendBuffer(int dest) {
   Bytes& b = out_[static_cast<std::size_t>(dest)];
   if (b.empty()) return;
-  comm_.send(dest, kTagSegments, std::move(b));
+  comm_.send(dest, kTag, std::move(b));
   b = Bytes();
 }
 
 void SegmentExchange::receive(const Bytes& b) {
   if (b.size() % kRecord != 0) throw Error("segment exchange: a message of the wrong size");
-  std::size_t pos = 0;
-  while (pos < b.size()) {
-    const int pixel = take<std::int32_t>(b, &pos);
+  for (const std::uint8_t* r = b.data(); r != b.data() + b.size(); r += kRecord) {
+    std::int32_t pixel;
+    std::memcpy(&pixel, r, 4);
     if (pixel < 0 || pixel >= width_ * height_)
       throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
                   ", outside the " + std::to_string(width_) + "x" + std::to_string(height_) +
                   " image");
     RaySegment s;
-    s.depth = take<double>(b, &pos);
-    for (float& c : s.rgba) c = take<float>(b, &pos);
+    std::memcpy(&s.depth, r + 4, 8);
+    std::memcpy(s.rgba, r + 12, 16);
     append(pixel, s);
   }
 }
@@ -100,7 +105,7 @@ void SegmentExchange::receive(const Bytes& b) {
 void SegmentExchange::poll() {
   Bytes b;
   int from = -1;
-  while (comm_.tryRecv(kAnySource, kTagSegments, &b, &from)) {
+  while (comm_.tryRecv(kAnySource, kTag, &b, &from)) {
     if (b.empty()) {
       ++doneFrom_;
     } else {
@@ -115,11 +120,11 @@ void SegmentExchange::finish() {
     if (d != comm_.rank()) sendBuffer(d);
   }
   for (int d = 0; d < P; ++d) {
-    if (d != comm_.rank()) comm_.send(d, kTagSegments, Bytes());
+    if (d != comm_.rank()) comm_.send(d, kTag, Bytes());
   }
   while (doneFrom_ < P - 1) {
     Bytes b;
-    comm_.recv(kAnySource, kTagSegments, &b);
+    comm_.recv(kAnySource, kTag, &b);
     if (b.empty()) {
       ++doneFrom_;
     } else {

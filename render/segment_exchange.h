@@ -35,6 +35,7 @@ class SegmentExchange {
   std::uint64_t produced() const { return produced_; }
   double compositeSeconds() const { return compositeSeconds_; }
   static constexpr std::size_t kRecord = 4 + 8 + 16;  // bytes per segment: pixel, depth, RGBA
+  static constexpr int kTag = 200;  // the segments' messages (an empty one: "done")
 
  private:
   using Record = std::pair<int, RaySegment>;  // pixel, segment

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <map>
 #include <random>
 
@@ -134,6 +135,41 @@ TEST(SegmentExchange, EqualDepthsKeepTheirOrderAndLongListsAreSortedToo) {
   });
   ASSERT_EQ(got.rgba.size(), expected.rgba.size());
   for (std::size_t k = 0; k < got.rgba.size(); ++k) EXPECT_EQ(got.rgba[k], expected.rgba[k]) << k;
+}
+
+// A message that is not whole records, or a record for a pixel outside the image, is refused
+// with one line, not composited.
+TEST(SegmentExchange, DamagedMessagesAreRefused) {
+  auto receiving = [](const Bytes& message) {
+    try {
+      runInProcess(2, [&](Communicator& comm) {
+        if (comm.rank() == 1) {
+          comm.send(0, SegmentExchange::kTag, Bytes(message));
+          comm.send(0, SegmentExchange::kTag, Bytes());  // done
+          return;
+        }
+        SegmentExchange ex(comm, ImagePartition::kPixel, kW, kH, 1024);
+        ex.finish();
+      });
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto record = [](std::int32_t pixel, float alpha) {
+    Bytes b(SegmentExchange::kRecord, 0);
+    std::memcpy(b.data(), &pixel, 4);
+    std::memcpy(b.data() + 24, &alpha, 4);
+    return b;
+  };
+  EXPECT_EQ(receiving(record(kW * kH - 1, 0.5f)), "accepted");
+  EXPECT_EQ(receiving(record(kW * kH, 0.5f)),
+            "segment exchange: a segment for pixel 493, outside the 29x17 image");
+  EXPECT_EQ(receiving(record(-1, 0.5f)),
+            "segment exchange: a segment for pixel -1, outside the 29x17 image");
+  Bytes cut = record(3, 0.5f);
+  cut.pop_back();
+  EXPECT_EQ(receiving(cut), "segment exchange: a message of the wrong size");
 }
 
 TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
