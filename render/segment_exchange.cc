@@ -42,6 +42,40 @@ int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks
   return 0;
 }
 
+std::size_t pixelSlot(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
+  const auto P = static_cast<std::size_t>(ranks);
+  const auto x = static_cast<std::size_t>(pixel % width),
+             y = static_cast<std::size_t>(pixel / width);
+  switch (p) {
+    case ImagePartition::kPixel:
+      return static_cast<std::size_t>(pixel) / P;
+    case ImagePartition::kScanline:
+      return (y / P) * static_cast<std::size_t>(width) + x;
+    case ImagePartition::kTile: {
+      const std::size_t tilesX = static_cast<std::size_t>((width + kTile - 1) / kTile);
+      const std::size_t tile = (y / kTile) * tilesX + x / kTile;
+      return (tile / P) * kTile * kTile + (y % kTile) * kTile + x % kTile;
+    }
+  }
+  return 0;
+}
+
+std::size_t ownedSlots(ImagePartition p, int width, int height, int ranks) {
+  const auto P = static_cast<std::size_t>(ranks), W = static_cast<std::size_t>(width),
+             H = static_cast<std::size_t>(height);
+  switch (p) {
+    case ImagePartition::kPixel:
+      return (W * H + P - 1) / P;
+    case ImagePartition::kScanline:
+      return (H + P - 1) / P * W;
+    case ImagePartition::kTile: {
+      const std::size_t tiles = ((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile);
+      return (tiles + P - 1) / P * kTile * kTile;
+    }
+  }
+  return 0;
+}
+
 SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, int width,
                                  int height, std::size_t bufferBytes)
     : comm_(comm),
@@ -93,6 +127,9 @@ void SegmentExchange::receive(const Bytes& b) {
       throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
                   ", outside the " + std::to_string(width_) + "x" + std::to_string(height_) +
                   " image");
+    if (pixelOwner(partition_, pixel, width_, height_, comm_.size()) != comm_.rank())
+      throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
+                  ", which rank " + std::to_string(comm_.rank()) + " does not own");
     RaySegment s;
     std::memcpy(&s.depth, r + 4, 8);
     std::memcpy(s.rgba, r + 12, 16);
@@ -134,19 +171,23 @@ void SegmentExchange::finish() {
 }
 
 // The records by pixel, and by depth within a pixel, ties in arrival order (what a stable sort by
-// (pixel, depth) gives): counted into place by pixel, then each pixel's few segments, which
+// (pixel, depth) gives): counted into place by pixel (by its slot among the pixels this rank
+// owns: the tables were the whole image's on every rank), then each pixel's few segments, which
 // mostly arrive front to back already, sorted by insertion.
 SegmentExchange::Records SegmentExchange::sortedByPixelAndDepth() {
-  using Index = std::vector<std::size_t, LargeBufferAllocator<std::size_t>>;  // 2 MiB at 512²
-  Index start(static_cast<std::size_t>(width_) * height_ + 1, 0);
+  using Index =
+      std::vector<std::size_t, LargeBufferAllocator<std::size_t>>;  // 2 MiB at 512², P = 1
+  const int P = comm_.size();
+  auto slot = [&](const Record& r) { return pixelSlot(partition_, r.first, width_, height_, P); };
+  Index start(ownedSlots(partition_, width_, height_, P) + 1, 0);
   for (const Chunk& c : mine_) {
-    for (const Record& r : c) ++start[static_cast<std::size_t>(r.first) + 1];
+    for (const Record& r : c) ++start[slot(r) + 1];
   }
   for (std::size_t p = 1; p < start.size(); ++p) start[p] += start[p - 1];
   Records out(mineCount_);
   Index next(start.begin(), start.end() - 1);
   for (const Chunk& c : mine_) {
-    for (const Record& r : c) out[next[static_cast<std::size_t>(r.first)]++] = r;
+    for (const Record& r : c) out[next[slot(r)]++] = r;
   }
   mine_.clear();
   mineCount_ = 0;

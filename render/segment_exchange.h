@@ -19,6 +19,11 @@ enum class ImagePartition { kPixel, kScanline, kTile };
 ImagePartition parseImagePartition(const std::string& name);
 const char* toString(ImagePartition p);
 int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks);
+// The pixels a rank owns numbered densely: pixelSlot() of an owned pixel lies in
+// [0, ownedSlots()), and distinct owned pixels have distinct slots. A rank's compositing indexes
+// its pixels by slot, so that its tables hold about width·height / ranks entries, not the image's.
+std::size_t pixelSlot(ImagePartition p, int pixel, int width, int height, int ranks);
+std::size_t ownedSlots(ImagePartition p, int width, int height, int ranks);
 
 class SegmentExchange {
  public:

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <set>
 
 namespace amrcast::render {
 namespace {
@@ -162,14 +163,45 @@ TEST(SegmentExchange, DamagedMessagesAreRefused) {
     std::memcpy(b.data() + 24, &alpha, 4);
     return b;
   };
-  EXPECT_EQ(receiving(record(kW * kH - 1, 0.5f)), "accepted");
+  EXPECT_EQ(receiving(record(kW * kH - 1, 0.5f)), "accepted");  // 492: rank 0's at P = 2
   EXPECT_EQ(receiving(record(kW * kH, 0.5f)),
             "segment exchange: a segment for pixel 493, outside the 29x17 image");
   EXPECT_EQ(receiving(record(-1, 0.5f)),
             "segment exchange: a segment for pixel -1, outside the 29x17 image");
+  EXPECT_EQ(receiving(record(1, 0.5f)),  // rank 1's pixel, sent to rank 0
+            "segment exchange: a segment for pixel 1, which rank 0 does not own");
   Bytes cut = record(3, 0.5f);
   cut.pop_back();
   EXPECT_EQ(receiving(cut), "segment exchange: a message of the wrong size");
+}
+
+// A rank's pixels numbered densely: distinct slots within its ownedSlots(), which hold its share of
+// the image (padded to whole tiles for the tile partition) and at most a row or a tile more.
+TEST(SegmentExchange, EachRanksPixelsHaveSlotsOfTheirOwn) {
+  for (auto [w, h] : {std::pair{kW, kH}, std::pair{64, 48}, std::pair{1, 37}}) {
+    for (int P : {1, 2, 3, 8, 17}) {
+      for (ImagePartition ip :
+           {ImagePartition::kPixel, ImagePartition::kScanline, ImagePartition::kTile}) {
+        const std::size_t slots = ownedSlots(ip, w, h, P);
+        // The share of the image (for tiles, of the image padded to whole 16² tiles), plus at
+        // most a row or a tile.
+        const int pw = ip == ImagePartition::kTile ? (w + 15) / 16 * 16 : w;
+        const int ph = ip == ImagePartition::kTile ? (h + 15) / 16 * 16 : h;
+        const std::size_t slack = ip == ImagePartition::kPixel      ? 0
+                                  : ip == ImagePartition::kScanline ? static_cast<std::size_t>(w)
+                                                                    : 256;
+        EXPECT_LE(slots, static_cast<std::size_t>((pw * ph + P - 1) / P) + slack)
+            << w << "x" << h << " P " << P;
+        std::vector<std::set<std::size_t>> taken(static_cast<std::size_t>(P));
+        for (int p = 0; p < w * h; ++p) {
+          const std::size_t s = pixelSlot(ip, p, w, h, P);
+          ASSERT_LT(s, slots) << "pixel " << p << " P " << P;
+          EXPECT_TRUE(taken[pixelOwner(ip, p, w, h, P)].insert(s).second)
+              << "pixel " << p << " shares its slot, P " << P;
+        }
+      }
+    }
+  }
 }
 
 TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
