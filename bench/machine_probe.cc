@@ -49,7 +49,7 @@ double blendCost() {
   double best = 1e300;
   for (int k = 0; k < 5; ++k) {
     const auto t0 = Clock::now();
-    render::compositing::overPiece(dst, all, all, piece, k % 2 == 0);
+    render::compositing::overPiece(dst, all, all, piece.data(), k % 2 == 0);
     best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
   }
   return best / (static_cast<double>(W) * H);

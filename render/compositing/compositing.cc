@@ -104,18 +104,15 @@ Rect pieceRect(const Bytes& b, std::size_t* pos) {
 
 }  // namespace
 
-Rect unpack(const Bytes& b, std::vector<float>* pixels) {
+Rect unpack(const Bytes& b, const float** pixels) {
   std::size_t pos = 0;
   const Rect r = pieceRect(b, &pos);
-  pixels->resize(b.size() - pos);
-  if (pos < b.size())
-    std::copy(b.begin() + static_cast<long>(pos), b.end(),
-              reinterpret_cast<std::uint8_t*>(pixels->data()));
+  static_assert(alignof(float) <= 4, "the pixels follow a 16-byte header");
+  *pixels = reinterpret_cast<const float*>(b.data() + pos);
   return r;
 }
 
-void overPiece(Image& dst, const Rect& r, const Rect& pr, const std::vector<float>& piece,
-               bool pieceInFront) {
+void overPiece(Image& dst, const Rect& r, const Rect& pr, const float* piece, bool pieceInFront) {
   // Outside the piece's rectangle the piece is empty: dst stays as it is.
   const int x0 = std::max(r.x0, pr.x0), x1 = std::min(r.x1, pr.x1);
   const int y0 = std::max(r.y0, pr.y0), y1 = std::min(r.y1, pr.y1);

@@ -44,16 +44,19 @@ Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& sche
 Rect split(const Rect& r, int k, int i);         // the i-th of k strips across the longer side
 Rect nonEmpty(const Image& img, const Rect& r);  // bounding rectangle of alpha > 0 (trimming)
 Bytes pack(const Image& img, const Rect& r);     // the trimmed piece of r
-// Unpacks a piece; returns its rectangle and pixels (row-major RGBA).
-Rect unpack(const Bytes& b, std::vector<float>* pixels);
-// dst[r] = front over back, where the back piece is given as a packed rectangle.
-void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const std::vector<float>& piece,
+// A packed piece's rectangle, and its pixels (row-major RGBA) where they lie in b: *pixels
+// points into b, which must outlive it (a copy cost a fresh buffer's page faults).
+Rect unpack(const Bytes& b, const float** pixels);
+// dst[r] = front over back, where the back piece is given as a packed rectangle's pixels.
+void overPiece(Image& dst, const Rect& r, const Rect& pieceRect, const float* piece,
                bool pieceInFront);
-// One contribution to a region: this rank's own pixels, or a received piece.
+// One contribution to a region: this rank's own pixels, or a received piece (its message, and
+// its pixels in it).
 struct Piece {
   int front = 0;  // visibility position of its subtree (smaller is nearer)
   Rect rect;
-  std::vector<float> px;
+  Bytes message;
+  const float* px = nullptr;
   bool own = false;
 };
 // Composites the pieces front to back over `region` into `img` (own pixels read from img).

@@ -17,13 +17,12 @@ Image directSend(Communicator& comm, CompositeInput& in) {
   }
   const Rect mine = split(full, P, r);
   std::vector<Piece> pieces;
-  pieces.push_back({in.position[r], mine, {}, true});
+  pieces.push_back({in.position[r], mine, {}, nullptr, true});
   for (int i = 0; i < P - 1; ++i) {
-    Bytes b;
-    const int from = comm.recv(kAnySource, kTagStage, &b);
     Piece p;
+    const int from = comm.recv(kAnySource, kTagStage, &p.message);
     p.front = in.position[from];
-    p.rect = unpack(b, &p.px);
+    p.rect = unpack(p.message, &p.px);
     pieces.push_back(std::move(p));
   }
   compositeInOrder(img, mine, pieces);

@@ -25,7 +25,7 @@ Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& s) {
   if (const int from = s.foldSource(r); from >= 0) {
     Bytes b;
     comm.recv(from, kTagFold, &b);
-    std::vector<float> px;
+    const float* px = nullptr;
     const Rect pr = unpack(b, &px);
     overPiece(img, {0, 0, W, H}, pr, px, in.position[from] < in.position[r]);
   }
@@ -46,14 +46,13 @@ Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& s) {
     }
     const Rect keep = split(region, k, digit);
     std::vector<Piece> pieces;
-    pieces.push_back({front(digit), keep, {}, true});
+    pieces.push_back({front(digit), keep, {}, nullptr, true});
     for (int m = 0; m < k; ++m) {
       if (m == digit) continue;
-      Bytes b;
-      comm.recv(s.member(r, round, m), kTagStage, &b);
       Piece p;
+      comm.recv(s.member(r, round, m), kTagStage, &p.message);
       p.front = front(m);
-      p.rect = unpack(b, &p.px);
+      p.rect = unpack(p.message, &p.px);
       pieces.push_back(std::move(p));
     }
     compositeInOrder(img, keep, pieces);
