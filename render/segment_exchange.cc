@@ -28,16 +28,22 @@ const char* toString(ImagePartition p) {
   return kPartitionNames.name(p);
 }
 
+namespace {
+// The kTile² tile holding a pixel, numbered row by row (the tile partition deals them out).
+int tileOf(int pixel, int width) {
+  const int x = pixel % width, y = pixel / width, tilesX = (width + kTile - 1) / kTile;
+  return (y / kTile) * tilesX + x / kTile;
+}
+}  // namespace
+
 int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
   switch (p) {
     case ImagePartition::kPixel:
       return pixel % ranks;
     case ImagePartition::kScanline:
       return (pixel / width) % ranks;
-    case ImagePartition::kTile: {
-      const int x = pixel % width, y = pixel / width, tilesX = (width + kTile - 1) / kTile;
-      return ((y / kTile) * tilesX + x / kTile) % ranks;
-    }
+    case ImagePartition::kTile:
+      return tileOf(pixel, width) % ranks;
   }
   return 0;
 }
@@ -52,8 +58,7 @@ std::size_t pixelSlot(ImagePartition p, int pixel, int width, int /*height*/, in
     case ImagePartition::kScanline:
       return (y / P) * static_cast<std::size_t>(width) + x;
     case ImagePartition::kTile: {
-      const std::size_t tilesX = static_cast<std::size_t>((width + kTile - 1) / kTile);
-      const std::size_t tile = (y / kTile) * tilesX + x / kTile;
+      const auto tile = static_cast<std::size_t>(tileOf(pixel, width));
       return (tile / P) * kTile * kTile + (y % kTile) * kTile + x % kTile;
     }
   }

@@ -107,7 +107,6 @@ Rect pieceRect(const Bytes& b, std::size_t* pos) {
 Rect unpack(const Bytes& b, const float** pixels) {
   std::size_t pos = 0;
   const Rect r = pieceRect(b, &pos);
-  static_assert(alignof(float) <= 4, "the pixels follow a 16-byte header");
   *pixels = reinterpret_cast<const float*>(b.data() + pos);
   return r;
 }

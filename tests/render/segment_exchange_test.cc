@@ -138,8 +138,8 @@ TEST(SegmentExchange, EqualDepthsKeepTheirOrderAndLongListsAreSortedToo) {
   for (std::size_t k = 0; k < got.rgba.size(); ++k) EXPECT_EQ(got.rgba[k], expected.rgba[k]) << k;
 }
 
-// A message that is not whole records, or a record for a pixel outside the image, is refused
-// with one line, not composited.
+// A message that is not whole records, or a record for a pixel outside the image or owned by
+// another rank, is refused with one line, not composited.
 TEST(SegmentExchange, DamagedMessagesAreRefused) {
   auto receiving = [](const Bytes& message) {
     try {
