@@ -76,7 +76,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     }
     RenderStats rs;
     castBlocks(
-        vol, mine, camera, tf, render, [&](int pixel, const RaySegment& s) { ex.add(pixel, s); },
+        vol, mine, camera, tf, render, [&](const SegmentRecord* r, std::size_t n) { ex.add(r, n); },
         [&] { ex.poll(); }, &rs, cache);
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;

@@ -942,8 +942,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
         tbb::simple_partitioner());
     for (std::size_t i = 0; i < n; ++i) {
       const TileCast& tc = cast[i];
-      for (std::size_t k = tc.begin; k < tc.end; ++k)
-        emit((*tc.buffer)[k].first, (*tc.buffer)[k].second);
+      if (tc.end > tc.begin) emit(tc.buffer->data() + tc.begin, tc.end - tc.begin);
       produced += tc.end - tc.begin;
       samples += tc.samples;
       for (const BlockCost& e : tc.blocks) {

@@ -123,11 +123,12 @@ struct RaySegment {
   double depth = 0;
   float rgba[4] = {0, 0, 0, 0};
 };
-using SegmentSink = std::function<void(int pixel, const RaySegment& segment)>;
 // (pixel, segment) records in huge pages: the parallel path's per-thread batches and the
 // segment exchange's store (a 4 KiB page fault costs about 10 µs on the development VM).
-using SegmentRecords =
-    std::vector<std::pair<int, RaySegment>, LargeBufferAllocator<std::pair<int, RaySegment>>>;
+using SegmentRecord = std::pair<int, RaySegment>;
+using SegmentRecords = std::vector<SegmentRecord, LargeBufferAllocator<SegmentRecord>>;
+// Takes n segments at once, a tile's (one call per segment cost more than the segment's copy).
+using SegmentSink = std::function<void(const SegmentRecord* records, std::size_t n)>;
 
 // Ray-casts each given block on its own (paper §5): for every pixel of its screen footprint
 // whose ray meets it, the segment it contributes, with the same samples and weights as

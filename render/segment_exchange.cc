@@ -28,47 +28,67 @@ const char* toString(ImagePartition p) {
   return kPartitionNames.name(p);
 }
 
-namespace {
-// The kTile² tile holding a pixel, numbered row by row (the tile partition deals them out).
-int tileOf(int pixel, int width) {
-  const int x = pixel % width, y = pixel / width, tilesX = (width + kTile - 1) / kTile;
-  return (y / kTile) * tilesX + x / kTile;
-}
-}  // namespace
+PixelMap::PixelMap(ImagePartition p, int width, int height, int ranks)
+    : partition_(p),
+      width_(width),
+      height_(height),
+      ranks_(ranks),
+      byWidth_(width),
+      byRanks_(ranks),
+      tilesAcross_((width + kTile - 1) / kTile) {}
 
-int pixelOwner(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
-  switch (p) {
+// Pixel partition: pixel mod P. Scanline: the row mod P. Tile: the kTile² tile holding the pixel,
+// numbered row by row, mod P.
+int PixelMap::owner(int pixel) const {
+  auto mod = [&](int n) { return n - byRanks_.of(n) * ranks_; };
+  switch (partition_) {
     case ImagePartition::kPixel:
-      return pixel % ranks;
+      return mod(pixel);
     case ImagePartition::kScanline:
-      return (pixel / width) % ranks;
-    case ImagePartition::kTile:
-      return tileOf(pixel, width) % ranks;
-  }
-  return 0;
-}
-
-std::size_t pixelSlot(ImagePartition p, int pixel, int width, int /*height*/, int ranks) {
-  const auto P = static_cast<std::size_t>(ranks);
-  const auto x = static_cast<std::size_t>(pixel % width),
-             y = static_cast<std::size_t>(pixel / width);
-  switch (p) {
-    case ImagePartition::kPixel:
-      return static_cast<std::size_t>(pixel) / P;
-    case ImagePartition::kScanline:
-      return (y / P) * static_cast<std::size_t>(width) + x;
+      return mod(byWidth_.of(pixel));
     case ImagePartition::kTile: {
-      const auto tile = static_cast<std::size_t>(tileOf(pixel, width));
-      return (tile / P) * kTile * kTile + (y % kTile) * kTile + x % kTile;
+      const int y = byWidth_.of(pixel), x = pixel - y * width_;
+      return mod((y / kTile) * tilesAcross_ + x / kTile);
     }
   }
   return 0;
 }
 
+// The pixel's rank-th share: pixel / P; the owned rows packed together; the owned tiles packed
+// together, each row by row.
+std::size_t PixelMap::slot(int pixel) const {
+  const int y = byWidth_.of(pixel), x = pixel - y * width_;
+  switch (partition_) {
+    case ImagePartition::kPixel:
+      return static_cast<std::size_t>(byRanks_.of(pixel));
+    case ImagePartition::kScanline:
+      return static_cast<std::size_t>(byRanks_.of(y)) * static_cast<std::size_t>(width_) +
+             static_cast<std::size_t>(x);
+    case ImagePartition::kTile: {
+      const int tile = (y / kTile) * tilesAcross_ + x / kTile;
+      return static_cast<std::size_t>(byRanks_.of(tile)) * kTile * kTile +
+             static_cast<std::size_t>((y % kTile) * kTile + x % kTile);
+    }
+  }
+  return 0;
+}
+
+int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks) {
+  return PixelMap(p, width, height, ranks).owner(pixel);
+}
+
+std::size_t pixelSlot(ImagePartition p, int pixel, int width, int height, int ranks) {
+  return PixelMap(p, width, height, ranks).slot(pixel);
+}
+
 std::size_t ownedSlots(ImagePartition p, int width, int height, int ranks) {
-  const auto P = static_cast<std::size_t>(ranks), W = static_cast<std::size_t>(width),
-             H = static_cast<std::size_t>(height);
-  switch (p) {
+  return PixelMap(p, width, height, ranks).ownedSlots();
+}
+
+std::size_t PixelMap::ownedSlots() const {
+  const auto P = static_cast<std::size_t>(ranks_), W = static_cast<std::size_t>(width_),
+             H = static_cast<std::size_t>(height_);
+  switch (partition_) {
     case ImagePartition::kPixel:
       return (W * H + P - 1) / P;
     case ImagePartition::kScanline:
@@ -87,6 +107,7 @@ SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, i
       partition_(partition),
       width_(width),
       height_(height),
+      map_(partition, width, height, comm.size()),
       bufferBytes_(bufferBytes),
       out_(static_cast<std::size_t>(comm.size())) {}
 
@@ -96,24 +117,29 @@ void SegmentExchange::append(int pixel, const RaySegment& s) {
   ++mineCount_;
 }
 
-void SegmentExchange::add(int pixel, const RaySegment& s) {
-  ++produced_;
-  const int dest = pixelOwner(partition_, pixel, width_, height_, comm_.size());
-  if (dest == comm_.rank()) {
-    append(pixel, s);
-    return;
+void SegmentExchange::add(const Record* records, std::size_t n) {
+  produced_ += n;
+  const int me = comm_.rank();
+  for (const Record* r = records; r != records + n; ++r) {
+    const int pixel = r->first;
+    const RaySegment& s = r->second;
+    const int dest = map_.owner(pixel);
+    if (dest == me) {
+      append(pixel, s);
+      continue;
+    }
+    Bytes& b = out_[static_cast<std::size_t>(dest)];
+    // A buffer's room is taken once (growing it from empty copied each buffer about twice), and
+    // a record goes in as one copy of its bytes (a put per field cost six).
+    if (b.capacity() == 0) b.reserve(std::max(bufferBytes_, kRecord));
+    std::uint8_t record[kRecord];
+    const std::int32_t p = pixel;
+    std::memcpy(record, &p, 4);
+    std::memcpy(record + 4, &s.depth, 8);
+    std::memcpy(record + 12, s.rgba, 16);
+    b.insert(b.end(), record, record + kRecord);
+    if (b.size() + kRecord > bufferBytes_) sendBuffer(dest);
   }
-  Bytes& b = out_[static_cast<std::size_t>(dest)];
-  // A buffer's room is taken once (growing it from empty copied each buffer about twice), and a
-  // record goes in as one copy of its bytes (a put per field cost six).
-  if (b.capacity() == 0) b.reserve(std::max(bufferBytes_, kRecord));
-  std::uint8_t record[kRecord];
-  const std::int32_t p = pixel;
-  std::memcpy(record, &p, 4);
-  std::memcpy(record + 4, &s.depth, 8);
-  std::memcpy(record + 12, s.rgba, 16);
-  b.insert(b.end(), record, record + kRecord);
-  if (b.size() + kRecord > bufferBytes_) sendBuffer(dest);
 }
 
 void SegmentExchange::sendBuffer(int dest) {
@@ -132,7 +158,7 @@ void SegmentExchange::receive(const Bytes& b) {
       throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
                   ", outside the " + std::to_string(width_) + "x" + std::to_string(height_) +
                   " image");
-    if (pixelOwner(partition_, pixel, width_, height_, comm_.size()) != comm_.rank())
+    if (map_.owner(pixel) != comm_.rank())
       throw Error("segment exchange: a segment for pixel " + std::to_string(pixel) +
                   ", which rank " + std::to_string(comm_.rank()) + " does not own");
     RaySegment s;
@@ -182,9 +208,8 @@ void SegmentExchange::finish() {
 SegmentExchange::Records SegmentExchange::sortedByPixelAndDepth() {
   using Index =
       std::vector<std::size_t, LargeBufferAllocator<std::size_t>>;  // 2 MiB at 512², P = 1
-  const int P = comm_.size();
-  auto slot = [&](const Record& r) { return pixelSlot(partition_, r.first, width_, height_, P); };
-  Index start(ownedSlots(partition_, width_, height_, P) + 1, 0);
+  auto slot = [&](const Record& r) { return map_.slot(r.first); };
+  Index start(map_.ownedSlots() + 1, 0);
   for (const Chunk& c : mine_) {
     for (const Record& r : c) ++start[slot(r) + 1];
   }

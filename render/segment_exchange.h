@@ -18,10 +18,48 @@ namespace amrcast::render {
 enum class ImagePartition { kPixel, kScanline, kTile };
 ImagePartition parseImagePartition(const std::string& name);
 const char* toString(ImagePartition p);
+
+// Which rank owns each pixel of a width × height image (pixel = y·width + x), and the pixels a
+// rank owns numbered densely: slot() of an owned pixel lies in [0, ownedSlots()), and distinct
+// owned pixels have distinct slots. A rank's compositing indexes its pixels by slot, so that its
+// tables hold about width·height / ranks entries, not the image's.
+// The exchange asks both for every segment it hands over or takes in, so the divisions by the
+// width and by the rank count are made by reciprocal: a hardware division takes tens of cycles,
+// and four per segment were most of the hand-over's cost.
+class PixelMap {
+ public:
+  PixelMap(ImagePartition p, int width, int height, int ranks);
+  int owner(int pixel) const;
+  std::size_t slot(int pixel) const;
+  std::size_t ownedSlots() const;
+
+  // n / d for 0 <= n < 2^31 and d >= 1: the reciprocal's first guess, corrected.
+  class Divisor {
+   public:
+    explicit Divisor(int d) : d_(d), inverse_(1.0 / d) {}
+    int of(int n) const {
+      auto q = static_cast<std::int64_t>(n * inverse_);
+      if (q * d_ > n) {
+        --q;
+      } else if ((q + 1) * d_ <= n) {
+        ++q;
+      }
+      return static_cast<int>(q);
+    }
+    int divisor() const { return d_; }
+
+   private:
+    std::int64_t d_;
+    double inverse_;
+  };
+
+ private:
+  ImagePartition partition_;
+  int width_, height_, ranks_;
+  Divisor byWidth_, byRanks_;
+  int tilesAcross_;
+};
 int pixelOwner(ImagePartition p, int pixel, int width, int height, int ranks);
-// The pixels a rank owns numbered densely: pixelSlot() of an owned pixel lies in
-// [0, ownedSlots()), and distinct owned pixels have distinct slots. A rank's compositing indexes
-// its pixels by slot, so that its tables hold about width·height / ranks entries, not the image's.
 std::size_t pixelSlot(ImagePartition p, int pixel, int width, int height, int ranks);
 std::size_t ownedSlots(ImagePartition p, int width, int height, int ranks);
 
@@ -29,7 +67,12 @@ class SegmentExchange {
  public:
   SegmentExchange(Communicator& comm, ImagePartition partition, int width, int height,
                   std::size_t bufferBytes);
-  void add(int pixel, const RaySegment& s);
+  void add(int pixel, const RaySegment& s) {
+    const Record r{pixel, s};
+    add(&r, 1);
+  }
+  // Hands over n segments at once (castBlocks's batch of a tile).
+  void add(const std::pair<int, RaySegment>* records, std::size_t n);
   void poll();  // takes in whatever has arrived
   // Flushes, says "done" to every rank, and receives until every rank has said so.
   void finish();
@@ -58,6 +101,7 @@ class SegmentExchange {
   Communicator& comm_;
   ImagePartition partition_;
   int width_, height_;
+  PixelMap map_;
   std::size_t bufferBytes_;
   std::vector<Bytes> out_;
   // The segments of pixels this rank owns, in arrival order, in chunks of kChunk records that

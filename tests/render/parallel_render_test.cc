@@ -419,7 +419,8 @@ TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
       EXPECT_TRUE(seen.insert(c.block).second) << "block " << c.block << " listed twice";
       RenderStats alone;
       castBlocks(
-          v, {c.block}, camera(), sceneTf(), ro, [](int, const RaySegment&) {}, {}, &alone);
+          v, {c.block}, camera(), sceneTf(), ro, [](const SegmentRecord*, std::size_t) {}, {},
+          &alone);
       EXPECT_EQ(c.samples, alone.samples) << "block " << c.block;
       EXPECT_EQ(c.segments, alone.segments) << "block " << c.block;
       rankSamples += c.samples;

@@ -204,6 +204,67 @@ TEST(SegmentExchange, EachRanksPixelsHaveSlotsOfTheirOwn) {
   }
 }
 
+// The partitions' definitions written out with the hardware's divisions, against the map's
+// reciprocals, on every pixel of small images and around every row start of large ones (where a
+// quotient by reciprocal is most likely to be off by one).
+TEST(SegmentExchange, PixelMapAgreesWithThePartitionsDefinitions) {
+  auto check = [](int w, int h, int P, ImagePartition ip, int pixel) {
+    const PixelMap map(ip, w, h, P);
+    const int x = pixel % w, y = pixel / w, tile = (y / 16) * ((w + 15) / 16) + x / 16;
+    int owner = 0;
+    std::size_t slot = 0;
+    switch (ip) {
+      case ImagePartition::kPixel:
+        owner = pixel % P, slot = static_cast<std::size_t>(pixel / P);
+        break;
+      case ImagePartition::kScanline:
+        owner = y % P, slot = static_cast<std::size_t>(y / P) * w + x;
+        break;
+      case ImagePartition::kTile:
+        owner = tile % P, slot = static_cast<std::size_t>(tile / P) * 256 + (y % 16) * 16 + x % 16;
+        break;
+    }
+    ASSERT_EQ(map.owner(pixel), owner) << w << "x" << h << " P " << P << " pixel " << pixel;
+    ASSERT_EQ(map.slot(pixel), slot) << w << "x" << h << " P " << P << " pixel " << pixel;
+  };
+  const ImagePartition all[] = {ImagePartition::kPixel, ImagePartition::kScanline,
+                                ImagePartition::kTile};
+  for (auto [w, h] : {std::pair{kW, kH}, std::pair{64, 48}, std::pair{1, 37}, std::pair{37, 1}}) {
+    for (int P : {1, 2, 3, 7, 8, 17, 64, 1000}) {
+      for (ImagePartition ip : all) {
+        for (int p = 0; p < w * h; ++p) check(w, h, P, ip, p);
+      }
+    }
+  }
+  // Up to the renderer's limit of 1e9 pixels, whose indices need 30 bits.
+  for (auto [w, h] : {std::pair{31622, 31622}, std::pair{100000, 10000}, std::pair{3, 333333333},
+                      std::pair{4093, 4093}}) {
+    for (int P : {1, 3, 8, 1000, 4099}) {
+      for (ImagePartition ip : all) {
+        for (long y = 0; y < h; y += std::max<long>(1, h / 997)) {
+          for (long dx : {-2, -1, 0, 1, 2}) {
+            const long p = y * w + dx;
+            if (p >= 0 && p < static_cast<long>(w) * h) check(w, h, P, ip, static_cast<int>(p));
+          }
+        }
+        check(w, h, P, ip, w * h - 1);
+      }
+    }
+  }
+}
+
+TEST(SegmentExchange, DivisionByReciprocalIsExact) {
+  for (int d : {1, 2, 3, 7, 16, 17, 1000, 4093, 31622, 100000, 65537, 1 << 20, 2147483647}) {
+    const PixelMap::Divisor div(d);
+    for (long k = 0; k * d < (1L << 31); k += std::max<long>(1, (1L << 31) / d / 5000)) {
+      for (long n : {k * d - 1, k * d, k * d + 1, k * d + d / 2}) {
+        if (n < 0 || n >= (1L << 31)) continue;
+        ASSERT_EQ(div.of(static_cast<int>(n)), n / d) << n << " / " << d;
+      }
+    }
+  }
+}
+
 TEST(SegmentExchange, OwnersCoverEveryPixelOnce) {
   for (int P : {1, 3, 8, 17}) {
     for (ImagePartition ip :
