@@ -33,17 +33,16 @@ class PixelMap {
   std::size_t slot(int pixel) const;
   std::size_t ownedSlots() const;
 
-  // n / d for 0 <= n < 2^31 and d >= 1: the reciprocal's first guess, corrected.
+  // n / d for 0 <= n < 2^31 and d >= 1: n times the rounded reciprocal, truncated, then raised
+  // by one where that fell short. It falls short only where n / d is whole (49 / 49 gives
+  // 0.99999999999999989): the product's error, below 2^-21 / d, is less than the distance 1 / d
+  // from any other n / d to the next whole number, so the guess is never too large.
   class Divisor {
    public:
     explicit Divisor(int d) : d_(d), inverse_(1.0 / d) {}
     int of(int n) const {
       auto q = static_cast<std::int64_t>(n * inverse_);
-      if (q * d_ > n) {
-        --q;
-      } else if ((q + 1) * d_ <= n) {
-        ++q;
-      }
+      if ((q + 1) * d_ <= n) ++q;
       return static_cast<int>(q);
     }
     int divisor() const { return d_; }

@@ -230,7 +230,7 @@ TEST(SegmentExchange, PixelMapAgreesWithThePartitionsDefinitions) {
   const ImagePartition all[] = {ImagePartition::kPixel, ImagePartition::kScanline,
                                 ImagePartition::kTile};
   for (auto [w, h] : {std::pair{kW, kH}, std::pair{64, 48}, std::pair{1, 37}, std::pair{37, 1}}) {
-    for (int P : {1, 2, 3, 7, 8, 17, 64, 1000}) {
+    for (int P : {1, 2, 3, 7, 8, 17, 49, 64, 1000}) {
       for (ImagePartition ip : all) {
         for (int p = 0; p < w * h; ++p) check(w, h, P, ip, p);
       }
@@ -254,9 +254,15 @@ TEST(SegmentExchange, PixelMapAgreesWithThePartitionsDefinitions) {
 }
 
 TEST(SegmentExchange, DivisionByReciprocalIsExact) {
-  for (int d : {1, 2, 3, 7, 16, 17, 1000, 4093, 31622, 100000, 65537, 1 << 20, 2147483647}) {
+  // 49 · 2^k · (1 / 49) rounds to just below 2^k: the guess needs raising there.
+  for (int d :
+       {1, 2, 3, 7, 16, 17, 49, 98, 1000, 4093, 31622, 100000, 65537, 1 << 20, 2147483647}) {
     const PixelMap::Divisor div(d);
-    for (long k = 0; k * d < (1L << 31); k += std::max<long>(1, (1L << 31) / d / 5000)) {
+    std::vector<long> ks;
+    for (long k = 1; k * d < (1L << 31); k *= 2) ks.push_back(k);
+    for (long k = 0; k * d < (1L << 31); k += std::max<long>(1, (1L << 31) / d / 5000))
+      ks.push_back(k);
+    for (long k : ks) {
       for (long n : {k * d - 1, k * d, k * d + 1, k * d + d / 2}) {
         if (n < 0 || n >= (1L << 31)) continue;
         ASSERT_EQ(div.of(static_cast<int>(n)), n / d) << n << " / " << d;
