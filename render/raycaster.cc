@@ -849,12 +849,24 @@ using SegmentBuffer = SegmentRecords;
 struct alignas(64) TileCast {  // a cache line of its own: each is written by one thread
   const SegmentBuffer* buffer = nullptr;
   std::size_t begin = 0, end = 0;  // its segments: (*buffer)[begin, end)
-  std::vector<BlockCost> blocks;   // one per entry of the tile, in order
+  std::vector<BlockCost> blocks;   // one per entry of the tile cast, in order
   std::uint64_t samples = 0;
 };
 
-void castTileSegments(Tracer& tr, const Tiles& tiles, int tile, SegmentBuffer* segments,
-                      TileCast* out) {
+// How far above the early-termination threshold a rank's own opacity of a pixel must be before
+// it casts no more of that pixel: far above the rounding of any compositing order (below 1e-14
+// over a few hundred segments).
+constexpr double kOwnOpacityMargin = 1e-9;
+
+// The segments of one tile's blocks, front to back. A pixel whose opacity from this rank's own
+// segments so far has reached the early-termination threshold (with kOwnOpacityMargin) takes no
+// further segment from this rank: in the owner's depth order this rank's segments in front of
+// any later one are among all ranks' (ties keep arrival order, and a rank's own segments arrive
+// in casting order), so the opacity composited in front of it is at least as large, and the
+// owner, which takes no segment once that reaches the threshold, would drop it. The image is the
+// same; with one rank the work is the one-process renderer's.
+void castTileSegments(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& options,
+                      SegmentBuffer* segments, TileCast* out) {
   out->buffer = segments;
   out->begin = segments->size();
   out->blocks.clear();
@@ -868,16 +880,26 @@ void castTileSegments(Tracer& tr, const Tiles& tiles, int tile, SegmentBuffer* s
       std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
   double pixels = 0;
   for (const Tiles::Entry& e : list) pixels += pixelsIn(e, t);
+  const double et = options.earlyTermination;
+  const double stop = et < 1 ? et + kOwnOpacityMargin : std::numeric_limits<double>::infinity();
+  double alpha[Tiles::kSize * Tiles::kSize];  // this rank's own opacity of each pixel so far
+  std::fill_n(alpha, Tiles::kSize * Tiles::kSize, 0.0);
+  int live = t.hit;
   std::uint64_t segs = 0;
   for (const Tiles::Entry& e : list) {
+    if (live == 0) break;  // every pixel opaque from this rank alone: skip the blocks behind
     const auto tb = std::chrono::steady_clock::now();
     const std::uint64_t samples0 = out->samples;
     const std::size_t produced0 = segments->size();
     castEntry(
-        tr, t, e, &out->samples, &segs, [&](int p) { return !t.rays[p].hit; },
+        tr, t, e, &out->samples, &segs, [&](int p) { return !t.rays[p].hit || alpha[p] >= stop; },
         [&](int p, const RaySegment* seg, int n) {
           const int pixel = (t.y0 + p / Tiles::kSize) * tiles.width + t.x0 + p % Tiles::kSize;
-          for (int i = 0; i < n; ++i) segments->emplace_back(pixel, seg[i]);
+          for (int i = 0; i < n; ++i) {
+            segments->emplace_back(pixel, seg[i]);
+            alpha[p] += (1 - alpha[p]) * seg[i].rgba[3];
+          }
+          if (alpha[p] >= stop) --live;
         });
     out->blocks.push_back(
         {e.block,
@@ -937,7 +959,7 @@ void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Came
           if (mine.capacity() == 0) mine.reserve((std::size_t{2} << 20) / sizeof(mine[0]));
           Tracer tr(volume, camera, tf, options, tables);
           for (std::size_t i = range.begin(); i < range.end(); ++i)
-            castTileSegments(tr, tiles, work[first + i], &mine, &cast[i]);
+            castTileSegments(tr, tiles, work[first + i], options, &mine, &cast[i]);
         },
         tbb::simple_partitioner());
     for (std::size_t i = 0; i < n; ++i) {

@@ -132,7 +132,9 @@ using SegmentSink = std::function<void(const SegmentRecord* records, std::size_t
 
 // Ray-casts each given block on its own (paper §5): for every pixel of its screen footprint
 // whose ray meets it, the segment it contributes, with the same samples and weights as
-// renderVolume. Early termination applies within a segment only. `poll` runs between rows.
+// renderVolume. Early termination applies within a segment, and a pixel whose opacity from the
+// segments cast here already exceeds the threshold takes no further segment (the compositor
+// would drop it: castTileSegments in raycaster.cc). `poll` runs between batches of tiles.
 void castBlocks(const Volume& volume, const std::vector<int>& blocks, const Camera& camera,
                 const TransferFunction& tf, const RenderOptions& options, const SegmentSink& emit,
                 const std::function<void()>& poll, RenderStats* stats = nullptr,

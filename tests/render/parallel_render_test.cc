@@ -400,9 +400,10 @@ TEST(ParallelRender, BufferingCutsTheMessageCount) {
 
 // The scaling model's calibration: each block a rank casts is listed once, with the samples and
 // segments that casting that block alone gives (its tiles' shares summed), and the lists add up
-// to the ranks' totals.
+// to the ranks' totals. Without early termination: with it, a rank casts nothing behind its own
+// opaque pixels (the next test).
 TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
-  gEarlyTermination = 0.99;
+  gEarlyTermination = 1;
   gTf = &opaque();
   const RunResult r = parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{});
   LoadOptions lo;
@@ -447,6 +448,44 @@ TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
       EXPECT_EQ(a[i].segments, b[i].segments);
     }
   }
+  gTf = nullptr;
+  gEarlyTermination = 1;
+}
+
+// With early termination a rank takes no segment for a pixel its own segments have made opaque
+// (the owner would drop it): one rank does the one-process renderer's work, and three ranks do
+// far less than their blocks cast alone, each block no more than alone; the image is the serial
+// one (AdaptiveFormWithEarlyTerminationEqualsSerial).
+TEST(ParallelRender, ARankCastsNothingBehindItsOwnOpaquePixels) {
+  gTf = &opaque();
+  gEarlyTermination = 0.99;
+  RenderStats serial;
+  const Image expected = serialImage(Form::kAdaptive, Sampling::kAdaptive, &serial);
+  const RunResult one = parallel(1, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{});
+  // Pixels whose opacity lands within kOwnOpacityMargin above the threshold may take one more.
+  EXPECT_GE(one.timings[0].samples, serial.samples);
+  EXPECT_LE(static_cast<double>(one.timings[0].samples), 1.01 * serial.samples);
+  EXPECT_LE(test::maxAbsDiff(one.image, expected), 1e-6);
+  const RunResult r =
+      parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{}, Distribution::kMorton);
+  EXPECT_LE(test::maxAbsDiff(r.image, expected), 1e-6);
+  LoadOptions lo;
+  const Volume v = loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
+  RenderOptions ro;
+  ro.sampling = Sampling::kAdaptive;
+  ro.threads = 1;
+  ro.earlyTermination = gEarlyTermination;
+  std::uint64_t cast = 0, alone = 0;
+  for (const RankTimings& t : r.timings) {
+    for (const BlockCost& c : t.blockCosts) {
+      RenderStats a;
+      castBlocks(
+          v, {c.block}, camera(), sceneTf(), ro, [](const SegmentRecord*, std::size_t) {}, {}, &a);
+      EXPECT_LE(c.samples, a.samples) << "block " << c.block;
+      cast += c.samples, alone += a.samples;
+    }
+  }
+  EXPECT_LT(cast, alone * 3 / 4) << "the ranks skip what lies behind their own opaque pixels";
   gTf = nullptr;
   gEarlyTermination = 1;
 }
