@@ -271,14 +271,14 @@ Image SegmentExchange::composite(double earlyTermination) {
   }
   px.resize(pixels * sizeof(PixelRecord));
   compositeSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::vector<Bytes> all = comm_.gather(px, 0);
+  const Gathered all = comm_.gatherInPlace(px, 0);
   if (!root) return {};
-  for (const Bytes& b : all) {
-    if (b.size() % sizeof(PixelRecord) != 0)
+  for (int rank = 0; rank < all.ranks(); ++rank) {
+    if (all.size(rank) % sizeof(PixelRecord) != 0)
       throw Error("segment exchange: a message of composited pixels has the wrong size");
-    for (std::size_t pos = 0; pos < b.size(); pos += sizeof(PixelRecord)) {
+    for (std::size_t pos = 0; pos < all.size(rank); pos += sizeof(PixelRecord)) {
       PixelRecord rec;
-      std::memcpy(&rec, b.data() + pos, sizeof rec);
+      std::memcpy(&rec, all.data(rank) + pos, sizeof rec);
       if (rec.pixel < 0 || rec.pixel >= width_ * height_)
         throw Error("segment exchange: a composited pixel " + std::to_string(rec.pixel) +
                     " outside the image");

@@ -22,7 +22,21 @@ constexpr int kAnySource = -1;
 
 struct CommStats {
   std::uint64_t bytesSent = 0, bytesReceived = 0, messagesSent = 0, messagesReceived = 0;
-  double waitSeconds = 0;  // blocked in receives
+  double waitSeconds = 0;  // blocked in receives, and in gathers until every rank is there
+};
+
+// Every rank's bytes end to end, as a gather delivers them to its root: rank r's are
+// [offsets[r], offsets[r + 1]) of `all`.
+struct Gathered {
+  Bytes all;
+  std::vector<std::size_t> offsets;  // one per rank, and the end
+  int ranks() const { return offsets.empty() ? 0 : static_cast<int>(offsets.size()) - 1; }
+  const std::uint8_t* data(int r) const {
+    return all.data() + offsets[static_cast<std::size_t>(r)];
+  }
+  std::size_t size(int r) const {
+    return offsets[static_cast<std::size_t>(r) + 1] - offsets[static_cast<std::size_t>(r)];
+  }
 };
 
 class Communicator {
@@ -39,8 +53,16 @@ class Communicator {
   virtual double allreduceMax(double value) = 0;
   // The sum of `value` over the ranks below this one (MPI_Exscan; 0 on rank 0).
   virtual std::uint64_t exscanSum(std::uint64_t value) = 0;
-  // Every rank's bytes on `root` (empty elsewhere).
-  virtual std::vector<Bytes> gather(const Bytes& mine, int root) = 0;
+  // Every rank's bytes on `root` in one buffer, as they arrive (empty elsewhere): for the
+  // image's pieces, which a buffer per rank would copy once more.
+  virtual Gathered gatherInPlace(const Bytes& mine, int root) = 0;
+  // The same, a buffer per rank (small gathers: messages, summaries).
+  std::vector<Bytes> gather(const Bytes& mine, int root) {
+    const Gathered g = gatherInPlace(mine, root);
+    std::vector<Bytes> out;
+    for (int r = 0; r < g.ranks(); ++r) out.emplace_back(g.data(r), g.data(r) + g.size(r));
+    return out;
+  }
   // Completes outstanding sends.
   virtual void flush() {}
   CommStats stats;

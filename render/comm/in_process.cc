@@ -140,11 +140,17 @@ class InProcess : public Communicator {
     return below;
   }
 
-  std::vector<Bytes> gather(const Bytes& mine, int root) override {
+  Gathered gatherInPlace(const Bytes& mine, int root) override {
     w_.gatherSlots[static_cast<std::size_t>(rank_)] = mine;
-    std::vector<Bytes> out;
+    Gathered out;
     w_.collective([] {});
-    if (rank_ == root) out = w_.gatherSlots;
+    if (rank_ == root) {
+      out.offsets.push_back(0);
+      for (const Bytes& b : w_.gatherSlots) {
+        out.all.insert(out.all.end(), b.begin(), b.end());
+        out.offsets.push_back(out.all.size());
+      }
+    }
     w_.collective([] {});
     return out;
   }

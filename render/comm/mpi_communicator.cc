@@ -62,28 +62,30 @@ class MpiCommunicator : public Communicator {
     return rank_ == 0 ? 0 : out;  // undefined on rank 0
   }
 
-  std::vector<Bytes> gather(const Bytes& mine, int root) override {
+  // The gather of the sizes counts as waiting: the root waits there for the slowest rank (the
+  // transfer after it, like a receive's, does not).
+  Gathered gatherInPlace(const Bytes& mine, int root) override {
     int n = static_cast<int>(mine.size());
     std::vector<int> counts(static_cast<std::size_t>(size_)),
         displs(static_cast<std::size_t>(size_));
+    const auto t0 = std::chrono::steady_clock::now();
     MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, MPI_COMM_WORLD);
-    Bytes all;
+    stats.waitSeconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    Gathered out;
     if (rank_ == root) {
       long total = 0;
       for (int r = 0; r < size_; ++r) {
         displs[r] = static_cast<int>(total);
+        out.offsets.push_back(static_cast<std::size_t>(total));
         total += counts[r];
       }
       if (total > INT32_MAX) throw Error("MPI: a gather over 2 GiB");
-      all.resize(static_cast<std::size_t>(total));
+      out.offsets.push_back(static_cast<std::size_t>(total));
+      out.all.resize(static_cast<std::size_t>(total));
     }
-    MPI_Gatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE, root,
-                MPI_COMM_WORLD);
-    std::vector<Bytes> out;
-    if (rank_ == root) {
-      for (int r = 0; r < size_; ++r)
-        out.emplace_back(all.begin() + displs[r], all.begin() + displs[r] + counts[r]);
-    }
+    MPI_Gatherv(mine.data(), n, MPI_BYTE, out.all.data(), counts.data(), displs.data(), MPI_BYTE,
+                root, MPI_COMM_WORLD);
     return out;
   }
 

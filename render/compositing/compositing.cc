@@ -91,23 +91,23 @@ Bytes pack(const Image& img, const Rect& r) {
 
 namespace {
 
-// A piece's rectangle; *pos is left at its first pixel. Throws unless the piece holds exactly
-// the rectangle's pixels.
-Rect pieceRect(const Bytes& b, std::size_t* pos) {
-  Rect r;
-  r.x0 = take<int>(b, pos), r.y0 = take<int>(b, pos), r.x1 = take<int>(b, pos),
-  r.y1 = take<int>(b, pos);
+// The rectangle of a piece of `size` bytes at b; its pixels follow the 16-byte header. Throws
+// unless the piece holds exactly the rectangle's pixels.
+Rect pieceRect(const std::uint8_t* b, std::size_t size) {
+  if (size < 4 * sizeof(int)) throw Error("compositing: a piece has the wrong size");
+  int v[4];
+  std::memcpy(v, b, sizeof v);
+  const Rect r{v[0], v[1], v[2], v[3]};
   const std::size_t n = r.empty() ? 0 : static_cast<std::size_t>(r.x1 - r.x0) * (r.y1 - r.y0) * 4;
-  if (b.size() != *pos + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
+  if (size != sizeof v + n * sizeof(float)) throw Error("compositing: a piece has the wrong size");
   return r;
 }
 
 }  // namespace
 
 Rect unpack(const Bytes& b, const float** pixels) {
-  std::size_t pos = 0;
-  const Rect r = pieceRect(b, &pos);
-  *pixels = reinterpret_cast<const float*>(b.data() + pos);
+  const Rect r = pieceRect(b.data(), b.size());
+  *pixels = reinterpret_cast<const float*>(b.data() + 4 * sizeof(int));
   return r;
 }
 
@@ -171,20 +171,21 @@ Image gatherRegions(Communicator& comm, Image& img, const Rect& mine, int width,
     const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(sent.x0, y));
     b.insert(b.end(), p, p + static_cast<std::size_t>(sent.x1 - sent.x0) * 4 * sizeof(float));
   }
-  std::vector<Bytes> all = comm.gather(b, 0);
+  const Gathered all = comm.gatherInPlace(b, 0);
   if (!root) return {};
   // The ranks' final regions tile the image, so the others' regions cover every pixel of rank
-  // 0's image outside its own, where its partial pixels still are.
+  // 0's image outside its own, where its partial pixels still are. Each is copied from where
+  // the gather put it.
   Image out = std::move(img);
-  for (const Bytes& piece : all) {
-    std::size_t pos = 0;
-    const Rect r = pieceRect(piece, &pos);
+  for (int rank = 0; rank < all.ranks(); ++rank) {
+    const std::uint8_t* piece = all.data(rank);
+    const Rect r = pieceRect(piece, all.size(rank));
     if (r.empty()) continue;  // rank 0's, or a strip of no pixels (more ranks than rows)
     if (r.x0 < 0 || r.y0 < 0 || r.x1 > width || r.y1 > height)
       throw Error("compositing: a region lies outside the image");
     const std::size_t rowBytes = static_cast<std::size_t>(r.x1 - r.x0) * 4 * sizeof(float);
     for (int y = r.y0; y < r.y1; ++y) {
-      std::memcpy(out.pixel(r.x0, y), piece.data() + pos + (y - r.y0) * rowBytes, rowBytes);
+      std::memcpy(out.pixel(r.x0, y), piece + 4 * sizeof(int) + (y - r.y0) * rowBytes, rowBytes);
     }
   }
   return out;
