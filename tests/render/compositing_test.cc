@@ -102,6 +102,31 @@ TEST(Compositing, AGatheredRegionOutsideTheImageIsRefused) {
   EXPECT_EQ(message, "compositing: a region lies outside the image");
 }
 
+// A piece is a 16-byte rectangle and exactly its pixels: one cut short of its header (read past
+// its end without the check: the ASan build sees it) or of its pixels is refused.
+TEST(Compositing, DamagedPiecesAreRefused) {
+  Image img(4, 3);
+  img.pixel(1, 1)[3] = 0.5f;
+  img.pixel(2, 2)[3] = 0.25f;
+  const Bytes whole = compositing::pack(img, {0, 0, 4, 3});
+  const float* px = nullptr;
+  const Rect r = compositing::unpack(whole, &px);
+  EXPECT_EQ(r.x0, 1);
+  EXPECT_EQ(r.y1, 3);
+  EXPECT_EQ(px[((2 - 1) * 2 + (2 - 1)) * 4 + 3], 0.25f);  // pixel (2, 2) of the 2×2 rectangle
+  for (std::size_t size : {std::size_t{0}, std::size_t{10}, whole.size() - 4, whole.size() + 4}) {
+    Bytes cut(whole.begin(), whole.begin() + static_cast<long>(std::min(size, whole.size())));
+    cut.resize(size);
+    std::string message;
+    try {
+      compositing::unpack(cut, &px);
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
+    EXPECT_EQ(message, "compositing: a piece has the wrong size") << size << " bytes";
+  }
+}
+
 TEST(Partition, EqualCellCountsAndATiling) {
   for (int P = 1; P <= 24; ++P) {
     const Index3 cells{64, 48, 40};
