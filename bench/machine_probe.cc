@@ -40,16 +40,16 @@ double pingPong(render::Communicator& c, std::size_t n, int rounds, int repeats)
 
 double blendCost() {
   const int W = 1024, H = 1024;
-  Image dst(W, H);
+  render::PartialImage dst(W, H, {0, 0, W, H});
   std::vector<float> piece(static_cast<std::size_t>(W) * H * 4, 0.25f);
   for (int y = 0; y < H; ++y) {
-    for (int x = 0; x < W; ++x) dst.pixel(x, y)[3] = 0.5f;
+    for (int x = 0; x < W; ++x) dst.at(x, y)[3] = 0.5f;
   }
   const render::Rect all{0, 0, W, H};
   double best = 1e300;
   for (int k = 0; k < 5; ++k) {
     const auto t0 = Clock::now();
-    render::compositing::overPiece(dst, all, all, piece.data(), k % 2 == 0);
+    render::compositing::overPiece(dst, all, piece.data(), k % 2 == 0);
     best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
   }
   return best / (static_cast<double>(W) * H);

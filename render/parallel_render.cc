@@ -54,7 +54,12 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
   Image out;
   if (vol.form == Form::kUniform) {
     RenderStats rs;
-    Image mine = renderVolume(vol, camera, tf, render, &rs, cache);
+    int x0 = 0, y0 = 0;
+    Image pixels = renderVolumeWindow(vol, camera, tf, render, &x0, &y0, &rs, cache);
+    PartialImage mine;
+    mine.width = camera.width, mine.height = camera.height;
+    mine.window = {x0, y0, x0 + pixels.width, y0 + pixels.height};
+    mine.pixels = std::move(pixels);
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     const auto tc = Clock::now();

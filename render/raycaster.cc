@@ -795,7 +795,8 @@ template <typename Skip, typename Take>
 // pixels' running colour, and a pixel whose opacity has reached the early-termination threshold
 // takes no further segment: the rule the segment compositor of the parallel path applies too.
 void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& options, Image* img,
-              std::uint64_t* rayCount, std::uint64_t* samples, std::uint64_t* segments) {
+              int imgX0, int imgY0, std::uint64_t* rayCount, std::uint64_t* samples,
+              std::uint64_t* segments) {
   constexpr int S = Tiles::kSize;
   if (tiles.lists[static_cast<std::size_t>(tile)].empty()) return;  // the image starts clear
   const TileRays t = tileRays(tr, tiles, tile);
@@ -829,7 +830,7 @@ void castTile(Tracer& tr, const Tiles& tiles, int tile, const RenderOptions& opt
   }
   for (int y = t.y0; y < t.y1; ++y) {
     for (int x = t.x0; x < t.x1; ++x) {
-      float* d = img->pixel(x, y);
+      float* d = img->pixel(x - imgX0, y - imgY0);
       const double* a = acc[TileRays::at(x, y, t.x0, t.y0)];
       for (int c = 0; c < 4; ++c) d[c] = static_cast<float>(a[c]);
     }
@@ -993,8 +994,13 @@ ThreadPoolWarmUp::~ThreadPoolWarmUp() {
   if (thread_.joinable()) thread_.join();
 }
 
-Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
-                   const RenderOptions& options, RenderStats* stats, RenderCache* cache) {
+namespace {
+
+// renderVolume into the frame, or (window) into the bounding rectangle of the tiles that hold
+// blocks, at (*x0, *y0).
+Image render(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+             const RenderOptions& options, RenderStats* stats, RenderCache* cache, bool window,
+             int* x0, int* y0) {
   camera.validate();
   if (!(options.stepFactor > 0) || !std::isfinite(options.stepFactor)) {
     throw UsageError("--step-factor must be a positive number");
@@ -1021,10 +1027,23 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
   }
   const auto limit = limitThreads(options.threads);
   const auto t0 = std::chrono::steady_clock::now();
-  Image img(camera.width, camera.height);
   const std::shared_ptr<const Tables> shared = tablesFor(volume, tf, options, cache);
   const Tables& tables = *shared;
   const Tiles tiles = binBlocks(volume, camera, options, tables, [](int) { return true; });
+  int wx0 = 0, wy0 = 0, wx1 = camera.width, wy1 = camera.height;
+  if (window) {
+    wx0 = camera.width, wy0 = camera.height, wx1 = 0, wy1 = 0;
+    for (int t = 0; t < tiles.count(); ++t) {
+      if (tiles.lists[static_cast<std::size_t>(t)].empty()) continue;
+      const int tx = (t % tiles.across) * Tiles::kSize, ty = (t / tiles.across) * Tiles::kSize;
+      wx0 = std::min(wx0, tx), wy0 = std::min(wy0, ty);
+      wx1 = std::max(wx1, std::min(tx + Tiles::kSize, camera.width));
+      wy1 = std::max(wy1, std::min(ty + Tiles::kSize, camera.height));
+    }
+    if (wx1 <= wx0 || wy1 <= wy0) wx0 = wy0 = wx1 = wy1 = 0;  // nothing in view
+  }
+  *x0 = wx0, *y0 = wy0;
+  Image img(wx1 - wx0, wy1 - wy0);
   const auto serialEnd = std::chrono::steady_clock::now();
   std::atomic<std::uint64_t> rays{0}, samples{0}, segments{0};
   std::atomic<std::int64_t> tileNs{0};
@@ -1034,7 +1053,7 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
                       Tracer tr(volume, camera, tf, options, tables);
                       std::uint64_t r = 0, s = 0, g = 0;
                       for (int t = range.begin(); t < range.end(); ++t)
-                        castTile(tr, tiles, t, options, &img, &r, &s, &g);
+                        castTile(tr, tiles, t, options, &img, wx0, wy0, &r, &s, &g);
                       rays += r;
                       samples += s;
                       segments += g;
@@ -1051,6 +1070,20 @@ Image renderVolume(const Volume& volume, const Camera& camera, const TransferFun
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   return img;
+}
+
+}  // namespace
+
+Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                   const RenderOptions& options, RenderStats* stats, RenderCache* cache) {
+  int x0 = 0, y0 = 0;
+  return render(volume, camera, tf, options, stats, cache, false, &x0, &y0);
+}
+
+Image renderVolumeWindow(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                         const RenderOptions& options, int* x0, int* y0, RenderStats* stats,
+                         RenderCache* cache) {
+  return render(volume, camera, tf, options, stats, cache, true, x0, y0);
 }
 
 }  // namespace amrcast::render

@@ -117,6 +117,12 @@ class RenderCache {
 Image renderVolume(const Volume& volume, const Camera& camera, const TransferFunction& tf,
                    const RenderOptions& options, RenderStats* stats = nullptr,
                    RenderCache* cache = nullptr);
+// The same image over only the tiles that hold blocks: its pixels, and where they sit in the
+// frame ([*x0, *x0 + width) × [*y0, *y0 + height)); blank elsewhere. A rank of the uniform form
+// renders its subdomain so, into a buffer of its footprint's size rather than the frame's.
+Image renderVolumeWindow(const Volume& volume, const Camera& camera, const TransferFunction& tf,
+                         const RenderOptions& options, int* x0, int* y0,
+                         RenderStats* stats = nullptr, RenderCache* cache = nullptr);
 
 // One block's contribution to one ray: premultiplied RGBA, at the depth where the ray enters it.
 struct RaySegment {

@@ -26,14 +26,8 @@ constexpr double kPixelBytes = 16;                                  // float RGB
 constexpr double kPieceHeader = 16;                                 // a packed rectangle
 constexpr bool kOpen[3] = {false, false, false};
 
-Rect intersect(const Rect& a, const Rect& b) {
-  return {std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
-}
-Rect unite(const Rect& a, const Rect& b) {
-  if (a.empty()) return b;
-  if (b.empty()) return a;
-  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
-}
+using render::intersect;  // the compositors' own rectangles
+using render::unite;
 double area(const Rect& r) {
   return r.empty() ? 0.0 : static_cast<double>(r.x1 - r.x0) * (r.y1 - r.y0);
 }

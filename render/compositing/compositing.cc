@@ -43,6 +43,26 @@ Image composite(Compositor c, Communicator& comm, CompositeInput& in) {
   return {};
 }
 
+Rect intersect(const Rect& a, const Rect& b) {
+  const Rect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1),
+               std::min(a.y1, b.y1)};
+  return r.empty() ? Rect{} : r;
+}
+
+Rect unite(const Rect& a, const Rect& b) {
+  if (a.empty()) return b.empty() ? Rect{} : b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+PartialImage PartialImage::whole(Image img) {
+  PartialImage p;
+  p.width = img.width, p.height = img.height;
+  p.window = {0, 0, img.width, img.height};
+  p.pixels = std::move(img);
+  return p;
+}
+
 namespace compositing {
 
 Rect split(const Rect& r, int k, int i) {
@@ -59,12 +79,13 @@ Rect split(const Rect& r, int k, int i) {
   return out;
 }
 
-Rect nonEmpty(const Image& img, const Rect& r) {
-  Rect b{r.x1, r.y1, r.x0, r.y0};
-  for (int y = r.y0; y < r.y1; ++y) {
-    const float* row = img.pixel(0, y);
-    for (int x = r.x0; x < r.x1; ++x) {
-      const float* p = row + 4 * x;
+Rect nonEmpty(const PartialImage& img, const Rect& r) {
+  const Rect w = intersect(r, img.window);
+  Rect b{w.x1, w.y1, w.x0, w.y0};
+  for (int y = w.y0; y < w.y1; ++y) {
+    const float* row = img.at(img.window.x0, y);
+    for (int x = w.x0; x < w.x1; ++x) {
+      const float* p = row + 4 * (x - img.window.x0);
       if (p[3] > 0 || p[0] != 0 || p[1] != 0 || p[2] != 0) {
         b.x0 = std::min(b.x0, x), b.x1 = std::max(b.x1, x + 1);
         b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y + 1);
@@ -75,17 +96,18 @@ Rect nonEmpty(const Image& img, const Rect& r) {
   return b;
 }
 
-Bytes pack(const Image& img, const Rect& r) {
+Bytes pack(const PartialImage& img, const Rect& r) {
   const Rect t = nonEmpty(img, r);
-  Bytes b;
   const int hdr[4] = {t.x0, t.y0, t.x1, t.y1};
-  for (int v : hdr) put(b, v);
-  const std::size_t n = t.empty() ? 0 : static_cast<std::size_t>(t.x1 - t.x0) * (t.y1 - t.y0) * 4;
-  b.reserve(b.size() + n * sizeof(float));
-  for (int y = t.y0; y < t.y1 && !t.empty(); ++y) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(t.x0, y));
-    b.insert(b.end(), p, p + static_cast<std::size_t>(t.x1 - t.x0) * 4 * sizeof(float));
-  }
+  const std::size_t rowBytes =
+      t.empty() ? 0 : static_cast<std::size_t>(t.x1 - t.x0) * 4 * sizeof(float);
+  // Sized once and filled by row copies (an insert per row went byte by byte: the allocator is
+  // not std::allocator, so the library does not reach for memmove).
+  Bytes b(sizeof hdr + (t.empty() ? 0 : rowBytes * static_cast<std::size_t>(t.y1 - t.y0)));
+  std::memcpy(b.data(), hdr, sizeof hdr);
+  for (int y = t.y0; y < t.y1 && !t.empty(); ++y)
+    std::memcpy(b.data() + sizeof hdr + rowBytes * static_cast<std::size_t>(y - t.y0),
+                img.at(t.x0, y), rowBytes);
   return b;
 }
 
@@ -111,15 +133,14 @@ Rect unpack(const Bytes& b, const float** pixels) {
   return r;
 }
 
-void overPiece(Image& dst, const Rect& r, const Rect& pr, const float* piece, bool pieceInFront) {
-  // Outside the piece's rectangle the piece is empty: dst stays as it is.
-  const int x0 = std::max(r.x0, pr.x0), x1 = std::min(r.x1, pr.x1);
-  const int y0 = std::max(r.y0, pr.y0), y1 = std::min(r.y1, pr.y1);
-  for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      float* d = dst.pixel(x, y);
-      const float* s =
-          &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (x - pr.x0)) * 4];
+void overPiece(PartialImage& dst, const Rect& pr, const float* piece, bool pieceInFront) {
+  // Outside the piece's rectangle the piece is blank: dst stays as it is.
+  const Rect r = intersect(dst.window, pr);
+  for (int y = r.y0; y < r.y1; ++y) {
+    float* d = dst.at(r.x0, y);
+    const float* s =
+        &piece[(static_cast<std::size_t>(y - pr.y0) * (pr.x1 - pr.x0) + (r.x0 - pr.x0)) * 4];
+    for (int x = r.x0; x < r.x1; ++x, d += 4, s += 4) {
       if (pieceInFront) {
         over(s, d, d);
       } else {
@@ -129,59 +150,57 @@ void overPiece(Image& dst, const Rect& r, const Rect& pr, const float* piece, bo
   }
 }
 
-void compositeInOrder(Image& img, const Rect& region, std::vector<Piece>& pieces) {
+void grow(PartialImage& dst, const Rect& r) {
+  const Rect w = unite(dst.window, r);
+  if (w.x0 == dst.window.x0 && w.y0 == dst.window.y0 && w.x1 == dst.window.x1 &&
+      w.y1 == dst.window.y1)
+    return;
+  PartialImage g(dst.width, dst.height, w);
+  const std::size_t rowFloats = static_cast<std::size_t>(dst.window.x1 - dst.window.x0) * 4;
+  for (int y = dst.window.y0; y < dst.window.y1 && rowFloats > 0; ++y)
+    std::copy_n(dst.at(dst.window.x0, y), rowFloats, g.at(dst.window.x0, y));
+  dst = std::move(g);
+}
+
+void compositeInOrder(PartialImage& img, const Rect& region, std::vector<Piece>& pieces) {
   std::sort(pieces.begin(), pieces.end(),
             [](const Piece& a, const Piece& b) { return a.front < b.front; });
-  if (region.empty()) return;
-  // The accumulator covers the region alone, at offset (x0, y0).
-  const int x0 = region.x0, y0 = region.y0;
-  Image acc(region.x1 - x0, region.y1 - y0);
-  const Rect local{0, 0, acc.width, acc.height};
+  // The result covers only where some piece has pixels in the region.
+  const Rect own = intersect(img.window, region);
+  Rect bound;
+  for (const Piece& p : pieces) bound = unite(bound, intersect(p.own ? own : p.rect, region));
+  PartialImage acc(img.width, img.height, bound);
   for (const Piece& p : pieces) {
     if (p.own) {
       // Own pixels, behind what is accumulated.
-      for (int y = region.y0; y < region.y1; ++y)
-        for (int x = region.x0; x < region.x1; ++x) {
-          float* d = acc.pixel(x - x0, y - y0);
-          over(d, img.pixel(x, y), d);
-        }
+      for (int y = own.y0; y < own.y1; ++y) {
+        float* d = acc.at(own.x0, y);
+        const float* s = img.at(own.x0, y);
+        for (int x = own.x0; x < own.x1; ++x, d += 4, s += 4) over(d, s, d);
+      }
     } else {
-      const Rect pr{p.rect.x0 - x0, p.rect.y0 - y0, p.rect.x1 - x0, p.rect.y1 - y0};
-      overPiece(acc, local, pr, p.px, false);
+      overPiece(acc, p.rect, p.px, false);
     }
   }
-  for (int y = region.y0; y < region.y1; ++y) {
-    std::copy_n(acc.pixel(0, y - y0), acc.width * 4, img.pixel(region.x0, y));
-  }
+  img = std::move(acc);
 }
 
-Image gatherRegions(Communicator& comm, Image& img, const Rect& mine, int width, int height) {
-  // Rank 0's own region stays where it is, in its image, which becomes the result: it sends
-  // only an empty piece, and one process copies nothing.
+Image gatherRegions(Communicator& comm, const PartialImage& img, const Rect& mine) {
+  // Every rank but rank 0 sends its region's pixels, trimmed; rank 0 places them, and its own,
+  // in a clear frame. The ranks' regions tile the frame, so whatever is left out is blank.
   const bool root = comm.rank() == 0;
-  const Rect sent = root ? Rect{} : mine;
-  Bytes b;
-  const int hdr[4] = {sent.x0, sent.y0, sent.x1, sent.y1};
-  for (int v : hdr) put(b, v);
-  if (!sent.empty()) {
-    b.reserve(b.size() + static_cast<std::size_t>(sent.x1 - sent.x0) * (sent.y1 - sent.y0) * 4 *
-                             sizeof(float));
-  }
-  for (int y = sent.y0; y < sent.y1 && !sent.empty(); ++y) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(img.pixel(sent.x0, y));
-    b.insert(b.end(), p, p + static_cast<std::size_t>(sent.x1 - sent.x0) * 4 * sizeof(float));
-  }
-  const Gathered all = comm.gatherInPlace(b, 0);
+  const Gathered all = comm.gatherInPlace(pack(img, root ? Rect{} : mine), 0);
   if (!root) return {};
-  // The ranks' final regions tile the image, so the others' regions cover every pixel of rank
-  // 0's image outside its own, where its partial pixels still are. Each is copied from where
-  // the gather put it.
-  Image out = std::move(img);
+  Image out(img.width, img.height);
+  const Rect own = intersect(img.window, mine);
+  for (int y = own.y0; y < own.y1; ++y)
+    std::copy_n(img.at(own.x0, y), static_cast<std::size_t>(own.x1 - own.x0) * 4,
+                out.pixel(own.x0, y));
   for (int rank = 0; rank < all.ranks(); ++rank) {
     const std::uint8_t* piece = all.data(rank);
     const Rect r = pieceRect(piece, all.size(rank));
-    if (r.empty()) continue;  // rank 0's, or a strip of no pixels (more ranks than rows)
-    if (r.x0 < 0 || r.y0 < 0 || r.x1 > width || r.y1 > height)
+    if (r.empty()) continue;  // a blank region, or a strip of no pixels (more ranks than rows)
+    if (r.x0 < 0 || r.y0 < 0 || r.x1 > img.width || r.y1 > img.height)
       throw Error("compositing: a region lies outside the image");
     const std::size_t rowBytes = static_cast<std::size_t>(r.x1 - r.x0) * 4 * sizeof(float);
     for (int y = r.y0; y < r.y1; ++y) {

@@ -9,7 +9,7 @@ namespace amrcast::render::compositing {
 
 Image directSend(Communicator& comm, CompositeInput& in) {
   const int P = comm.size(), r = comm.rank();
-  Image& img = *in.image;
+  PartialImage& img = *in.image;
   const int W = img.width, H = img.height;
   const Rect full{0, 0, W, H};
   for (int t = 0; t < P; ++t) {
@@ -26,7 +26,7 @@ Image directSend(Communicator& comm, CompositeInput& in) {
     pieces.push_back(std::move(p));
   }
   compositeInOrder(img, mine, pieces);
-  return gatherRegions(comm, img, mine, W, H);
+  return gatherRegions(comm, img, mine);
 }
 
 }  // namespace amrcast::render::compositing

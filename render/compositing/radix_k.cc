@@ -10,7 +10,7 @@ namespace amrcast::render::compositing {
 
 Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& s) {
   const int r = comm.rank();
-  Image& img = *in.image;
+  PartialImage& img = *in.image;
   const int W = img.width, H = img.height;
   // The front-most position of each super-leaf (a rank below p2 and its folded partner).
   std::vector<int> leafFront(static_cast<std::size_t>(s.p2));
@@ -20,14 +20,15 @@ Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& s) {
   }
   if (s.foldsAway(r)) {
     comm.send(s.foldTarget(r), kTagFold, pack(img, {0, 0, W, H}));
-    return gatherRegions(comm, img, {0, 0, 0, 0}, W, H);
+    return gatherRegions(comm, img, {0, 0, 0, 0});
   }
   if (const int from = s.foldSource(r); from >= 0) {
     Bytes b;
     comm.recv(from, kTagFold, &b);
     const float* px = nullptr;
     const Rect pr = unpack(b, &px);
-    overPiece(img, {0, 0, W, H}, pr, px, in.position[from] < in.position[r]);
+    grow(img, pr);
+    overPiece(img, pr, px, in.position[from] < in.position[r]);
   }
   Rect region{0, 0, W, H};
   for (int round = 0; round < s.rounds(); ++round) {
@@ -58,7 +59,7 @@ Image radixExchange(Communicator& comm, CompositeInput& in, const Schedule& s) {
     compositeInOrder(img, keep, pieces);
     region = keep;
   }
-  return gatherRegions(comm, img, region, W, H);
+  return gatherRegions(comm, img, region);
 }
 
 Image radixK(Communicator& comm, CompositeInput& in) {

@@ -45,6 +45,31 @@ Image serial(const std::vector<int>& position, int w, int h) {
   return acc;
 }
 
+// Rank r's partial image as a renderer would hand it over: over the whole frame, over just its
+// coloured rectangle, or over a window around it (blank ranks: the whole frame or nothing).
+PartialImage windowed(int rank, int w, int h) {
+  const Image full = partial(rank, w, h);
+  PartialImage whole = PartialImage::whole(full);
+  Rect content = compositing::nonEmpty(whole, {0, 0, w, h});
+  Rect win;
+  switch (rank % 3) {
+    case 0:
+      return whole;
+    case 1:
+      win = content;
+      break;
+    default:
+      win = content.empty()
+                ? Rect{}
+                : intersect({content.x0 - 2, content.y0 - 1, content.x1 + 3, content.y1 + 2},
+                            {0, 0, w, h});
+  }
+  PartialImage p(w, h, win);
+  for (int y = win.y0; y < win.y1; ++y)
+    for (int x = win.x0; x < win.x1; ++x) std::copy_n(full.pixel(x, y), 4, p.at(x, y));
+  return p;
+}
+
 void check(Compositor c, int P, std::vector<int> radices = {}) {
   const int w = 37, h = 23;
   const KdPartition kd = partitionLattice({64, 48, 40}, {{0, 0, 0}, {1, 1, 1}}, P);
@@ -55,7 +80,7 @@ void check(Compositor c, int P, std::vector<int> radices = {}) {
   const Image expected = serial(position, w, h);
   Image result;
   runInProcess(P, [&](Communicator& comm) {
-    Image mine = partial(comm.rank(), w, h);
+    PartialImage mine = windowed(comm.rank(), w, h);
     CompositeInput in;
     in.image = &mine;
     in.position = position;
@@ -92,9 +117,11 @@ TEST(Compositing, AGatheredRegionOutsideTheImageIsRefused) {
   std::string message;
   try {
     runInProcess(2, [](Communicator& comm) {
-      Image mine(8, comm.rank() == 0 ? 4 : 5);
+      Image img(8, comm.rank() == 0 ? 4 : 5);
+      img.pixel(3, img.height - 1)[3] = 0.5f;  // not blank: a region is trimmed to its pixels
+      const PartialImage mine = PartialImage::whole(std::move(img));
       const Rect region = comm.rank() == 0 ? Rect{0, 0, 8, 2} : Rect{0, 2, 8, 5};
-      compositing::gatherRegions(comm, mine, region, 8, 4);
+      compositing::gatherRegions(comm, mine, region);
     });
   } catch (const std::exception& e) {
     message = e.what();
@@ -108,7 +135,7 @@ TEST(Compositing, DamagedPiecesAreRefused) {
   Image img(4, 3);
   img.pixel(1, 1)[3] = 0.5f;
   img.pixel(2, 2)[3] = 0.25f;
-  const Bytes whole = compositing::pack(img, {0, 0, 4, 3});
+  const Bytes whole = compositing::pack(PartialImage::whole(img), {0, 0, 4, 3});
   const float* px = nullptr;
   const Rect r = compositing::unpack(whole, &px);
   EXPECT_EQ(r.x0, 1);
