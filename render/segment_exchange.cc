@@ -109,7 +109,8 @@ SegmentExchange::SegmentExchange(Communicator& comm, ImagePartition partition, i
       height_(height),
       map_(partition, width, height, comm.size()),
       bufferBytes_(bufferBytes),
-      out_(static_cast<std::size_t>(comm.size())) {}
+      out_(static_cast<std::size_t>(comm.size())),
+      filled_(static_cast<std::size_t>(comm.size()), 0) {}
 
 void SegmentExchange::append(int pixel, const RaySegment& s) {
   if (mine_.empty() || mine_.back().size() == kChunk) mine_.emplace_back().reserve(kChunk);
@@ -129,24 +130,29 @@ void SegmentExchange::add(const Record* records, std::size_t n) {
       continue;
     }
     Bytes& b = out_[static_cast<std::size_t>(dest)];
-    // A buffer's room is taken once (growing it from empty copied each buffer about twice), and
-    // a record goes in as one copy of its bytes (a put per field cost six).
-    if (b.capacity() == 0) b.reserve(std::max(bufferBytes_, kRecord));
-    std::uint8_t record[kRecord];
+    std::size_t& n = filled_[static_cast<std::size_t>(dest)];
+    // A buffer is sized once (growing it from empty copied each buffer about twice) and a
+    // record copied into it at its end (an insert went byte by byte: Bytes has its own
+    // allocator, so the library does not use memcpy).
+    if (b.empty()) b.resize(std::max(bufferBytes_, kRecord));
     const std::int32_t p = pixel;
+    std::uint8_t* record = b.data() + n;
     std::memcpy(record, &p, 4);
     std::memcpy(record + 4, &s.depth, 8);
     std::memcpy(record + 12, s.rgba, 16);
-    b.insert(b.end(), record, record + kRecord);
-    if (b.size() + kRecord > bufferBytes_) sendBuffer(dest);
+    n += kRecord;
+    if (n + kRecord > bufferBytes_) sendBuffer(dest);
   }
 }
 
 void SegmentExchange::sendBuffer(int dest) {
   Bytes& b = out_[static_cast<std::size_t>(dest)];
-  if (b.empty()) return;
+  std::size_t& n = filled_[static_cast<std::size_t>(dest)];
+  if (n == 0) return;
+  b.resize(n);
   comm_.send(dest, kTag, std::move(b));
   b = Bytes();
+  n = 0;
 }
 
 void SegmentExchange::receive(const Bytes& b) {

@@ -102,7 +102,8 @@ class SegmentExchange {
   int width_, height_;
   PixelMap map_;
   std::size_t bufferBytes_;
-  std::vector<Bytes> out_;
+  std::vector<Bytes> out_;           // per destination: a buffer, sized once
+  std::vector<std::size_t> filled_;  // and the bytes of it filled
   // The segments of pixels this rank owns, in arrival order, in chunks of kChunk records that
   // are never moved (a growing vector copied them at every doubling) and sit in huge pages (a
   // 4 KiB page fault costs about 10 µs on the development VM: 184 k segments took 15 ms).
