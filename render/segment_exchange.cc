@@ -130,18 +130,18 @@ void SegmentExchange::add(const Record* records, std::size_t n) {
       continue;
     }
     Bytes& b = out_[static_cast<std::size_t>(dest)];
-    std::size_t& n = filled_[static_cast<std::size_t>(dest)];
+    std::size_t& filled = filled_[static_cast<std::size_t>(dest)];
     // A buffer is sized once (growing it from empty copied each buffer about twice) and a
     // record copied into it at its end (an insert went byte by byte: Bytes has its own
     // allocator, so the library does not use memcpy).
     if (b.empty()) b.resize(std::max(bufferBytes_, kRecord));
     const std::int32_t p = pixel;
-    std::uint8_t* record = b.data() + n;
+    std::uint8_t* record = b.data() + filled;
     std::memcpy(record, &p, 4);
     std::memcpy(record + 4, &s.depth, 8);
     std::memcpy(record + 12, s.rgba, 16);
-    n += kRecord;
-    if (n + kRecord > bufferBytes_) sendBuffer(dest);
+    filled += kRecord;
+    if (filled + kRecord > bufferBytes_) sendBuffer(dest);
   }
 }
 
