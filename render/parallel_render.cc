@@ -56,10 +56,7 @@ Image renderShare(Communicator& comm, const Volume& vol, const TransferFunction&
     RenderStats rs;
     int x0 = 0, y0 = 0;
     Image pixels = renderVolumeWindow(vol, camera, tf, render, &x0, &y0, &rs, cache);
-    PartialImage mine;
-    mine.width = camera.width, mine.height = camera.height;
-    mine.window = {x0, y0, x0 + pixels.width, y0 + pixels.height};
-    mine.pixels = std::move(pixels);
+    PartialImage mine(camera.width, camera.height, x0, y0, std::move(pixels));
     tm.renderSeconds = rs.seconds;
     tm.samples = rs.samples;
     const auto tc = Clock::now();

@@ -45,7 +45,6 @@ class PixelMap {
       if ((q + 1) * d_ <= n) ++q;
       return static_cast<int>(q);
     }
-    int divisor() const { return d_; }
 
    private:
     std::int64_t d_;
@@ -71,7 +70,7 @@ class SegmentExchange {
     add(&r, 1);
   }
   // Hands over n segments at once (castBlocks's batch of a tile).
-  void add(const std::pair<int, RaySegment>* records, std::size_t n);
+  void add(const SegmentRecord* records, std::size_t n);
   void poll();  // takes in whatever has arrived
   // Flushes, says "done" to every rank, and receives until every rank has said so.
   void finish();
@@ -85,8 +84,8 @@ class SegmentExchange {
   static constexpr int kTag = 200;  // the segments' messages (an empty one: "done")
 
  private:
-  using Record = std::pair<int, RaySegment>;  // pixel, segment
-  struct PixelRecord {                        // a composited pixel on its way to rank 0
+  using Record = SegmentRecord;  // pixel, segment
+  struct PixelRecord {           // a composited pixel on its way to rank 0
     std::int32_t pixel;
     float rgba[4];
   };

@@ -55,14 +55,6 @@ Rect unite(const Rect& a, const Rect& b) {
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
-PartialImage PartialImage::whole(Image img) {
-  PartialImage p;
-  p.width = img.width, p.height = img.height;
-  p.window = {0, 0, img.width, img.height};
-  p.pixels = std::move(img);
-  return p;
-}
-
 namespace compositing {
 
 Rect split(const Rect& r, int k, int i) {
@@ -152,9 +144,7 @@ void overPiece(PartialImage& dst, const Rect& pr, const float* piece, bool piece
 
 void grow(PartialImage& dst, const Rect& r) {
   const Rect w = unite(dst.window, r);
-  if (w.x0 == dst.window.x0 && w.y0 == dst.window.y0 && w.x1 == dst.window.x1 &&
-      w.y1 == dst.window.y1)
-    return;
+  if (w == dst.window) return;
   PartialImage g(dst.width, dst.height, w);
   const std::size_t rowFloats = static_cast<std::size_t>(dst.window.x1 - dst.window.x0) * 4;
   for (int y = dst.window.y0; y < dst.window.y1 && rowFloats > 0; ++y)

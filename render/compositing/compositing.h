@@ -19,6 +19,9 @@ const char* toString(Compositor c);
 struct Rect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // [x0, x1) × [y0, y1)
   bool empty() const { return x1 <= x0 || y1 <= y0; }
+  bool operator==(const Rect& o) const {
+    return x0 == o.x0 && y0 == o.y0 && x1 == o.x1 && y1 == o.y1;
+  }
 };
 Rect intersect(const Rect& a, const Rect& b);
 Rect unite(const Rect& a, const Rect& b);  // the bounding rectangle (an empty one adds nothing)
@@ -32,9 +35,15 @@ struct PartialImage {
   Rect window;
   Image pixels;  // the window's size
   PartialImage() = default;
-  PartialImage(int w, int h, const Rect& win)
+  PartialImage(int w, int h, const Rect& win)  // blank
       : width(w), height(h), window(win), pixels(win.x1 - win.x0, win.y1 - win.y0) {}
-  static PartialImage whole(Image img);  // a frame-sized image
+  // Pixels whose first one sits at (x0, y0) of the frame.
+  PartialImage(int w, int h, int x0, int y0, Image px)
+      : width(w), height(h), window{x0, y0, x0 + px.width, y0 + px.height}, pixels(std::move(px)) {}
+  static PartialImage whole(Image img) {  // a frame-sized image
+    const int w = img.width, h = img.height;
+    return PartialImage(w, h, 0, 0, std::move(img));
+  }
   float* at(int x, int y) { return pixels.pixel(x - window.x0, y - window.y0); }
   const float* at(int x, int y) const { return pixels.pixel(x - window.x0, y - window.y0); }
 };

@@ -398,6 +398,23 @@ TEST(ParallelRender, BufferingCutsTheMessageCount) {
   EXPECT_LT(test::maxAbsDiff(a.image, b.image), 1e-6);
 }
 
+// The bow shock as one process loads it, and what casting one of its blocks alone gives (one
+// thread, the scene's transfer function and early termination).
+Volume sceneVolume() {
+  LoadOptions lo;
+  return loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
+}
+RenderStats castAlone(const Volume& v, int block) {
+  RenderOptions ro;
+  ro.sampling = Sampling::kAdaptive;
+  ro.threads = 1;
+  ro.earlyTermination = gEarlyTermination;
+  RenderStats alone;
+  castBlocks(
+      v, {block}, camera(), sceneTf(), ro, [](const SegmentRecord*, std::size_t) {}, {}, &alone);
+  return alone;
+}
+
 // The scaling model's calibration: each block a rank casts is listed once, with the samples and
 // segments that casting that block alone gives (its tiles' shares summed), and the lists add up
 // to the ranks' totals. Without early termination: with it, a rank casts nothing behind its own
@@ -406,22 +423,14 @@ TEST(ParallelRender, EachBlocksCostIsThatOfCastingItAlone) {
   gEarlyTermination = 1;
   gTf = &opaque();
   const RunResult r = parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{});
-  LoadOptions lo;
-  const Volume v = loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
-  RenderOptions ro;
-  ro.sampling = Sampling::kAdaptive;
-  ro.threads = 1;
-  ro.earlyTermination = gEarlyTermination;
+  const Volume v = sceneVolume();
   std::set<int> seen;
   std::uint64_t samples = 0, withSamples = 0;
   for (const RankTimings& t : r.timings) {
     std::uint64_t rankSamples = 0;
     for (const BlockCost& c : t.blockCosts) {
       EXPECT_TRUE(seen.insert(c.block).second) << "block " << c.block << " listed twice";
-      RenderStats alone;
-      castBlocks(
-          v, {c.block}, camera(), sceneTf(), ro, [](const SegmentRecord*, std::size_t) {}, {},
-          &alone);
+      const RenderStats alone = castAlone(v, c.block);
       EXPECT_EQ(c.samples, alone.samples) << "block " << c.block;
       EXPECT_EQ(c.segments, alone.segments) << "block " << c.block;
       rankSamples += c.samples;
@@ -469,18 +478,11 @@ TEST(ParallelRender, ARankCastsNothingBehindItsOwnOpaquePixels) {
   const RunResult r =
       parallel(3, Form::kAdaptive, Sampling::kAdaptive, ParallelOptions{}, Distribution::kMorton);
   EXPECT_LE(test::maxAbsDiff(r.image, expected), 1e-6);
-  LoadOptions lo;
-  const Volume v = loadVolume(dataset(), "dens", lo, sceneTf(), camera(), nullptr);
-  RenderOptions ro;
-  ro.sampling = Sampling::kAdaptive;
-  ro.threads = 1;
-  ro.earlyTermination = gEarlyTermination;
+  const Volume v = sceneVolume();
   std::uint64_t cast = 0, alone = 0;
   for (const RankTimings& t : r.timings) {
     for (const BlockCost& c : t.blockCosts) {
-      RenderStats a;
-      castBlocks(
-          v, {c.block}, camera(), sceneTf(), ro, [](const SegmentRecord*, std::size_t) {}, {}, &a);
+      const RenderStats a = castAlone(v, c.block);
       EXPECT_LE(c.samples, a.samples) << "block " << c.block;
       cast += c.samples, alone += a.samples;
     }
