@@ -155,14 +155,30 @@ TEST_F(RenderCli, FloatRendersLoadOpenVdbOnlyWithoutTheFloatCache) {
 // temporary folder that is gone afterwards; the image is the dataset's.
 TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
   const std::string d = *dir_, tmp = test::scratchDir("render-cli-tmpdir");
-  for (const std::string choice : {"adaptive", "uniform", "adaptive --data float"}) {
+  // The uniform form's float mesh (which the suite's dataset lacks) on a smaller bow shock: 5
+  // levels, a 128^3 mesh.
+  ASSERT_EQ(
+      test::run(test::tool("amrcast-synth") + " bowshock -q --levels 5 -o " + d + "/bow5").exitCode,
+      0);
+  ASSERT_EQ(test::run(test::tool("amrcast-convert") + " -q " + d + "/bow5 -o " + d +
+                      "/ds-vdb --vars dens --uniform-vdb --force")
+                .exitCode,
+            0);
+  for (const std::string choice :
+       {"adaptive", "uniform", "adaptive --data float", "uniform --data float"}) {
     const std::string args = "--size 64x48 --form " + choice;
+    const bool floatMesh = choice == "uniform --data float";
     const std::string form = choice.substr(0, choice.find(' ')) +
                              (choice.find("float") != std::string::npos ? "-float" : "");
-    ASSERT_EQ(render(args + " -o " + d + "/from-ds-" + form + ".exr --force").exitCode, 0);
+    ASSERT_EQ(test::run(test::tool("amrcast-render") + " " + d + (floatMesh ? "/ds-vdb " : "/ds ") +
+                        args + " -o " + d + "/from-ds-" + form + ".exr --force")
+                  .exitCode,
+              0)
+        << form;
+    const std::string plotfile = d + (floatMesh ? "/bow5" : "/bow");
     test::CommandResult r =
-        test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + d + "/bow " + args +
-                  " -o " + d + "/from-file-" + form + ".exr --force");
+        test::run("TMPDIR=" + tmp + " " + test::tool("amrcast-render") + " " + plotfile + " " +
+                  args + " -o " + d + "/from-file-" + form + ".exr --force");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const Image a = readExr(d + "/from-ds-" + form + ".exr");
     std::map<std::string, std::string> attrs;
@@ -171,7 +187,7 @@ TEST_F(RenderCli, RendersAFlashFileAsItsDataset) {
     for (std::size_t i = 0; i < a.rgba.size(); ++i)
       worst = std::max(worst, std::fabs(static_cast<double>(a.rgba[i]) - b.rgba[i]));
     EXPECT_LE(worst, 1e-6) << form;
-    EXPECT_NE(attrs["amrcast:settings"].find("\"dataset\":\"" + d + "/bow\""), std::string::npos)
+    EXPECT_NE(attrs["amrcast:settings"].find("\"dataset\":\"" + plotfile + "\""), std::string::npos)
         << "the settings name the FLASH file: " << attrs["amrcast:settings"];
   }
   EXPECT_TRUE(fs::is_empty(tmp)) << "nothing left in TMPDIR";
