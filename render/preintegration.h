@@ -82,6 +82,7 @@ class Preintegration {
   double runningExtinction(Pos p) const;
   int cells() const { return cells_; }
   double x0() const { return x0_; }
+  double scale() const { return scale_; }  // cells per x unit
   double x1() const { return x0_ + cells_ / scale_; }
 
  private:
@@ -150,10 +151,8 @@ class Preintegration {
   const bool up = a.cell < b.cell || (a.cell == b.cell && a.f <= b.f);
   const int loCell = up ? a.cell : b.cell, hiCell = up ? b.cell : a.cell;
   const double loF = up ? a.f : b.f, hiF = up ? b.f : a.f;
-  const Node &n0 = nodes_[loCell], &n1 = nodes_[loCell + 1];
-  const Node &m0 = nodes_[hiCell], &m1 = nodes_[hiCell + 1];
   // The width in cells, from its parts so that nearly equal ends keep their precision.
-  const double dx = (1 - loF) + (hiCell - loCell - 1) + hiF;
+  const double dx = (hiCell - loCell) + (hiF - loF);
   if (anyOpaque_ && (up ? opaqueAbove_[loCell] <= hiCell : opaqueBelow_[hiCell] >= loCell))
     return addOpaque(a, b, up, dx, length, seg, shade);
   double s[4];  // the integrals over the interval
@@ -170,12 +169,15 @@ class Preintegration {
     for (int i = 1; i < 4; ++i) s[i] = p.val[i] + g * (q.val[i] - p.val[i]);
     width = 1;
   } else {
-    // Up from lo to its cell's upper node, the whole cells between (none, or −1 in one cell),
-    // and up from hi's cell's lower node to hi.
-    const double gu = 0.5 * (1 + loF), gl = 0.5 * hiF, wu = 1 - loF;
+    // The whole cells from lo's cell's lower node to hi's (none in one cell: exactly 0), and
+    // the difference of the two ends' parts of their cells above those nodes, so that in one
+    // cell it is a difference of that cell's integrals, not of running totals.
+    const Node &n0 = nodes_[loCell], &m0 = nodes_[hiCell];
+    const Node &n1 = nodes_[loCell + 1], &m1 = nodes_[hiCell + 1];
+    const double gl = 0.5 * loF, gh = 0.5 * hiF;
     auto integral = [&](int i) {
-      return wu * (n0.val[i] + gu * (n1.val[i] - n0.val[i])) + (m0.cum[i] - n1.cum[i]) +
-             hiF * (m0.val[i] + gl * (m1.val[i] - m0.val[i]));
+      return (m0.cum[i] - n0.cum[i]) + (hiF * (m0.val[i] + gh * (m1.val[i] - m0.val[i])) -
+                                        loF * (n0.val[i] + gl * (n1.val[i] - n0.val[i])));
     };
     // Extinction first: a transparent interval (most of them under a sharp transfer function)
     // ends here, before the colour integrals and the division.

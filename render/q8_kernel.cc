@@ -238,12 +238,10 @@ class Avx2Classifier {
                            _mm256_cvtpd_ps(_mm256_fmadd_pd(t0, dv, ov)));
   }
 
-  // The values at the ray parameters t[0 … 8) (32-byte aligned), stored in q[0 … 8), positions
-  // as in values().
-  __attribute__((target("avx2,fma"))) void storeAt(const double* t, float* q) const {
-    const __m256d t0 = _mm256_load_pd(t), t1 = _mm256_load_pd(t + 4);
-    _mm256_storeu_ps(q, valuesAt(axis(t0, t1, r_.ox, r_.dx), axis(t0, t1, r_.oy, r_.dy),
-                                 axis(t0, t1, r_.oz, r_.dz)));
+  // The values at the ray parameters t0 (lanes 0–3) and t1 (4–7), positions as in values().
+  __attribute__((target("avx2,fma"))) __m256 valuesAt(__m256d t0, __m256d t1) const {
+    return valuesAt(axis(t0, t1, r_.ox, r_.dx), axis(t0, t1, r_.oy, r_.dy),
+                    axis(t0, t1, r_.oz, r_.dz));
   }
 
   // The values at block-local positions (cell units).
@@ -306,62 +304,112 @@ __attribute__((target("avx2,fma"))) std::int64_t castAvx2(const Q8Ray& r, double
                 static_cast<float>(r.oz + t * r.dz)));
 }
 
-// castQ8Preintegrated, with `values(t, n, q)` filling at least q[0 … n) with the values at the
-// ray parameters t[0 … 8): the chord's entry, its t_k and its exit, in packets of eight (the
-// last packet, of n < 8, padded with the exit, so that the AVX2 version may take all eight);
-// `add(pos, length, m, seg)` composites the m intervals pos[l] → pos[l + 1], length[l] reference
-// lengths long, stopping after one that leaves seg->t ≤ ray.stopT, and returns how many it took.
-// Software-pipelined like castAvx2: the values of packet p + 1 are found before packet p is
-// composited.
-template <typename Values, typename Add>
-[[gnu::always_inline]] inline std::int64_t preintegrate(const Q8Ray& r, const Preintegration& table,
-                                                        double t0, double t1, double k0, double k1,
-                                                        double invRef, SegmentAccum* seg,
-                                                        Values&& values, Add&& add) {
+// castQ8Preintegrated, with `fill(i, t, pos)` filling t[0 … 8) with the ray parameters of the
+// chord's values i … i + 7 (its entry, its t_k and its exit, in packets of eight; the last packet,
+// of n < 8, padded with the exit, so that the AVX2 version may take all eight) and pos[0 … n)
+// with where those values lie on the table; `add(pos, length, m, seg)` composites the m intervals
+// pos[l] → pos[l + 1], length[l] reference lengths long, stopping after one that leaves
+// seg->t ≤ ray.stopT, and returns how many it took. Software-pipelined like castAvx2: the values
+// of packet p + 1 are found before packet p is composited.
+template <typename Fill, typename Add>
+[[gnu::always_inline]] inline std::int64_t preintegrate(const Q8Ray& r, double t0, double k0,
+                                                        double k1, double invRef, SegmentAccum* seg,
+                                                        Fill&& fill, Add&& add) {
   alignas(32) double t[2][kPacket];
-  alignas(32) float q[2][kPacket];
   double length[kPacket];
-  Preintegration::Pos pos[kPacket + 1];  // pos[0]: the value before the packet
-  const double total = k1 - k0 + 2;      // entry, t_k, exit
-  auto packet = [&](double i, double* tp, float* qp) {
-    for (int l = 0; l < kPacket; ++l) {
-      const double m = i + l;
-      tp[l] = m == 0 ? t0 : m + 1 >= total ? t1 : (k0 + m - 1) * r.step;
-    }
-    values(tp, static_cast<int>(std::min<double>(kPacket, total - i)), qp);
-  };
-  packet(0, t[0], q[0]);
+  Preintegration::Pos pos[2][kPacket + 1];  // pos[c][0]: the value before the packet
+  const double total = k1 - k0 + 2;         // entry, t_k, exit
+  fill(0.0, t[0], pos[0] + 1);
   double prevT = t0;
   std::int64_t count = 0;
   int cur = 0;
   for (double i = 0; i < total; i += kPacket, cur ^= 1) {
-    if (i + kPacket < total) packet(i + kPacket, t[cur ^ 1], q[cur ^ 1]);
+    if (i + kPacket < total) fill(i + kPacket, t[cur ^ 1], pos[cur ^ 1] + 1);
     const int n = static_cast<int>(std::min<double>(kPacket, total - i));
     const double* tc = t[cur];
-    for (int l = 0; l < n; ++l) {
-      pos[l + 1] = table.locate(q[cur][l]);
-      length[l] = (tc[l] - (l == 0 ? prevT : tc[l - 1])) * invRef;
-    }
+    for (int l = 0; l < n; ++l) length[l] = (tc[l] - (l == 0 ? prevT : tc[l - 1])) * invRef;
     const int first = i == 0 ? 1 : 0;  // the entry ends no interval
-    const int taken = add(pos + first, length + first, n - first, seg);
+    const int taken = add(pos[cur] + first, length + first, n - first, seg);
     count += first + taken;
     if (taken < n - first || seg->t <= r.stopT) return count;
-    pos[0] = pos[n];
+    pos[cur ^ 1][0] = pos[cur][n];
     prevT = tc[n - 1];
   }
   return count;
 }
 
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
+// preintegrate's `fill` with AVX2: the ray parameters, values and table positions of a packet of
+// eight, as the portable version finds them (a packet of up to kShortRun values one at a time).
+class PreintegrationPackets {
+ public:
+  __attribute__((target("avx2,fma")))
+  PreintegrationPackets(const Q8Ray& r, const Preintegration& table, double t0, double t1,
+                        double k0, double k1)
+      : r_(r), table_(table), classify_(r), total_(k1 - k0 + 2) {
+    first_ = _mm256_set1_pd(t0), last_ = _mm256_set1_pd(t1);
+    step_ = _mm256_set1_pd(r.step), base_ = _mm256_set1_pd(k0 - 1);
+    x0_ = _mm256_set1_pd(table.x0()), scale_ = _mm256_set1_pd(table.scale());
+    top_ = _mm256_set1_pd(table.cells()), topCell_ = _mm_set1_epi32(table.cells() - 1);
+  }
+
+  __attribute__((target("avx2,fma"))) void fill(double i, double* t,
+                                                Preintegration::Pos* pos) const {
+    const __m256d m = _mm256_set1_pd(i);
+    const __m256d ta = tOf(_mm256_add_pd(m, _mm256_setr_pd(0, 1, 2, 3)));
+    const __m256d tb = tOf(_mm256_add_pd(m, _mm256_setr_pd(4, 5, 6, 7)));
+    _mm256_store_pd(t, ta);
+    _mm256_store_pd(t + 4, tb);
+    const int n = static_cast<int>(std::min<double>(kPacket, total_ - i));
+    if (n <= kShortRun) {
+      for (int l = 0; l < n; ++l) pos[l] = table_.locate(valueAt(r_, t[l]));
+      return;
+    }
+    const __m256 q = classify_.valuesAt(ta, tb);
+    locate(_mm256_castps256_ps128(q), pos);
+    if (n > 4) locate(_mm256_extractf128_ps(q, 1), pos + 4);
+  }
+
+ private:
+  // Value m's ray parameter: t0, then (k0 + m − 1)·step, then t1 (from m + 1 ≥ total on).
+  __attribute__((target("avx2,fma"))) __m256d tOf(__m256d m) const {
+    const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1);
+    const __m256d t = _mm256_mul_pd(_mm256_add_pd(base_, m), step_);
+    const __m256d atFirst = _mm256_cmp_pd(m, zero, _CMP_EQ_OQ);
+    const __m256d atLast = _mm256_cmp_pd(_mm256_add_pd(m, one), _mm256_set1_pd(total_), _CMP_GE_OQ);
+    return _mm256_blendv_pd(_mm256_blendv_pd(t, first_, atFirst), last_, atLast);
+  }
+
+  // Four values' table positions, as Preintegration::locate finds them.
+  __attribute__((target("avx2,fma"))) void locate(__m128 q, Preintegration::Pos* pos) const {
+    const __m256d zero = _mm256_setzero_pd();
+    __m256d u = _mm256_mul_pd(_mm256_sub_pd(_mm256_cvtps_pd(q), x0_), scale_);
+    u = _mm256_min_pd(_mm256_max_pd(u, zero), top_);  // max(NaN, 0) is 0
+    const __m128i c = _mm_min_epi32(_mm256_cvttpd_epi32(u), topCell_);
+    alignas(16) int ci[4];
+    alignas(32) double f[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(ci), c);
+    _mm256_store_pd(f, _mm256_sub_pd(u, _mm256_cvtepi32_pd(c)));
+    for (int l = 0; l < 4; ++l) pos[l] = {ci[l], f[l]};
+  }
+
+  const Q8Ray& r_;
+  const Preintegration& table_;
+  const Avx2Classifier classify_;
+  double total_;
+  __m256d first_, last_, step_, base_, x0_, scale_, top_;
+  __m128i topCell_;
+};
+
 __attribute__((target("avx2,fma"))) std::int64_t preintegrateAvx2(const Q8Ray& r,
                                                                   const Preintegration& table,
                                                                   double t0, double t1, double k0,
                                                                   double k1, double invRef,
                                                                   SegmentAccum* seg) {
-  const Avx2Classifier classify(r);
+  const PreintegrationPackets packets(r, table, t0, t1, k0, k1);
   return preintegrate(
-      r, table, t0, t1, k0, k1, invRef, seg,
-      [&](const double* t, int, float* q) { classify.storeAt(t, q); },
+      r, t0, k0, k1, invRef, seg,
+      [&](double i, double* t, Preintegration::Pos* pos) { packets.fill(i, t, pos); },
       [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
         return table.addIntervalsAvx2(pos, length, m, r.stopT, s);
       });
@@ -376,8 +424,10 @@ bool fitsInt32(const Q8Ray& r) {
 }  // namespace
 
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
-// addInterval for up to eight intervals at once, in two passes. First, per interval, its four
-// integrals (τ and the three c·τ, which Node holds as four packed doubles) in one register.
+// addInterval for up to eight intervals at once, in passes. First, per position, the four
+// integrals (τ and the three c·τ, which Node holds as four packed doubles, in one register) from
+// its cell's lower node up to it: each position ends one interval and starts the next. Then per
+// interval its integrals from those and the nodes' running integrals, as addInterval finds them.
 // Then the depths, the exponentials (glibc's libmvec, four lanes) and the colour weights for
 // all of them, with no branch on their values: an interval that addInterval would leave out
 // gets α = 0, which composites to the same bits as leaving it out (t·0 adds +0; t − t·0 = t).
@@ -393,12 +443,20 @@ __attribute__((target("avx2,fma"))) int Preintegration::addIntervalsAvx2(const P
   int opaque[kMax];  // −1, or 1 (rising) / 0 (falling) for an interval that reaches an opaque cell
   double opaqueDx[kMax];
   for (int l = 0; l < kMax; ++l) width[l] = 1;
+  __m256d part[kMax + 1];  // from pos[l]'s cell's lower node up to pos[l]
+  for (int l = 0; l <= n; ++l) {
+    const Node &p0 = nodes_[pos[l].cell], &p1 = nodes_[pos[l].cell + 1];
+    const __m256d v0 = _mm256_loadu_pd(p0.val), v1 = _mm256_loadu_pd(p1.val);
+    const __m256d f = _mm256_set1_pd(pos[l].f);
+    part[l] = _mm256_mul_pd(
+        f, _mm256_fmadd_pd(_mm256_mul_pd(_mm256_set1_pd(0.5), f), _mm256_sub_pd(v1, v0), v0));
+  }
   for (int l = 0; l < n; ++l) {
     const Pos a = pos[l], b = pos[l + 1];
     const bool up = a.cell < b.cell || (a.cell == b.cell && a.f <= b.f);
     const int loCell = up ? a.cell : b.cell, hiCell = up ? b.cell : a.cell;
     const double loF = up ? a.f : b.f, hiF = up ? b.f : a.f;
-    const double dx = (1 - loF) + (hiCell - loCell - 1) + hiF;
+    const double dx = (hiCell - loCell) + (hiF - loF);
     opaque[l] = -1;
     if (anyOpaque_ && length[l] > 0 &&
         (up ? opaqueAbove_[loCell] <= hiCell : opaqueBelow_[hiCell] >= loCell)) {
@@ -413,18 +471,11 @@ __attribute__((target("avx2,fma"))) int Preintegration::addIntervalsAvx2(const P
       const __m256d p = _mm256_loadu_pd(nodes_[c].val), q = _mm256_loadu_pd(nodes_[c + 1].val);
       v = _mm256_fmadd_pd(_mm256_set1_pd(m - c), _mm256_sub_pd(q, p), p);
     } else {
-      const Node &n0 = nodes_[loCell], &n1 = nodes_[loCell + 1];
-      const Node &m0 = nodes_[hiCell], &m1 = nodes_[hiCell + 1];
-      const __m256d v0 = _mm256_loadu_pd(n0.val), v1 = _mm256_loadu_pd(n1.val);
-      const __m256d w0 = _mm256_loadu_pd(m0.val), w1 = _mm256_loadu_pd(m1.val);
-      const __m256d fromLo = _mm256_mul_pd(
-          _mm256_set1_pd(1 - loF),
-          _mm256_fmadd_pd(_mm256_set1_pd(0.5 * (1 + loF)), _mm256_sub_pd(v1, v0), v0));
-      const __m256d toHi =
-          _mm256_mul_pd(_mm256_set1_pd(hiF),
-                        _mm256_fmadd_pd(_mm256_set1_pd(0.5 * hiF), _mm256_sub_pd(w1, w0), w0));
-      const __m256d cells = _mm256_sub_pd(_mm256_loadu_pd(m0.cum), _mm256_loadu_pd(n1.cum));
-      v = _mm256_add_pd(_mm256_add_pd(fromLo, cells), toHi);
+      const __m256d cells =
+          _mm256_sub_pd(_mm256_loadu_pd(nodes_[hiCell].cum), _mm256_loadu_pd(nodes_[loCell].cum));
+      const __m256d parts =
+          up ? _mm256_sub_pd(part[l + 1], part[l]) : _mm256_sub_pd(part[l], part[l + 1]);
+      v = _mm256_add_pd(cells, parts);
       width[l] = dx;
     }
     _mm256_store_pd(s[l], v);
@@ -433,16 +484,27 @@ __attribute__((target("avx2,fma"))) int Preintegration::addIntervalsAvx2(const P
   alignas(32) double alpha[kMax], weight[kMax];
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1);
   for (int h = 0; h < n; h += 4) {
+    // One division for both quotients, before the exponential: r = 1 / (∫τ · width) gives
+    // 1 / width = ∫τ · r, so depth = L · ∫τ · (∫τ · r), and 1 / ∫τ = width · r.
     const __m256d x = _mm256_load_pd(s0 + h), L = _mm256_load_pd(len + h);
-    const __m256d depth = _mm256_div_pd(_mm256_mul_pd(L, x), _mm256_load_pd(width + h));
+    if (_mm256_movemask_pd(_mm256_cmp_pd(x, zero, _CMP_GT_OQ)) == 0) {
+      // Four transparent intervals (common under a sharp transfer function): α = 0.
+      _mm256_store_pd(alpha + h, zero);
+      _mm256_store_pd(weight + h, zero);
+      continue;
+    }
+    const __m256d w = _mm256_load_pd(width + h);
+    const __m256d r = _mm256_div_pd(one, _mm256_mul_pd(x, w));
+    const __m256d depth = _mm256_mul_pd(_mm256_mul_pd(L, x), _mm256_mul_pd(x, r));
     // addInterval's tests: ∫τ > 0 and depth > 0 (false for NaN; so for a length ≤ 0 too). A
-    // lane that fails them gets depth 0, so α = 1 − exp(0) = 0 and weight 0 / 1 = 0.
+    // lane that fails them gets depth 0, so α = 1 − exp(0) = 0, and weight 0 (its r may be
+    // infinite).
     const __m256d live =
         _mm256_and_pd(_mm256_cmp_pd(x, zero, _CMP_GT_OQ), _mm256_cmp_pd(depth, zero, _CMP_GT_OQ));
     const __m256d a =
         _mm256_sub_pd(one, _ZGVdN4v_exp(_mm256_sub_pd(zero, _mm256_and_pd(live, depth))));
     _mm256_store_pd(alpha + h, a);
-    _mm256_store_pd(weight + h, _mm256_div_pd(a, _mm256_blendv_pd(one, x, live)));
+    _mm256_store_pd(weight + h, _mm256_and_pd(live, _mm256_mul_pd(a, _mm256_mul_pd(w, r))));
   }
   __m256d acc = _mm256_loadu_pd(&seg->r);
   double t = seg->t;
@@ -523,10 +585,16 @@ std::int64_t castQ8Preintegrated(const Q8Ray& r, const Preintegration& table, do
 #else
   (void)simd;
 #endif
+  const double total = k1 - k0 + 2;
   return preintegrate(
-      r, table, t0, t1, k0, k1, invRef, seg,
-      [&](const double* t, int n, float* q) {
-        for (int l = 0; l < n; ++l) q[l] = valueAt(r, t[l]);
+      r, t0, k0, k1, invRef, seg,
+      [&](double i, double* t, Preintegration::Pos* pos) {
+        for (int l = 0; l < kPacket; ++l) {
+          const double m = i + l;
+          t[l] = m == 0 ? t0 : m + 1 >= total ? t1 : (k0 + m - 1) * r.step;
+        }
+        const int n = static_cast<int>(std::min<double>(kPacket, total - i));
+        for (int l = 0; l < n; ++l) pos[l] = table.locate(valueAt(r, t[l]));
       },
       [&](const Preintegration::Pos* pos, const double* length, int m, SegmentAccum* s) {
         for (int l = 0; l < m; ++l) {
