@@ -24,6 +24,7 @@ namespace {
 
 constexpr int kPacket = 8;
 constexpr double kShortRun = 3;  // runs of up to this many samples skip the packets
+constexpr int kShortPacket = 2;  // pre-integration: packets of up to this many values, too
 
 // The block-local position of sample k, worked out in double from k and rounded to float, for
 // every lane alike (the AVX2 packet does the same in its lanes), so that a sample's value
@@ -340,7 +341,7 @@ template <typename Fill, typename Add>
 
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
 // preintegrate's `fill` with AVX2: the ray parameters, values and table positions of a packet of
-// eight, as the portable version finds them (a packet of up to kShortRun values one at a time).
+// eight, as the portable version finds them (a packet of up to kShortPacket values one at a time).
 class PreintegrationPackets {
  public:
   __attribute__((target("avx2,fma")))
@@ -361,7 +362,7 @@ class PreintegrationPackets {
     _mm256_store_pd(t, ta);
     _mm256_store_pd(t + 4, tb);
     const int n = static_cast<int>(std::min<double>(kPacket, total_ - i));
-    if (n <= kShortRun) {
+    if (n <= kShortPacket) {
       for (int l = 0; l < n; ++l) pos[l] = table_.locate(valueAt(r_, t[l]));
       return;
     }
