@@ -1049,6 +1049,9 @@ Image render(const Volume& volume, const Camera& camera, const TransferFunction&
   std::atomic<std::int64_t> tileNs{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles.count()),
                     [&](const tbb::blocked_range<int>& range) {
+                      // The thread's ray buffer, grown (and its pages touched) once per thread,
+                      // outside the tiles' time, which the --target-psnr probes scale.
+                      Tracer::tileRays(Tiles::kSize * Tiles::kSize);
                       const auto start = std::chrono::steady_clock::now();
                       Tracer tr(volume, camera, tf, options, tables);
                       std::uint64_t r = 0, s = 0, g = 0;

@@ -129,7 +129,6 @@ class Ladder {
   }
   int count() const { return static_cast<int>(probes_.size()); }
 
- private:
   // The probe at step i. Its cost is its thread time: probes run side by side.
   Probe render(int i) const {
     RenderOptions o = o_;
@@ -143,6 +142,7 @@ class Ladder {
     return p;
   }
 
+ private:
   const Volume& v_;
   const Camera& cam_;
   const TransferFunction& tf_;
@@ -222,6 +222,13 @@ struct Search {
   // the next walkMethods takes them. Only for the v and o it is then called with.
   void prefetch(const Volume& v, const RenderOptions& o) {
     prefetched = laddersFor(v, o);
+    // A process's first render runs cold: its code pages and its thread's buffers are touched
+    // for the first time (a page fault costs about 10 µs here). On random seed 11 that made
+    // the first probe, point sampling at step 8, 0.45 ms against 0.25 ms at step 4, the fit of
+    // its time against its samples fell, and 1 run in 8 chose pre-integration at step 8 (1.5×
+    // the time of point sampling at step 4). The full render comes after the probes, warm; so
+    // the cheapest probe is rendered once untimed first.
+    prefetched.front()->render(0);
     std::vector<Ladder*> all;
     for (const auto& l : prefetched) all.push_back(l.get());
     Ladder::renderAll(all, 0, 3);

@@ -117,8 +117,12 @@ sharp=(--cmap viridis --opacity peaks:1.5,3.0)
 mkdir -p "$out/tradeoff-sharp"
 "$bin/amrcast-render" "$out/bowshock" --reference --step-factor 0.05 "${sharp[@]}" "${view[@]}" \
   -o "$out/reference-sharp.exr"
+# Point sampling down to step 0.0625, where it reaches what pre-integration gives at step 1-2:
+# the front then compares the two at equal PSNR.
 for integration in point preintegrated; do
-  for f in 0.25 0.5 1 2; do
+  steps=(0.25 0.5 1 2)
+  [[ "$integration" == point ]] && steps=(0.0625 0.125 "${steps[@]}")
+  for f in "${steps[@]}"; do
     for ((r = 1; r <= repeats; r++)); do
       "$bin/amrcast-render" "$out/bowshock" --threads 1 "${view[@]}" "${sharp[@]}" \
         --step-factor "$f" --integration "$integration" -o "$out/tradeoff-sharp/$integration-$f-r$r.exr" \
