@@ -251,7 +251,9 @@ EOF
 ### The same trade with a sharp transfer function
 
 \`--cmap viridis --opacity peaks:1.5,3.0\` (two opacity peaks 2% of the range wide), against a
-reference at step 0.05. Pre-integrated settings are marked "preintegrated".
+reference at step 0.05. Pre-integrated settings are marked "preintegrated". Point sampling is
+swept down to step 0.0625, so that the two methods can be compared at equal PSNR: read the time
+each needs for a given PSNR off the front.
 
 $(sed '1,2d' "$res/tradeoff-sharp.md")
 
