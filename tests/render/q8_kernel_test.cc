@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -33,6 +34,30 @@ Tables randomTables(std::mt19937& rng, double maxAlpha) {
   return t;
 }
 
+// The trilinear value (quantized units) at t, in double precision.
+double valueAt(const Q8Ray& r, double t) {
+  const double p[3] = {r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz};
+  const int dims[3] = {r.nx, r.ny, r.nz};
+  int c[3];
+  double f[3];
+  for (int a = 0; a < 3; ++a) {
+    const double x = std::min(std::max(p[a], 0.0), dims[a] - 1.0);
+    c[a] = std::min(static_cast<int>(x), dims[a] - 2);
+    f[a] = x - c[a];
+  }
+  auto at = [&](int di, int dj, int dk) {
+    return static_cast<double>(
+        r.brick[(static_cast<std::size_t>(c[2] + dk) * r.ny + c[1] + dj) * r.nx + c[0] + di]);
+  };
+  double v = 0;
+  for (int dk = 0; dk < 2; ++dk)
+    for (int dj = 0; dj < 2; ++dj)
+      for (int di = 0; di < 2; ++di)
+        v += at(di, dj, dk) * (di ? f[0] : 1 - f[0]) * (dj ? f[1] : 1 - f[1]) *
+             (dk ? f[2] : 1 - f[2]);
+  return v;
+}
+
 // The samples castQ8 takes, one at a time in double precision; returns the count.
 std::int64_t reference(const Q8Ray& r, double k0, double k1, SegmentAccum* seg, double wFirst = 0,
                        double wLast = 0) {
@@ -40,26 +65,7 @@ std::int64_t reference(const Q8Ray& r, double k0, double k1, SegmentAccum* seg, 
   if (wLast == 0) wLast = r.step;
   std::int64_t n = 0;
   for (double k = k0; k < k1; k += 1) {
-    const double t = k * r.step;
-    const double p[3] = {r.ox + t * r.dx, r.oy + t * r.dy, r.oz + t * r.dz};
-    const int dims[3] = {r.nx, r.ny, r.nz};
-    int c[3];
-    double f[3];
-    for (int a = 0; a < 3; ++a) {
-      const double x = std::min(std::max(p[a], 0.0), dims[a] - 1.0);
-      c[a] = std::min(static_cast<int>(x), dims[a] - 2);
-      f[a] = x - c[a];
-    }
-    auto at = [&](int di, int dj, int dk) {
-      return static_cast<double>(
-          r.brick[(static_cast<std::size_t>(c[2] + dk) * r.ny + c[1] + dj) * r.nx + c[0] + di]);
-    };
-    double v = 0;
-    for (int dk = 0; dk < 2; ++dk)
-      for (int dj = 0; dj < 2; ++dj)
-        for (int di = 0; di < 2; ++di)
-          v += at(di, dj, dk) * (di ? f[0] : 1 - f[0]) * (dj ? f[1] : 1 - f[1]) *
-               (dk ? f[2] : 1 - f[2]);
+    const double v = valueAt(r, k * r.step);
     const int i = std::min(static_cast<int>(v), 254);
     const double w = v - i;
     const StepEntry &e0 = r.table[i], &e1 = r.table[i + 1];
@@ -140,6 +146,59 @@ TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
 // A brick too large for the AVX2 kernel's 32-bit gather offsets (over 2^30 vertices) takes the
 // portable path even when SIMD is asked for, with the same samples. The brick is mapped lazily,
 // so only the pages the ray reads are ever allocated.
+// Pre-integrated chords in both versions against one interval at a time in double precision:
+// the values at t0, at each t_k and at t1, each interval through addInterval. The chords hold
+// from 2 to 28 values, around one and two packets of eight, so that a packet's last value
+// starts the next packet's first interval.
+TEST(Q8Kernel, PreintegratedChordsMatchOneIntervalAtATime) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::array<Rgba, 256> colors;
+  for (Rgba& c : colors) {
+    c = {static_cast<float>(u(rng)), static_cast<float>(u(rng)), static_cast<float>(u(rng)),
+         static_cast<float>(0.08 * u(rng))};
+  }
+  const Preintegration table = Preintegration::forQ8(colors);
+  int multiPacket = 0;
+  for (int n : {9, 17}) {
+    std::vector<std::uint8_t> brick(static_cast<std::size_t>(n) * n * n);
+    for (auto& x : brick) x = static_cast<std::uint8_t>(rng());
+    const Tables t = randomTables(rng, 0.05);
+    for (int trial = 0; trial < 300; ++trial) {
+      Q8Ray r = randomRay(rng, brick.data(), n, t);
+      r.stopT = trial % 4 == 0 ? 0.5 : -1;
+      const double k0 = std::floor(std::uniform_real_distribution<double>(-5, 5)(rng));
+      const double k1 = k0 + trial % 27;
+      // t0 in ((k0 − 1)·step, k0·step), t1 after the last t_k and at most k1·step.
+      const double t0 = (k0 - 0.01 - 0.98 * u(rng)) * r.step;
+      const double t1 = k1 > k0 ? (k1 - 0.99 + 0.99 * u(rng)) * r.step
+                                : t0 + (k0 * r.step - t0) * (0.01 + 0.99 * u(rng));
+      const double invRef = 1 / (0.2 + u(rng));
+      std::vector<double> ts{t0};
+      for (double k = k0; k < k1; k += 1) ts.push_back(k * r.step);
+      ts.push_back(t1);
+      multiPacket += ts.size() > 8 ? 1 : 0;
+      SegmentAccum ref;
+      std::int64_t nRef = 1;
+      Preintegration::Pos prev = table.locate(valueAt(r, t0));
+      for (std::size_t i = 1; i < ts.size(); ++i) {
+        const Preintegration::Pos p = table.locate(valueAt(r, ts[i]));
+        table.addInterval(prev, p, (ts[i] - ts[i - 1]) * invRef, &ref);
+        ++nRef;
+        if (ref.t <= r.stopT) break;
+        prev = p;
+      }
+      for (bool simd : {true, false}) {
+        SegmentAccum seg;
+        EXPECT_EQ(castQ8Preintegrated(r, table, t0, t1, k0, k1, invRef, &seg, simd), nRef)
+            << trial << (simd ? " simd" : " portable");
+        expectNear(seg, ref, 1e-4, simd ? "simd" : "portable");
+      }
+    }
+  }
+  EXPECT_GT(multiPacket, 100);
+}
+
 TEST(Q8Kernel, BricksTooLargeFor32BitOffsetsUseThePortablePath) {
   const std::size_t nx = 1024, ny = 1024, nz = 1025, bytes = nx * ny * nz;
   void* mem = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
