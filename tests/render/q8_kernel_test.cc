@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "render/raycaster.h"
@@ -149,7 +150,9 @@ TEST(Q8Kernel, MatchesAPlainDoubleLoopInBothVersions) {
 // Pre-integrated chords in both versions against one interval at a time in double precision:
 // the values at t0, at each t_k and at t1, each interval through addInterval. The chords hold
 // from 2 to 28 values, around one and two packets of eight, so that a packet's last value
-// starts the next packet's first interval.
+// starts the next packet's first interval. The saturated bricks (every vertex 0 or 255) put
+// values on the table's first and last node, where a position past the last cell would read
+// past the table (which the sanitizer build would report).
 TEST(Q8Kernel, PreintegratedChordsMatchOneIntervalAtATime) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
@@ -160,9 +163,10 @@ TEST(Q8Kernel, PreintegratedChordsMatchOneIntervalAtATime) {
   }
   const Preintegration table = Preintegration::forQ8(colors);
   int multiPacket = 0;
-  for (int n : {9, 17}) {
+  // (brick size, every vertex's value; −1: random)
+  for (auto [n, fill] : {std::pair{9, -1}, std::pair{17, -1}, std::pair{9, 0}, std::pair{9, 255}}) {
     std::vector<std::uint8_t> brick(static_cast<std::size_t>(n) * n * n);
-    for (auto& x : brick) x = static_cast<std::uint8_t>(rng());
+    for (auto& x : brick) x = static_cast<std::uint8_t>(fill < 0 ? rng() : fill);
     const Tables t = randomTables(rng, 0.05);
     for (int trial = 0; trial < 300; ++trial) {
       Q8Ray r = randomRay(rng, brick.data(), n, t);
