@@ -225,9 +225,9 @@ struct Search {
     // A process's first render runs cold: its code pages and its thread's buffers are touched
     // for the first time (a page fault costs about 10 µs here). On random seed 11 that made
     // the first probe, point sampling at step 8, 0.45 ms against 0.25 ms at step 4, the fit of
-    // its time against its samples fell, and 1 run in 8 chose pre-integration at step 8 (1.5×
-    // the time of point sampling at step 4). The full render comes after the probes, warm; so
-    // the cheapest probe is rendered once untimed first.
+    // its time against its samples fell, and 3 runs in 30 chose pre-integration at step 8 for
+    // 60 dB (1.5× the time of point sampling at step 4; 0 in 42 since). The full render comes
+    // after the probes, warm; so the cheapest probe is rendered once untimed first.
     prefetched.front()->render(0);
     std::vector<Ladder*> all;
     for (const auto& l : prefetched) all.push_back(l.get());
