@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """--target-psnr against the sweep: for targets 40, 50 and 60 dB on the bow shock and two random
-trees, in a perspective and an orthographic view, the PSNR the chosen setting achieves (against
---reference) and its render time with the probes, beside the fastest swept setting that meets
-the target (adaptive sampling, point and pre-integrated, step factors 8 … 0.125, q8 data; each
-setting's fastest of three renders).
+trees, and 30, 35 and 40 dB on the bow shock with a sharp transfer function (two opacity peaks 2%
+of the range wide), in a perspective and an orthographic view, the PSNR the chosen setting
+achieves (against --reference) and its render time with the probes, beside the fastest swept
+setting that meets the target (adaptive sampling, point and pre-integrated, step factors 8 …
+0.125, q8 data; each setting's fastest of three renders).
 
 Usage: bench/target_psnr.py BIN_DIR [SIZE]   (SIZE default 512x512; prints a Markdown table)
 """
@@ -20,6 +21,7 @@ VIEWS = {
     "orthographic": ["--eye", "1.5,-2.5,3.0", "--look-at", "0,0,0", "--ortho", "2.6"],
 }
 STEPS = [8, 4, 2, 1, 0.5, 0.25, 0.125]
+SHARP = ["--cmap", "viridis", "--opacity", "peaks:1.5,3.0"]
 
 
 def run(args):
@@ -57,11 +59,17 @@ def main():
     print("| dataset | view | target dB | chosen | achieved dB | time with probes s "
           "| fastest swept meeting it | its time s | ratio |")
     print("|---|---|---:|---|---:|---:|---|---:|---:|")
-    for name, ds in datasets.items():
+    # (name, dataset, transfer function, targets, the reference's step factor): a sharp transfer
+    # function's reference needs a finer step to converge (docs/results.md).
+    cases = [(name, ds, [], [40, 50, 60], []) for name, ds in datasets.items()]
+    cases.append(("bow shock, sharp", datasets["bow shock"], SHARP, [30, 35, 40],
+                  ["--step-factor", "0.05"]))
+    for name, ds, tf, targets, refargs in cases:
         for view, vargs in VIEWS.items():
-            base = os.path.join(tmp, f"{name}-{view}".replace(" ", "-"))
+            base = os.path.join(tmp, f"{name}-{view}".replace(" ", "-").replace(",", ""))
+            vargs = vargs + tf
             run([f"{BIN}/amrcast-render", ds, "--size", SIZE, "--reference", "--force", "-o",
-                 base + "-ref.exr"] + vargs)
+                 base + "-ref.exr"] + vargs + refargs)
             sweep = []
             for integ in ["point", "preintegrated"]:
                 for s in STEPS:
@@ -69,12 +77,13 @@ def main():
                     sec, _ = render(ds, out, vargs + ["--integration", integ, "--step-factor",
                                                       str(s)], repeats=3)
                     sweep.append((sec, f"{integ} step {s}", psnr(base + "-ref.exr", out + ".exr")))
-            for target in [40, 50, 60]:
+            for target in targets:
                 out = f"{base}-target-{target}"
                 sec, t = render(ds, out, vargs + ["--target-psnr", str(target)], repeats=3)
                 got = psnr(base + "-ref.exr", out + ".exr")
                 st = t["settings"]
-                chosen = f"{st['integration']} step {st['step_factor']:g} {st['data']}"
+                sampling = "uniform sampling " if st["sampling"] == "uniform" else ""
+                chosen = f"{sampling}{st['integration']} step {st['step_factor']:g} {st['data']}"
                 ok = [x for x in sweep if x[2] >= target]
                 if ok:
                     fs, fname, _ = min(ok)

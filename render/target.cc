@@ -65,6 +65,20 @@ double extrapolatedError(const Image& a, const Image& b, const Image& c, double 
   });
 }
 
+double differenceCorrelation(const Image& a, const Image& b, const Image& c) {
+  double ab = 0, bc = 0, cross = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    const double d1 = static_cast<double>(a.rgba[i]) - b.rgba[i];
+    const double d2 = static_cast<double>(b.rgba[i]) - c.rgba[i];
+    ab += d1 * d1, bc += d2 * d2, cross += d1 * d2;
+  }
+  return ab > 0 && bc > 0 ? cross / std::sqrt(ab * bc) : 0;
+}
+
+double extrapolationGain(double r, double rho) {
+  return 1 + std::clamp(rho, 0.0, 1.0) * (r / (r - 1) - 1);
+}
+
 namespace {
 
 struct Probe {
@@ -112,7 +126,7 @@ class Ladder {
     const double r = d2 > 0 ? d1 / d2 : 1e9;
     // Slower than 1.25 per halving is not converging yet: a conservative 5 × the difference.
     if (!(r > 1.25)) return 5 * d1;
-    return extrapolatedError(a, b, c, r / (r - 1));
+    return extrapolatedError(a, b, c, extrapolationGain(r, differenceCorrelation(a, b, c)));
   }
 
   // This method's tile thread time for a probe of `samples` samples (probeSecondsFor).

@@ -2,11 +2,12 @@
 // render) on this dataset and view. The prediction comes from probes: low-resolution renders of
 // the same view (every 14th pixel per axis) down a ladder of step factors, for each integration
 // method, rendered side by side. The error of the probe at step s against the converged image is
-// estimated from the probes at s, s/2 and s/4 (Richardson extrapolation, pixel by pixel:
-// extrapolatedError). Errors that halving the step cannot reveal are added to it: the 8-bit
-// cache's (the q8 probe against a float probe at the same settings) and early termination's
-// bound. The predicted render time is the probes' set-up time (tables, tile lists) plus their
-// tiles' thread time scaled by the pixel count and over the threads.
+// estimated from the probes at s, s/2 and s/4 (extrapolated pixel by pixel, as far as the
+// successive differences line up: extrapolatedError, extrapolationGain). Errors that halving the
+// step cannot reveal are added to it: the 8-bit cache's (the q8 probe against a float probe at the
+// same settings) and early termination's bound. The predicted render time is the probes' set-up
+// time (tables, tile lists) plus their tiles' thread time scaled by the pixel count and over the
+// threads.
 #pragma once
 
 #include <memory>
@@ -37,13 +38,24 @@ struct TargetChoice {
 };
 
 // The RMS error (all four channels) left in image a, the probe at step s, from the probes b at
-// s/2 and c at s/4, with g = r / (r − 1) where r = d(a, b) / d(b, c) is the difference's shrink
-// per halving: the RMS of a − c∞, c∞ = c + (c − b) / (r − 1) being the converged image
-// extrapolated pixel by pixel, so a − c∞ = (a − b) + g · (b − c). Where the differences of
-// successive halvings point the same way (a bias shrinking by r per halving) this is
-// d(a, b) · g, the geometric series' sum; where they are uncorrelated (noise-like aliasing) it
-// is less, down to d(a, b) · sqrt(1 + 1 / (r − 1)²), as the error is.
+// s/2 and c at s/4: the RMS of (a − b) + g · (b − c), pixel by pixel. With g = r / (r − 1),
+// where r = d(a, b) / d(b, c) is the difference's shrink per halving, that is a − c∞ for the
+// converged image c∞ = c + (c − b) / (r − 1) extrapolated pixel by pixel (Richardson); with
+// g = 1 it is a − c.
 double extrapolatedError(const Image& a, const Image& b, const Image& c, double g);
+
+// The correlation of the successive differences a − b and b − c over all pixels and channels
+// (0 where either is 0).
+double differenceCorrelation(const Image& a, const Image& b, const Image& c);
+
+// The gain g for extrapolatedError: Richardson's r / (r − 1) where the halvings' differences
+// line up (correlation ρ = 1: a bias that shrinks by r per halving, as on smooth transfer
+// functions), 1 where they are uncorrelated (ρ ≤ 0: aliasing that moves with the step, as the
+// rings of a sharp transfer function do), then a − c is the error of a but for c's own, which is
+// two halvings smaller. In between, linear in ρ. Measured on 37² probes of the bow shock against
+// a converged reference (docs/rendering.md): Richardson alone overestimated pre-integration's
+// error on a sharp transfer function by 1.26–1.5× (ρ = 0.02–0.37), this by at most 1.1×.
+double extrapolationGain(double r, double rho);
 
 // One probe's work and time, for the cost model.
 struct ProbeCost {

@@ -1,12 +1,16 @@
 // --target-psnr: the setting the probes choose reaches the target on small images, for three
-// targets, two views and three datasets; a target beyond reach is refused with what is reachable.
+// targets, two views and three datasets, and on a sharp transfer function; the error estimate
+// extrapolates as far as the probes' differences line up; a target beyond reach is refused with
+// what is reachable.
 #include "render/target.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "common/error.h"
+#include "render/colormap.h"
 #include "synth/datasets.h"
 #include "tests/render/render_test_util.h"
 
@@ -14,11 +18,12 @@ namespace amrcast::render {
 namespace {
 
 // The reference renderer's settings (amrcast-render --reference).
-Image reference(const std::string& ds, const Camera& cam, const TransferFunction& tf) {
+Image reference(const std::string& ds, const Camera& cam, const TransferFunction& tf,
+                double stepFactor = 0.1) {
   test::Scene s;
   s.load.data = DataKind::kFloat;
   s.render.sampling = Sampling::kUniform;
-  s.render.stepFactor = 0.1;
+  s.render.stepFactor = stepFactor;
   s.render.earlyTermination = 1;
   return test::renderDataset(ds, "dens", cam, tf, s);
 }
@@ -54,6 +59,56 @@ TEST(TargetPsnr, TheExtrapolatedErrorFollowsHowTheDifferencesLineUp) {
   c2.rgba[4] = -1.0f / 1024;
   EXPECT_NEAR(extrapolatedError(a2, b2, c2, 2), std::sqrt(8.0 / 8) / 1024, 1e-15);
   EXPECT_EQ(extrapolatedError(Image(), Image(), Image(), 2), 0);
+}
+
+// The gain follows the correlation of successive differences: Richardson's where they line up,
+// 1 (a − c) where they do not, linear in between.
+TEST(TargetPsnr, TheExtrapolationGainFollowsTheDifferencesCorrelation) {
+  EXPECT_DOUBLE_EQ(extrapolationGain(2, 1), 2);
+  EXPECT_DOUBLE_EQ(extrapolationGain(3, 1), 1.5);
+  EXPECT_DOUBLE_EQ(extrapolationGain(2, 0.5), 1.5);
+  EXPECT_DOUBLE_EQ(extrapolationGain(2, 0), 1);
+  EXPECT_DOUBLE_EQ(extrapolationGain(2, -0.4), 1);
+  // Probes a, b, c whose errors against the truth x are e, e / r, e / r² pixel by pixel: the
+  // differences line up (ρ = 1), and the gain gives the true error exactly; a − c alone would
+  // give 1 − 1 / r² of it.
+  std::mt19937 gen(7);
+  auto uniform = [&] { return static_cast<double>(gen()) / std::mt19937::max() * 2 - 1; };
+  const int n = 64;
+  Image x(n, n), a(n, n), b(n, n), c(n, n);
+  for (std::size_t i = 0; i < x.rgba.size(); ++i) {
+    x.rgba[i] = 0.5f;
+    const double e = uniform() / 16;
+    a.rgba[i] = static_cast<float>(0.5 + e), b.rgba[i] = static_cast<float>(0.5 + e / 2);
+    c.rgba[i] = static_cast<float>(0.5 + e / 4);
+  }
+  auto rms = [](const Image& p, const Image& q) {
+    double s = 0;
+    for (std::size_t i = 0; i < p.rgba.size(); ++i) {
+      const double d = static_cast<double>(p.rgba[i]) - q.rgba[i];
+      s += d * d;
+    }
+    return std::sqrt(s / static_cast<double>(p.rgba.size()));
+  };
+  EXPECT_NEAR(differenceCorrelation(a, b, c), 1, 1e-6);
+  double r = rms(a, b) / rms(b, c);
+  EXPECT_NEAR(extrapolatedError(a, b, c, extrapolationGain(r, differenceCorrelation(a, b, c))),
+              rms(a, x), 1e-6);
+  // Errors that move with the step, independent from one probe to the next (RMS in the ratio 1 :
+  // 1 / 1.7 : 1 / 1.7², as a sharp transfer function's rings move): the differences do not line
+  // up, and the gain gives a − c, within 10% of the true error. Richardson's gain alone would
+  // extrapolate them as a bias, to about 1.5 × the true error.
+  for (std::size_t i = 0; i < x.rgba.size(); ++i) {
+    a.rgba[i] = static_cast<float>(0.5 + uniform() / 16);
+    b.rgba[i] = static_cast<float>(0.5 + uniform() / (16 * 1.7));
+    c.rgba[i] = static_cast<float>(0.5 + uniform() / (16 * 1.7 * 1.7));
+  }
+  r = rms(a, b) / rms(b, c);
+  EXPECT_NEAR(r, 1.7, 0.1);
+  const double truth = rms(a, x);
+  const double e = extrapolatedError(a, b, c, extrapolationGain(r, differenceCorrelation(a, b, c)));
+  EXPECT_NEAR(e / truth, 1, 0.1);
+  EXPECT_GT(extrapolatedError(a, b, c, r / (r - 1)) / truth, 1.4);
 }
 
 // Of the settings that meet the target, the fastest predicted; pre-integration never where point
@@ -114,6 +169,39 @@ TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
         EXPECT_GE(achieved, target - 1) << ds << " target " << target << ": " << c.describe()
                                         << ", predicted " << c.predictedPsnr;
       }
+    }
+  }
+}
+
+// On a sharp transfer function (two opacity peaks 2% of the range wide, as docs/results.md sweeps
+// it), where the probes' errors move with the step instead of shrinking in place and the gain
+// is nearer 1 than Richardson's, the chosen setting still reaches the target.
+TEST(TargetPsnr, OnASharpTransferFunctionTheChosenSettingReachesTheTarget) {
+  const std::string ds = test::makeDataset(synth::bowShock({}), "target-sharp");
+  const Volume probe = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
+  TransferFunctionSpec spec;
+  spec.cmap = "viridis";
+  spec.opacity = "peaks:1.5,3.0";
+  const TransferFunction tf =
+      buildTransferFunction(spec, "dens", probe.quantizer.min, probe.quantizer.max);
+  Camera persp = Camera::frame(probe.domain, 96, 80);
+  persp.eye = {2.2, 2.0, 4.2};
+  persp.lookAt = {-0.1, 0, 0};
+  Camera ortho = test::orthoAlongZ(probe.domain, 88);
+  ortho.eye = {1.5, -2.5, 3.0};
+  for (const Camera& cam : {persp, ortho}) {
+    const Image ref = reference(ds, cam, tf, 0.05);
+    for (double target : {30.0, 35.0, 40.0}) {
+      const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, cam, {}, target);
+      test::Scene s;
+      s.load.data = c.data;
+      s.render.sampling = c.sampling;
+      s.render.stepFactor = c.stepFactor;
+      s.render.integration = c.integration;
+      s.render.earlyTermination = c.earlyTermination;
+      const double achieved = compareImages(ref, test::renderDataset(ds, "dens", cam, tf, s)).psnr;
+      EXPECT_GE(achieved, target - 1)
+          << "target " << target << ": " << c.describe() << ", predicted " << c.predictedPsnr;
     }
   }
 }
