@@ -10,6 +10,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <functional>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -788,6 +790,24 @@ void chooseForTarget(const Options& o, Scene& s, render::ProbedVolume* probed) {
                c.cacheMeasured ? "measured" : "estimated", c.cacheErrorDb);
 }
 
+// A batch's images written on a thread of their own while the next view renders (a 512² EXR
+// takes about 7 ms to write here, on one core). One write at a time: submit waits for the one
+// before. A failed write's error comes out of the next submit or of finish(), so the batch stops
+// there, with every view before it written whole.
+class ViewWriter {
+ public:
+  void submit(std::function<void()> write) {
+    finish();
+    pending_ = std::async(std::launch::async, std::move(write));
+  }
+  void finish() {
+    if (pending_.valid()) pending_.get();
+  }
+
+ private:
+  std::future<void> pending_;  // its destructor waits for the write
+};
+
 // One dataset folder in one process: its views, images and timings.
 int renderOne(Options& o, int argc, char** argv) {
   const render::ThreadPoolWarmUp warmUp(o.threads);
@@ -805,6 +825,7 @@ int renderOne(Options& o, int argc, char** argv) {
   progress.begin("rendering views", s.views.size());
   // One view's outputs appear together with the timings; a batch's views each on their own.
   AtomicFileSet pending;
+  ViewWriter writer;
   render::RenderCache cache;  // the views share their tables
   for (std::size_t v = 0; v < s.views.size(); ++v) {
     render::RenderStats rs;
@@ -819,8 +840,15 @@ int renderOne(Options& o, int argc, char** argv) {
     t.segments = rs.segments;
     t.bytesRead = ls.bytesRead;
     t.blocksHeld = ls.loaded;
-    writeImages(o, s, v, img, pending);
-    if (s.views.size() > 1) pending.commitAll();
+    if (s.views.size() > 1) {
+      writer.submit([&o, &s, v, img = std::move(img)] {
+        AtomicFileSet files;
+        writeImages(o, s, v, img, files);
+        files.commitAll();
+      });
+    } else {
+      writeImages(o, s, v, img, pending);
+    }
     views.push_back(viewRecord(o, s, v, {t}));
     if (o.verbose) {
       std::fprintf(stderr, "view %zu: %llu samples, %llu segments, render %.3f s\n", v,
@@ -829,6 +857,7 @@ int renderOne(Options& o, int argc, char** argv) {
     }
     progress.update(v + 1);
   }
+  writer.finish();
   progress.end();
   writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views), pending);
   pending.commitAll();

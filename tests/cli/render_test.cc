@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <tuple>
 
 #include "common/image.h"
@@ -283,6 +284,30 @@ TEST_F(RenderCli, BatchRendersEveryViewOfAnOrbitOrACameraFileFromOneRead) {
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("--orbit: " + d + "/two.cam already holds several views"), std::string::npos)
       << r.err;
+}
+
+// A batch's images are written while the next view renders. A view whose image cannot be put in
+// place (a folder in the way) stops the batch with one line naming it and exit 1; the views
+// before it are whole, and nothing after it, no timings and no temporary is left.
+TEST_F(RenderCli, ABatchStopsAtAViewThatCannotBeWrittenWithTheViewsBeforeItWhole) {
+  const std::string d = *dir_ + "/stop";
+  fs::create_directories(d + "/orbit-0002.exr");
+  test::CommandResult r = render("--size 40x30 --orbit 5 -o " + d + "/orbit.exr --png " + d +
+                                 "/orbit.png --timings " + d + "/orbit.json --force");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_EQ(r.err, "amrcast-render: " + d +
+                       "/orbit-0002.exr: cannot rename the finished file into place (Is a "
+                       "directory)\n");
+  std::set<std::string> left;
+  for (const auto& e : fs::directory_iterator(d)) left.insert(e.path().filename().string());
+  EXPECT_EQ(left, (std::set<std::string>{"orbit-0000.exr", "orbit-0000.png", "orbit-0001.exr",
+                                         "orbit-0001.png", "orbit-0002.exr"}));
+  // The views written are those of the whole batch.
+  ASSERT_EQ(render("--size 40x30 --orbit 5 -o " + *dir_ + "/all.exr --force").exitCode, 0);
+  for (int v = 0; v < 2; ++v) {
+    const std::string n = "-000" + std::to_string(v) + ".exr";
+    EXPECT_EQ(compareImages(readExr(d + "/orbit" + n), readExr(*dir_ + "/all" + n)).maxError, 0);
+  }
 }
 
 TEST_F(RenderCli, ClearErrors) {

@@ -2,7 +2,8 @@
 # A run in which one rank cannot read its data (one damaged brick of the .q8 cache, held by one
 # rank) exits non-zero on all ranks within seconds, with one message naming the file; and a FLASH
 # file given in place of a dataset folder under mpirun is refused the same way, with the reason,
-# and so are an option without effect and a 2D dataset (a map).
+# and so are an option without effect and a 2D dataset (a map); a batch view that cannot be
+# written stops every rank.
 # Usage: failure.sh BIN_DIR DATASET
 set -euo pipefail
 bin="$1" ds="$2"
@@ -79,5 +80,25 @@ refused "--subdomains balanced with float data" \
 "$bin/amrcast-convert" -q "$work/s2d" -o "$work/ds2d" --vars dens
 refused "a 2D dataset under mpirun" "a 2D dataset: maps are drawn in one process, not under mpirun" \
   "$work/ds2d"
+# A batch whose third view cannot be put in place (a folder in the way): the failed write stops
+# every rank, with one message naming the file; the two views before it are written, nothing
+# after it, and no timings.
+mkdir -p "$work/batch/orbit-0002.exr"
+set +e
+timeout 60 mpiexec --oversubscribe -np 2 "$bin/amrcast-render" "$ds" --size 48x32 --orbit 5 \
+  -o "$work/batch/orbit.exr" --timings "$work/batch/orbit.json" --force 2>"$work/err3" >/dev/null </dev/null
+code=$?
+set -e
+cat "$work/err3"
+lines=$(grep -c "amrcast-render:" "$work/err3" || true)
+left="$(cd "$work/batch" && ls | tr '\n' ' ')"
+if [[ $code -ne 0 && $code -ne 124 && $lines -eq 1 ]] \
+   && grep -q "orbit-0002.exr: cannot rename the finished file into place" "$work/err3" \
+   && [[ "$left" == "orbit-0000.exr orbit-0001.exr orbit-0002.exr " ]]; then
+  passed=$((passed + 1))
+else
+  echo "FAIL a batch view that cannot be written: exit code $code, $lines message line(s), left: $left"
+  failed=$((failed + 1))
+fi
 echo "$passed passed, $failed failed"
-[[ $failed -eq 0 && $passed -eq 6 ]]
+[[ $failed -eq 0 && $passed -eq 7 ]]
