@@ -677,10 +677,8 @@ void writeImages(const Options& o, const Scene& s, std::size_t v, const Image& i
 
 // timings.json: the run (command, settings, dataset geometry, the visible blocks the scaling
 // model redistributes), then one record per view.
-void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
-                  const render::LoadStats& ls, std::uint64_t bytesRead,
-                  std::vector<render::ViewRecord> views, AtomicFileSet& out) {
-  if (o.timings.empty()) return;
+std::string timingsText(const Scene& s, const render::Volume& vol, const render::LoadStats& ls,
+                        std::uint64_t bytesRead, std::vector<render::ViewRecord> views) {
   const dataset::Manifest& m = s.manifest;
   render::RunRecord run;
   run.command = s.command;
@@ -701,7 +699,14 @@ void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
     }
   }
   run.views = std::move(views);
-  writeTextFile(out.add(o.timings), run.toText());
+  return run.toText();
+}
+
+void writeTimings(const Options& o, const Scene& s, const render::Volume& vol,
+                  const render::LoadStats& ls, std::uint64_t bytesRead,
+                  std::vector<render::ViewRecord> views, AtomicFileSet& out) {
+  if (o.timings.empty()) return;
+  writeTextFile(out.add(o.timings), timingsText(s, vol, ls, bytesRead, std::move(views)));
 }
 
 const char* kAbout =
@@ -790,28 +795,47 @@ void chooseForTarget(const Options& o, Scene& s, render::ProbedVolume* probed) {
                c.cacheMeasured ? "measured" : "estimated", c.cacheErrorDb);
 }
 
-// A batch's images written on a thread of their own while the next view renders (a 512² EXR
-// takes about 7 ms to write here, on one core). One write at a time: submit waits for the one
-// before. A failed write's error comes out of the next submit or of finish(), so the batch stops
-// there, with every view before it written whole.
+// A batch's images (or a series' frames) written on a thread of their own while the next view
+// renders (a 512² EXR takes about 7 ms to write here, on one core). One write at a time: submit
+// waits for the one before. A failed write's error comes out of the next submit or of finish():
+// rethrown, so that a batch stops there with every view before it written whole; or, given
+// `onError`, handed to it with the failed write's `what` (a series reports the frame and goes on).
 class ViewWriter {
  public:
-  void submit(std::function<void()> write) {
+  using ErrorHandler = std::function<void(const std::string& what, const std::exception& e)>;
+  ViewWriter() = default;
+  explicit ViewWriter(ErrorHandler onError) : onError_(std::move(onError)) {}
+
+  void submit(std::function<void()> write, std::string what = {}) {
     finish();
+    what_ = std::move(what);
     pending_ = std::async(std::launch::async, std::move(write));
   }
   void finish() {
-    if (pending_.valid()) pending_.get();
+    if (!pending_.valid()) return;
+    if (!onError_) return pending_.get();
+    try {
+      pending_.get();
+    } catch (const std::exception& e) {
+      onError_(what_, e);
+    }
   }
 
  private:
+  ErrorHandler onError_;
+  std::string what_;           // the pending write's, for onError_
   std::future<void> pending_;  // its destructor waits for the write
 };
 
-// One dataset folder in one process: its views, images and timings.
-int renderOne(Options& o, int argc, char** argv) {
+// One dataset folder in one process: its views, images and timings. With `frames` (a series'
+// frame, one view), its outputs are handed to that writer as one write, named `frame`, and
+// written while the next frame loads and renders.
+int renderOne(Options& o, int argc, char** argv, ViewWriter* frames = nullptr,
+              const std::string& frame = {}) {
   const render::ThreadPoolWarmUp warmUp(o.threads);
-  Scene s = prepare(o, argc, argv, 1, false);
+  // Shared with a frame's write, which may outlive this call.
+  const auto scene = std::make_shared<Scene>(prepare(o, argc, argv, 1, false));
+  Scene& s = *scene;
   if (!o.slice.empty() || s.manifest.dims == 2) return sliceMain(o, s);
   render::ProbedVolume probed;
   if (o.targetPsnr > 0) chooseForTarget(o, s, &probed);
@@ -826,6 +850,7 @@ int renderOne(Options& o, int argc, char** argv) {
   // One view's outputs appear together with the timings; a batch's views each on their own.
   AtomicFileSet pending;
   ViewWriter writer;
+  Image one;                  // the one view's image, written with the timings
   render::RenderCache cache;  // the views share their tables
   for (std::size_t v = 0; v < s.views.size(); ++v) {
     render::RenderStats rs;
@@ -847,7 +872,7 @@ int renderOne(Options& o, int argc, char** argv) {
         files.commitAll();
       });
     } else {
-      writeImages(o, s, v, img, pending);
+      one = std::move(img);
     }
     views.push_back(viewRecord(o, s, v, {t}));
     if (o.verbose) {
@@ -859,8 +884,22 @@ int renderOne(Options& o, int argc, char** argv) {
   }
   writer.finish();
   progress.end();
-  writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views), pending);
-  pending.commitAll();
+  if (frames && s.views.size() == 1) {
+    const std::string timings =
+        o.timings.empty() ? std::string() : timingsText(s, vol, ls, ls.bytesRead, std::move(views));
+    frames->submit(
+        [o, scene, img = std::move(one), timings] {
+          AtomicFileSet files;
+          writeImages(o, *scene, 0, img, files);
+          if (!o.timings.empty()) writeTextFile(files.add(o.timings), timings);
+          files.commitAll();
+        },
+        frame);
+  } else {
+    if (s.views.size() == 1) writeImages(o, s, 0, one, pending);
+    writeTimings(o, s, vol, ls, ls.bytesRead, std::move(views), pending);
+    pending.commitAll();
+  }
   if (o.verbose) {
     std::fprintf(stderr, "job: %s\n", s.job.toCommandLine().c_str());
     std::fprintf(stderr,
@@ -925,6 +964,14 @@ int seriesMain(Options& o, int argc, char** argv, render::Communicator* comm) {
   Progress progress(rank == 0 && frames.size() > 1 && !o.verbose);
   progress.begin("rendering frames", frames.size());
   int failed = 0;
+  auto report = [&](const std::string& frame, const std::exception& e) {
+    std::fprintf(stderr, "amrcast-render: %s: %s\n", frame.c_str(),
+                 showUserPaths(e.what()).c_str());
+    ++failed;
+  };
+  // Each frame is written while the next one loads and renders; a frame whose write fails is
+  // reported as one whose render fails.
+  ViewWriter writer(report);
   for (std::size_t k = 0; k < frames.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(ranks)) != rank) continue;
     const std::size_t i = frames[k];
@@ -937,19 +984,20 @@ int seriesMain(Options& o, int argc, char** argv, render::Communicator* comm) {
     f.output = numbered(o.output, i, 2);
     f.png = numbered(o.png, i, 2);
     f.timings = numbered(o.timings, i, 2);
+    const std::string frame = "frame " + std::to_string(i) + " (" + series.steps[i].dataset + ")";
     std::optional<FolderHandle> step;
     try {
       step.emplace(f.dataset);
       f.folder = step->path();
-      renderOne(f, argc, argv);
+      renderOne(f, argc, argv, &writer, frame);
       if (o.verbose) std::fprintf(stderr, "frame %zu: %s\n", i, f.output.c_str());
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "amrcast-render: frame %zu (%s): %s\n", i,
-                   series.steps[i].dataset.c_str(), showUserPaths(e.what()).c_str());
-      ++failed;
+      writer.finish();  // the frame before reports first
+      report(frame, e);
     }
     if (rank == 0) progress.update(k + 1);
   }
+  writer.finish();
   progress.end();
   const double anyFailed = comm ? comm->allreduceMax(failed) : failed;
   // Under mpirun each rank counts the frames it was dealt.

@@ -153,6 +153,32 @@ TEST(Series, FortyFilesConvertWithOneQuantizationAndRenderAsFortyFrames) {
                 "/i.exr");
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.err.find("amrcast-render: the one frame failed\n"), std::string::npos) << r.err;
+  // A frame is written while the next one renders: one that cannot be put in place (a folder in
+  // the way) is reported as a failed frame, with its timings; the frames around it are written.
+  fs::create_directories(d + "/j-0007.exr");
+  r = test::run(test::tool("amrcast-render") + " " + d + "/S --size 40 --steps 6:8 -o " + d +
+                "/j.exr --timings " + d + "/j.json --force");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_EQ(r.err, "amrcast-render: frame 7 (run_hdf5_plt_cnt_0007): " + d +
+                       "/j-0007.exr: cannot rename the finished file into place (Is a directory)\n"
+                       "amrcast-render: 1 of 3 frames failed; the others are written\n");
+  for (const char* n : {"/j-0006", "/j-0008"}) {
+    EXPECT_TRUE(fs::exists(d + n + ".exr") && fs::exists(d + n + ".json")) << n;
+  }
+  EXPECT_FALSE(fs::exists(d + "/j-0007.json"));
+  EXPECT_EQ(compareImages(readExr(d + "/j-0008.exr"), readExr(d + "/f-0008.exr")).maxError, 0);
+  // The frames' failures come in their order: frame 4's write, then frame 5's damaged data.
+  fs::create_directories(d + "/k-0004.exr");
+  r = test::run(test::tool("amrcast-render") + " " + d + "/S --size 40 --steps 4:5 -o " + d +
+                "/k.exr --force");
+  EXPECT_EQ(r.exitCode, 1);
+  const std::size_t write4 = r.err.find("amrcast-render: frame 4 (run_hdf5_plt_cnt_0004): " + d +
+                                        "/k-0004.exr: cannot rename");
+  const std::size_t read5 = r.err.find("amrcast-render: frame 5 (run_hdf5_plt_cnt_0005): ");
+  EXPECT_NE(write4, std::string::npos) << r.err;
+  EXPECT_NE(read5, std::string::npos) << r.err;
+  EXPECT_LT(write4, read5) << r.err;
+  EXPECT_NE(r.err.find("amrcast-render: all 2 frames failed\n"), std::string::npos) << r.err;
 }
 
 // A file that fails to convert is named; the others make the series; exit 1.
