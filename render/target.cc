@@ -117,7 +117,8 @@ class Ladder {
       missing[m].first->probes_.emplace(missing[m].second, std::move(done[m]));
   }
 
-  // The RMS error left in the probe at step i against the converged image (Richardson).
+  // The RMS error left in the probe at step i against the converged image (extrapolatedError,
+  // with extrapolationGain).
   double predictedError(int i) {
     const Image &a = at(i).image, &b = at(i + 1).image, &c = at(i + 2).image;
     const double d1 = rmsDifference(a, b);
