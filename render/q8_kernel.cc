@@ -162,6 +162,24 @@ __attribute__((target("avx2,fma"))) inline __m256 lerp(__m256 a, __m256 b, __m25
   return _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a);
 }
 
+// The same for four lanes.
+__attribute__((target("avx2,fma"))) inline __m128 cellOf(__m128 x, __m128 hi, __m128i maxCell,
+                                                         __m128i* cell) {
+  x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), hi);
+  *cell = _mm_min_epi32(_mm_cvttps_epi32(x), maxCell);
+  return _mm_sub_ps(x, _mm_cvtepi32_ps(*cell));
+}
+
+template <int n>
+__attribute__((target("avx2,fma"))) inline __m128 byteOf(__m128i g) {
+  const __m128i b = n == 0 ? g : _mm_srli_epi32(g, 8 * n);
+  return _mm_cvtepi32_ps(n == 3 ? b : _mm_and_si128(b, _mm_set1_epi32(0xff)));
+}
+
+__attribute__((target("avx2,fma"))) inline __m128 lerp(__m128 a, __m128 b, __m128 t) {
+  return _mm_fmadd_ps(_mm_sub_ps(b, a), t, a);
+}
+
 // compositePacket with the four channels in one register: entries q and q + 1 in one load.
 __attribute__((target("avx2,fma"))) inline int compositePacketAvx2(const Q8Ray& r, const int* ti,
                                                                    const float* tf, int n,
@@ -243,6 +261,36 @@ class Avx2Classifier {
   __attribute__((target("avx2,fma"))) __m256 valuesAt(__m256d t0, __m256d t1) const {
     return valuesAt(axis(t0, t1, r_.ox, r_.dx), axis(t0, t1, r_.oy, r_.dy),
                     axis(t0, t1, r_.oz, r_.dz));
+  }
+
+  // The values at the four ray parameters t, as valuesAt gives them for lanes 0–3.
+  __attribute__((target("avx2,fma"))) __m128 valuesAt4(__m256d t) const {
+    const __m128 pu = axis4(t, r_.ox, r_.dx), pv = axis4(t, r_.oy, r_.dy),
+                 pw = axis4(t, r_.oz, r_.dz);
+    __m128i i, j, kk;
+    const __m128 fu =
+        cellOf(pu, _mm_set1_ps(static_cast<float>(r_.nx - 1)), _mm_set1_epi32(r_.nx - 2), &i);
+    const __m128 fv =
+        cellOf(pv, _mm_set1_ps(static_cast<float>(r_.ny - 1)), _mm_set1_epi32(r_.ny - 2), &j);
+    const __m128 fw =
+        cellOf(pw, _mm_set1_ps(static_cast<float>(r_.nz - 1)), _mm_set1_epi32(r_.nz - 2), &kk);
+    const __m128i at = _mm_add_epi32(_mm_add_epi32(_mm_mullo_epi32(kk, _mm256_castsi256_si128(sz_)),
+                                                   _mm_mullo_epi32(j, _mm256_castsi256_si128(sy_))),
+                                     i);
+    const __m128i g00 = _mm_i32gather_epi32(row00_, at, 1);
+    const __m128i g01 = _mm_i32gather_epi32(row01_, at, 1);
+    const __m128i g10 = _mm_i32gather_epi32(row10_, at, 1);
+    const __m128i g11 = _mm_i32gather_epi32(row11_, at, 1);
+    const __m128 x0 = lerp(byteOf<0>(g00), byteOf<1>(g00), fu);
+    const __m128 x1 = lerp(byteOf<0>(g01), byteOf<1>(g01), fu);
+    const __m128 x2 = lerp(byteOf<0>(g10), byteOf<1>(g10), fu);
+    const __m128 x3 = lerp(byteOf<2>(g11), byteOf<3>(g11), fu);
+    return lerp(lerp(x0, x1, fv), lerp(x2, x3, fv), fw);
+  }
+
+  // o + t·d for four ray parameters, rounded to float.
+  __attribute__((target("avx2,fma"))) static __m128 axis4(__m256d t, double o, double d) {
+    return _mm256_cvtpd_ps(_mm256_fmadd_pd(t, _mm256_set1_pd(d), _mm256_set1_pd(o)));
   }
 
   // The values at block-local positions (cell units).
@@ -341,7 +389,8 @@ template <typename Fill, typename Add>
 
 #ifdef AMRCAST_HAVE_AVX2_KERNEL
 // preintegrate's `fill` with AVX2: the ray parameters, values and table positions of a packet of
-// eight, as the portable version finds them (a packet of up to kShortPacket values one at a time).
+// eight, as the portable version finds them (a packet of up to kShortPacket values one at a time,
+// of up to four in one four-lane gather per corner pair).
 class PreintegrationPackets {
  public:
   __attribute__((target("avx2,fma")))
@@ -364,6 +413,10 @@ class PreintegrationPackets {
     const int n = static_cast<int>(std::min<double>(kPacket, total_ - i));
     if (n <= kShortPacket) {
       for (int l = 0; l < n; ++l) pos[l] = table_.locate(valueAt(r_, t[l]));
+      return;
+    }
+    if (n <= 4) {
+      locate(classify_.valuesAt4(ta), pos);
       return;
     }
     const __m256 q = classify_.valuesAt(ta, tb);
