@@ -14,6 +14,7 @@
 #include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -123,7 +124,7 @@ void addOptions(CLI::App& app, Options& o) {
                  "several views (batch: rendered in one run, data read once)");
   app.add_option("--orbit", o.orbit,
                  "batch: N views on the circle the eye sweeps about --up through --look-at; "
-                 "outputs are numbered NAME-0000.exr ...");
+                 "outputs are numbered NAME-0000.exr ..., or as a %04d in the name says");
   app.add_option("--eye", o.eye, "eye position X,Y,Z (default: a 3/4 view framing the domain)");
   app.add_option("--look-at", o.lookAt, "point looked at X,Y,Z");
   app.add_option("--up", o.up, "up vector X,Y,Z");
@@ -175,7 +176,8 @@ void addOptions(CLI::App& app, Options& o) {
                "load every block and sample every cell of it (for checking that culling and "
                "empty-space skipping are exact)");
   app.add_option("-o,--output", o.output,
-                 "image to write: NAME.exr (linear light, float RGBA) or NAME.png (8-bit sRGB)")
+                 "image to write: NAME.exr (linear light, float RGBA) or NAME.png (8-bit sRGB); "
+                 "a %d or %04d in the name is the view's (a series': the step's) number")
       ->required();
   app.add_flag("--half", o.half,
                "write the EXR with 16-bit half-float channels (half the size; ~3 significant "
@@ -236,8 +238,26 @@ Vec3 parseVec(const std::string& s, const std::string& option) {
   return v;
 }
 
-// NAME.ext → NAME-0007.ext for view 7 of a batch; unchanged for a single view.
+// A view number written as ffmpeg reads frames, "%d" or "%0Nd", in a path's file name: the
+// match, or none.
+std::optional<std::smatch> numberField(const std::string& path) {
+  static const std::regex field("%(0([1-9][0-9]?))?d");
+  const std::size_t slash = path.rfind('/');
+  std::smatch m;
+  if (!std::regex_search(path.begin() + (slash == std::string::npos ? 0 : slash + 1), path.end(), m,
+                         field))
+    return std::nullopt;
+  return m;
+}
+
+// NAME_%04d.ext → NAME_0007.ext for view 7 (of any number of views); else NAME.ext →
+// NAME-0007.ext for view 7 of a batch, and unchanged for a single view.
 std::string numbered(const std::string& path, std::size_t view, std::size_t views) {
+  if (const std::optional<std::smatch> m = numberField(path)) {
+    char n[32];
+    std::snprintf(n, sizeof n, "%0*zu", (*m)[2].matched ? std::stoi((*m)[2].str()) : 0, view);
+    return std::string(path.begin(), (*m)[0].first) + n + std::string((*m)[0].second, path.end());
+  }
   if (path.empty() || views == 1) return path;
   char n[32];
   std::snprintf(n, sizeof n, "-%04zu", view);
@@ -342,6 +362,16 @@ void refuseIneffective(const Options& o, bool underMpi, bool twoD) {
     for (const char* p : {"data", "sampling", "integration", "early-termination"})
       if (has(p)) refuse(std::string("--") + p, "with --reference, which sets it");
   }
+  for (const auto& [name, path] :
+       {std::pair<const char*, const std::string&>{"-o", o.output}, {"--png", o.png}}) {
+    const std::optional<std::smatch> m = numberField(path);
+    if (m && numberField(std::string((*m)[0].second, path.end())))
+      throw UsageError(std::string(name) + ": '" + path + "' holds more than one view number");
+  }
+  if (numberField(o.timings))
+    throw UsageError("--timings: '" + o.timings +
+                     "': a batch writes one timings file, so its name takes no view number (a "
+                     "series numbers them by step)");
   const ImageKind main = imageKind(o.output, "-o");
   if (!o.png.empty()) {
     if (imageKind(o.png, "--png") != ImageKind::kPng)

@@ -286,6 +286,37 @@ TEST_F(RenderCli, BatchRendersEveryViewOfAnOrbitOrACameraFileFromOneRead) {
       << r.err;
 }
 
+// A view number in an output's file name, "%d" or "%0Nd" as ffmpeg reads frames, is filled in
+// (for one view too); without one, a batch appends -NNNN. Two numbers, or one in the batch's
+// single timings file, are refused.
+TEST_F(RenderCli, ViewNumbersInFileNamesAreFilledInAsFfmpegReadsThem) {
+  const std::string d = *dir_ + "/numbers";
+  fs::create_directories(d);
+  test::CommandResult r = render("--size 40x30 --orbit 3 -o " + d + "/v_%04d.exr --png " + d +
+                                 "/p%d.png --timings " + d + "/t.json");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  ASSERT_EQ(render("--size 40x30 -o " + d + "/one_%03d.png").exitCode, 0);
+  std::set<std::string> written;
+  for (const auto& e : fs::directory_iterator(d)) written.insert(e.path().filename().string());
+  EXPECT_EQ(written, (std::set<std::string>{"v_0000.exr", "v_0001.exr", "v_0002.exr", "p0.png",
+                                            "p1.png", "p2.png", "t.json", "one_000.png"}));
+  // The names are those of the views: the timings record them, and view 2 is the orbit's third.
+  std::ifstream in(d + "/t.json");
+  EXPECT_EQ(json::parse(in)["views"][2]["output"], d + "/v_0002.exr");
+  ASSERT_EQ(render("--size 40x30 --orbit 3 -o " + d + "/o.exr").exitCode, 0);
+  EXPECT_EQ(compareImages(readExr(d + "/v_0002.exr"), readExr(d + "/o-0002.exr")).maxError, 0);
+  r = render("--size 40x30 --orbit 2 -o " + d + "/a%d_%02d.exr");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_EQ(r.err,
+            "amrcast-render: -o: '" + d + "/a%d_%02d.exr' holds more than one view number\n");
+  r = render("--size 40x30 --orbit 2 -o " + d + "/b.exr --timings " + d + "/t%d.json");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.err.find("--timings: '" + d + "/t%d.json': a batch writes one timings file"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(d + "/b-0000.exr"));
+}
+
 // A batch's images are written while the next view renders. A view whose image cannot be put in
 // place (a folder in the way) stops the batch with one line naming it and exit 1; the views
 // before it are whole, and nothing after it, no timings and no temporary is left.
