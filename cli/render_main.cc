@@ -504,8 +504,9 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
     if (!o.eye.empty()) c.eye = parseVec(o.eye, "--eye");
     if (!o.lookAt.empty()) c.lookAt = parseVec(o.lookAt, "--look-at");
     if (!o.up.empty()) c.up = parseVec(o.up, "--up");
-    if (o.fov > 0) c.fovDeg = o.fov, c.ortho = false;
-    if (o.ortho > 0) c.orthoWidth = o.ortho, c.ortho = true;
+    // Given, they are checked with the camera (a --fov 0 or --ortho -1 is refused, not ignored).
+    if (o.given.count("fov")) c.fovDeg = o.fov, c.ortho = false;
+    if (o.given.count("ortho")) c.orthoWidth = o.ortho, c.ortho = true;
     c.validate();
   }
   if (o.orbit != 0 || o.given.count("orbit")) {
@@ -586,7 +587,8 @@ Scene prepare(Options& o, int argc, char** argv, int ranks, bool underMpi) {
       if (!o.stepGiven) s.job.stepFactor = kSharpStepFactor;
     }
   }
-  if (o.maxLevel != 0 && (o.maxLevel < 1 || o.maxLevel > m.levels)) {
+  if ((o.maxLevel != 0 || o.given.count("max-level")) &&
+      (o.maxLevel < 1 || o.maxLevel > m.levels)) {
     throw UsageError("--max-level must lie between 1 and " + std::to_string(m.levels) +
                      " (the refine levels)");
   }

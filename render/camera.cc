@@ -40,7 +40,7 @@ void Camera::validate() const {
   if (ortho && !(orthoWidth > 0 && std::isfinite(orthoWidth)))
     throw UsageError("--ortho: the width must be positive");
   if (!ortho && !(fovDeg > 0 && fovDeg < 180))
-    throw UsageError("--fov: must lie between 0 and 180 degrees");
+    throw UsageError("--fov: must lie strictly between 0 and 180 degrees");
   for (double v : {eye.x, eye.y, eye.z, lookAt.x, lookAt.y, lookAt.z, up.x, up.y, up.z}) {
     if (!std::isfinite(v)) throw UsageError("camera: coordinates must be finite");
   }

@@ -359,6 +359,10 @@ TEST_F(RenderCli, ClearErrors) {
       {"--eye 1,2 -o " + d + "/x.exr", "--eye: '1,2' is not X,Y,Z"},
       {"--eye 0,0,0 --look-at 0,0,0 -o " + d + "/x.exr", "--eye and --look-at are the same point"},
       {"--max-level 9 -o " + d + "/x.exr", "--max-level must lie between 1 and 7"},
+      // Given, a 0 or a negative camera number is refused, not taken as "not given".
+      {"--max-level 0 -o " + d + "/x.exr", "--max-level must lie between 1 and 7"},
+      {"--fov 0 -o " + d + "/x.exr", "--fov: must lie strictly between 0 and 180 degrees"},
+      {"--ortho -1 -o " + d + "/x.exr", "--ortho: the width must be positive"},
       {"--step-factor 0 -o " + d + "/x.exr", "--step-factor must be a positive number"},
       {"--step-factor 1e-7 -o " + d + "/x.exr", "--step-factor 1e-07 would need"},
       {"--size 4096x4096 --max-memory 64M -o " + d + "/x.exr",
