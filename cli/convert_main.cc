@@ -100,7 +100,7 @@ int run(int argc, char** argv) {
   app.add_option("--jobs", series.jobs,
                  "series: files converted at once (default: the cores; --max-memory is the "
                  "budget of them all)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1 << 16));
   app.add_flag("--range-per-file", series.rangePerFile,
                "series: quantize each file over its own range (the same byte then means "
                "different values in different frames)");
@@ -146,7 +146,7 @@ int run(int argc, char** argv) {
                  "is converted streamed, a window of blocks at a time, to the same dataset; "
                  "refused only when not even that fits, or with --uniform");
   app.add_option("--threads", o.threads, "worker threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1 << 16));
   app.add_flag("--force", o.force, "replace an existing dataset folder");
   app.add_flag("-q,--quiet", quiet, "no progress display and no summary");
   app.add_flag("-v,--verbose", verbose, "echo the options as a command line");

@@ -391,6 +391,15 @@ TEST_F(ConvertCli, InvalidAndNonFiniteInput) {
   EXPECT_EQ(var.exitCode, 1);
   EXPECT_NE(var.err.find("--vars: no variable 'temp'"), std::string::npos) << var.err;
   EXPECT_FALSE(fs::exists(dir_ + "/ds3"));
+  // Counts out of range name their range (not CLI11's 0 to 1.8e308), and nothing is written.
+  for (const auto& [args, message] :
+       {std::pair<std::string, std::string>{"--jobs 0", "--jobs: Value 0 not in range 1 to 65536"},
+        {"--threads -2", "--threads: Value -2 not in range 0 to 65536"}}) {
+    test::CommandResult bad = convert(dir_ + "/nan -o " + dir_ + "/ds3 " + args);
+    EXPECT_NE(bad.exitCode, 0) << args;
+    EXPECT_EQ(bad.err.substr(0, bad.err.find('\n')), message) << args;
+    EXPECT_FALSE(fs::exists(dir_ + "/ds3")) << args;
+  }
 }
 
 TEST_F(ConvertCli, InvalidHierarchyNamesTheBlock) {
