@@ -96,6 +96,8 @@ std::uint64_t parseSize(const std::string& text, const std::string& option) {
   if (!(v >= 0) || !std::isfinite(v * mult) || v * mult > 1.8e19) {
     throw UsageError(option + ": '" + text + "' is not a valid size");
   }
+  // 0 would read as "no limit" to some and "nothing" to others.
+  if (v * mult < 1) throw UsageError(option + ": '" + text + "' is less than one byte");
   return static_cast<std::uint64_t>(v * mult);
 }
 

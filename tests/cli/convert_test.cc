@@ -246,6 +246,11 @@ TEST_F(ConvertCli, RefusesTheUniformMeshOverTheMemoryLimitBeforeAllocating) {
   test::CommandResult bad = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory lots");
   EXPECT_EQ(bad.exitCode, 1);
   EXPECT_NE(bad.err.find("--max-memory: 'lots' is not a size"), std::string::npos);
+  // 0 is refused: it read as the default here and as no limit in amrcast-render.
+  bad = convert(dir_ + "/bow -o " + dir_ + "/ds --max-memory 0");
+  EXPECT_EQ(bad.exitCode, 1);
+  EXPECT_EQ(bad.err, "amrcast-convert: --max-memory: '0' is less than one byte\n");
+  EXPECT_FALSE(fs::exists(dir_ + "/ds"));
 }
 
 // Two conversions into one folder (or one series) at once: the second exits at once, naming the

@@ -368,6 +368,7 @@ TEST_F(RenderCli, ClearErrors) {
       {"--size 4096x4096 --max-memory 64M -o " + d + "/x.exr",
        "--max-memory: this render needs about"},
       {"--max-memory lots -o " + d + "/x.exr", "--max-memory: 'lots' is not a size"},
+      {"--max-memory 0 -o " + d + "/x.exr", "--max-memory: '0' is less than one byte"},
   };
   for (const Case& c : cases) {
     test::CommandResult r = render(c.args);
