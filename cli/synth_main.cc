@@ -65,9 +65,11 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"bowshock", "sedov", "slab", "random"}));
   app.add_option("-o,--output", o.output, "FLASH file to write")->required();
   app.add_option("--levels", o.levels,
-                 "refinement levels, root included (bowshock 7, sedov 5, slab 1, random 4)");
+                 "refinement levels, root included (bowshock 7, sedov 5, slab 1, random 4)")
+      ->check(CLI::Range(1, 30));
   app.add_option("--blocks", o.blocks,
-                 "bowshock: exact block count, parents included (361); sedov/random: upper bound");
+                 "bowshock: exact block count, parents included (361); sedov/random: upper bound")
+      ->check(CLI::Range(1, 1 << 30));
   app.add_option("--block-size", o.blockSize, "cells per block edge: N or NXxNYxNZ")
       ->capture_default_str();
   app.add_option("--seed", o.seed, "random seed (bowshock: 0 = the smooth reference shock)")

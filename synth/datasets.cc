@@ -232,6 +232,16 @@ Hierarchy randomTree(const RandomOptions& o) {
   if (o.levels < 1 || o.levels > 30) throw UsageError("--levels must be between 1 and 30");
   Index3 roots = o.rootBlocks;
   for (int a = o.dims; a < 3; ++a) roots[a] = 1;
+  // Checked before anything is allocated: a mistyped --roots 1000 would otherwise run for
+  // minutes towards an out-of-memory error.
+  constexpr std::int64_t kMaxRoots = std::int64_t{1} << 22;
+  for (int a = 0; a < 3; ++a) {
+    if (roots[a] < 1) throw UsageError("--roots: every axis needs at least one root block");
+    if (roots[a] > kMaxRoots) throw UsageError("--roots: more than 4194304 root blocks");
+  }
+  if (roots.i * roots.j * roots.k > kMaxRoots)
+    throw UsageError("--roots: " + std::to_string(roots.i * roots.j * roots.k) +
+                     " root blocks, more than 4194304");
   Box3 domain;
   for (int a = 0; a < 3; ++a) {
     domain.lo[a] = a < o.dims ? -0.5 * roots[a] : 0;

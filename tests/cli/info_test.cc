@@ -2,6 +2,7 @@
 // shock, --help, and refusing to overwrite.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "flash/flash_file.h"
@@ -155,6 +156,21 @@ TEST(SynthCli, RefusesToOverwriteWithoutForceAndRejectsImpossibleTrees) {
       test::run(test::tool("amrcast-synth") + " random --block-size 7 -o " + path + "y");
   EXPECT_EQ(size.exitCode, 1);
   EXPECT_NE(size.err.find("--block-size"), std::string::npos);
+  // Counts are checked before anything is built: a given 0 is not the default, and a mistyped
+  // --roots 1000 (10⁹ roots) is refused at once instead of running towards out-of-memory.
+  for (const auto& [args, message] :
+       {std::pair<std::string, std::string>{"bowshock --levels 0",
+                                            "--levels: Value 0 not in range"},
+        {"random --blocks 0", "--blocks: Value 0 not in range"},
+        {"random --roots 2x0", "--roots: every axis needs at least"},
+        {"random --roots 1000", "--roots: 1000000000 root blocks, more than 4194304"}}) {
+    test::CommandResult r =
+        test::run("timeout 20 " + test::tool("amrcast-synth") + " " + args + " -o " + path + "z");
+    EXPECT_NE(r.exitCode, 0) << args;
+    EXPECT_NE(r.exitCode, 124) << args << ": timed out";
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << " -> " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(path + "z")) << args;
+  }
 }
 
 TEST(SynthCli, WritesNonCubicBlocksAndSeveralRoots) {
