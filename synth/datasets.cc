@@ -79,7 +79,12 @@ void checkBlockCells(const Index3& n, int dims) {
       throw UsageError("--block-size: each refined axis needs an even number of cells >= 2");
     }
     if (!refined && n[a] != 1) throw UsageError("--block-size: unrefined axes must have 1 cell");
+    if (n[a] > 4096) throw UsageError("--block-size: more than 4096 cells along an axis");
   }
+  // FLASH's blocks hold 8 to 32 cells an axis; 256³ is far past any run's.
+  if (n.i * n.j * n.k > (std::int64_t{1} << 24))
+    throw UsageError("--block-size: " + std::to_string(n.i * n.j * n.k) +
+                     " cells a block, more than 16777216 (256³)");
 }
 
 }  // namespace

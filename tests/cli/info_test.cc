@@ -163,6 +163,7 @@ TEST(SynthCli, RefusesToOverwriteWithoutForceAndRejectsImpossibleTrees) {
                                             "--levels: Value 0 not in range"},
         {"random --blocks 0", "--blocks: Value 0 not in range"},
         {"random --roots 2x0", "--roots: every axis needs at least"},
+        {"random --block-size 1000", "--block-size: 1000000000 cells a block, more than"},
         {"random --roots 1000", "--roots: 1000000000 root blocks, more than 4194304"}}) {
     test::CommandResult r =
         test::run("timeout 20 " + test::tool("amrcast-synth") + " " + args + " -o " + path + "z");
