@@ -254,7 +254,7 @@ std::optional<std::smatch> numberField(const std::string& path) {
 // NAME-0007.ext for view 7 of a batch, and unchanged for a single view.
 std::string numbered(const std::string& path, std::size_t view, std::size_t views) {
   if (const std::optional<std::smatch> m = numberField(path)) {
-    char n[32];
+    char n[128];  // widths up to 99
     std::snprintf(n, sizeof n, "%0*zu", (*m)[2].matched ? std::stoi((*m)[2].str()) : 0, view);
     return std::string(path.begin(), (*m)[0].first) + n + std::string((*m)[0].second, path.end());
   }
