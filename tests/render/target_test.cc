@@ -28,6 +28,32 @@ Image reference(const std::string& ds, const Camera& cam, const TransferFunction
   return test::renderDataset(ds, "dens", cam, tf, s);
 }
 
+// The two views the target tests probe: a perspective one and an orthographic one.
+std::vector<Camera> targetViews(const Box3& domain) {
+  Camera persp = Camera::frame(domain, 96, 80);
+  persp.eye = {2.2, 2.0, 4.2};
+  persp.lookAt = {-0.1, 0, 0};
+  Camera ortho = test::orthoAlongZ(domain, 88);
+  ortho.eye = {1.5, -2.5, 3.0};
+  return {persp, ortho};
+}
+
+// Asks for `target` dB on this view and checks that the chosen setting, rendered, reaches
+// target − 1 dB against `ref`.
+void expectTargetReached(const std::string& ds, const Camera& cam, const TransferFunction& tf,
+                         const Image& ref, double target) {
+  const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, cam, {}, target);
+  test::Scene s;
+  s.load.data = c.data;
+  s.render.sampling = c.sampling;
+  s.render.stepFactor = c.stepFactor;
+  s.render.integration = c.integration;
+  s.render.earlyTermination = c.earlyTermination;
+  const double achieved = compareImages(ref, test::renderDataset(ds, "dens", cam, tf, s)).psnr;
+  EXPECT_GE(achieved, target - 1) << ds << " target " << target << ": " << c.describe()
+                                  << ", predicted " << c.predictedPsnr;
+}
+
 // The cost model keeps what does not grow with the samples: a coarse pre-integrated setting
 // with few samples but costly segments must not look cheaper than it is.
 TEST(TargetPsnr, TheCostModelKeepsTheFixedCostOfRaysAndSegments) {
@@ -149,26 +175,9 @@ TEST(TargetPsnr, TheChosenSettingReachesTheTarget) {
     const Volume probe = loadVolume(ds, "dens", {}, TransferFunction(), Camera(), nullptr);
     const TransferFunction tf =
         TransferFunction::preset("density", probe.quantizer.min, probe.quantizer.max);
-    Camera persp = Camera::frame(probe.domain, 96, 80);
-    persp.eye = {2.2, 2.0, 4.2};
-    persp.lookAt = {-0.1, 0, 0};
-    Camera ortho = test::orthoAlongZ(probe.domain, 88);
-    ortho.eye = {1.5, -2.5, 3.0};
-    for (const Camera& cam : {persp, ortho}) {
+    for (const Camera& cam : targetViews(probe.domain)) {
       const Image ref = reference(ds, cam, tf);
-      for (double target : {40.0, 50.0, 60.0}) {
-        const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, cam, {}, target);
-        test::Scene s;
-        s.load.data = c.data;
-        s.render.sampling = c.sampling;
-        s.render.stepFactor = c.stepFactor;
-        s.render.integration = c.integration;
-        s.render.earlyTermination = c.earlyTermination;
-        const double achieved =
-            compareImages(ref, test::renderDataset(ds, "dens", cam, tf, s)).psnr;
-        EXPECT_GE(achieved, target - 1) << ds << " target " << target << ": " << c.describe()
-                                        << ", predicted " << c.predictedPsnr;
-      }
+      for (double target : {40.0, 50.0, 60.0}) expectTargetReached(ds, cam, tf, ref, target);
     }
   }
 }
@@ -184,25 +193,9 @@ TEST(TargetPsnr, OnASharpTransferFunctionTheChosenSettingReachesTheTarget) {
   spec.opacity = "peaks:1.5,3.0";
   const TransferFunction tf =
       buildTransferFunction(spec, "dens", probe.quantizer.min, probe.quantizer.max);
-  Camera persp = Camera::frame(probe.domain, 96, 80);
-  persp.eye = {2.2, 2.0, 4.2};
-  persp.lookAt = {-0.1, 0, 0};
-  Camera ortho = test::orthoAlongZ(probe.domain, 88);
-  ortho.eye = {1.5, -2.5, 3.0};
-  for (const Camera& cam : {persp, ortho}) {
+  for (const Camera& cam : targetViews(probe.domain)) {
     const Image ref = reference(ds, cam, tf, 0.05);
-    for (double target : {30.0, 35.0, 40.0}) {
-      const TargetChoice c = chooseForTarget(ds, "dens", {}, tf, cam, {}, target);
-      test::Scene s;
-      s.load.data = c.data;
-      s.render.sampling = c.sampling;
-      s.render.stepFactor = c.stepFactor;
-      s.render.integration = c.integration;
-      s.render.earlyTermination = c.earlyTermination;
-      const double achieved = compareImages(ref, test::renderDataset(ds, "dens", cam, tf, s)).psnr;
-      EXPECT_GE(achieved, target - 1)
-          << "target " << target << ": " << c.describe() << ", predicted " << c.predictedPsnr;
-    }
+    for (double target : {30.0, 35.0, 40.0}) expectTargetReached(ds, cam, tf, ref, target);
   }
 }
 
